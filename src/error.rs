@@ -1,0 +1,49 @@
+//! The library's error type: every failure a user can cause names the file,
+//! key or value at fault and the limit it broke.
+
+use std::path::PathBuf;
+
+/// Errors returned by the voxpack library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read, written or created.
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The scene file is not valid TOML or has keys of the wrong type or name.
+    #[error("{path}: {message}")]
+    SceneSyntax { path: PathBuf, message: String },
+    /// A scene key has a value outside what it allows.
+    #[error("scene key `{key}`: {message}")]
+    SceneValue { key: String, message: String },
+    /// The box does not fit the memory or disk it would live on.
+    #[error("box of {bytes} bytes does not fit: {message}")]
+    TooLarge { bytes: u64, message: String },
+    /// The output folder cannot be used.
+    #[error("output folder {path}: {message}")]
+    Output { path: PathBuf, message: String },
+}
+
+impl Error {
+    /// A scene value error for `key`.
+    pub fn value(key: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::SceneValue {
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+
+    /// An I/O error on `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}
+
+/// Result with the library's error.
+pub type Result<T> = std::result::Result<T, Error>;

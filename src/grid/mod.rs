@@ -1,0 +1,295 @@
+//! The bit-packed box: 1 bit per voxel on `u64` words, x fastest, each row
+//! `(y, z)` padded to whole words, so that a z-layer — and so a slab of
+//! layers — is one contiguous run of words:
+//! `word(x, y, z) = (z·ny + y)·words_per_row + x/64`, bit `x % 64`.
+//!
+//! The words live in memory or in a memory-mapped file; both give the same
+//! `&mut [u64]` and every operation goes through [`GridView`], a window of
+//! whole z-layers that a thread can own.
+
+mod mapped;
+
+use crate::error::{Error, Result};
+use crate::sprite::SegList;
+use mapped::MappedWords;
+use std::path::{Path, PathBuf};
+
+/// Box size, row padding and boundaries: everything needed to address a
+/// voxel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Dims {
+    pub nx: u32,
+    pub ny: u32,
+    pub nz: u32,
+    /// Words per row: `ceil(nx / 64)`.
+    pub wpr: usize,
+    pub periodic_x: bool,
+    pub periodic_y: bool,
+}
+
+impl Dims {
+    pub fn new(nx: u32, ny: u32, nz: u32, periodic_x: bool, periodic_y: bool) -> Dims {
+        Dims {
+            nx,
+            ny,
+            nz,
+            wpr: (nx as usize).div_ceil(64),
+            periodic_x,
+            periodic_y,
+        }
+    }
+
+    /// Words in one z-layer.
+    pub fn layer_words(&self) -> usize {
+        self.ny as usize * self.wpr
+    }
+
+    /// Words in the whole box.
+    pub fn total_words(&self) -> usize {
+        self.layer_words() * self.nz as usize
+    }
+
+    /// Bytes of the box: 1 bit per voxel plus row padding.
+    pub fn bytes(&self) -> u64 {
+        self.total_words() as u64 * 8
+    }
+
+    /// Voxels in the box.
+    pub fn voxels(&self) -> u64 {
+        self.nx as u64 * self.ny as u64 * self.nz as u64
+    }
+
+    /// Index of the word holding voxel (x, y, z) and the bit within it.
+    pub fn locate(&self, x: u32, y: u32, z: u32) -> (usize, u32) {
+        let row = (z as usize * self.ny as usize + y as usize) * self.wpr;
+        (row + x as usize / 64, x % 64)
+    }
+}
+
+/// Where the box words are kept.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Backing {
+    /// A `Vec<u64>` in memory.
+    Memory,
+    /// A file memory-mapped read-write.
+    Mapped(PathBuf),
+}
+
+enum Store {
+    Memory(Vec<u64>),
+    Mapped(MappedWords),
+}
+
+/// The whole box.
+pub struct Grid {
+    dims: Dims,
+    store: Store,
+}
+
+impl Grid {
+    /// An empty box with the given backing.
+    pub fn new(dims: Dims, backing: &Backing) -> Result<Grid> {
+        let words = dims.total_words();
+        let store = match backing {
+            Backing::Memory => {
+                let mut v = Vec::new();
+                v.try_reserve_exact(words).map_err(|_| Error::TooLarge {
+                    bytes: dims.bytes(),
+                    message: "memory allocation failed; use the memory-mapped backing".into(),
+                })?;
+                v.resize(words, 0);
+                Store::Memory(v)
+            }
+            Backing::Mapped(path) => Store::Mapped(
+                MappedWords::create(path, words).map_err(|e| Error::io(path, e))?,
+            ),
+        };
+        Ok(Grid { dims, store })
+    }
+
+    /// An empty in-memory box.
+    pub fn in_memory(dims: Dims) -> Grid {
+        Grid {
+            dims,
+            store: Store::Memory(vec![0; dims.total_words()]),
+        }
+    }
+
+    pub fn dims(&self) -> Dims {
+        self.dims
+    }
+
+    /// Whether the words are memory-mapped.
+    pub fn is_mapped(&self) -> bool {
+        matches!(self.store, Store::Mapped(_))
+    }
+
+    pub fn words(&self) -> &[u64] {
+        match &self.store {
+            Store::Memory(v) => v,
+            Store::Mapped(m) => m.words(),
+        }
+    }
+
+    pub fn words_mut(&mut self) -> &mut [u64] {
+        match &mut self.store {
+            Store::Memory(v) => v,
+            Store::Mapped(m) => m.words_mut(),
+        }
+    }
+
+    /// A view of the whole box.
+    pub fn view(&mut self) -> GridView<'_> {
+        let dims = self.dims;
+        GridView::new(dims, 0, self.words_mut())
+    }
+
+    /// Whether voxel (x, y, z) is solid.
+    pub fn get(&self, x: u32, y: u32, z: u32) -> bool {
+        let (w, b) = self.dims.locate(x, y, z);
+        self.words()[w] >> b & 1 == 1
+    }
+
+    /// Sets voxel (x, y, z) solid or void.
+    pub fn put(&mut self, x: u32, y: u32, z: u32, solid: bool) {
+        let (w, b) = self.dims.locate(x, y, z);
+        let word = &mut self.words_mut()[w];
+        if solid {
+            *word |= 1 << b;
+        } else {
+            *word &= !(1 << b);
+        }
+    }
+
+    /// Solid voxels in the whole box.
+    pub fn count_solid(&self) -> u64 {
+        self.words().iter().map(|w| w.count_ones() as u64).sum()
+    }
+
+    /// Writes the words to `path` as little-endian `u64`. A mapped box is
+    /// flushed to its own file instead when `path` is that file.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        match &self.store {
+            Store::Mapped(m) => m.flush().map_err(|e| Error::io(path, e)),
+            Store::Memory(v) => {
+                let bytes: &[u8] = bytemuck::cast_slice(v);
+                std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+            }
+        }
+    }
+}
+
+/// A window of whole z-layers `[z0, z0 + layers)` of the box, owning its
+/// words for the time of a sweep. Coordinates passed in are absolute.
+pub struct GridView<'a> {
+    dims: Dims,
+    z0: u32,
+    words: &'a mut [u64],
+}
+
+impl<'a> GridView<'a> {
+    /// A view of the layers starting at `z0` held in `words`.
+    pub fn new(dims: Dims, z0: u32, words: &'a mut [u64]) -> GridView<'a> {
+        debug_assert_eq!(words.len() % dims.layer_words(), 0);
+        GridView { dims, z0, words }
+    }
+
+    pub fn dims(&self) -> Dims {
+        self.dims
+    }
+
+    /// First layer of the view.
+    pub fn z0(&self) -> u32 {
+        self.z0
+    }
+
+    /// One past the last layer of the view.
+    pub fn z1(&self) -> u32 {
+        self.z0 + (self.words.len() / self.dims.layer_words()) as u32
+    }
+
+    /// Whether any voxel of `segs` placed at `origin` is solid.
+    #[inline]
+    pub fn hits(&mut self, segs: &SegList, origin: [i64; 3]) -> bool {
+        self.visit(segs, origin, |w, m| *w & m != 0)
+    }
+
+    /// Makes every voxel of `segs` at `origin` solid.
+    #[inline]
+    pub fn draw(&mut self, segs: &SegList, origin: [i64; 3]) {
+        self.visit(segs, origin, |w, m| {
+            *w |= m;
+            false
+        });
+    }
+
+    /// Makes every voxel of `segs` at `origin` void.
+    #[inline]
+    pub fn erase(&mut self, segs: &SegList, origin: [i64; 3]) {
+        self.visit(segs, origin, |w, m| {
+            *w &= !m;
+            false
+        });
+    }
+
+    /// Calls `f(word, mask)` for each box word the segments touch at
+    /// `origin` (wrapping periodic axes), until `f` returns true. The
+    /// segments must lie within the view's layers.
+    #[inline(always)]
+    fn visit(&mut self, segs: &SegList, origin: [i64; 3], mut f: impl FnMut(&mut u64, u64) -> bool) -> bool {
+        let d = self.dims;
+        let (nx, ny) = (d.nx as i64, d.ny as i64);
+        let [ox, oy, oz] = origin;
+        debug_assert!(oz + segs.lo[2] >= self.z0 as i64 && oz + segs.hi[2] <= self.z1() as i64);
+        let inside = ox + segs.lo[0] >= 0
+            && ox + segs.hi[0] <= nx
+            && oy + segs.lo[1] >= 0
+            && oy + segs.hi[1] <= ny;
+        let wpr = d.wpr as i64;
+        if inside {
+            let base = ((oz - self.z0 as i64) * ny + oy) * wpr;
+            for s in &segs.segs {
+                let x = ox + s.x as i64;
+                let idx = (base + s.row_off + (x >> 6)) as usize;
+                let sh = (x & 63) as u32;
+                if f(&mut self.words[idx], s.bits << sh) {
+                    return true;
+                }
+                // The part that spills into the next word; 0 when sh = 0.
+                let hi = (s.bits >> 1) >> (63 - sh);
+                if hi != 0 && f(&mut self.words[idx + 1], hi) {
+                    return true;
+                }
+            }
+            return false;
+        }
+        for s in &segs.segs {
+            let y = (oy + s.dy as i64).rem_euclid(ny);
+            let z = oz + s.dz as i64 - self.z0 as i64;
+            let row = (z * ny + y) * wpr;
+            let x = (ox + s.x as i64).rem_euclid(nx);
+            let width = 64 - s.bits.leading_zeros() as i64;
+            let pieces = if x + width <= nx {
+                [(x, s.bits), (0, 0)]
+            } else {
+                let n1 = (nx - x) as u32;
+                [(x, s.bits & ((1u64 << n1) - 1)), (0, s.bits >> n1)]
+            };
+            for (x, bits) in pieces {
+                if bits == 0 {
+                    continue;
+                }
+                let idx = (row + (x >> 6)) as usize;
+                let sh = (x & 63) as u32;
+                if f(&mut self.words[idx], bits << sh) {
+                    return true;
+                }
+                let hi = (bits >> 1) >> (63 - sh);
+                if hi != 0 && f(&mut self.words[idx + 1], hi) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}

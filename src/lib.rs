@@ -1,0 +1,25 @@
+//! voxpack: a packer of arbitrarily shaped voxel particles in large,
+//! bit-packed boxes, after the digital packing algorithm of Jia & Williams
+//! (2001) as sped up by Byholm, Toivakka & Westerholm (2009).
+//!
+//! A scene ([`Scene`]) names the box and the particles; an [`Engine`] packs
+//! them in a [`Grid`] of one bit per voxel; [`stats`] and [`output`] measure
+//! and write the result.
+
+pub mod engine;
+pub mod error;
+pub mod grid;
+pub mod motion;
+pub mod particle;
+pub mod rng;
+pub mod scene;
+pub mod shape;
+pub mod sprite;
+
+pub use engine::{Engine, MoveCounts, StopReason};
+pub use error::{Error, Result};
+pub use grid::{Backing, Dims, Grid, GridView};
+pub use particle::Particle;
+pub use scene::Scene;
+pub use shape::{ShapeSpec, VoxelMap};
+pub use sprite::Sprite;

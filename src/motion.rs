@@ -1,0 +1,130 @@
+//! The movement rule (DESIGN §1) and the trial moves that apply it.
+//!
+//! Each step a particle draws −1 or +1 on every axis with probability ½;
+//! an upward z part is kept only with the rebound probability, otherwise it
+//! becomes 0. A trial that would put any voxel into another particle, a
+//! wall, the floor or past the top of the box is rejected.
+
+use crate::grid::{Dims, GridView};
+use crate::particle::Particle;
+use crate::rng::{stream, unit_f64};
+use crate::sprite::{Sprite, direction_index};
+use rand_xoshiro::rand_core::Rng;
+
+/// The parameters of the reference rule.
+#[derive(Debug, Clone, Copy)]
+pub struct MoveRule {
+    pub seed: u64,
+    pub rebound: f64,
+}
+
+impl MoveRule {
+    /// The trial displacement of particle `id` at `step`.
+    #[inline]
+    pub fn draw(&self, id: u32, step: u64) -> [i64; 3] {
+        let mut rng = stream(self.seed, id as u64, step);
+        let r = rng.next_u64();
+        let sign = |bit: u32| if r >> bit & 1 == 1 { 1 } else { -1 };
+        let mut d = [sign(0), sign(1), sign(2)];
+        if d[2] == 1 && unit_f64(&mut rng) >= self.rebound {
+            d[2] = 0;
+        }
+        d
+    }
+}
+
+/// The origin after moving `origin` by `d`, wrapped on periodic axes, or
+/// `None` when the particle of `extent` would leave the box through a wall,
+/// the floor or the top.
+#[inline]
+pub fn moved_origin(dims: &Dims, extent: [u32; 3], origin: [i64; 3], d: [i64; 3]) -> Option<[i64; 3]> {
+    let mut out = [0; 3];
+    let sizes = [dims.nx as i64, dims.ny as i64, dims.nz as i64];
+    let periodic = [dims.periodic_x, dims.periodic_y, false];
+    for a in 0..3 {
+        let v = origin[a] + d[a];
+        out[a] = if periodic[a] {
+            v.rem_euclid(sizes[a])
+        } else if v < 0 || v + extent[a] as i64 > sizes[a] {
+            return None;
+        } else {
+            v
+        };
+    }
+    Some(out)
+}
+
+/// Tries to move `p` by `d` testing only the leading shell and updating
+/// only the leading and trailing shells. Returns whether it moved.
+#[inline]
+pub fn try_shell_move(view: &mut GridView, sprite: &Sprite, p: &mut Particle, d: [i64; 3]) -> bool {
+    let origin = p.origin();
+    let Some(new) = moved_origin(&view.dims(), sprite.extent, origin, d) else {
+        return false;
+    };
+    let dir = direction_index(d);
+    if view.hits(&sprite.lead[dir], origin) {
+        return false;
+    }
+    view.draw(&sprite.lead[dir], origin);
+    view.erase(&sprite.trail[dir], origin);
+    p.pos = new.map(|v| v as u32);
+    true
+}
+
+/// The reference the shell move must equal: remove the particle, test its
+/// whole footprint at the new place, re-draw it where it ends up.
+pub fn try_naive_move(view: &mut GridView, sprite: &Sprite, p: &mut Particle, d: [i64; 3]) -> bool {
+    let origin = p.origin();
+    let Some(new) = moved_origin(&view.dims(), sprite.extent, origin, d) else {
+        return false;
+    };
+    view.erase(&sprite.full, origin);
+    if view.hits(&sprite.full, new) {
+        view.draw(&sprite.full, origin);
+        return false;
+    }
+    view.draw(&sprite.full, new);
+    p.pos = new.map(|v| v as u32);
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rule_draws_every_axis_and_respects_rebound() {
+        let never = MoveRule { seed: 3, rebound: 0.0 };
+        let always = MoveRule { seed: 3, rebound: 1.0 };
+        let half = MoveRule { seed: 3, rebound: 0.5 };
+        let (mut up_half, mut down, n) = (0, 0, 20_000);
+        for step in 0..n {
+            let d = never.draw(5, step);
+            assert!(d[0].abs() == 1 && d[1].abs() == 1);
+            assert!(d[2] <= 0);
+            assert_ne!(always.draw(5, step)[2], 0);
+            match half.draw(5, step)[2] {
+                1 => up_half += 1,
+                -1 => down += 1,
+                _ => {}
+            }
+        }
+        // Down with probability 1/2, up with 1/4: loose 5-sigma bounds.
+        let (n, up_half, down) = (n as f64, up_half as f64, down as f64);
+        assert!((down / n - 0.5).abs() < 0.02, "{down}");
+        assert!((up_half / n - 0.25).abs() < 0.02, "{up_half}");
+    }
+
+    #[test]
+    fn walls_floor_and_top_stop_a_move_and_periodic_axes_wrap() {
+        let walls = Dims::new(20, 20, 20, false, false);
+        assert_eq!(moved_origin(&walls, [4, 4, 4], [0, 5, 5], [-1, 1, 1]), None);
+        assert_eq!(moved_origin(&walls, [4, 4, 4], [16, 5, 5], [1, 1, 1]), None);
+        assert_eq!(moved_origin(&walls, [4, 4, 4], [5, 5, 0], [1, 1, -1]), None);
+        assert_eq!(moved_origin(&walls, [4, 4, 4], [5, 5, 16], [1, 1, 1]), None);
+        assert_eq!(moved_origin(&walls, [4, 4, 4], [15, 5, 15], [1, 1, 1]), Some([16, 6, 16]));
+        let periodic = Dims::new(100, 37, 20, true, true);
+        assert_eq!(moved_origin(&periodic, [4, 4, 4], [0, 36, 5], [-1, 1, 0]), Some([99, 0, 5]));
+    }
+}

@@ -1,0 +1,32 @@
+//! The particle record: everything needed to re-draw a particle from its
+//! metadata alone (DESIGN §1: identities live outside the bit box).
+
+/// One particle. 20 bytes; the budget is 64.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Particle {
+    /// Insertion order, from 0.
+    pub id: u32,
+    /// Index of the particle's species in the scene.
+    pub species: u16,
+    /// Orientation index; 0 is the reference orientation.
+    pub orient: u16,
+    /// Origin (low corner of the sprite's bounding box), in voxels. On a
+    /// periodic axis it lies in `0..n` and the particle may wrap.
+    pub pos: [u32; 3],
+}
+
+impl Particle {
+    /// The origin as signed coordinates for arithmetic.
+    pub fn origin(&self) -> [i64; 3] {
+        self.pos.map(|v| v as i64)
+    }
+
+    /// Key of the sweep order: bottom to top, then y, x and id, so that a
+    /// sweep walks the box in memory order.
+    pub fn sweep_key(&self) -> u128 {
+        (self.pos[2] as u128) << 96
+            | (self.pos[1] as u128) << 64
+            | (self.pos[0] as u128) << 32
+            | self.id as u128
+    }
+}
