@@ -115,6 +115,12 @@ impl Engine {
         })
     }
 
+    /// A new run of `scene` in an in-memory box.
+    pub fn in_memory(scene: Scene) -> Result<Engine> {
+        let grid = Grid::in_memory(scene_dims(&scene));
+        Engine::new(scene, grid)
+    }
+
     pub fn scene(&self) -> &Scene {
         &self.scene
     }
@@ -264,4 +270,16 @@ pub fn sweep_slab(
         }
     }
     counts
+}
+
+/// A box holding only `particles`, each drawn from its metadata into an
+/// empty box: equal to the live box exactly when no particle overlaps
+/// another and nothing was lost or left behind.
+pub fn redraw(dims: Dims, sprites: &[Sprite], particles: &[Particle]) -> Grid {
+    let mut grid = Grid::in_memory(dims);
+    let mut view = grid.view();
+    for p in particles {
+        view.draw(&sprites[p.species as usize].full, p.origin());
+    }
+    grid
 }
