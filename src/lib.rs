@@ -10,11 +10,14 @@ pub mod engine;
 pub mod error;
 pub mod grid;
 pub mod motion;
+pub mod output;
 pub mod particle;
+pub mod plan;
 pub mod rng;
 pub mod scene;
 pub mod shape;
 pub mod sprite;
+pub mod stats;
 
 pub use engine::{Engine, MoveCounts, StopReason};
 pub use error::{Error, Result};

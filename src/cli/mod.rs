@@ -1,0 +1,72 @@
+//! The command line: clap definitions and one module per subcommand.
+
+mod check;
+mod run;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Packs arbitrarily shaped voxel particles in large bit-packed boxes.
+#[derive(Parser)]
+#[command(name = "voxpack", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Packs a scene and writes the results into an output folder.
+    Run(RunArgs),
+    /// Validates a scene and prints what it will do (voxels, memory, shapes).
+    Check(CheckArgs),
+}
+
+/// Where the box words live.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum BackingArg {
+    /// Memory-mapped file above --mmap-above-mib, memory below.
+    Auto,
+    /// A vector in memory.
+    Memory,
+    /// A memory-mapped file `box.bits` in the output folder.
+    Mmap,
+}
+
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Output folder; created if missing, refused if it holds another run.
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Overrides the scene's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Overrides the scene's stop.max_steps.
+    #[arg(long)]
+    pub max_steps: Option<u64>,
+    /// Where the box words live.
+    #[arg(long, value_enum, default_value_t = BackingArg::Auto)]
+    pub backing: BackingArg,
+    /// Under --backing auto, boxes larger than this many MiB are mapped.
+    #[arg(long, default_value_t = 1024)]
+    pub mmap_above_mib: u64,
+    /// No progress bar; only the final line.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(clap::Args)]
+pub struct CheckArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+}
+
+/// Runs the parsed command line.
+pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Check(args) => check::check(args),
+    }
+}

@@ -1,0 +1,205 @@
+//! What a scene will do before it runs: box size and memory, particle
+//! shapes and counts, and where the box words will live. `voxpack check`
+//! prints it; `voxpack run` checks it against the machine first.
+
+use crate::engine::scene_dims;
+use crate::error::{Error, Result};
+use crate::grid::{Backing, Dims};
+use crate::particle::Particle;
+use crate::scene::Scene;
+use crate::sprite::Sprite;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Name of the box file in a run folder.
+pub const BOX_FILE: &str = "box.bits";
+
+/// One species as it will be packed.
+#[derive(Debug, Clone)]
+pub struct SpeciesPlan {
+    pub name: String,
+    pub shape: String,
+    pub count: u32,
+    pub voxels: u64,
+    pub extent: [u32; 3],
+    pub sprite_bytes: usize,
+}
+
+/// The resources and contents of a scene.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub dims: Dims,
+    pub species: Vec<SpeciesPlan>,
+    pub particles: u64,
+    pub particle_bytes: u64,
+}
+
+impl Plan {
+    /// The plan of a validated scene.
+    pub fn new(scene: &Scene) -> Result<Plan> {
+        let dims = scene_dims(scene);
+        let mut species = Vec::new();
+        for (i, s) in scene.species.iter().enumerate() {
+            let map = scene.shape_spec(i)?.voxelise();
+            let sprite = Sprite::new(&map, &dims);
+            species.push(SpeciesPlan {
+                name: scene.species_name(i),
+                shape: s.shape.clone(),
+                count: s.count,
+                voxels: sprite.voxels,
+                extent: sprite.extent,
+                sprite_bytes: sprite.bytes(),
+            });
+        }
+        let particles = scene.total_particles();
+        Ok(Plan {
+            dims,
+            species,
+            particles,
+            particle_bytes: particles * std::mem::size_of::<Particle>() as u64,
+        })
+    }
+
+    /// Solid voxels once every particle is in.
+    pub fn solid_voxels(&self) -> u64 {
+        self.species.iter().map(|s| s.voxels * s.count as u64).sum()
+    }
+
+    /// The backing a run picks: `requested`, or under `auto` a memory map
+    /// when the box exceeds `mmap_above` bytes.
+    pub fn backing(&self, requested: BackingChoice, mmap_above: u64, out: &Path) -> Backing {
+        let mapped = match requested {
+            BackingChoice::Memory => false,
+            BackingChoice::Mmap => true,
+            BackingChoice::Auto => self.dims.bytes() > mmap_above,
+        };
+        if mapped { Backing::Mapped(out.join(BOX_FILE)) } else { Backing::Memory }
+    }
+
+    /// Checks that the box fits where it will live: RAM for a memory box
+    /// (at most 80 % of what is available now), the disk of `dir` for a
+    /// mapped one.
+    pub fn check_fits(&self, backing: &Backing, dir: &Path) -> Result<()> {
+        let bytes = self.dims.bytes();
+        match backing {
+            Backing::Memory => {
+                if let Some(avail) = available_memory()
+                    && bytes > avail / 10 * 8
+                {
+                    return Err(Error::TooLarge {
+                        bytes,
+                        message: format!(
+                            "only {} of memory available (the limit is 80 % of it); use --backing mmap",
+                            human_bytes(avail)
+                        ),
+                    });
+                }
+            }
+            Backing::Mapped(_) => {
+                let free = fs4::available_space(dir).map_err(|e| Error::io(dir, e))?;
+                if bytes > free {
+                    return Err(Error::TooLarge {
+                        bytes,
+                        message: format!("only {} free on the disk of {}", human_bytes(free), dir.display()),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A human-readable report.
+    pub fn report(&self, scene: &Scene) -> String {
+        let d = &self.dims;
+        let b = |p: bool| if p { "periodic" } else { "wall" };
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "box        {} x {} x {} voxels = {} voxels; x {}, y {}, floor at z = 0",
+            d.nx,
+            d.ny,
+            d.nz,
+            d.voxels(),
+            b(d.periodic_x),
+            b(d.periodic_y)
+        );
+        let _ = writeln!(
+            s,
+            "box memory {} (1 bit per voxel, rows padded to {} words of 64 bits)",
+            human_bytes(d.bytes()),
+            d.wpr
+        );
+        let _ = writeln!(
+            s,
+            "particles  {} in {} species; metadata {} bytes each, {} in all",
+            self.particles,
+            self.species.len(),
+            std::mem::size_of::<Particle>(),
+            human_bytes(self.particle_bytes)
+        );
+        for sp in &self.species {
+            let _ = writeln!(
+                s,
+                "  {:<12} {:<9} x{:<7} {} voxels each, extent {} x {} x {}, sprite {}",
+                sp.name,
+                sp.shape,
+                sp.count,
+                sp.voxels,
+                sp.extent[0],
+                sp.extent[1],
+                sp.extent[2],
+                human_bytes(sp.sprite_bytes as u64)
+            );
+        }
+        let solid = self.solid_voxels();
+        let _ = writeln!(
+            s,
+            "solid      {} voxels = {:.3} of the box; a bed at 0.60 would be {:.0} layers deep",
+            solid,
+            solid as f64 / d.voxels() as f64,
+            solid as f64 / 0.6 / (d.nx as f64 * d.ny as f64)
+        );
+        let ins = &scene.insertion;
+        let _ = writeln!(
+            s,
+            "insertion  {} particle(s) every {} step(s) at the top; all in after about {} steps",
+            ins.per_event,
+            ins.every,
+            self.particles.div_ceil(ins.per_event as u64) * ins.every
+        );
+        let _ = writeln!(
+            s,
+            "rule       rebound {}; stop at {} steps or when settled (mean height falls < {} voxels in {} steps)",
+            scene.rebound, scene.stop.max_steps, scene.stop.settle_tolerance, scene.stop.settle_window
+        );
+        s
+    }
+}
+
+/// The backing asked for on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackingChoice {
+    Auto,
+    Memory,
+    Mmap,
+}
+
+/// `MemAvailable` from /proc/meminfo, if the system has it.
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Bytes in B, KiB, MiB, GiB or TiB.
+pub fn human_bytes(bytes: u64) -> String {
+    let units = ["B", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = bytes as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < units.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 { format!("{bytes} B") } else { format!("{v:.1} {}", units[u]) }
+}
