@@ -1,0 +1,69 @@
+//! The CSV tables: one row per particle, one row per z layer.
+
+use crate::engine::Engine;
+use serde::Serialize;
+use std::io::{self, Write};
+
+/// A row of `particles.csv`.
+#[derive(Serialize)]
+struct ParticleRow<'a> {
+    id: u32,
+    species: u16,
+    name: &'a str,
+    /// Origin: the low corner of the particle's bounding box.
+    x: u32,
+    y: u32,
+    z: u32,
+    /// Centroid of the particle's voxels, wrapped into the box on periodic
+    /// axes.
+    cx: f64,
+    cy: f64,
+    cz: f64,
+    voxels: u64,
+}
+
+/// Writes the particle table, sorted by id.
+pub fn write_particles(w: &mut impl Write, engine: &Engine) -> io::Result<()> {
+    let scene = engine.scene();
+    let dims = engine.grid().dims();
+    let names: Vec<String> = (0..scene.species.len())
+        .map(|i| scene.species_name(i))
+        .collect();
+    let mut particles = engine.particles().to_vec();
+    particles.sort_unstable_by_key(|p| p.id);
+    let wrap = |v: f64, n: u32, periodic: bool| if periodic { v.rem_euclid(n as f64) } else { v };
+    let mut out = ::csv::Writer::from_writer(w);
+    for p in &particles {
+        let sprite = &engine.sprites()[p.species as usize];
+        let c = sprite.centroid;
+        out.serialize(ParticleRow {
+            id: p.id,
+            species: p.species,
+            name: &names[p.species as usize],
+            x: p.pos[0],
+            y: p.pos[1],
+            z: p.pos[2],
+            cx: wrap(p.pos[0] as f64 + c[0], dims.nx, dims.periodic_x),
+            cy: wrap(p.pos[1] as f64 + c[1], dims.ny, dims.periodic_y),
+            cz: p.pos[2] as f64 + c[2],
+            voxels: sprite.voxels,
+        })?;
+    }
+    // An empty table still gets its header.
+    if particles.is_empty() {
+        out.write_record([
+            "id", "species", "name", "x", "y", "z", "cx", "cy", "cz", "voxels",
+        ])?;
+    }
+    out.flush()
+}
+
+/// Writes the solid fraction of each z layer.
+pub fn write_profile(w: &mut impl Write, profile: &[f64]) -> io::Result<()> {
+    let mut out = ::csv::Writer::from_writer(w);
+    out.write_record(["z", "solid_fraction"])?;
+    for (z, f) in profile.iter().enumerate() {
+        out.write_record([z.to_string(), f.to_string()])?;
+    }
+    out.flush()
+}
