@@ -30,8 +30,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         BackingArg::Mmap => BackingChoice::Mmap,
     };
     let backing = plan.backing(choice, args.mmap_above_mib.saturating_mul(1 << 20), &args.out);
+    // Check against the disk the folder will be on before creating it, so a
+    // refused run leaves nothing behind.
+    plan.check_fits(&backing, existing_ancestor(&args.out))?;
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
-    plan.check_fits(&backing, &args.out)?;
     let scene_copy = args.out.join("scene.toml");
     let text = toml::to_string_pretty(&scene).context("serialising the scene")?;
     std::fs::write(&scene_copy, text).map_err(|e| Error::io(&scene_copy, e))?;
@@ -79,6 +81,14 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+/// The nearest folder at or above `path` that exists.
+fn existing_ancestor(path: &Path) -> &Path {
+    path.ancestors()
+        .find(|p| p.is_dir())
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
 }
 
 /// Refuses a folder that already holds the files of a run.
