@@ -4,9 +4,10 @@
 //! The sweep's unit of work is a horizontal slab: a range of z layers with
 //! its own [`GridView`] and the particles whose reach lies inside it, taken
 //! in the fixed sweep order (bottom to top, see [`Particle::sweep_key`]).
-//! With one slab, as here, that is the whole box; every random number comes
-//! from a stream keyed by (seed, particle id, step), so slabs can be swept by
-//! different threads without changing the result.
+//! A step sweeps the slabs of two phases (see [`crate::slabs`]) in parallel,
+//! then serially the particles that fit no slab. Every random number comes
+//! from a stream keyed by (seed, particle id, step) and the slabs from the
+//! state, so the result is the same on any number of threads.
 
 use crate::error::{Error, Result};
 use crate::grid::{Dims, Grid, GridView};
@@ -14,7 +15,9 @@ use crate::motion::{MoveRule, try_shell_move};
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, stream};
 use crate::scene::{Boundary, Scene};
+use crate::slabs::{self, SlabPlan};
 use crate::sprite::Sprite;
+use rayon::prelude::*;
 
 /// Why a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,12 +47,15 @@ impl std::fmt::Display for StopReason {
 pub struct MoveCounts {
     pub trials: u64,
     pub accepted: u64,
+    /// Trials made outside a parallel phase of two or more slabs.
+    pub serial: u64,
 }
 
 impl std::ops::AddAssign for MoveCounts {
     fn add_assign(&mut self, o: MoveCounts) {
         self.trials += o.trials;
         self.accepted += o.accepted;
+        self.serial += o.serial;
     }
 }
 
@@ -69,6 +75,20 @@ pub struct Engine {
     /// Mean centre height at the last settle sample, if all had entered.
     last_sample: Option<f64>,
     stop: Option<StopReason>,
+    /// Cap on the slab count (1 = the serial reference sweep).
+    slab_limit: Option<usize>,
+    /// Worker threads; `None` sweeps the slabs on the calling thread.
+    pool: Option<rayon::ThreadPool>,
+    timing: Timing,
+}
+
+/// Where a run's time went, for the scaling report.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timing {
+    /// Seconds inside `step_once`.
+    pub total: f64,
+    /// Seconds inside the parallel phases' slab sweeps.
+    pub parallel: f64,
 }
 
 /// The box dimensions a scene asks for.
@@ -112,7 +132,36 @@ impl Engine {
             failed_events: 0,
             last_sample: None,
             stop: None,
+            slab_limit: None,
+            pool: None,
+            timing: Timing::default(),
         })
+    }
+
+    /// Sweeps the slabs on `threads` threads (1 = the calling thread). The
+    /// result does not depend on it.
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.pool = if threads <= 1 {
+            None
+        } else {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .map_err(|e| Error::value("threads", format!("cannot start {threads} threads: {e}")))?;
+            Some(pool)
+        };
+        Ok(())
+    }
+
+    /// Threads the sweep runs on.
+    pub fn threads(&self) -> usize {
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+    }
+
+    /// Caps the number of slabs per phase; `Some(1)` gives the serial
+    /// reference sweep. This changes the result (the order of moves).
+    pub fn set_slab_limit(&mut self, limit: Option<usize>) {
+        self.slab_limit = limit;
     }
 
     /// A new run of `scene` in an in-memory box.
@@ -141,6 +190,10 @@ impl Engine {
     pub fn moves(&self) -> MoveCounts {
         self.moves
     }
+    /// Time spent stepping, and in parallel phases.
+    pub fn timing(&self) -> Timing {
+        self.timing
+    }
     /// Particles that still have to enter.
     pub fn waiting(&self) -> u64 {
         (self.schedule.len() - self.particles.len()) as u64
@@ -167,15 +220,77 @@ impl Engine {
         if self.stop.is_some() {
             return;
         }
+        let start = std::time::Instant::now();
         if self.step.is_multiple_of(self.scene.insertion.every) && self.waiting() > 0 {
             self.insert();
         }
-        self.particles.sort_unstable_by_key(Particle::sweep_key);
-        let dims = self.grid.dims();
-        let mut view = GridView::new(dims, 0, self.grid.words_mut());
-        self.moves += sweep_slab(&mut view, &mut self.particles, &self.sprites, self.rule, self.step);
+        // Keys are unique, so every sort gives the same order.
+        match &self.pool {
+            Some(pool) => pool.install(|| self.particles.par_sort_unstable_by_key(Particle::sweep_key)),
+            None => self.particles.sort_unstable_by_key(Particle::sweep_key),
+        }
+        self.sweep();
         self.step += 1;
         self.update_stop();
+        self.timing.total += start.elapsed().as_secs_f64();
+    }
+
+    /// Every particle tries one move: phase A's slabs, phase B's slabs, then
+    /// serially those that fit neither.
+    fn sweep(&mut self) {
+        let dims = self.grid.dims();
+        let plan: SlabPlan = slabs::plan(&self.particles, &self.sprites, dims.nz, self.slab_limit);
+        // Heights at the start of the step, sorted: they cut the particle
+        // table into the slabs' ranges in both phases.
+        let z0: Vec<u32> = self.particles.iter().map(|p| p.pos[2]).collect();
+        let mut moved = vec![false; self.particles.len()];
+        for borders in [&plan.a, &plan.b] {
+            let counts = self.parallel_phase(borders, &z0, &mut moved);
+            self.moves += counts;
+        }
+        let mut view = GridView::new(dims, 0, self.grid.words_mut());
+        let mut counts = sweep_slab(&mut view, &mut self.particles, &mut moved, &self.sprites, self.rule, self.step);
+        counts.serial = counts.trials;
+        self.moves += counts;
+    }
+
+    /// Moves, slab by slab in parallel, the particles not yet `moved` whose
+    /// reach lies inside one slab of `borders`; marks them moved. Each slab
+    /// owns its layers' words and the range of the particle table whose
+    /// step-start heights `z0` fall in it.
+    fn parallel_phase(&mut self, borders: &[u32], z0: &[u32], moved: &mut [bool]) -> MoveCounts {
+        let dims = self.grid.dims();
+        let slab_count = borders.len() - 1;
+        let mut jobs = Vec::with_capacity(slab_count);
+        let (mut words, mut particles, mut flags) = (self.grid.words_mut(), &mut self.particles[..], moved);
+        let mut first = 0;
+        for k in 0..slab_count {
+            let end = z0.partition_point(|&z| z < borders[k + 1]);
+            let (w, w_rest) = words.split_at_mut((borders[k + 1] - borders[k]) as usize * dims.layer_words());
+            let (p, p_rest) = particles.split_at_mut(end - first);
+            let (f, f_rest) = flags.split_at_mut(end - first);
+            (words, particles, flags, first) = (w_rest, p_rest, f_rest, end);
+            jobs.push((GridView::new(dims, borders[k], w), p, f));
+        }
+        let (sprites, rule, step) = (&self.sprites, self.rule, self.step);
+        let run = |(mut view, ps, flags): (GridView, &mut [Particle], &mut [bool])| {
+            sweep_slab(&mut view, ps, flags, sprites, rule, step)
+        };
+        let start = std::time::Instant::now();
+        let counts: Vec<MoveCounts> = match &self.pool {
+            Some(pool) if slab_count > 1 => pool.install(|| jobs.into_par_iter().map(run).collect()),
+            _ => jobs.into_iter().map(run).collect(),
+        };
+        let mut total = MoveCounts::default();
+        for c in counts {
+            total += c;
+        }
+        if slab_count > 1 {
+            self.timing.parallel += start.elapsed().as_secs_f64();
+        } else {
+            total.serial = total.trials;
+        }
+        total
     }
 
     /// Places up to `per_event` waiting particles at random (x, y) at the
@@ -252,20 +367,32 @@ impl Engine {
     }
 }
 
-/// One slab's share of a time step: each particle of `particles` (in
-/// order) draws its move from its own stream and tries it in `view`.
+/// One slab's share of a phase: each particle of `particles` (in order)
+/// that is not yet `moved` and whose reach lies inside the view's layers
+/// draws its move from its own stream and tries it; it is marked moved.
 pub fn sweep_slab(
     view: &mut GridView,
     particles: &mut [Particle],
+    moved: &mut [bool],
     sprites: &[Sprite],
     rule: MoveRule,
     step: u64,
 ) -> MoveCounts {
+    let (z0, z1, nz) = (view.z0(), view.z1(), view.dims().nz);
     let mut counts = MoveCounts::default();
-    for p in particles.iter_mut() {
+    for (p, done) in particles.iter_mut().zip(moved.iter_mut()) {
+        if *done {
+            continue;
+        }
+        let sprite = &sprites[p.species as usize];
+        let (lo, hi) = slabs::reach(p, sprite, nz);
+        if lo < z0 || hi > z1 {
+            continue;
+        }
+        *done = true;
         let d = rule.draw(p.id, step);
         counts.trials += 1;
-        if try_shell_move(view, &sprites[p.species as usize], p, d) {
+        if try_shell_move(view, sprite, p, d) {
             counts.accepted += 1;
         }
     }

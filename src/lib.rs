@@ -16,10 +16,11 @@ pub mod plan;
 pub mod rng;
 pub mod scene;
 pub mod shape;
+pub mod slabs;
 pub mod sprite;
 pub mod stats;
 
-pub use engine::{Engine, MoveCounts, StopReason};
+pub use engine::{Engine, MoveCounts, StopReason, Timing};
 pub use error::{Error, Result};
 pub use grid::{Backing, Dims, Grid, GridView};
 pub use particle::Particle;

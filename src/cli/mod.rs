@@ -1,5 +1,6 @@
 //! The command line: clap definitions and one module per subcommand.
 
+mod bench_scaling;
 mod check;
 mod run;
 
@@ -20,6 +21,10 @@ pub enum Command {
     Run(RunArgs),
     /// Validates a scene and prints what it will do (voxels, memory, shapes).
     Check(CheckArgs),
+    /// Packs the same scene at several thread counts and reports wall time,
+    /// speedup, efficiency, serialised moves, identical results and the
+    /// Amdahl projection to more cores.
+    BenchScaling(BenchScalingArgs),
 }
 
 /// Where the box words live.
@@ -52,6 +57,14 @@ pub struct RunArgs {
     /// Under --backing auto, boxes larger than this many MiB are mapped.
     #[arg(long, default_value_t = 1024)]
     pub mmap_above_mib: u64,
+    /// Worker threads for the slab sweep (default: all cores). The result
+    /// does not depend on it.
+    #[arg(long, short = 'j')]
+    pub threads: Option<usize>,
+    /// Most slabs per phase (default: chosen from the state; 1 = the serial
+    /// reference sweep, which gives another, equally valid packing).
+    #[arg(long)]
+    pub slabs: Option<usize>,
     /// No progress bar; only the final line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -63,10 +76,32 @@ pub struct CheckArgs {
     pub scene: PathBuf,
 }
 
+#[derive(clap::Args)]
+pub struct BenchScalingArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Thread counts to run, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub threads: Vec<usize>,
+    /// Overrides the scene's stop.max_steps.
+    #[arg(long)]
+    pub max_steps: Option<u64>,
+    /// Runs per thread count; the median wall time is reported.
+    #[arg(long, default_value_t = 3)]
+    pub repeats: usize,
+    /// Most slabs per phase (default: chosen from the state).
+    #[arg(long)]
+    pub slabs: Option<usize>,
+    /// Folder to write scaling.md and scaling.csv into.
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+}
+
 /// Runs the parsed command line.
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Run(args) => run::run(args),
         Command::Check(args) => check::check(args),
+        Command::BenchScaling(args) => bench_scaling::bench_scaling(args),
     }
 }

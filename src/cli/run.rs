@@ -22,6 +22,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         scene.stop.max_steps = max;
         scene.validate()?;
     }
+    let threads = args.threads.unwrap_or_else(default_threads);
+    if threads == 0 {
+        return Err(Error::value("--threads", "0; at least 1").into());
+    }
+    if args.slabs == Some(0) {
+        return Err(Error::value("--slabs", "0; at least 1").into());
+    }
     let plan = Plan::new(&scene)?;
     refuse_used_folder(&args.out)?;
     let choice = match args.backing {
@@ -41,6 +48,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let grid = Grid::new(plan.dims, &backing)?;
     let backing_name = if grid.is_mapped() { "mmap" } else { "memory" };
     let mut engine = Engine::new(scene, grid)?;
+    engine.set_threads(threads)?;
+    engine.set_slab_limit(args.slabs);
     let bar = progress_bar(args.quiet, plan.particles);
     let start = Instant::now();
     let mut last_draw = Instant::now();
@@ -63,24 +72,31 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         wall_seconds: wall,
         stop,
         backing: backing_name.to_string(),
-        threads: 1,
+        threads,
     };
     write_results(&args.out, &engine, &info)?;
     engine.grid().save(&args.out.join(BOX_FILE))?;
     let moves = engine.moves();
     println!(
-        "packed {} of {} particles in {} steps ({}) in {:.1} s, {:.0} trial moves/s, box {} ({}); results in {}",
+        "packed {} of {} particles in {} steps ({}) in {:.1} s on {} thread(s), {:.0} trial moves/s ({:.2} % serialised), box {} ({}); results in {}",
         engine.particles().len(),
         plan.particles,
         engine.step(),
         stop,
         wall,
+        threads,
         moves.trials as f64 / wall.max(1e-9),
+        100.0 * moves.serial as f64 / moves.trials.max(1) as f64,
         human_bytes(plan.dims.bytes()),
         backing_name,
         args.out.display()
     );
     Ok(())
+}
+
+/// All cores the system reports.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 /// The nearest folder at or above `path` that exists.

@@ -64,6 +64,10 @@ pub struct MoveSummary {
     pub accepted: u64,
     /// `accepted / trials`; 0 when there were no trials.
     pub accepted_fraction: f64,
+    /// Trials made outside a parallel phase (one slab, or fitting no slab).
+    pub serialised: u64,
+    /// `serialised / trials`; 0 when there were no trials.
+    pub serialised_fraction: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -129,6 +133,12 @@ impl Summary {
                     0.0
                 } else {
                     moves.accepted as f64 / moves.trials as f64
+                },
+                serialised: moves.serial,
+                serialised_fraction: if moves.trials == 0 {
+                    0.0
+                } else {
+                    moves.serial as f64 / moves.trials as f64
                 },
             },
             wall_seconds: info.wall_seconds,

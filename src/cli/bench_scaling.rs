@@ -1,0 +1,178 @@
+//! `voxpack bench-scaling SCENE --threads 1,2,4`: the same packing at each
+//! thread count, timed, checked for identical results, and projected to
+//! more cores with Amdahl's law.
+
+use super::BenchScalingArgs;
+use std::fmt::Write as _;
+use std::time::Instant;
+use voxpack::{Engine, Error, Particle, Scene};
+
+/// One thread count's measurement.
+struct Row {
+    threads: usize,
+    wall: f64,
+    serialised: f64,
+    serial_time: f64,
+    identical: bool,
+}
+
+pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
+    let mut scene = Scene::load(&args.scene)?;
+    if let Some(max) = args.max_steps {
+        scene.stop.max_steps = max;
+        scene.validate()?;
+    }
+    if args.threads.is_empty() || args.threads.contains(&0) {
+        return Err(Error::value("--threads", "a list of thread counts >= 1, e.g. 1,2,4").into());
+    }
+    if args.repeats == 0 {
+        return Err(Error::value("--repeats", "0; at least 1").into());
+    }
+    let mut reference: Option<(Vec<u64>, Vec<Particle>)> = None;
+    let mut rows = Vec::new();
+    for &threads in &args.threads {
+        let mut walls = Vec::new();
+        let mut last = None;
+        for _ in 0..args.repeats {
+            let mut engine = Engine::in_memory(scene.clone())?;
+            engine.set_threads(threads)?;
+            engine.set_slab_limit(args.slabs);
+            let start = Instant::now();
+            engine.run(|_| {});
+            walls.push(start.elapsed().as_secs_f64());
+            last = Some(engine);
+        }
+        let engine = last.expect("repeats >= 1");
+        walls.sort_by(f64::total_cmp);
+        let mut particles = engine.particles().to_vec();
+        particles.sort_by_key(|p| p.id);
+        let result = (engine.grid().words().to_vec(), particles);
+        let identical = match &reference {
+            None => {
+                reference = Some(result);
+                true
+            }
+            Some(r) => *r == result,
+        };
+        let moves = engine.moves();
+        let timing = engine.timing();
+        let row = Row {
+            threads,
+            wall: walls[walls.len() / 2],
+            serialised: moves.serial as f64 / moves.trials.max(1) as f64,
+            serial_time: 1.0 - timing.parallel / timing.total.max(1e-12),
+            identical,
+        };
+        eprintln!(
+            "{} thread(s): {:.3} s median of {}, {} steps, {:.3} % of moves serialised",
+            threads,
+            row.wall,
+            args.repeats,
+            engine.step(),
+            100.0 * row.serialised
+        );
+        rows.push(row);
+    }
+    let table = render(&args, &rows);
+    print!("{table}");
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let md = dir.join("scaling.md");
+        std::fs::write(&md, &table).map_err(|e| Error::io(&md, e))?;
+        let csv = dir.join("scaling.csv");
+        std::fs::write(&csv, render_csv(&rows)).map_err(|e| Error::io(&csv, e))?;
+        eprintln!("wrote {} and {}", md.display(), csv.display());
+    }
+    Ok(())
+}
+
+/// Amdahl's law: the speedup on `n` cores of work with serial fraction `s`.
+fn amdahl(s: f64, n: f64) -> f64 {
+    1.0 / (s + (1.0 - s) / n)
+}
+
+fn render(args: &BenchScalingArgs, rows: &[Row]) -> String {
+    let base = rows[0].wall * rows[0].threads as f64;
+    let mut s = String::new();
+    let _ = writeln!(s, "# Scaling of {}\n", args.scene.display());
+    let _ = writeln!(
+        s,
+        "machine: {} cores ({}); repeats: {} (median wall time)\n",
+        std::thread::available_parallelism().map_or(0, |n| n.get()),
+        cpu_model(),
+        args.repeats
+    );
+    let _ = writeln!(
+        s,
+        "| threads | wall s | speedup | efficiency | moves serialised | serial time | identical |"
+    );
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|:---:|");
+    for r in rows {
+        // Speedup against the first row scaled to one thread.
+        let speedup = base / r.wall;
+        let _ = writeln!(
+            s,
+            "| {} | {:.3} | {:.2} | {:.2} | {:.3} % | {:.2} % | {} |",
+            r.threads,
+            r.wall,
+            speedup,
+            speedup / r.threads as f64,
+            100.0 * r.serialised,
+            100.0 * r.serial_time,
+            if r.identical { "yes" } else { "NO" }
+        );
+    }
+    let first = &rows[0];
+    let _ = writeln!(
+        s,
+        "\nAmdahl projection of the speedup, from the serialised moves ({:.3} %) and from the measured serial time at {} thread(s) ({:.2} %):\n",
+        100.0 * first.serialised,
+        first.threads,
+        100.0 * first.serial_time
+    );
+    let _ = writeln!(s, "| cores | from moves | from time |");
+    let _ = writeln!(s, "|---:|---:|---:|");
+    for n in [8.0, 16.0, 64.0] {
+        let _ = writeln!(
+            s,
+            "| {} | {:.1} | {:.1} |",
+            n,
+            amdahl(first.serialised, n),
+            amdahl(first.serial_time, n)
+        );
+    }
+    s
+}
+
+fn render_csv(rows: &[Row]) -> String {
+    let base = rows[0].wall * rows[0].threads as f64;
+    let mut s = String::from("threads,wall_seconds,speedup,efficiency,serialised_fraction,serial_time_fraction,identical\n");
+    for r in rows {
+        let speedup = base / r.wall;
+        let _ = writeln!(
+            s,
+            "{},{:.6},{:.4},{:.4},{:.6},{:.6},{}",
+            r.threads,
+            r.wall,
+            speedup,
+            speedup / r.threads as f64,
+            r.serialised,
+            r.serial_time,
+            r.identical
+        );
+    }
+    s
+}
+
+/// The CPU model from /proc/cpuinfo, or "unknown CPU".
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into())
+}

@@ -1,0 +1,118 @@
+//! Slab borders for the parallel sweep (DESIGN §5).
+//!
+//! A step has two parallel phases. Phase A cuts the box into horizontal
+//! slabs with borders balanced by particle count; phase B uses borders half
+//! a slab away (the midpoints of A's). A particle moves in the first phase
+//! whose slab holds its whole reach for the step — its footprint and one
+//! voxel of translation on each side in z — and in the serial phase only if
+//! neither does. Slabs are at least twice the largest reach thick, so a
+//! particle cut by an A border sits inside a B slab. Borders depend on the
+//! particle positions only, never on the thread count.
+
+use crate::particle::Particle;
+use crate::sprite::Sprite;
+
+/// Most slabs in a phase: enough to balance 64 threads.
+pub const MAX_SLABS: usize = 256;
+
+/// Fewest particles per slab that makes a slab worth a task.
+const MIN_PARTICLES_PER_SLAB: usize = 16;
+
+/// The z layers of one step's two phases: `borders[k]..borders[k + 1]` is
+/// slab k; the first border is 0 and the last nz.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SlabPlan {
+    pub a: Vec<u32>,
+    pub b: Vec<u32>,
+}
+
+/// The z range a particle can touch this step: `[lo, hi)`.
+#[inline]
+pub fn reach(p: &Particle, sprite: &Sprite, nz: u32) -> (u32, u32) {
+    let lo = p.pos[2].saturating_sub(1);
+    let hi = (p.pos[2] + sprite.extent[2] + 1).min(nz);
+    (lo, hi)
+}
+
+/// The slab of `borders` holding the reach `[lo, hi)`, if one does.
+#[inline]
+pub fn slab_holding(borders: &[u32], (lo, hi): (u32, u32)) -> Option<usize> {
+    // The last border <= lo starts the candidate slab.
+    let k = borders.partition_point(|&b| b <= lo) - 1;
+    (hi <= borders[k + 1]).then_some(k)
+}
+
+/// Plans the slabs of a step for `particles` sorted by `sweep_key` (by z
+/// first). `limit` caps the number of A slabs (1 = the serial reference).
+pub fn plan(particles: &[Particle], sprites: &[Sprite], nz: u32, limit: Option<usize>) -> SlabPlan {
+    let max_reach = sprites.iter().map(|s| s.extent[2] + 2).max().unwrap_or(2);
+    let min_thickness = 2 * max_reach;
+    let top = particles
+        .iter()
+        .map(|p| reach(p, &sprites[p.species as usize], nz).1)
+        .max()
+        .unwrap_or(0);
+    let by_height = (top / min_thickness) as usize;
+    let by_count = particles.len() / MIN_PARTICLES_PER_SLAB;
+    let slabs = by_height.min(by_count).min(limit.unwrap_or(MAX_SLABS)).clamp(1, MAX_SLABS);
+    let mut a = vec![0u32];
+    for k in 1..slabs {
+        let z = particles[k * particles.len() / slabs].pos[2];
+        let last = *a.last().expect("a starts with 0");
+        if z >= last + min_thickness && z + min_thickness <= top {
+            a.push(z);
+        }
+    }
+    a.push(nz);
+    let mut b = vec![0u32];
+    b.extend(a.windows(2).map(|w| (w[0] + w[1]) / 2).filter(|&z| z > 0));
+    b.push(nz);
+    b.dedup();
+    SlabPlan { a, b }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Dims;
+    use crate::shape::ShapeSpec;
+
+    fn particles_at(zs: &[u32]) -> Vec<Particle> {
+        zs.iter()
+            .enumerate()
+            .map(|(i, &z)| Particle { id: i as u32, species: 0, orient: 0, pos: [0, 0, z] })
+            .collect()
+    }
+
+    #[test]
+    fn borders_are_thick_enough_and_every_particle_fits_a_phase() {
+        let dims = Dims::new(64, 64, 400, true, true);
+        let sprites = vec![Sprite::new(&ShapeSpec::Sphere { diameter: 8.0 }.voxelise(), &dims)];
+        let zs: Vec<u32> = (0..2000).map(|i| (i * 7919 % 300) as u32).collect();
+        let mut ps = particles_at(&zs);
+        ps.sort_unstable_by_key(Particle::sweep_key);
+        let plan = plan(&ps, &sprites, 400, None);
+        assert!(plan.a.len() > 3, "{plan:?}");
+        for w in plan.a.windows(2) {
+            assert!(w[1] - w[0] >= 20, "{plan:?}");
+        }
+        assert_eq!((plan.a[0], *plan.a.last().unwrap()), (0, 400));
+        assert_eq!((plan.b[0], *plan.b.last().unwrap()), (0, 400));
+        for p in &ps {
+            let r = reach(p, &sprites[0], 400);
+            assert!(slab_holding(&plan.a, r).is_some() || slab_holding(&plan.b, r).is_some(), "{r:?}");
+        }
+    }
+
+    #[test]
+    fn a_limit_of_one_gives_one_slab() {
+        let dims = Dims::new(64, 64, 400, true, true);
+        let sprites = vec![Sprite::new(&ShapeSpec::Sphere { diameter: 8.0 }.voxelise(), &dims)];
+        let ps = particles_at(&(0..1000).map(|i| i % 300).collect::<Vec<_>>());
+        let plan = plan(&ps, &sprites, 400, Some(1));
+        assert_eq!(plan.a, vec![0, 400]);
+        assert_eq!(slab_holding(&plan.a, (0, 400)), Some(0));
+        assert_eq!(slab_holding(&[0, 10, 20], (9, 11)), None);
+        assert_eq!(slab_holding(&[0, 10, 20], (10, 20)), Some(1));
+    }
+}

@@ -1,0 +1,83 @@
+//! The slab-parallel sweep: identical results on any number of threads,
+//! the re-draw invariant after parallel runs, and slabs that really run in
+//! parallel phases.
+
+mod common;
+
+use common::*;
+use voxpack::{Engine, Scene};
+
+/// A scene deep enough for several slabs: walls in x, mixed shapes.
+const DEEP: &str = r#"
+seed = 21
+rebound = 0.2
+[box]
+nx = 60
+ny = 50
+nz = 160
+x = "wall"
+[insertion]
+per_event = 4
+every = 2
+[stop]
+max_steps = 900
+[[species]]
+shape = "sphere"
+diameter = 7
+count = 300
+[[species]]
+shape = "cuboid"
+size = [9, 5, 3]
+count = 200
+[[species]]
+shape = "cylinder"
+diameter = 5
+length = 8
+count = 100
+"#;
+
+fn run_with(text: &str, threads: usize, slabs: Option<usize>) -> Engine {
+    let mut engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+    engine.set_threads(threads).unwrap();
+    engine.set_slab_limit(slabs);
+    engine.run(|_| {});
+    engine
+}
+
+#[test]
+fn one_to_four_threads_give_bit_identical_results() {
+    for text in [DEEP.to_string(), DEEP.replace("\"wall\"", "\"periodic\"")] {
+        let reference = run_with(&text, 1, None);
+        assert!(reference.particles().len() == 600);
+        let moves = reference.moves();
+        assert!(moves.serial * 20 < moves.trials, "too many serial moves: {moves:?}");
+        for threads in [2, 3, 4] {
+            let e = run_with(&text, threads, None);
+            assert_eq!(e.threads(), threads);
+            assert!(e.grid().words() == reference.grid().words(), "{threads} threads: boxes differ");
+            assert_eq!(e.particles(), reference.particles(), "{threads} threads: particles differ");
+            assert_eq!(e.moves(), moves);
+            assert_eq!(e.step(), reference.step());
+        }
+    }
+}
+
+#[test]
+fn parallel_runs_keep_the_redraw_invariant() {
+    for threads in [1, 3] {
+        let e = run_with(DEEP, threads, None);
+        assert_redraw_invariant(&e);
+        assert_inside_walls(&e);
+    }
+}
+
+#[test]
+fn the_serial_reference_sweep_is_valid_and_counts_as_serial() {
+    let serial = run_with(DEEP, 2, Some(1));
+    assert_redraw_invariant(&serial);
+    let m = serial.moves();
+    assert_eq!(m.serial, m.trials, "one slab: every move is serial");
+    let parallel = run_with(DEEP, 2, None);
+    // Another order of moves gives another, equally valid packing.
+    assert!(serial.grid().words() != parallel.grid().words());
+}
