@@ -14,6 +14,9 @@ struct Row {
     serialised: f64,
     serial_time: f64,
     identical: bool,
+    /// Speedup of `threads` independent one-thread copies run at once: the
+    /// most any decomposition can gain on this machine.
+    ceiling: Option<f64>,
 }
 
 pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
@@ -54,6 +57,21 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
             }
             Some(r) => *r == result,
         };
+        let ceiling = (args.ceiling && threads > 1).then(|| {
+            let copies = Instant::now();
+            std::thread::scope(|scope| {
+                for _ in 0..threads {
+                    let scene = scene.clone();
+                    scope.spawn(move || {
+                        let mut e = Engine::in_memory(scene).expect("the scene was valid above");
+                        e.run(|_| {});
+                    });
+                }
+            });
+            let t = copies.elapsed().as_secs_f64();
+            eprintln!("{threads} independent one-thread copies at once: {t:.3} s");
+            t
+        });
         let moves = engine.moves();
         let timing = engine.timing();
         let row = Row {
@@ -62,6 +80,7 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
             serialised: moves.serial as f64 / moves.trials.max(1) as f64,
             serial_time: 1.0 - timing.parallel / timing.total.max(1e-12),
             identical,
+            ceiling,
         };
         eprintln!(
             "{} thread(s): {:.3} s median of {}, {} steps, {:.3} % of moves serialised",
@@ -72,6 +91,15 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
             100.0 * row.serialised
         );
         rows.push(row);
+    }
+    // The ceiling compares with the one-thread time, which the first row
+    // holds when it is 1.
+    let one = rows.iter().find(|r| r.threads == 1).map(|r| r.wall);
+    for r in &mut rows {
+        r.ceiling = match (r.ceiling, one) {
+            (Some(t), Some(one)) => Some(r.threads as f64 * one / t),
+            _ => None,
+        };
     }
     let table = render(&args, &rows);
     print!("{table}");
@@ -104,22 +132,29 @@ fn render(args: &BenchScalingArgs, rows: &[Row]) -> String {
     );
     let _ = writeln!(
         s,
-        "| threads | wall s | speedup | efficiency | moves serialised | serial time | identical |"
+        "| threads | wall s | speedup | efficiency | moves serialised | serial time | identical | machine ceiling |"
     );
-    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|:---:|");
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|:---:|---:|");
     for r in rows {
         // Speedup against the first row scaled to one thread.
         let speedup = base / r.wall;
         let _ = writeln!(
             s,
-            "| {} | {:.3} | {:.2} | {:.2} | {:.3} % | {:.2} % | {} |",
+            "| {} | {:.3} | {:.2} | {:.2} | {:.3} % | {:.2} % | {} | {} |",
             r.threads,
             r.wall,
             speedup,
             speedup / r.threads as f64,
             100.0 * r.serialised,
             100.0 * r.serial_time,
-            if r.identical { "yes" } else { "NO" }
+            if r.identical { "yes" } else { "NO" },
+            r.ceiling.map_or("-".to_string(), |c| format!("{c:.2}"))
+        );
+    }
+    if rows.iter().any(|r| r.ceiling.is_some()) {
+        let _ = writeln!(
+            s,
+            "\nmachine ceiling: the speedup of N independent one-thread packings run at once over one alone (N x t1 / t); no decomposition can beat it on this machine."
         );
     }
     let first = &rows[0];
@@ -146,19 +181,22 @@ fn render(args: &BenchScalingArgs, rows: &[Row]) -> String {
 
 fn render_csv(rows: &[Row]) -> String {
     let base = rows[0].wall * rows[0].threads as f64;
-    let mut s = String::from("threads,wall_seconds,speedup,efficiency,serialised_fraction,serial_time_fraction,identical\n");
+    let mut s = String::from(
+        "threads,wall_seconds,speedup,efficiency,serialised_fraction,serial_time_fraction,identical,machine_ceiling\n",
+    );
     for r in rows {
         let speedup = base / r.wall;
         let _ = writeln!(
             s,
-            "{},{:.6},{:.4},{:.4},{:.6},{:.6},{}",
+            "{},{:.6},{:.4},{:.4},{:.6},{:.6},{},{}",
             r.threads,
             r.wall,
             speedup,
             speedup / r.threads as f64,
             r.serialised,
             r.serial_time,
-            r.identical
+            r.identical,
+            r.ceiling.map_or(String::new(), |c| format!("{c:.4}"))
         );
     }
     s

@@ -92,6 +92,10 @@ pub struct BenchScalingArgs {
     /// Most slabs per phase (default: chosen from the state).
     #[arg(long)]
     pub slabs: Option<usize>,
+    /// Also time N independent one-thread packings run at once, for the
+    /// speedup ceiling of the machine itself.
+    #[arg(long)]
+    pub ceiling: bool,
     /// Folder to write scaling.md and scaling.csv into.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
