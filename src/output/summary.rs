@@ -2,7 +2,7 @@
 //! the bed's measures.
 
 use super::RunInfo;
-use crate::engine::{Engine, StopReason};
+use crate::engine::Engine;
 use crate::scene::Boundary;
 use crate::stats::BedStats;
 use serde::Serialize;
@@ -78,15 +78,6 @@ pub struct StopSummary {
     pub kind: &'static str,
 }
 
-/// The machine-readable name of a stop reason.
-pub fn stop_kind(stop: &StopReason) -> &'static str {
-    match stop {
-        StopReason::Settled => "settled",
-        StopReason::MaxSteps => "max_steps",
-        StopReason::BoxFull { .. } => "box_full",
-    }
-}
-
 impl Summary {
     /// The summary of `engine`'s run, with its bed measures `bed`.
     pub fn new(engine: &Engine, info: &RunInfo, bed: BedStats) -> Summary {
@@ -146,7 +137,7 @@ impl Summary {
                 .then(|| moves.trials as f64 / info.wall_seconds),
             stop: StopSummary {
                 reason: info.stop.to_string(),
-                kind: stop_kind(&info.stop),
+                kind: info.stop.kind(),
             },
             backing: info.backing.clone(),
             threads: info.threads,

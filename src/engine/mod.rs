@@ -11,13 +11,18 @@
 
 use crate::error::{Error, Result};
 use crate::grid::{Dims, Grid, GridView};
-use crate::motion::{MoveRule, try_shell_move};
+use crate::motion::MoveRule;
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, stream};
 use crate::scene::{Boundary, Scene};
-use crate::slabs::{self, SlabPlan};
 use crate::sprite::Sprite;
 use rayon::prelude::*;
+
+mod state;
+mod sweep;
+
+pub use state::EngineState;
+pub use sweep::sweep_slab;
 
 /// Why a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,6 +33,17 @@ pub enum StopReason {
     MaxSteps,
     /// No particle could enter for `insertion.give_up_after` events.
     BoxFull { placed: u64, total: u64 },
+}
+
+impl StopReason {
+    /// A machine-readable name: `settled`, `max_steps` or `box_full`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            StopReason::Settled => "settled",
+            StopReason::MaxSteps => "max_steps",
+            StopReason::BoxFull { .. } => "box_full",
+        }
+    }
 }
 
 impl std::fmt::Display for StopReason {
@@ -80,6 +96,8 @@ pub struct Engine {
     /// Worker threads; `None` sweeps the slabs on the calling thread.
     pool: Option<rayon::ThreadPool>,
     timing: Timing,
+    /// Set by [`Engine::extend_to`]: the settled rule does not stop the run.
+    ignore_settled: bool,
 }
 
 /// Where a run's time went, for the scaling report.
@@ -135,6 +153,7 @@ impl Engine {
             slab_limit: None,
             pool: None,
             timing: Timing::default(),
+            ignore_settled: false,
         })
     }
 
@@ -235,64 +254,6 @@ impl Engine {
         self.timing.total += start.elapsed().as_secs_f64();
     }
 
-    /// Every particle tries one move: phase A's slabs, phase B's slabs, then
-    /// serially those that fit neither.
-    fn sweep(&mut self) {
-        let dims = self.grid.dims();
-        let plan: SlabPlan = slabs::plan(&self.particles, &self.sprites, dims.nz, self.slab_limit);
-        // Heights at the start of the step, sorted: they cut the particle
-        // table into the slabs' ranges in both phases.
-        let z0: Vec<u32> = self.particles.iter().map(|p| p.pos[2]).collect();
-        let mut moved = vec![false; self.particles.len()];
-        for borders in [&plan.a, &plan.b] {
-            let counts = self.parallel_phase(borders, &z0, &mut moved);
-            self.moves += counts;
-        }
-        let mut view = GridView::new(dims, 0, self.grid.words_mut());
-        let mut counts = sweep_slab(&mut view, &mut self.particles, &mut moved, &self.sprites, self.rule, self.step);
-        counts.serial = counts.trials;
-        self.moves += counts;
-    }
-
-    /// Moves, slab by slab in parallel, the particles not yet `moved` whose
-    /// reach lies inside one slab of `borders`; marks them moved. Each slab
-    /// owns its layers' words and the range of the particle table whose
-    /// step-start heights `z0` fall in it.
-    fn parallel_phase(&mut self, borders: &[u32], z0: &[u32], moved: &mut [bool]) -> MoveCounts {
-        let dims = self.grid.dims();
-        let slab_count = borders.len() - 1;
-        let mut jobs = Vec::with_capacity(slab_count);
-        let (mut words, mut particles, mut flags) = (self.grid.words_mut(), &mut self.particles[..], moved);
-        let mut first = 0;
-        for k in 0..slab_count {
-            let end = z0.partition_point(|&z| z < borders[k + 1]);
-            let (w, w_rest) = words.split_at_mut((borders[k + 1] - borders[k]) as usize * dims.layer_words());
-            let (p, p_rest) = particles.split_at_mut(end - first);
-            let (f, f_rest) = flags.split_at_mut(end - first);
-            (words, particles, flags, first) = (w_rest, p_rest, f_rest, end);
-            jobs.push((GridView::new(dims, borders[k], w), p, f));
-        }
-        let (sprites, rule, step) = (&self.sprites, self.rule, self.step);
-        let run = |(mut view, ps, flags): (GridView, &mut [Particle], &mut [bool])| {
-            sweep_slab(&mut view, ps, flags, sprites, rule, step)
-        };
-        let start = std::time::Instant::now();
-        let counts: Vec<MoveCounts> = match &self.pool {
-            Some(pool) if slab_count > 1 => pool.install(|| jobs.into_par_iter().map(run).collect()),
-            _ => jobs.into_iter().map(run).collect(),
-        };
-        let mut total = MoveCounts::default();
-        for c in counts {
-            total += c;
-        }
-        if slab_count > 1 {
-            self.timing.parallel += start.elapsed().as_secs_f64();
-        } else {
-            total.serial = total.trials;
-        }
-        total
-    }
-
     /// Places up to `per_event` waiting particles at random (x, y) at the
     /// top; a particle that finds no free spot in `attempts` tries waits.
     fn insert(&mut self) {
@@ -355,6 +316,7 @@ impl Engine {
             if self.waiting() == 0 {
                 if let Some(prev) = self.last_sample
                     && prev - h < stop.settle_tolerance
+                    && !self.ignore_settled
                 {
                     self.stop = Some(StopReason::Settled);
                 }
@@ -365,38 +327,6 @@ impl Engine {
             self.stop = Some(StopReason::MaxSteps);
         }
     }
-}
-
-/// One slab's share of a phase: each particle of `particles` (in order)
-/// that is not yet `moved` and whose reach lies inside the view's layers
-/// draws its move from its own stream and tries it; it is marked moved.
-pub fn sweep_slab(
-    view: &mut GridView,
-    particles: &mut [Particle],
-    moved: &mut [bool],
-    sprites: &[Sprite],
-    rule: MoveRule,
-    step: u64,
-) -> MoveCounts {
-    let (z0, z1, nz) = (view.z0(), view.z1(), view.dims().nz);
-    let mut counts = MoveCounts::default();
-    for (p, done) in particles.iter_mut().zip(moved.iter_mut()) {
-        if *done {
-            continue;
-        }
-        let sprite = &sprites[p.species as usize];
-        let (lo, hi) = slabs::reach(p, sprite, nz);
-        if lo < z0 || hi > z1 {
-            continue;
-        }
-        *done = true;
-        let d = rule.draw(p.id, step);
-        counts.trials += 1;
-        if try_shell_move(view, sprite, p, d) {
-            counts.accepted += 1;
-        }
-    }
-    counts
 }
 
 /// A box holding only `particles`, each drawn from its metadata into an

@@ -1,0 +1,104 @@
+//! An engine's state between steps, apart from the box and the particle
+//! table: what a checkpoint must keep so that a resumed run continues
+//! exactly as the uninterrupted one would.
+
+use super::{Engine, MoveCounts, StopReason, Timing};
+use crate::error::{Error, Result};
+use crate::grid::Grid;
+use crate::particle::Particle;
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+
+/// The counters and stop-rule memory of a run after `step` steps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EngineState {
+    pub step: u64,
+    pub trials: u64,
+    pub accepted: u64,
+    pub serial: u64,
+    /// Consecutive insertion events that placed nothing.
+    pub failed_events: u64,
+    /// Mean centroid height at the last settle sample.
+    pub last_sample: Option<f64>,
+    /// `settled`, `max_steps` or `box_full`, once the run has stopped.
+    pub stop: Option<String>,
+}
+
+impl Engine {
+    /// The state to save with the box and the particle table.
+    pub fn state(&self) -> EngineState {
+        EngineState {
+            step: self.step,
+            trials: self.moves.trials,
+            accepted: self.moves.accepted,
+            serial: self.moves.serial,
+            failed_events: self.failed_events,
+            last_sample: self.last_sample,
+            stop: self.stop.map(|s| s.kind().to_string()),
+        }
+    }
+
+    /// A run continued from a saved state. `grid` must already hold exactly
+    /// the `particles` (the caller checks it, or re-draws it); the particle
+    /// table is checked against the scene here.
+    pub fn resume(scene: Scene, grid: Grid, mut particles: Vec<Particle>, state: EngineState) -> Result<Engine> {
+        let mut engine = Engine::new(scene, grid)?;
+        let dims = engine.grid.dims();
+        let limits = [(dims.nx, dims.periodic_x), (dims.ny, dims.periodic_y), (dims.nz, false)];
+        particles.sort_unstable_by_key(|p| p.id);
+        for (i, p) in particles.iter().enumerate() {
+            let bad = |what: String| Error::value("particles", format!("particle {}: {what}", p.id));
+            if p.id as usize != i {
+                return Err(bad(format!("ids must run 0..{} without gaps", particles.len())));
+            }
+            if engine.schedule.get(i) != Some(&p.species) {
+                return Err(bad(format!("species {} is not the scene's species for this id", p.species)));
+            }
+            let extent = engine.sprites[p.species as usize].extent;
+            for a in 0..3 {
+                let (n, periodic) = limits[a];
+                let ok = if periodic { p.pos[a] < n } else { p.pos[a] + extent[a] <= n };
+                if !ok {
+                    return Err(bad(format!("position {:?} lies outside the box", p.pos)));
+                }
+            }
+        }
+        let stop = match state.stop.as_deref() {
+            None => None,
+            Some("settled") => Some(StopReason::Settled),
+            Some("max_steps") => Some(StopReason::MaxSteps),
+            Some("box_full") => Some(StopReason::BoxFull {
+                placed: particles.len() as u64,
+                total: engine.schedule.len() as u64,
+            }),
+            Some(other) => return Err(Error::value("state.stop", format!("unknown stop reason `{other}`"))),
+        };
+        engine.particles = particles;
+        engine.step = state.step;
+        engine.moves = MoveCounts {
+            trials: state.trials,
+            accepted: state.accepted,
+            serial: state.serial,
+        };
+        engine.failed_events = state.failed_events;
+        engine.last_sample = state.last_sample;
+        engine.stop = stop;
+        engine.timing = Timing::default();
+        Ok(engine)
+    }
+
+    /// Lets a stopped (or running) run go on to `max_steps` steps in all;
+    /// with `ignore_settled` the settled rule no longer ends it, so it runs
+    /// all of them.
+    pub fn extend_to(&mut self, max_steps: u64, ignore_settled: bool) {
+        self.scene.stop.max_steps = max_steps;
+        self.ignore_settled = ignore_settled;
+        if matches!(self.stop, Some(StopReason::MaxSteps | StopReason::Settled)) {
+            self.stop = None;
+        }
+        if self.step >= max_steps {
+            self.stop = Some(StopReason::MaxSteps);
+        }
+    }
+}

@@ -1,0 +1,104 @@
+//! The sweep of one time step: every particle tries one move, slab by slab
+//! in two parallel phases (see [`crate::slabs`]), then serially those that
+//! fit no slab.
+
+use super::{Engine, MoveCounts};
+use crate::grid::GridView;
+use crate::motion::{MoveRule, try_shell_move};
+use crate::particle::Particle;
+use crate::slabs::{self, SlabPlan};
+use crate::sprite::Sprite;
+use rayon::prelude::*;
+
+impl Engine {
+    /// Every particle tries one move: phase A's slabs, phase B's slabs, then
+    /// serially those that fit neither.
+    pub(super) fn sweep(&mut self) {
+        let dims = self.grid.dims();
+        let plan: SlabPlan = slabs::plan(&self.particles, &self.sprites, dims.nz, self.slab_limit);
+        // Heights at the start of the step, sorted: they cut the particle
+        // table into the slabs' ranges in both phases.
+        let z0: Vec<u32> = self.particles.iter().map(|p| p.pos[2]).collect();
+        let mut moved = vec![false; self.particles.len()];
+        for borders in [&plan.a, &plan.b] {
+            let counts = self.parallel_phase(borders, &z0, &mut moved);
+            self.moves += counts;
+        }
+        let mut view = GridView::new(dims, 0, self.grid.words_mut());
+        let mut counts = sweep_slab(&mut view, &mut self.particles, &mut moved, &self.sprites, self.rule, self.step);
+        counts.serial = counts.trials;
+        self.moves += counts;
+    }
+
+    /// Moves, slab by slab in parallel, the particles not yet `moved` whose
+    /// reach lies inside one slab of `borders`; marks them moved. Each slab
+    /// owns its layers' words and the range of the particle table whose
+    /// step-start heights `z0` fall in it.
+    fn parallel_phase(&mut self, borders: &[u32], z0: &[u32], moved: &mut [bool]) -> MoveCounts {
+        let dims = self.grid.dims();
+        let slab_count = borders.len() - 1;
+        let mut jobs = Vec::with_capacity(slab_count);
+        let (mut words, mut particles, mut flags) = (self.grid.words_mut(), &mut self.particles[..], moved);
+        let mut first = 0;
+        for k in 0..slab_count {
+            let end = z0.partition_point(|&z| z < borders[k + 1]);
+            let (w, w_rest) = words.split_at_mut((borders[k + 1] - borders[k]) as usize * dims.layer_words());
+            let (p, p_rest) = particles.split_at_mut(end - first);
+            let (f, f_rest) = flags.split_at_mut(end - first);
+            (words, particles, flags, first) = (w_rest, p_rest, f_rest, end);
+            jobs.push((GridView::new(dims, borders[k], w), p, f));
+        }
+        let (sprites, rule, step) = (&self.sprites, self.rule, self.step);
+        let run = |(mut view, ps, flags): (GridView, &mut [Particle], &mut [bool])| {
+            sweep_slab(&mut view, ps, flags, sprites, rule, step)
+        };
+        let start = std::time::Instant::now();
+        let counts: Vec<MoveCounts> = match &self.pool {
+            Some(pool) if slab_count > 1 => pool.install(|| jobs.into_par_iter().map(run).collect()),
+            _ => jobs.into_iter().map(run).collect(),
+        };
+        let mut total = MoveCounts::default();
+        for c in counts {
+            total += c;
+        }
+        if slab_count > 1 {
+            self.timing.parallel += start.elapsed().as_secs_f64();
+        } else {
+            total.serial = total.trials;
+        }
+        total
+    }
+
+}
+
+/// One slab's share of a phase: each particle of `particles` (in order)
+/// that is not yet `moved` and whose reach lies inside the view's layers
+/// draws its move from its own stream and tries it; it is marked moved.
+pub fn sweep_slab(
+    view: &mut GridView,
+    particles: &mut [Particle],
+    moved: &mut [bool],
+    sprites: &[Sprite],
+    rule: MoveRule,
+    step: u64,
+) -> MoveCounts {
+    let (z0, z1, nz) = (view.z0(), view.z1(), view.dims().nz);
+    let mut counts = MoveCounts::default();
+    for (p, done) in particles.iter_mut().zip(moved.iter_mut()) {
+        if *done {
+            continue;
+        }
+        let sprite = &sprites[p.species as usize];
+        let (lo, hi) = slabs::reach(p, sprite, nz);
+        if lo < z0 || hi > z1 {
+            continue;
+        }
+        *done = true;
+        let d = rule.draw(p.id, step);
+        counts.trials += 1;
+        if try_shell_move(view, sprite, p, d) {
+            counts.accepted += 1;
+        }
+    }
+    counts
+}
