@@ -1,15 +1,16 @@
 //! The particle record: everything needed to re-draw a particle from its
 //! metadata alone (DESIGN §1: identities live outside the bit box).
 
-/// One particle. 20 bytes; the budget is 64.
+/// One particle. 24 bytes; the budget is 64.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Particle {
     /// Insertion order, from 0.
     pub id: u32,
     /// Index of the particle's species in the scene.
     pub species: u16,
-    /// Orientation index; 0 is the reference orientation.
-    pub orient: u16,
+    /// Orientation index on the species' orientation lattice (see
+    /// the `orient` module); 0 is the reference orientation.
+    pub orient: u32,
     /// Origin (low corner of the sprite's bounding box), in voxels. On a
     /// periodic axis it lies in `0..n` and the particle may wrap.
     pub pos: [u32; 3],

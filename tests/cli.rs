@@ -129,7 +129,7 @@ fn check_describes_the_scene() {
     let o = voxpack(&["check", &scene]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    for part in ["valid", "115200 voxels", "metadata 20 bytes each", "ball", "x60", "72 voxels each"] {
+    for part in ["valid", "115200 voxels", "metadata 24 bytes each", "ball", "x60", "72 voxels each"] {
         assert!(text.contains(part), "check output lacks {part:?}:\n{text}");
     }
 }
