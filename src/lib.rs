@@ -6,10 +6,13 @@
 //! them in a [`Grid`] of one bit per voxel; [`stats`] and [`output`] measure
 //! and write the result.
 
+pub mod catalog;
+pub mod checkpoint;
 pub mod engine;
 pub mod error;
 pub mod grid;
 pub mod motion;
+pub mod orient;
 pub mod output;
 pub mod particle;
 pub mod plan;

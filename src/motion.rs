@@ -8,7 +8,7 @@
 use crate::grid::{Dims, GridView};
 use crate::particle::Particle;
 use crate::rng::{stream, unit_f64};
-use crate::sprite::{Sprite, direction_index};
+use crate::sprite::{SegList, Sprite, direction_index};
 use rand_xoshiro::rand_core::Rng;
 
 /// The parameters of the reference rule.
@@ -22,22 +22,28 @@ impl MoveRule {
     /// The trial displacement of particle `id` at `step`.
     #[inline]
     pub fn draw(&self, id: u32, step: u64) -> [i64; 3] {
-        let mut rng = stream(self.seed, id as u64, step);
+        self.draw_from(&mut stream(self.seed, id as u64, step))
+    }
+
+    /// The trial displacement, drawn from the particle's stream `rng` (a
+    /// rotation, if any, is drawn from the same stream after it).
+    #[inline]
+    pub fn draw_from(&self, rng: &mut impl Rng) -> [i64; 3] {
         let r = rng.next_u64();
         let sign = |bit: u32| if r >> bit & 1 == 1 { 1 } else { -1 };
         let mut d = [sign(0), sign(1), sign(2)];
-        if d[2] == 1 && unit_f64(&mut rng) >= self.rebound {
+        if d[2] == 1 && unit_f64(rng) >= self.rebound {
             d[2] = 0;
         }
         d
     }
 }
 
-/// The origin after moving `origin` by `d`, wrapped on periodic axes, or
-/// `None` when the particle of `extent` would leave the box through a wall,
-/// the floor or the top.
+/// The anchor after moving `origin` by `d`, wrapped on periodic axes, or
+/// `None` when the voxels of `segs` (offsets from the anchor) would leave
+/// the box through a wall, the floor or the top.
 #[inline]
-pub fn moved_origin(dims: &Dims, extent: [u32; 3], origin: [i64; 3], d: [i64; 3]) -> Option<[i64; 3]> {
+pub fn moved_origin(dims: &Dims, segs: &SegList, origin: [i64; 3], d: [i64; 3]) -> Option<[i64; 3]> {
     let mut out = [0; 3];
     let sizes = [dims.nx as i64, dims.ny as i64, dims.nz as i64];
     let periodic = [dims.periodic_x, dims.periodic_y, false];
@@ -45,7 +51,7 @@ pub fn moved_origin(dims: &Dims, extent: [u32; 3], origin: [i64; 3], d: [i64; 3]
         let v = origin[a] + d[a];
         out[a] = if periodic[a] {
             v.rem_euclid(sizes[a])
-        } else if v < 0 || v + extent[a] as i64 > sizes[a] {
+        } else if v + segs.lo[a] < 0 || v + segs.hi[a] > sizes[a] {
             return None;
         } else {
             v
@@ -56,18 +62,21 @@ pub fn moved_origin(dims: &Dims, extent: [u32; 3], origin: [i64; 3], d: [i64; 3]
 
 /// Tries to move `p` by `d` testing only the leading shell and updating
 /// only the leading and trailing shells. Returns whether it moved.
+///
+/// `p` must be drawn in the box (as every particle of a run is). Then, once
+/// the leading shell is found void, drawing it and erasing the trailing
+/// shell is flipping both, which [`Sprite::change`] does in one pass.
 #[inline]
 pub fn try_shell_move(view: &mut GridView, sprite: &Sprite, p: &mut Particle, d: [i64; 3]) -> bool {
     let origin = p.origin();
-    let Some(new) = moved_origin(&view.dims(), sprite.extent, origin, d) else {
+    let Some(new) = moved_origin(&view.dims(), &sprite.full, origin, d) else {
         return false;
     };
     let dir = direction_index(d);
     if view.hits(&sprite.lead[dir], origin) {
         return false;
     }
-    view.draw(&sprite.lead[dir], origin);
-    view.erase(&sprite.trail[dir], origin);
+    view.flip(&sprite.change[dir], origin);
     p.pos = new.map(|v| v as u32);
     true
 }
@@ -76,7 +85,7 @@ pub fn try_shell_move(view: &mut GridView, sprite: &Sprite, p: &mut Particle, d:
 /// whole footprint at the new place, re-draw it where it ends up.
 pub fn try_naive_move(view: &mut GridView, sprite: &Sprite, p: &mut Particle, d: [i64; 3]) -> bool {
     let origin = p.origin();
-    let Some(new) = moved_origin(&view.dims(), sprite.extent, origin, d) else {
+    let Some(new) = moved_origin(&view.dims(), &sprite.full, origin, d) else {
         return false;
     };
     view.erase(&sprite.full, origin);
@@ -86,6 +95,33 @@ pub fn try_naive_move(view: &mut GridView, sprite: &Sprite, p: &mut Particle, d:
     }
     view.draw(&sprite.full, new);
     p.pos = new.map(|v| v as u32);
+    true
+}
+
+/// Tries to move `p` by `d` and turn it from the sprite `old` to the sprite
+/// `new` of orientation `orient`. A turn changes the whole footprint, so the
+/// particle is erased, the new footprint tested, and the particle drawn where
+/// it ends up; any overlap rejects the whole trial.
+pub fn try_turn_move(
+    view: &mut GridView,
+    old: &Sprite,
+    new: &Sprite,
+    p: &mut Particle,
+    d: [i64; 3],
+    orient: u32,
+) -> bool {
+    let origin = p.origin();
+    let Some(to) = moved_origin(&view.dims(), &new.full, origin, d) else {
+        return false;
+    };
+    view.erase(&old.full, origin);
+    if view.hits(&new.full, to) {
+        view.draw(&old.full, origin);
+        return false;
+    }
+    view.draw(&new.full, to);
+    p.pos = to.map(|v| v as u32);
+    p.orient = orient;
     true
 }
 
@@ -119,12 +155,18 @@ mod tests {
     #[test]
     fn walls_floor_and_top_stop_a_move_and_periodic_axes_wrap() {
         let walls = Dims::new(20, 20, 20, false, false);
-        assert_eq!(moved_origin(&walls, [4, 4, 4], [0, 5, 5], [-1, 1, 1]), None);
-        assert_eq!(moved_origin(&walls, [4, 4, 4], [16, 5, 5], [1, 1, 1]), None);
-        assert_eq!(moved_origin(&walls, [4, 4, 4], [5, 5, 0], [1, 1, -1]), None);
-        assert_eq!(moved_origin(&walls, [4, 4, 4], [5, 5, 16], [1, 1, 1]), None);
-        assert_eq!(moved_origin(&walls, [4, 4, 4], [15, 5, 15], [1, 1, 1]), Some([16, 6, 16]));
+        let cube = Sprite::new(&crate::shape::ShapeSpec::Cuboid { size: [4.0; 3] }.voxelise(), &walls);
+        let c = &cube.full;
+        assert_eq!(moved_origin(&walls, c, [0, 5, 5], [-1, 1, 1]), None);
+        assert_eq!(moved_origin(&walls, c, [16, 5, 5], [1, 1, 1]), None);
+        assert_eq!(moved_origin(&walls, c, [5, 5, 0], [1, 1, -1]), None);
+        assert_eq!(moved_origin(&walls, c, [5, 5, 16], [1, 1, 1]), None);
+        assert_eq!(moved_origin(&walls, c, [15, 5, 15], [1, 1, 1]), Some([16, 6, 16]));
+        // Offsets below the anchor count too.
+        let shifted = SegList { lo: [-2, 0, 0], hi: [2, 4, 4], ..c.clone() };
+        assert_eq!(moved_origin(&walls, &shifted, [2, 5, 5], [-1, 1, 1]), None);
+        assert_eq!(moved_origin(&walls, &shifted, [3, 5, 5], [-1, 1, 1]), Some([2, 6, 6]));
         let periodic = Dims::new(100, 37, 20, true, true);
-        assert_eq!(moved_origin(&periodic, [4, 4, 4], [0, 36, 5], [-1, 1, 0]), Some([99, 0, 5]));
+        assert_eq!(moved_origin(&periodic, c, [0, 36, 5], [-1, 1, 0]), Some([99, 0, 5]));
     }
 }

@@ -22,6 +22,12 @@ pub fn stream(seed: u64, id: u64, step: u64) -> Xoshiro256PlusPlus {
     Xoshiro256PlusPlus::seed_from_u64(key)
 }
 
+/// The stream of what particle `id` gets once, when it enters (its initial
+/// orientation): step `u64::MAX`, which no run reaches.
+pub fn entry_stream(seed: u64, id: u32) -> Xoshiro256PlusPlus {
+    stream(seed, id as u64, u64::MAX)
+}
+
 /// A uniform number in `[0, 1)` from the top 53 bits of a draw.
 pub fn unit_f64(rng: &mut impl Rng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)

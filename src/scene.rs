@@ -4,6 +4,7 @@
 //! reference.
 
 use crate::error::{Error, Result};
+use crate::orient::{Initial, Lattice, RotationRule};
 use crate::shape::ShapeSpec;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -30,6 +31,8 @@ pub struct Scene {
     pub stop: StopRule,
     #[serde(default)]
     pub output: OutputSpec,
+    #[serde(default)]
+    pub checkpoint: CheckpointSpec,
     pub species: Vec<Species>,
 }
 
@@ -115,6 +118,44 @@ impl Default for StopRule {
     }
 }
 
+/// When a run writes a checkpoint into its folder (besides at the start,
+/// on Ctrl-C and at the end). `voxpack run` and `voxpack resume` flags
+/// override both. Checkpoints never change the result.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CheckpointSpec {
+    /// Steps between checkpoints; 0 = not by step count.
+    pub every_steps: u64,
+    /// Seconds of wall-clock time between checkpoints; 0 = not by time.
+    pub every_seconds: f64,
+}
+
+impl Default for CheckpointSpec {
+    fn default() -> Self {
+        CheckpointSpec {
+            every_steps: 0,
+            every_seconds: 300.0,
+        }
+    }
+}
+
+impl CheckpointSpec {
+    /// Checks the values (every step count is valid); `seconds_key` names
+    /// the interval in the error: the scene key, or the flag that set it.
+    pub fn validate(&self, seconds_key: &str) -> Result<()> {
+        if !(self.every_seconds.is_finite() && self.every_seconds >= 0.0) {
+            return Err(Error::value(
+                seconds_key,
+                format!(
+                    "{}; a finite number of seconds >= 0 (0 = not by time)",
+                    self.every_seconds
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Options of the results written at the end.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -143,6 +184,49 @@ pub struct Species {
     pub length: Option<f64>,
     /// Number of particles of this species.
     pub count: u32,
+    /// How the particles turn; omitted: they keep the reference orientation.
+    #[serde(default)]
+    pub rotation: Option<RotationSpec>,
+}
+
+/// A species' rotation block: angles in whole degrees, measured as the
+/// angles `(a, b, c)` of `R = Rx(a)·Ry(b)·Rz(c)` (see the `orient` module).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotationSpec {
+    /// Angular step of the orientation lattice; must divide 360.
+    #[serde(default = "default_rotation_step")]
+    pub step: u32,
+    /// Largest deviation per angle from the particle's initial orientation,
+    /// 0..=180 (180 = free).
+    #[serde(default = "default_max_deviation")]
+    pub max_deviation: [u32; 3],
+    /// Largest change per angle in one time step, a multiple of `step`
+    /// (default: one step).
+    #[serde(default)]
+    pub max_change: Option<u32>,
+    /// `"random"` (uniform over all orientations, rounded to the lattice)
+    /// or fixed angles `[a, b, c]`, multiples of `step`.
+    #[serde(default = "default_initial")]
+    pub initial: InitialSpec,
+}
+
+fn default_rotation_step() -> u32 {
+    10
+}
+fn default_max_deviation() -> [u32; 3] {
+    [180, 180, 180]
+}
+fn default_initial() -> InitialSpec {
+    InitialSpec::Angles([0, 0, 0])
+}
+
+/// The initial orientation as written in the scene.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum InitialSpec {
+    Named(String),
+    Angles([u32; 3]),
 }
 
 impl Scene {
@@ -207,6 +291,7 @@ impl Scene {
                 format!("{}; a finite value >= 0", self.stop.settle_tolerance),
             ));
         }
+        self.checkpoint.validate("checkpoint.every_seconds")?;
         if self.species.is_empty() {
             return Err(Error::value("species", "no species; at least one"));
         }
@@ -214,6 +299,7 @@ impl Scene {
             return Err(Error::value("species.count", "all counts are 0; at least one particle"));
         }
         for i in 0..self.species.len() {
+            self.rotation_rule(i)?;
             let map = self.shape_spec(i)?.voxelise();
             let key = |k: &str| format!("species[{i}].{k}");
             if map.count() == 0 {
@@ -222,7 +308,14 @@ impl Scene {
                     "the shape holds no voxel centre; make it larger",
                 ));
             }
-            let ext = map.extent();
+            // A turning particle may reach as far as its bounding sphere.
+            let ext = match self.rotation_rule(i)? {
+                None => map.extent(),
+                Some(_) => {
+                    let d = self.shape_spec(i)?.extent().iter().map(|e| e * e).sum::<f64>().sqrt();
+                    [d.ceil() as u32 + 1; 3]
+                }
+            };
             for (axis, e) in ext.iter().enumerate() {
                 if *e > MAX_PARTICLE_EXTENT {
                     return Err(Error::value(
@@ -305,6 +398,67 @@ impl Scene {
                 format!("unknown shape `{other}`; one of sphere, ellipsoid, cuboid, cylinder"),
             )),
         }
+    }
+
+    /// The rotation rule of species `i`, checked; `None` when it does not
+    /// turn: no rotation block, a sphere (which a rotation maps onto itself
+    /// at voxel level), or limits that allow no change.
+    pub fn rotation_rule(&self, i: usize) -> Result<Option<RotationRule>> {
+        let Some(spec) = &self.species[i].rotation else {
+            return Ok(None);
+        };
+        let key = |k: &str| format!("species[{i}].rotation.{k}");
+        let lattice = Lattice::new(spec.step).ok_or_else(|| {
+            Error::value(key("step"), format!("{} degrees; it must divide 360 (e.g. 1, 2, 5, 10, 15)", spec.step))
+        })?;
+        for (a, &dev) in spec.max_deviation.iter().enumerate() {
+            if dev > 180 {
+                return Err(Error::value(key("max_deviation"), format!("{dev} degrees for angle {a}; at most 180 (free)")));
+            }
+        }
+        let change = spec.max_change.unwrap_or(spec.step);
+        if change % spec.step != 0 || change > 180 {
+            return Err(Error::value(
+                key("max_change"),
+                format!("{change} degrees; a multiple of step ({}) up to 180", spec.step),
+            ));
+        }
+        let initial = match &spec.initial {
+            InitialSpec::Named(name) if name == "random" => Initial::Random,
+            InitialSpec::Named(other) => {
+                return Err(Error::value(key("initial"), format!("`{other}`; \"random\" or angles [a, b, c] in degrees")));
+            }
+            InitialSpec::Angles(angles) => {
+                if let Some(a) = angles.iter().find(|&&a| a % spec.step != 0 || a >= 360) {
+                    return Err(Error::value(
+                        key("initial"),
+                        format!("angle {a}; angles must be multiples of step ({}) below 360", spec.step),
+                    ));
+                }
+                Initial::Fixed(lattice.index(angles.map(|a| a / spec.step)))
+            }
+        };
+        // Angles about which the shape is symmetric at voxel level change
+        // nothing: the body turns about its own z first (Rz), so an
+        // axisymmetric body along z ignores c.
+        let active = match self.shape_spec(i)? {
+            ShapeSpec::Sphere { .. } => return Ok(None),
+            ShapeSpec::Cylinder { .. } => [true, true, false],
+            ShapeSpec::Ellipsoid { size } if size[0] == size[1] => [true, true, false],
+            _ => [true; 3],
+        };
+        let rule = RotationRule {
+            lattice,
+            active,
+            max_deviation: spec.max_deviation.map(|d| d / spec.step),
+            max_change: [change / spec.step; 3],
+            initial,
+        };
+        let turned_at_entry = match initial {
+            Initial::Random => true,
+            Initial::Fixed(i) => rule.mask_inactive(i) != 0,
+        };
+        Ok((rule.rotates() || turned_at_entry).then_some(rule))
     }
 
     /// The display name of species `i`.

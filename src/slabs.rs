@@ -9,8 +9,8 @@
 //! particle cut by an A border sits inside a B slab. Borders depend on the
 //! particle positions only, never on the thread count.
 
+use crate::catalog::Catalog;
 use crate::particle::Particle;
-use crate::sprite::Sprite;
 
 /// Most slabs in a phase: enough to balance 64 threads.
 pub const MAX_SLABS: usize = 256;
@@ -26,12 +26,13 @@ pub struct SlabPlan {
     pub b: Vec<u32>,
 }
 
-/// The z range a particle can touch this step: `[lo, hi)`.
+/// The z range a particle can touch this step, in any orientation its turn
+/// may take: `[lo, hi)`, clipped to the box.
 #[inline]
-pub fn reach(p: &Particle, sprite: &Sprite, nz: u32) -> (u32, u32) {
-    let lo = p.pos[2].saturating_sub(1);
-    let hi = (p.pos[2] + sprite.extent[2] + 1).min(nz);
-    (lo, hi)
+pub fn reach(p: &Particle, catalog: &Catalog, nz: u32) -> (u32, u32) {
+    let (lo, hi) = catalog.reach(p.species);
+    let z = p.pos[2] as i64;
+    ((z + lo).max(0) as u32, (z + hi).min(nz as i64) as u32)
 }
 
 /// The slab of `borders` holding the reach `[lo, hi)`, if one does.
@@ -44,12 +45,18 @@ pub fn slab_holding(borders: &[u32], (lo, hi): (u32, u32)) -> Option<usize> {
 
 /// Plans the slabs of a step for `particles` sorted by `sweep_key` (by z
 /// first). `limit` caps the number of A slabs (1 = the serial reference).
-pub fn plan(particles: &[Particle], sprites: &[Sprite], nz: u32, limit: Option<usize>) -> SlabPlan {
-    let max_reach = sprites.iter().map(|s| s.extent[2] + 2).max().unwrap_or(2);
+pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<usize>) -> SlabPlan {
+    let max_reach = (0..catalog.species() as u16)
+        .map(|s| {
+            let (lo, hi) = catalog.reach(s);
+            (hi - lo) as u32
+        })
+        .max()
+        .unwrap_or(2);
     let min_thickness = 2 * max_reach;
     let top = particles
         .iter()
-        .map(|p| reach(p, &sprites[p.species as usize], nz).1)
+        .map(|p| reach(p, catalog, nz).1)
         .max()
         .unwrap_or(0);
     let by_height = (top / min_thickness) as usize;
@@ -75,7 +82,16 @@ pub fn plan(particles: &[Particle], sprites: &[Sprite], nz: u32, limit: Option<u
 mod tests {
     use super::*;
     use crate::grid::Dims;
-    use crate::shape::ShapeSpec;
+    use crate::scene::Scene;
+
+    /// A catalog of one sphere species of diameter 8.
+    fn spheres() -> Catalog {
+        let scene = Scene::parse(
+            "[box]\nnx = 64\nny = 64\nnz = 400\n[[species]]\nshape = \"sphere\"\ndiameter = 8\ncount = 1\n",
+        )
+        .unwrap();
+        Catalog::new(&scene, Dims::new(64, 64, 400, true, true), 1 << 20).unwrap()
+    }
 
     fn particles_at(zs: &[u32]) -> Vec<Particle> {
         zs.iter()
@@ -86,12 +102,11 @@ mod tests {
 
     #[test]
     fn borders_are_thick_enough_and_every_particle_fits_a_phase() {
-        let dims = Dims::new(64, 64, 400, true, true);
-        let sprites = vec![Sprite::new(&ShapeSpec::Sphere { diameter: 8.0 }.voxelise(), &dims)];
+        let catalog = spheres();
         let zs: Vec<u32> = (0..2000).map(|i| (i * 7919 % 300) as u32).collect();
         let mut ps = particles_at(&zs);
         ps.sort_unstable_by_key(Particle::sweep_key);
-        let plan = plan(&ps, &sprites, 400, None);
+        let plan = plan(&ps, &catalog, 400, None);
         assert!(plan.a.len() > 3, "{plan:?}");
         for w in plan.a.windows(2) {
             assert!(w[1] - w[0] >= 20, "{plan:?}");
@@ -99,17 +114,16 @@ mod tests {
         assert_eq!((plan.a[0], *plan.a.last().unwrap()), (0, 400));
         assert_eq!((plan.b[0], *plan.b.last().unwrap()), (0, 400));
         for p in &ps {
-            let r = reach(p, &sprites[0], 400);
+            let r = reach(p, &catalog, 400);
             assert!(slab_holding(&plan.a, r).is_some() || slab_holding(&plan.b, r).is_some(), "{r:?}");
         }
     }
 
     #[test]
     fn a_limit_of_one_gives_one_slab() {
-        let dims = Dims::new(64, 64, 400, true, true);
-        let sprites = vec![Sprite::new(&ShapeSpec::Sphere { diameter: 8.0 }.voxelise(), &dims)];
+        let catalog = spheres();
         let ps = particles_at(&(0..1000).map(|i| i % 300).collect::<Vec<_>>());
-        let plan = plan(&ps, &sprites, 400, Some(1));
+        let plan = plan(&ps, &catalog, 400, Some(1));
         assert_eq!(plan.a, vec![0, 400]);
         assert_eq!(slab_holding(&plan.a, (0, 400)), Some(0));
         assert_eq!(slab_holding(&[0, 10, 20], (9, 11)), None);

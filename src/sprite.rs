@@ -9,7 +9,7 @@
 //! shell the voxels it leaves; both are given relative to the *old* origin.
 
 use crate::grid::Dims;
-use crate::shape::VoxelMap;
+use crate::shape::{PlacedMap, Run, VoxelMap};
 
 /// Up to 64 voxels of one row of a sprite.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,6 +80,22 @@ impl SegList {
         out
     }
 
+    /// Orders the segments of a leading shell for the move `d` of a sprite
+    /// of extent `e` so that those farthest ahead in the direction of the
+    /// move come first: where a trial collides, it most often does so there,
+    /// and a hit test stops at the first collision. (A hit test, a draw and
+    /// an erase do not depend on the order: the segments are disjoint.)
+    fn order_farthest_ahead(&mut self, d: [i64; 3], e: [i64; 3]) {
+        self.segs.sort_by_key(|s| {
+            let width = 64 - s.bits.leading_zeros() as i64;
+            // The segment's voxel farthest along x in the direction of the move.
+            let x = if d[0] > 0 { s.x as i64 + width - 1 } else { s.x as i64 };
+            // Twice the offset from the sprite's centre, to stay in integers.
+            let off = [2 * x + 1 - e[0], 2 * s.dy as i64 + 1 - e[1], 2 * s.dz as i64 + 1 - e[2]];
+            -(d[0] * off[0] + d[1] * off[1] + d[2] * off[2])
+        });
+    }
+
     /// Number of voxels in the list.
     pub fn voxels(&self) -> u64 {
         self.segs.iter().map(|s| s.bits.count_ones() as u64).sum()
@@ -106,6 +122,10 @@ pub struct Sprite {
     pub lead: Vec<SegList>,
     /// Trailing shell per direction index.
     pub trail: Vec<SegList>,
+    /// Both shells together per direction index: the voxels a move flips,
+    /// void to solid (leading) and solid to void (trailing), so that an
+    /// accepted move updates the box in one pass.
+    pub change: Vec<SegList>,
 }
 
 impl Sprite {
@@ -115,17 +135,22 @@ impl Sprite {
         let full = SegList::build(dims, [0; 3], e, |i, j, k| map.get(i, j, k));
         let mut lead = Vec::with_capacity(27);
         let mut trail = Vec::with_capacity(27);
+        let mut change = Vec::with_capacity(27);
         for idx in 0..27i64 {
             let d = [idx / 9 - 1, idx / 3 % 3 - 1, idx % 3 - 1];
             if d == [0, 0, 0] {
                 lead.push(SegList::default());
                 trail.push(SegList::default());
+                change.push(SegList::default());
                 continue;
             }
             let (lo, hi) = ([-1; 3], [e[0] + 1, e[1] + 1, e[2] + 1]);
             let moved = |i: i64, j: i64, k: i64| map.get(i - d[0], j - d[1], k - d[2]);
-            lead.push(SegList::build(dims, lo, hi, |i, j, k| moved(i, j, k) && !map.get(i, j, k)));
+            let mut shell = SegList::build(dims, lo, hi, |i, j, k| moved(i, j, k) && !map.get(i, j, k));
+            shell.order_farthest_ahead(d, e);
+            lead.push(shell);
             trail.push(SegList::build(dims, lo, hi, |i, j, k| map.get(i, j, k) && !moved(i, j, k)));
+            change.push(SegList::build(dims, lo, hi, |i, j, k| map.get(i, j, k) != moved(i, j, k)));
         }
         Sprite {
             extent: map.extent(),
@@ -134,13 +159,87 @@ impl Sprite {
             full,
             lead,
             trail,
+            change,
         }
+    }
+
+    /// The sprite of a turned map placed at `placed.offset` from the anchor,
+    /// without translation shells: a turning particle's moves test its whole
+    /// footprint (see `motion::try_turn_move`).
+    pub fn footprint(placed: &PlacedMap, dims: &Dims) -> Sprite {
+        let (map, o) = (&placed.map, placed.offset);
+        let e = map.extent().map(|v| v as i64);
+        let hi = [o[0] + e[0], o[1] + e[1], o[2] + e[2]];
+        let full = SegList::build(dims, o, hi, |i, j, k| map.get(i - o[0], j - o[1], k - o[2]));
+        let c = map.centroid();
+        Sprite {
+            extent: map.extent(),
+            voxels: map.count(),
+            centroid: std::array::from_fn(|a| c[a] + o[a] as f64),
+            full,
+            lead: Vec::new(),
+            trail: Vec::new(),
+            change: Vec::new(),
+        }
+    }
+
+    /// The sprite of `runs` (rows of voxels from the anchor, in (z, y)
+    /// order), without translation shells; equal to [`Sprite::footprint`]
+    /// of the same voxels, in time proportional to the rows.
+    pub fn from_runs(runs: &[Run], dims: &Dims) -> Sprite {
+        let mut full = SegList {
+            segs: Vec::new(),
+            lo: [i64::MAX; 3],
+            hi: [i64::MIN; 3],
+        };
+        let (mut sum, mut voxels) = ([0.0f64; 3], 0u64);
+        for run in runs {
+            let mut x = run.x0;
+            while x < run.x1 {
+                let width = (run.x1 - x).min(64);
+                full.segs.push(Seg {
+                    bits: if width == 64 { !0 } else { (1u64 << width) - 1 },
+                    row_off: (run.z * dims.ny as i64 + run.y) * dims.wpr as i64,
+                    x: x as i32,
+                    dy: run.y as i16,
+                    dz: run.z as i16,
+                });
+                x += width;
+            }
+            let len = (run.x1 - run.x0) as f64;
+            sum[0] += len * (run.x0 + run.x1) as f64 / 2.0;
+            sum[1] += len * (run.y as f64 + 0.5);
+            sum[2] += len * (run.z as f64 + 0.5);
+            voxels += (run.x1 - run.x0) as u64;
+            for (a, (v0, v1)) in [(run.x0, run.x1), (run.y, run.y + 1), (run.z, run.z + 1)].into_iter().enumerate() {
+                full.lo[a] = full.lo[a].min(v0);
+                full.hi[a] = full.hi[a].max(v1);
+            }
+        }
+        if runs.is_empty() {
+            full.lo = [0; 3];
+            full.hi = [0; 3];
+        }
+        Sprite {
+            extent: std::array::from_fn(|a| (full.hi[a] - full.lo[a]) as u32),
+            voxels,
+            centroid: sum.map(|s| if voxels == 0 { 0.0 } else { s / voxels as f64 }),
+            full,
+            lead: Vec::new(),
+            trail: Vec::new(),
+            change: Vec::new(),
+        }
+    }
+
+    /// Whether the sprite carries translation shells.
+    pub fn has_shells(&self) -> bool {
+        !self.lead.is_empty()
     }
 
     /// Bytes held by the sprite's segment lists.
     pub fn bytes(&self) -> usize {
         let seg = std::mem::size_of::<Seg>();
-        let lists = self.lead.iter().chain(&self.trail).chain(std::iter::once(&self.full));
+        let lists = self.lead.iter().chain(&self.trail).chain(&self.change).chain(std::iter::once(&self.full));
         lists.map(|l| l.segs.len() * seg).sum()
     }
 }
@@ -168,6 +267,35 @@ mod tests {
                 // Moving adds as many voxels as it removes.
                 assert_eq!(s.lead[idx].voxels(), s.trail[idx].voxels(), "{spec:?} {idx}");
                 assert!(s.lead[idx].voxels() > 0);
+                assert_eq!(s.change[idx].voxels(), 2 * s.lead[idx].voxels(), "{spec:?} {idx}");
+            }
+        }
+    }
+
+    #[test]
+    fn sprites_from_runs_equal_sprites_from_dense_maps() {
+        let dims = Dims::new(300, 90, 90, true, true);
+        let lat = crate::orient::Lattice::new(30).unwrap();
+        for spec in [
+            ShapeSpec::Cuboid { size: [70.0, 3.0, 2.0] },
+            ShapeSpec::Ellipsoid { size: [12.0, 8.0, 6.0] },
+            ShapeSpec::Cylinder { diameter: 5.0, length: 9.0 },
+        ] {
+            for index in (0..lat.n.pow(3)).step_by(13) {
+                let r = lat.matrix(index);
+                let a = Sprite::from_runs(&spec.runs_rotated(&r), &dims);
+                let b = Sprite::footprint(&spec.voxelise_rotated(&r), &dims);
+                assert_eq!(a.voxels, b.voxels);
+                assert_eq!((a.full.lo, a.full.hi, a.extent), (b.full.lo, b.full.hi, b.extent));
+                for i in 0..3 {
+                    assert!((a.centroid[i] - b.centroid[i]).abs() < 1e-9);
+                }
+                // Same voxels: draw both and compare.
+                let mut ga = crate::grid::Grid::in_memory(dims);
+                let mut gb = crate::grid::Grid::in_memory(dims);
+                ga.view().draw(&a.full, [150, 45, 45]);
+                gb.view().draw(&b.full, [150, 45, 45]);
+                assert!(ga.words() == gb.words(), "{spec:?} {index}");
             }
         }
     }

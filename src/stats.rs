@@ -9,7 +9,6 @@
 
 use crate::grid::{Dims, Grid};
 use crate::scene::Scene;
-use crate::sprite::Sprite;
 use serde::Serialize;
 
 /// Mask of the bits `lo..64` of a word.
@@ -220,16 +219,14 @@ pub fn bed_stats(grid: &Grid, margin: u32) -> BedStats {
 }
 
 /// The bulk margin of a scene: `output.bulk_margin` if set, else twice the
-/// largest extent of any of its particles.
-pub fn bulk_margin(scene: &Scene, sprites: &[Sprite]) -> u32 {
-    scene
-        .output
-        .bulk_margin
-        .unwrap_or_else(|| 2 * sprites.iter().flat_map(|s| s.extent).max().unwrap_or(0))
+/// `largest_extent` of its particles (in any orientation).
+pub fn bulk_margin(scene: &Scene, largest_extent: u32) -> u32 {
+    scene.output.bulk_margin.unwrap_or(2 * largest_extent)
 }
 
 #[cfg(test)]
 mod tests {
+    use crate::sprite::Sprite;
     use super::*;
 
     /// A box with the voxels `x0..x1 × y0..y1 × z0..z1` solid.
@@ -397,10 +394,10 @@ mod tests {
         let dims = crate::engine::scene_dims(&scene);
         let sprites = vec![Sprite::new(&scene.shape_spec(0).unwrap().voxelise(), &dims)];
         assert_eq!(
-            bulk_margin(&scene, &sprites),
+            bulk_margin(&scene, sprites[0].extent.into_iter().max().unwrap()),
             2 * sprites[0].extent.into_iter().max().unwrap()
         );
         scene.output.bulk_margin = Some(7);
-        assert_eq!(bulk_margin(&scene, &sprites), 7);
+        assert_eq!(bulk_margin(&scene, 5), 7);
     }
 }

@@ -70,7 +70,7 @@ fn shell_move_equals_naive_move_on_random_states() {
     for text in [MIXED_WALLS, &MIXED_WALLS.replace("\"wall\"", "\"periodic\"")] {
         let engine = run_scene(text);
         let dims = engine.grid().dims();
-        let sprites = engine.sprites();
+        let catalog = engine.catalog();
         let mut shell_grid = Grid::in_memory(dims);
         shell_grid.words_mut().copy_from_slice(engine.grid().words());
         let mut naive_grid = Grid::in_memory(dims);
@@ -87,9 +87,9 @@ fn shell_move_equals_naive_move_on_random_states() {
                     break d;
                 }
             };
-            let sprite = &sprites[shell[i].species as usize];
-            let a = try_shell_move(&mut shell_grid.view(), sprite, &mut shell[i], d);
-            let b = try_naive_move(&mut naive_grid.view(), sprite, &mut naive[i], d);
+            let sprite = catalog.get(shell[i].species, 0);
+            let a = try_shell_move(&mut shell_grid.view(), &sprite, &mut shell[i], d);
+            let b = try_naive_move(&mut naive_grid.view(), &sprite, &mut naive[i], d);
             assert_eq!(a, b, "trial {t}: particle {i} move {d:?}");
             assert_eq!(shell[i], naive[i]);
             accepted += a as u32;
@@ -99,7 +99,7 @@ fn shell_move_equals_naive_move_on_random_states() {
         }
         assert!(shell_grid.words() == naive_grid.words());
         assert!(accepted > 1000, "too few accepted moves to test anything: {accepted}");
-        let again = redraw(dims, sprites, &shell);
+        let again = redraw(dims, catalog, &shell);
         assert!(again.words() == shell_grid.words());
     }
 }
@@ -158,7 +158,7 @@ size = [4, 3, 2]
 count = 1
 "#;
     let engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
-    let sprite = engine.sprites()[0].clone();
+    let sprite = engine.catalog().get(0, 0).clone();
     let dims = engine.grid().dims();
     let mut grid = Grid::in_memory(dims);
     let mut p = Particle { id: 0, species: 0, orient: 0, pos: [98, 35, 5] };

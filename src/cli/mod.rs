@@ -2,7 +2,9 @@
 
 mod bench_scaling;
 mod check;
+mod resume;
 mod run;
+mod verify;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -21,6 +23,13 @@ pub enum Command {
     Run(RunArgs),
     /// Validates a scene and prints what it will do (voxels, memory, shapes).
     Check(CheckArgs),
+    /// Continues an interrupted run from the last checkpoint in its folder,
+    /// or extends a finished one (--steps, --until).
+    Resume(ResumeArgs),
+    /// Checks a run folder: re-draws every particle into an empty box and
+    /// compares it with box.bits bit for bit, checks that no particles
+    /// overlap and that every file matches the checksums of state.json.
+    Verify(VerifyArgs),
     /// Packs the same scene at several thread counts and reports wall time,
     /// speedup, efficiency, serialised moves, identical results and the
     /// Amdahl projection to more cores.
@@ -65,9 +74,56 @@ pub struct RunArgs {
     /// reference sweep, which gives another, equally valid packing).
     #[arg(long)]
     pub slabs: Option<usize>,
+    #[command(flatten)]
+    pub checkpoints: CheckpointArgs,
     /// No progress bar; only the final line.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// How often a run writes a checkpoint; each flag overrides the scene's
+/// `[checkpoint]` key of the same name.
+#[derive(clap::Args)]
+pub struct CheckpointArgs {
+    /// Checkpoint every N steps (0: not by steps). Overrides
+    /// checkpoint.every_steps.
+    #[arg(long, value_name = "N")]
+    pub checkpoint_steps: Option<u64>,
+    /// Checkpoint every S seconds of wall-clock time (0: not by time).
+    /// Overrides checkpoint.every_seconds.
+    #[arg(long, value_name = "S")]
+    pub checkpoint_seconds: Option<f64>,
+}
+
+#[derive(clap::Args)]
+pub struct ResumeArgs {
+    /// The run folder (the --out of `voxpack run`).
+    pub dir: PathBuf,
+    /// Worker threads (default: all cores). The result does not depend on
+    /// it.
+    #[arg(long, short = 'j')]
+    pub threads: Option<usize>,
+    /// Extends the run by N steps past its current step (the settled rule
+    /// is then off; see the README).
+    #[arg(long, value_name = "N", conflicts_with = "until")]
+    pub steps: Option<u64>,
+    /// Extends (or ends) the run at step N in all (the settled rule is then
+    /// off; see the README).
+    #[arg(long, value_name = "N")]
+    pub until: Option<u64>,
+    /// Checkpoint intervals for this session (the scene copy is left as it
+    /// is).
+    #[command(flatten)]
+    pub checkpoints: CheckpointArgs,
+    /// No progress bar; only the final line.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(clap::Args)]
+pub struct VerifyArgs {
+    /// The run folder.
+    pub dir: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -106,6 +162,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Run(args) => run::run(args),
         Command::Check(args) => check::check(args),
+        Command::Resume(args) => resume::resume(args),
+        Command::Verify(args) => verify::verify(args),
         Command::BenchScaling(args) => bench_scaling::bench_scaling(args),
     }
 }

@@ -13,9 +13,9 @@ use crate::error::{Error, Result};
 use crate::grid::{Dims, Grid, GridView};
 use crate::motion::MoveRule;
 use crate::particle::Particle;
-use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, stream};
+use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES, SpriteRef};
+use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
 use crate::scene::{Boundary, Scene};
-use crate::sprite::Sprite;
 use rayon::prelude::*;
 
 mod state;
@@ -80,7 +80,7 @@ pub struct Engine {
     scene: Scene,
     rule: MoveRule,
     grid: Grid,
-    sprites: Vec<Sprite>,
+    catalog: Catalog,
     /// Species of each particle, in the order they enter.
     schedule: Vec<u16>,
     /// The particles in the box, in sweep order.
@@ -122,10 +122,7 @@ impl Engine {
         if dims != scene_dims(&scene) {
             return Err(Error::value("box", "the grid does not match the scene's box"));
         }
-        let mut sprites = Vec::with_capacity(scene.species.len());
-        for i in 0..scene.species.len() {
-            sprites.push(Sprite::new(&scene.shape_spec(i)?.voxelise(), &dims));
-        }
+        let catalog = Catalog::new(&scene, dims, DEFAULT_CACHE_BYTES)?;
         // Species enter in a shuffled order drawn from the seed.
         let mut schedule: Vec<u16> = Vec::with_capacity(scene.total_particles() as usize);
         for (i, s) in scene.species.iter().enumerate() {
@@ -142,7 +139,7 @@ impl Engine {
             },
             scene,
             grid,
-            sprites,
+            catalog,
             schedule,
             particles: Vec::new(),
             step: 0,
@@ -195,8 +192,18 @@ impl Engine {
     pub fn grid(&self) -> &Grid {
         &self.grid
     }
-    pub fn sprites(&self) -> &[Sprite] {
-        &self.sprites
+    /// The sprites of every species and orientation.
+    pub fn catalog(&self) -> &Catalog {
+        &self.catalog
+    }
+    /// The sprite of particle `p`.
+    pub fn sprite(&self, p: &Particle) -> SpriteRef<'_> {
+        self.catalog.get(p.species, p.orient)
+    }
+    /// Sets the memory budget of the rotated-sprite cache (before the run).
+    pub fn set_cache_budget(&mut self, bytes: usize) -> Result<()> {
+        self.catalog = Catalog::new(&self.scene, self.grid.dims(), bytes)?;
+        Ok(())
     }
     /// Particles in the box, in sweep order (not by id).
     pub fn particles(&self) -> &[Particle] {
@@ -264,15 +271,21 @@ impl Engine {
             let Some(&species) = self.schedule.get(self.particles.len()) else {
                 break;
             };
-            let sprite = &self.sprites[species as usize];
-            let [ex, ey, ez] = sprite.extent;
-            let span = |n: u32, e: u32, periodic: bool| if periodic { n } else { n - e + 1 };
-            let z = (dims.nz - ez) as i64;
+            let id = self.particles.len() as u32;
+            let orient = self.catalog.rule(species).map_or(0, |r| r.initial_orientation(&mut entry_stream(self.scene.seed, id)));
+            let sprite = self.catalog.get(species, orient);
+            let (lo, hi) = (sprite.full.lo, sprite.full.hi);
+            // Anchors that keep the sprite inside on a wall axis.
+            let span = |a: usize, n: u32, periodic: bool| {
+                if periodic { (0, n as u64) } else { (-lo[a], (n as i64 - (hi[a] - lo[a]) + 1) as u64) }
+            };
+            let (sx, sy) = (span(0, dims.nx, dims.periodic_x), span(1, dims.ny, dims.periodic_y));
+            let z = dims.nz as i64 - hi[2];
             let mut view = GridView::new(dims, 0, self.grid.words_mut());
             let mut spot = None;
             for _ in 0..self.scene.insertion.attempts {
-                let x = below(&mut rng, span(dims.nx, ex, dims.periodic_x) as u64) as i64;
-                let y = below(&mut rng, span(dims.ny, ey, dims.periodic_y) as u64) as i64;
+                let x = sx.0 + below(&mut rng, sx.1) as i64;
+                let y = sy.0 + below(&mut rng, sy.1) as i64;
                 if !view.hits(&sprite.full, [x, y, z]) {
                     spot = Some([x, y, z]);
                     break;
@@ -281,9 +294,9 @@ impl Engine {
             let Some(origin) = spot else { break };
             view.draw(&sprite.full, origin);
             self.particles.push(Particle {
-                id: self.particles.len() as u32,
+                id,
                 species,
-                orient: 0,
+                orient,
                 pos: origin.map(|v| v as u32),
             });
             placed += 1;
@@ -299,7 +312,7 @@ impl Engine {
         let sum: f64 = self
             .particles
             .iter()
-            .map(|p| p.pos[2] as f64 + self.sprites[p.species as usize].centroid[2])
+            .map(|p| p.pos[2] as f64 + self.sprite(p).centroid[2])
             .sum();
         sum / self.particles.len() as f64
     }
@@ -329,14 +342,14 @@ impl Engine {
     }
 }
 
-/// A box holding only `particles`, each drawn from its metadata into an
-/// empty box: equal to the live box exactly when no particle overlaps
-/// another and nothing was lost or left behind.
-pub fn redraw(dims: Dims, sprites: &[Sprite], particles: &[Particle]) -> Grid {
+/// A box holding only `particles`, each drawn from its metadata (species,
+/// orientation, anchor) into an empty box: equal to the live box exactly
+/// when no particle overlaps another and nothing was lost or left behind.
+pub fn redraw(dims: Dims, catalog: &Catalog, particles: &[Particle]) -> Grid {
     let mut grid = Grid::in_memory(dims);
     let mut view = grid.view();
     for p in particles {
-        view.draw(&sprites[p.species as usize].full, p.origin());
+        view.draw(&catalog.get(p.species, p.orient).full, p.origin());
     }
     grid
 }

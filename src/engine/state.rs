@@ -55,10 +55,18 @@ impl Engine {
             if engine.schedule.get(i) != Some(&p.species) {
                 return Err(bad(format!("species {} is not the scene's species for this id", p.species)));
             }
-            let extent = engine.sprites[p.species as usize].extent;
+            if let Some(rule) = engine.catalog.rule(p.species) {
+                if p.orient >= rule.lattice.n.pow(3) || rule.mask_inactive(p.orient) != p.orient {
+                    return Err(bad(format!("orientation {} is not on the species' lattice", p.orient)));
+                }
+            } else if p.orient != 0 {
+                return Err(bad(format!("orientation {} for a species that does not turn", p.orient)));
+            }
+            let segs = &engine.catalog.get(p.species, p.orient).full;
             for a in 0..3 {
                 let (n, periodic) = limits[a];
-                let ok = if periodic { p.pos[a] < n } else { p.pos[a] + extent[a] <= n };
+                let v = p.pos[a] as i64;
+                let ok = if periodic { p.pos[a] < n } else { v + segs.lo[a] >= 0 && v + segs.hi[a] <= n as i64 };
                 if !ok {
                     return Err(bad(format!("position {:?} lies outside the box", p.pos)));
                 }

@@ -4,10 +4,11 @@
 
 use super::{Engine, MoveCounts};
 use crate::grid::GridView;
-use crate::motion::{MoveRule, try_shell_move};
+use crate::catalog::Catalog;
+use crate::motion::{MoveRule, try_naive_move, try_shell_move, try_turn_move};
 use crate::particle::Particle;
+use crate::rng::{entry_stream, stream};
 use crate::slabs::{self, SlabPlan};
-use crate::sprite::Sprite;
 use rayon::prelude::*;
 
 impl Engine {
@@ -15,7 +16,7 @@ impl Engine {
     /// serially those that fit neither.
     pub(super) fn sweep(&mut self) {
         let dims = self.grid.dims();
-        let plan: SlabPlan = slabs::plan(&self.particles, &self.sprites, dims.nz, self.slab_limit);
+        let plan: SlabPlan = slabs::plan(&self.particles, &self.catalog, dims.nz, self.slab_limit);
         // Heights at the start of the step, sorted: they cut the particle
         // table into the slabs' ranges in both phases.
         let z0: Vec<u32> = self.particles.iter().map(|p| p.pos[2]).collect();
@@ -25,7 +26,7 @@ impl Engine {
             self.moves += counts;
         }
         let mut view = GridView::new(dims, 0, self.grid.words_mut());
-        let mut counts = sweep_slab(&mut view, &mut self.particles, &mut moved, &self.sprites, self.rule, self.step);
+        let mut counts = sweep_slab(&mut view, &mut self.particles, &mut moved, &self.catalog, self.rule, self.step);
         counts.serial = counts.trials;
         self.moves += counts;
     }
@@ -48,9 +49,9 @@ impl Engine {
             (words, particles, flags, first) = (w_rest, p_rest, f_rest, end);
             jobs.push((GridView::new(dims, borders[k], w), p, f));
         }
-        let (sprites, rule, step) = (&self.sprites, self.rule, self.step);
+        let (catalog, rule, step) = (&self.catalog, self.rule, self.step);
         let run = |(mut view, ps, flags): (GridView, &mut [Particle], &mut [bool])| {
-            sweep_slab(&mut view, ps, flags, sprites, rule, step)
+            sweep_slab(&mut view, ps, flags, catalog, rule, step)
         };
         let start = std::time::Instant::now();
         let counts: Vec<MoveCounts> = match &self.pool {
@@ -73,12 +74,13 @@ impl Engine {
 
 /// One slab's share of a phase: each particle of `particles` (in order)
 /// that is not yet `moved` and whose reach lies inside the view's layers
-/// draws its move from its own stream and tries it; it is marked moved.
+/// draws its move from its own stream and tries it; it is marked moved. A
+/// turning particle draws its turn from the same stream after the move.
 pub fn sweep_slab(
     view: &mut GridView,
     particles: &mut [Particle],
     moved: &mut [bool],
-    sprites: &[Sprite],
+    catalog: &Catalog,
     rule: MoveRule,
     step: u64,
 ) -> MoveCounts {
@@ -88,17 +90,31 @@ pub fn sweep_slab(
         if *done {
             continue;
         }
-        let sprite = &sprites[p.species as usize];
-        let (lo, hi) = slabs::reach(p, sprite, nz);
+        let (lo, hi) = slabs::reach(p, catalog, nz);
         if lo < z0 || hi > z1 {
             continue;
         }
         *done = true;
-        let d = rule.draw(p.id, step);
+        let mut rng = stream(rule.seed, p.id as u64, step);
+        let d = rule.draw_from(&mut rng);
         counts.trials += 1;
-        if try_shell_move(view, sprite, p, d) {
-            counts.accepted += 1;
-        }
+        let sprite = catalog.get(p.species, p.orient);
+        let accepted = match catalog.rule(p.species) {
+            None => try_shell_move(view, &sprite, p, d),
+            Some(turn) => {
+                let initial = turn.initial_orientation(&mut entry_stream(rule.seed, p.id));
+                match turn.draw(p.orient, initial, &mut rng) {
+                    Some(o) => {
+                        let turned = catalog.get(p.species, o);
+                        // An orientation at which the digitised shape
+                        // vanishes is never taken: the particle is kept.
+                        turned.voxels > 0 && try_turn_move(view, &sprite, &turned, p, d, o)
+                    }
+                    None => try_naive_move(view, &sprite, p, d),
+                }
+            }
+        };
+        counts.accepted += accepted as u64;
     }
     counts
 }

@@ -3,9 +3,10 @@
 //! `MmapMut::map_mut` is unsafe because the mapping aliases a file that
 //! another process could truncate or change under us. The box file is created
 //! by this process in its own output folder, sized and its blocks reserved
-//! before it is mapped, and nothing else is meant to write it during a run;
-//! a truncation by someone else would raise SIGBUS, not corrupt memory we
-//! think is valid. The byte view is cast to `u64` words with `bytemuck`,
+//! before it is mapped (or, on resume, opened after its length is checked
+//! and its blocks reserved), and nothing else is meant to write it during a
+//! run: `run` and `resume` hold the folder's lock. A truncation by someone
+//! else would raise SIGBUS, not corrupt memory we think is valid. The byte view is cast to `u64` words with `bytemuck`,
 //! which checks alignment (a map starts on a page boundary).
 
 use fs4::FileExt;
@@ -25,6 +26,19 @@ impl MappedWords {
     /// blocks on disk so a full disk is an error now rather than a SIGBUS
     /// later, and maps it.
     pub fn create(path: &Path, words: usize) -> io::Result<MappedWords> {
+        MappedWords::create_with(path, words, true)
+    }
+
+    /// Creates (or truncates) `path` to `words` zero words *without*
+    /// reserving its blocks (a sparse file: only the pages written take
+    /// disk space), and maps it. A full disk then shows as SIGBUS on a
+    /// write, so runs use [`MappedWords::create`]; this is for tests of
+    /// boxes larger than the disk would hold reserved.
+    pub fn create_sparse(path: &Path, words: usize) -> io::Result<MappedWords> {
+        MappedWords::create_with(path, words, false)
+    }
+
+    fn create_with(path: &Path, words: usize, reserve: bool) -> io::Result<MappedWords> {
         let bytes = (words as u64) * 8;
         let file = OpenOptions::new()
             .read(true)
@@ -33,8 +47,38 @@ impl MappedWords {
             .truncate(true)
             .open(path)?;
         file.set_len(bytes)?;
-        file.allocate(bytes)?;
+        if reserve {
+            file.allocate(bytes)?;
+        }
         // SAFETY: see the module comment; the file is ours and sized above.
+        let map = unsafe { MmapMut::map_mut(&file)? };
+        Ok(MappedWords { map, _file: file })
+    }
+
+    /// Maps the existing box file `path` of a run folder read-write, after
+    /// checking that it holds exactly `words` words. Its contents are kept.
+    pub fn open(path: &Path, words: usize) -> io::Result<MappedWords> {
+        let bytes = (words as u64) * 8;
+        let file = OpenOptions::new().read(true).write(true).open(path)?;
+        let len = file.metadata()?.len();
+        if len != bytes {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "{len} bytes, but the box of the scene needs {bytes} bytes \
+                     (the file is truncated or belongs to another box)"
+                ),
+            ));
+        }
+        // The blocks of a file we did not just create may be missing (a
+        // sparse copy); reserving them now keeps a full disk an error here
+        // rather than a SIGBUS on a later write. Blocks already there cost
+        // nothing.
+        file.allocate(bytes)?;
+        // SAFETY: see the module comment. The file is a run folder's box,
+        // which only one voxpack process at a time opens (the caller holds
+        // the folder's lock), and its length was checked just above, so
+        // every page of the map lies inside the file.
         let map = unsafe { MmapMut::map_mut(&file)? };
         Ok(MappedWords { map, _file: file })
     }

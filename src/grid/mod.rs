@@ -115,6 +115,29 @@ impl Grid {
         }
     }
 
+    /// The box of an existing run folder's file `path`, memory-mapped
+    /// read-write with its contents kept. The file must hold exactly the
+    /// words of `dims`; the error says its size and the size needed.
+    pub fn open_mapped(dims: Dims, path: &Path) -> Result<Grid> {
+        let store = MappedWords::open(path, dims.total_words()).map_err(|e| Error::io(path, e))?;
+        Ok(Grid {
+            dims,
+            store: Store::Mapped(store),
+        })
+    }
+
+    /// An empty box memory-mapped to a new *sparse* file `path`: its blocks
+    /// are not reserved, so only the pages written take disk space. For
+    /// tests of boxes larger than a disk would hold; a run uses
+    /// [`Grid::new`], which reserves them.
+    pub fn create_sparse(dims: Dims, path: &Path) -> Result<Grid> {
+        let store = MappedWords::create_sparse(path, dims.total_words()).map_err(|e| Error::io(path, e))?;
+        Ok(Grid {
+            dims,
+            store: Store::Mapped(store),
+        })
+    }
+
     pub fn dims(&self) -> Dims {
         self.dims
     }
@@ -232,6 +255,16 @@ impl<'a> GridView<'a> {
         });
     }
 
+    /// Flips every voxel of `segs` at `origin`: solid to void, void to
+    /// solid.
+    #[inline]
+    pub fn flip(&mut self, segs: &SegList, origin: [i64; 3]) {
+        self.visit(segs, origin, |w, m| {
+            *w ^= m;
+            false
+        });
+    }
+
     /// Calls `f(word, mask)` for each box word the segments touch at
     /// `origin` (wrapping periodic axes), until `f` returns true. The
     /// segments must lie within the view's layers.
@@ -263,11 +296,57 @@ impl<'a> GridView<'a> {
             }
             return false;
         }
+        // Wrapping on y only: the same with the row moved by a layer where
+        // it wraps (no segment can wrap twice).
+        let x_inside = ox + segs.lo[0] >= 0 && ox + segs.hi[0] <= nx;
+        if x_inside && oy + segs.lo[1] >= -ny && oy + segs.hi[1] <= 2 * ny {
+            let base = ((oz - self.z0 as i64) * ny + oy) * wpr;
+            let layer = ny * wpr;
+            for s in &segs.segs {
+                let y = oy + s.dy as i64;
+                let wrap = if y < 0 {
+                    layer
+                } else if y >= ny {
+                    -layer
+                } else {
+                    0
+                };
+                let x = ox + s.x as i64;
+                let idx = (base + s.row_off + wrap + (x >> 6)) as usize;
+                let sh = (x & 63) as u32;
+                if f(&mut self.words[idx], s.bits << sh) {
+                    return true;
+                }
+                let hi = (s.bits >> 1) >> (63 - sh);
+                if hi != 0 && f(&mut self.words[idx + 1], hi) {
+                    return true;
+                }
+            }
+            return false;
+        }
+        // Wrapping. A list that spans at most one box length each way (every
+        // sprite of a valid scene) wraps with one division per list and a
+        // compare per segment; any other by a division per segment.
+        let short = segs.lo[0] >= -nx && segs.hi[0] <= nx && segs.lo[1] >= -ny && segs.hi[1] <= ny;
+        let (x0, y0) = (ox.rem_euclid(nx), oy.rem_euclid(ny));
+        // `v` in `-n..2n` into `0..n`.
+        let once = |v: i64, n: i64| {
+            if v < 0 {
+                v + n
+            } else if v >= n {
+                v - n
+            } else {
+                v
+            }
+        };
         for s in &segs.segs {
-            let y = (oy + s.dy as i64).rem_euclid(ny);
+            let (x, y) = if short {
+                (once(x0 + s.x as i64, nx), once(y0 + s.dy as i64, ny))
+            } else {
+                ((ox + s.x as i64).rem_euclid(nx), (oy + s.dy as i64).rem_euclid(ny))
+            };
             let z = oz + s.dz as i64 - self.z0 as i64;
             let row = (z * ny + y) * wpr;
-            let x = (ox + s.x as i64).rem_euclid(nx);
             let width = 64 - s.bits.leading_zeros() as i64;
             let pieces = if x + width <= nx {
                 [(x, s.bits), (0, 0)]
@@ -291,5 +370,80 @@ impl<'a> GridView<'a> {
             }
         }
         false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{below, stream};
+    use crate::shape::ShapeSpec;
+    use crate::sprite::Sprite;
+
+    /// The voxels of `segs` at `origin`, wrapped on x and y, one by one.
+    fn voxels_of(d: &Dims, segs: &SegList, origin: [i64; 3]) -> Vec<(u32, u32, u32)> {
+        let mut out = Vec::new();
+        for s in &segs.segs {
+            for b in 0..64 {
+                if s.bits >> b & 1 == 1 {
+                    let x = (origin[0] + s.x as i64 + b).rem_euclid(d.nx as i64);
+                    let y = (origin[1] + s.dy as i64).rem_euclid(d.ny as i64);
+                    out.push((x as u32, y as u32, (origin[2] + s.dz as i64) as u32));
+                }
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
+    #[test]
+    fn draw_hits_flip_and_erase_match_voxel_by_voxel_with_wrapping() {
+        let mut rng = stream(11, 0, 0);
+        // Boxes narrower and wider than a word, and one just one voxel
+        // larger than the sprites (the smallest a scene allows).
+        for (nx, ny) in [(100, 37), (128, 64), (70, 90), (67, 18)] {
+            let dims = Dims::new(nx, ny, 40, true, true);
+            for spec in [
+                ShapeSpec::Sphere { diameter: 16.0 },
+                ShapeSpec::Cuboid { size: [66.0, 3.0, 2.0] },
+                ShapeSpec::Ellipsoid { size: [9.0, 5.0, 3.0] },
+            ] {
+                let sprite = Sprite::new(&spec.voxelise(), &dims);
+                let lists = std::iter::once(&sprite.full).chain(&sprite.lead).chain(&sprite.trail).chain(&sprite.change);
+                for list in lists.filter(|l| !l.segs.is_empty()) {
+                    for _ in 0..3 {
+                        // Origins well outside 0..n too, to take every path.
+                        let ox = below(&mut rng, 3 * nx as u64) as i64 - nx as i64;
+                        let oy = below(&mut rng, 3 * ny as u64) as i64 - ny as i64;
+                        let oz = 1 - list.lo[2] + below(&mut rng, 20) as i64;
+                        let origin = [ox, oy, oz];
+                        let want = voxels_of(&dims, list, origin);
+                        let mut grid = Grid::in_memory(dims);
+                        grid.view().draw(list, origin);
+                        assert_eq!(grid.count_solid(), want.len() as u64, "{spec:?} at {origin:?}");
+                        assert!(want.iter().all(|&(x, y, z)| grid.get(x, y, z)), "{spec:?} at {origin:?}");
+                        // A single solid voxel is hit exactly when it is one of the list's.
+                        for _ in 0..20 {
+                            let mut probe = Grid::in_memory(dims);
+                            let v = if below(&mut rng, 2) == 0 {
+                                want[below(&mut rng, want.len() as u64) as usize]
+                            } else {
+                                let x = below(&mut rng, nx as u64) as u32;
+                                let y = below(&mut rng, ny as u64) as u32;
+                                (x, y, (oz + list.lo[2]) as u32 + below(&mut rng, 3) as u32)
+                            };
+                            probe.put(v.0, v.1, v.2, true);
+                            let hit = probe.view().hits(list, origin);
+                            assert_eq!(hit, want.binary_search(&v).is_ok(), "{spec:?} at {origin:?}, {v:?}");
+                        }
+                        grid.view().flip(list, origin);
+                        assert_eq!(grid.count_solid(), 0);
+                        grid.view().flip(list, origin);
+                        grid.view().erase(list, origin);
+                        assert_eq!(grid.count_solid(), 0);
+                    }
+                }
+            }
+        }
     }
 }

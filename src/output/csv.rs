@@ -34,7 +34,7 @@ pub fn write_particles(w: &mut impl Write, engine: &Engine) -> io::Result<()> {
     let wrap = |v: f64, n: u32, periodic: bool| if periodic { v.rem_euclid(n as f64) } else { v };
     let mut out = ::csv::Writer::from_writer(w);
     for p in &particles {
-        let sprite = &engine.sprites()[p.species as usize];
+        let sprite = engine.sprite(p);
         let c = sprite.centroid;
         out.serialize(ParticleRow {
             id: p.id,

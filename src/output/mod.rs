@@ -50,7 +50,7 @@ pub fn write_results(dir: &Path, engine: &Engine, info: &RunInfo) -> Result<Writ
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let grid = engine.grid();
     let heights = stats::height_map(grid);
-    let margin = stats::bulk_margin(engine.scene(), engine.sprites());
+    let margin = stats::bulk_margin(engine.scene(), engine.catalog().largest_extent());
     let bed = stats::bed_stats_from(grid, &heights, margin);
     let mut written = Written::default();
     let mut put = |name: &str,

@@ -25,7 +25,8 @@ pub fn slice_owners(engine: &Engine, y: u32) -> Vec<u32> {
     let (nx, ny) = (d.nx as i64, d.ny as i64);
     let mut owners = vec![VOID; d.nx as usize * d.nz as usize];
     for p in engine.particles() {
-        let full = &engine.sprites()[p.species as usize].full;
+        let sprite = engine.sprite(p);
+        let full = &sprite.full;
         let [ox, oy, oz] = p.origin();
         let dy = if d.periodic_y {
             (y as i64 - oy).rem_euclid(ny)

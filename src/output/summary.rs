@@ -24,6 +24,8 @@ pub struct Summary {
     pub stop: StopSummary,
     pub backing: String,
     pub threads: usize,
+    /// The rotated-sprite cache (all zero when no species turns).
+    pub sprite_cache: crate::catalog::CacheStats,
     pub bed: BedStats,
 }
 
@@ -96,7 +98,7 @@ impl Summary {
                 shape: s.shape.clone(),
                 count: s.count,
                 inserted: inserted[i],
-                voxels_per_particle: engine.sprites()[i].voxels,
+                voxels_per_particle: engine.catalog().get(i as u16, 0).voxels,
             })
             .collect();
         let moves = engine.moves();
@@ -141,6 +143,7 @@ impl Summary {
             },
             backing: info.backing.clone(),
             threads: info.threads,
+            sprite_cache: engine.catalog().stats(),
             bed,
         }
     }

@@ -21,9 +21,9 @@ pub fn run_scene(text: &str) -> Engine {
 /// equals the live box bit for bit, and holds exactly the particles' voxels.
 pub fn assert_redraw_invariant(engine: &Engine) {
     let grid = engine.grid();
-    let again = redraw(grid.dims(), engine.sprites(), engine.particles());
+    let again = redraw(grid.dims(), engine.catalog(), engine.particles());
     assert!(again.words() == grid.words(), "re-drawn box differs from the live box");
-    let expected: u64 = engine.particles().iter().map(|p| engine.sprites()[p.species as usize].voxels).sum();
+    let expected: u64 = engine.particles().iter().map(|p| engine.sprite(p).voxels).sum();
     assert_eq!(grid.count_solid(), expected, "solid voxels != sum of particle voxels");
 }
 
@@ -32,14 +32,15 @@ pub fn assert_redraw_invariant(engine: &Engine) {
 pub fn assert_inside_walls(engine: &Engine) {
     let d = engine.grid().dims();
     for p in engine.particles() {
-        let e = engine.sprites()[p.species as usize].extent;
+        let segs = &engine.sprite(p).full;
         let limits = [(d.nx, d.periodic_x), (d.ny, d.periodic_y), (d.nz, false)];
         for a in 0..3 {
             let (n, periodic) = limits[a];
+            let v = p.pos[a] as i64;
             if periodic {
                 assert!(p.pos[a] < n, "particle {} axis {a} at {} >= {n}", p.id, p.pos[a]);
             } else {
-                assert!(p.pos[a] + e[a] <= n, "particle {} leaves the box on axis {a}", p.id);
+                assert!(v + segs.lo[a] >= 0 && v + segs.hi[a] <= n as i64, "particle {} leaves the box on axis {a}", p.id);
             }
         }
     }

@@ -1,0 +1,271 @@
+//! Reading a run folder back: its state, scene copy, particle table and
+//! box, each checked against the checksums of the state, and the engine
+//! rebuilt from them so that the run goes on exactly where its last
+//! complete checkpoint left it.
+//!
+//! Nothing here overwrites a file, with two exceptions that only finish the
+//! checkpoint the state names: a box that does not match the state's
+//! checksum is re-drawn from the table, and a table left as
+//! `particles.bin.next` by a checkpoint interrupted between its last two
+//! renames is renamed into place.
+
+use super::atomic::{bad_file, rename, sync_dir};
+use super::checksum::{crc32, crc32_words};
+use super::state::{self, BackingKind, FileSum, RunState};
+use super::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
+use crate::engine::{self, Engine, scene_dims};
+use crate::error::{Error, Result};
+use crate::grid::{Backing, Dims, Grid};
+use crate::particle::Particle;
+use crate::plan::BOX_FILE;
+use crate::scene::Scene;
+use std::io::Read;
+use std::path::Path;
+
+/// The state of the folder `dir`; a folder without one is said to hold no
+/// checkpoint.
+pub fn read_state(dir: &Path) -> Result<RunState> {
+    let path = dir.join(STATE_FILE);
+    if !path.exists() {
+        return Err(bad_file(
+            &path,
+            "missing: the folder holds no checkpoint (it is not a voxpack run folder, or its run \
+             was stopped before the first checkpoint was complete: start it again into a new folder)",
+        ));
+    }
+    state::read(&path)
+}
+
+/// The text of the folder's `scene.toml` and its size and checksum.
+pub fn read_scene_text(dir: &Path) -> Result<(String, FileSum)> {
+    let path = dir.join(SCENE_FILE);
+    let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+    let sum = FileSum {
+        file: SCENE_FILE.into(),
+        bytes: bytes.len() as u64,
+        crc32: crc32(&bytes),
+    };
+    let text = String::from_utf8(bytes).map_err(|_| bad_file(&path, "not UTF-8 text"))?;
+    Ok((text, sum))
+}
+
+/// An error unless the scene copy is the one the state names.
+pub fn check_scene_sum(dir: &Path, actual: &FileSum, state: &RunState) -> Result<()> {
+    let expected = &state.scene_file;
+    if actual.bytes != expected.bytes || actual.crc32 != expected.crc32 {
+        return Err(bad_file(
+            &dir.join(SCENE_FILE),
+            format!(
+                "changed since the run wrote it ({} bytes, CRC-32 {}; {STATE_FILE} says {} bytes, CRC-32 {}): \
+                 a run goes on only with the scene it started with; put that back",
+                actual.bytes, actual.crc32, expected.bytes, expected.crc32
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The scene in the folder's scene text; errors name the file.
+pub fn parse_scene(dir: &Path, text: &str) -> Result<Scene> {
+    let path = dir.join(SCENE_FILE);
+    Scene::parse(text).map_err(|e| match e {
+        Error::SceneSyntax { message, .. } => Error::SceneSyntax { path, message },
+        Error::SceneValue { key, message } => {
+            bad_file(&path, format!("scene key `{key}`: {message}"))
+        }
+        other => other,
+    })
+}
+
+/// Which file holds the table the state names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TableSource {
+    /// `particles.bin`, as usual.
+    Current,
+    /// `particles.bin.next`: the checkpoint was interrupted after the state
+    /// was renamed into place and before the table was.
+    Pending,
+}
+
+/// The particle table the state names, from `particles.bin` or else from a
+/// pending `particles.bin.next`.
+pub fn read_table(dir: &Path, state: &RunState) -> Result<(Vec<Particle>, TableSource)> {
+    let path = dir.join(TABLE_FILE);
+    let matches = |bytes: &[u8]| {
+        bytes.len() as u64 == state.table_file.bytes && crc32(bytes) == state.table_file.crc32
+    };
+    let current = std::fs::read(&path);
+    if let Ok(bytes) = &current
+        && matches(bytes)
+    {
+        return Ok((table::decode(&path, bytes)?, TableSource::Current));
+    }
+    let next_path = dir.join(TABLE_NEXT);
+    if let Ok(bytes) = std::fs::read(&next_path)
+        && matches(&bytes)
+    {
+        return Ok((table::decode(&next_path, &bytes)?, TableSource::Pending));
+    }
+    let bytes = current.map_err(|e| Error::io(&path, e))?;
+    // Say what is wrong with the file itself first (truncated, foreign, ...).
+    table::decode(&path, &bytes)?;
+    Err(bad_file(
+        &path,
+        format!(
+            "{} bytes, CRC-32 {}, but {STATE_FILE} names a table of {} bytes, CRC-32 {} (the table was \
+             changed, or is not the one of the last checkpoint)",
+            bytes.len(),
+            crc32(&bytes),
+            state.table_file.bytes,
+            state.table_file.crc32
+        ),
+    ))
+}
+
+/// Fills the in-memory `grid` from the box file `path`, which must hold
+/// exactly its words.
+pub fn read_box_into(path: &Path, grid: &mut Grid) -> Result<()> {
+    let dims = grid.dims();
+    let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    check_box_len(path, len, dims)?;
+    file.read_exact(bytemuck::cast_slice_mut(grid.words_mut()))
+        .map_err(|e| Error::io(path, e))
+}
+
+/// An error unless a box file of `len` bytes fits `dims`.
+pub fn check_box_len(path: &Path, len: u64, dims: Dims) -> Result<()> {
+    if len != dims.bytes() {
+        return Err(bad_file(
+            path,
+            format!(
+                "{len} bytes, but the box of the scene ({} x {} x {}) needs {} bytes \
+                 (the file is truncated or belongs to another box)",
+                dims.nx,
+                dims.ny,
+                dims.nz,
+                dims.bytes()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// An engine error about the table or the state, said of its file.
+pub fn name_the_file(dir: &Path, e: Error) -> Error {
+    match e {
+        Error::SceneValue { key, message } if key == "particles" => bad_file(
+            &dir.join(TABLE_FILE),
+            format!("does not fit the scene: {message}"),
+        ),
+        Error::SceneValue { key, message } if key.starts_with("state") => {
+            bad_file(&dir.join(STATE_FILE), format!("`{key}`: {message}"))
+        }
+        other => other,
+    }
+}
+
+/// A run folder opened to go on.
+pub struct Resumed {
+    pub engine: Engine,
+    pub state: RunState,
+    /// What was repaired, to tell the user (one line each).
+    pub notes: Vec<String>,
+}
+
+/// Opens the run folder `dir` (whose lock the caller holds) at its last
+/// complete checkpoint.
+pub fn open_run(dir: &Path) -> Result<Resumed> {
+    let state = read_state(dir)?;
+    let (text, scene_sum) = read_scene_text(dir)?;
+    check_scene_sum(dir, &scene_sum, &state)?;
+    let mut scene = parse_scene(dir, &text)?;
+    if scene.seed != state.seed {
+        return Err(bad_file(
+            &dir.join(STATE_FILE),
+            format!("seed {}, but {SCENE_FILE} says {}", state.seed, scene.seed),
+        ));
+    }
+    let (particles, source) = read_table(dir, &state)?;
+    let dims = scene_dims(&scene);
+    let box_path = dir.join(BOX_FILE);
+    if state.box_file.bytes != dims.bytes() {
+        return Err(bad_file(
+            &dir.join(STATE_FILE),
+            format!(
+                "names a box of {} bytes; the scene's needs {}",
+                state.box_file.bytes,
+                dims.bytes()
+            ),
+        ));
+    }
+    let open_box = || -> Result<Grid> {
+        match state.backing {
+            BackingKind::Mmap => Grid::open_mapped(dims, &box_path),
+            BackingKind::Memory => {
+                let mut grid = Grid::new(dims, &Backing::Memory)?;
+                read_box_into(&box_path, &mut grid)?;
+                Ok(grid)
+            }
+        }
+    };
+    let grid = open_box()?;
+    let box_crc = crc32_words(grid.words());
+    scene.stop.max_steps = state.max_steps;
+    let resume = |grid: Grid, particles: Vec<Particle>| {
+        Engine::resume(scene.clone(), grid, particles, state.engine.clone())
+            .map_err(|e| name_the_file(dir, e))
+    };
+    let mut engine = resume(grid, particles)?;
+    let mut notes = Vec::new();
+    if box_crc != state.box_file.crc32 {
+        let particles = engine.particles().to_vec();
+        let redrawn = engine::redraw(dims, engine.catalog(), &particles);
+        let redrawn_crc = crc32_words(redrawn.words());
+        if redrawn_crc != state.box_file.crc32 {
+            return Err(bad_file(
+                &box_path,
+                format!(
+                    "its CRC-32 ({box_crc}) is not the last checkpoint's ({}), and neither is that of the box \
+                     re-drawn from {TABLE_FILE} ({redrawn_crc}): the checkpoint is inconsistent; nothing was changed",
+                    state.box_file.crc32
+                ),
+            ));
+        }
+        notes.push(format!(
+            "{}: its CRC-32 ({box_crc}) is not the last checkpoint's ({}, step {}): the box ran ahead of the \
+             checkpoint (the run was stopped without one, e.g. killed) or was damaged; re-drawn from {TABLE_FILE}, \
+             it matches the checkpoint again",
+            box_path.display(),
+            state.box_file.crc32,
+            state.engine.step
+        ));
+        drop(engine);
+        let grid = match state.backing {
+            BackingKind::Mmap => {
+                let mut grid = Grid::open_mapped(dims, &box_path)?;
+                grid.words_mut().copy_from_slice(redrawn.words());
+                grid
+            }
+            BackingKind::Memory => redrawn,
+        };
+        engine = resume(grid, particles)?;
+    }
+    if source == TableSource::Pending {
+        rename(&dir.join(TABLE_NEXT), &dir.join(TABLE_FILE))?;
+        sync_dir(dir)?;
+        notes.push(format!(
+            "{}: completed the checkpoint of step {}, which was interrupted between its last two renames",
+            dir.join(TABLE_FILE).display(),
+            state.engine.step
+        ));
+    }
+    if !state.settle_rule && engine.stop_reason().is_none() {
+        engine.extend_to(state.max_steps, true);
+    }
+    Ok(Resumed {
+        engine,
+        state,
+        notes,
+    })
+}

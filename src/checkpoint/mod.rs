@@ -1,0 +1,45 @@
+//! Run folders as checkpoints (DESIGN §6): the folder of a run holds
+//! everything needed to go on after an interruption or a crash, and to
+//! check that nothing in it was lost or damaged.
+//!
+//! | file | what |
+//! |---|---|
+//! | `box.bits` | the box words (memory-mapped, or written whole at each checkpoint) |
+//! | `particles.bin` | the particle table ([`table`]) |
+//! | `scene.toml` | the scene as run |
+//! | `state.json` | step, counters, settings and checksums of the others ([`state`]) |
+//!
+//! [`save`] writes a checkpoint that is complete or absent, [`open_run`]
+//! reads the last complete one back (re-drawing a box that ran ahead of
+//! it), [`verify`] checks a folder without changing it, and [`DirLock`]
+//! keeps two processes from writing one folder.
+//!
+//! The files are little-endian; voxpack runs on little-endian machines.
+
+mod atomic;
+mod checksum;
+mod load;
+mod lock;
+mod save;
+mod schedule;
+pub mod state;
+pub mod table;
+mod verify;
+
+pub use atomic::{bad_file, rename, sync_dir, write_synced};
+pub use checksum::{crc32, crc32_file, crc32_words};
+pub use load::{Resumed, open_run};
+pub use lock::DirLock;
+pub use save::{RunMeta, Saved, save};
+pub use schedule::Schedule;
+pub use state::{BackingKind, FileSum, RunState};
+pub use verify::{Check, Report, verify};
+
+/// The state file, renamed into place last.
+pub const STATE_FILE: &str = "state.json";
+/// The particle table.
+pub const TABLE_FILE: &str = "particles.bin";
+/// The table of a checkpoint not yet renamed into place.
+pub const TABLE_NEXT: &str = "particles.bin.next";
+/// The scene as run.
+pub const SCENE_FILE: &str = "scene.toml";

@@ -1,0 +1,110 @@
+//! Writing a checkpoint: complete or absent, never half (DESIGN §6).
+//!
+//! 1. The box: a mapped box is flushed to `box.bits` (and waited for); a box
+//!    in memory is written to `box.bits.tmp`, synced and renamed over
+//!    `box.bits`.
+//! 2. The particle table is written to `particles.bin.next` and synced.
+//! 3. The state, naming the box, the table and the scene by size and
+//!    CRC-32, is written to `state.json.tmp` and synced; the folder is
+//!    synced; `state.json.tmp` is renamed over `state.json` and the folder
+//!    synced again. From this instant the new checkpoint is the one that
+//!    counts.
+//! 4. `particles.bin.next` is renamed over `particles.bin`; the folder is
+//!    synced.
+//!
+//! A crash before the rename of step 3 leaves the previous checkpoint in
+//! force: its table is untouched, and a box that ran ahead of it no longer
+//! matches its checksum, so resume re-draws the box from the table. A crash
+//! between the renames of steps 3 and 4 leaves a state whose table is
+//! `particles.bin.next`; resume finds it by its checksum and completes the
+//! rename.
+
+use super::atomic::{rename, sync_dir, write_synced};
+use super::checksum::crc32_words;
+use super::state::{self, BackingKind, FileSum, RunState};
+use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
+use crate::engine::Engine;
+use crate::error::Result;
+use crate::plan::BOX_FILE;
+use std::path::Path;
+use std::time::Instant;
+
+/// What a checkpoint records that the engine does not know.
+#[derive(Debug, Clone)]
+pub struct RunMeta {
+    /// Whether the settled rule can end the run (false after an extension).
+    pub settle_rule: bool,
+    /// The `--slabs` cap the run uses.
+    pub slab_limit: Option<usize>,
+    /// Size and CRC-32 of the folder's `scene.toml`.
+    pub scene_file: FileSum,
+    /// Wall-clock seconds the run has spent so far, over all sessions.
+    pub wall_seconds: f64,
+    /// Checkpoints written before this one.
+    pub checkpoints: u64,
+}
+
+/// A checkpoint just written.
+#[derive(Debug, Clone)]
+pub struct Saved {
+    pub state: RunState,
+    /// Wall-clock seconds it took.
+    pub seconds: f64,
+}
+
+/// Writes a checkpoint of `engine` into its run folder `dir`.
+pub fn save(dir: &Path, engine: &Engine, meta: &RunMeta) -> Result<Saved> {
+    let start = Instant::now();
+    let grid = engine.grid();
+    let box_path = dir.join(BOX_FILE);
+    let box_crc = crc32_words(grid.words());
+    let backing = if grid.is_mapped() {
+        grid.save(&box_path)?;
+        BackingKind::Mmap
+    } else {
+        let tmp = dir.join(format!("{BOX_FILE}.tmp"));
+        write_synced(&tmp, bytemuck::cast_slice(grid.words()))?;
+        rename(&tmp, &box_path)?;
+        BackingKind::Memory
+    };
+
+    let table = table::encode(engine.particles());
+    let next = dir.join(TABLE_NEXT);
+    write_synced(&next, &table)?;
+
+    let state = RunState {
+        seed: engine.scene().seed,
+        engine: engine.state(),
+        max_steps: engine.scene().stop.max_steps,
+        settle_rule: meta.settle_rule,
+        slab_limit: meta.slab_limit,
+        backing,
+        wall_seconds: meta.wall_seconds,
+        checkpoints: meta.checkpoints + 1,
+        particles: engine.particles().len() as u64,
+        box_file: FileSum {
+            file: BOX_FILE.into(),
+            bytes: grid.dims().bytes(),
+            crc32: box_crc,
+        },
+        table_file: FileSum {
+            file: TABLE_FILE.into(),
+            bytes: table.len() as u64,
+            crc32: super::checksum::crc32(&table),
+        },
+        scene_file: meta.scene_file.clone(),
+    };
+    let state_path = dir.join(STATE_FILE);
+    let state_tmp = dir.join(format!("{STATE_FILE}.tmp"));
+    write_synced(&state_tmp, &state::encode(&state))?;
+    sync_dir(dir)?;
+    rename(&state_tmp, &state_path)?;
+    sync_dir(dir)?;
+
+    rename(&next, &dir.join(TABLE_FILE))?;
+    sync_dir(dir)?;
+    Ok(Saved {
+        state,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}

@@ -1,0 +1,28 @@
+//! `voxpack verify DIR`: checks a run folder without changing it and
+//! prints one line per check; exits non-zero when any fails.
+
+use super::VerifyArgs;
+use super::run::one_line;
+use voxpack::checkpoint;
+
+pub fn verify(args: VerifyArgs) -> anyhow::Result<()> {
+    let report = checkpoint::verify(&args.dir).map_err(|e| one_line(e.into()))?;
+    for check in &report.checks {
+        println!(
+            "{}  {}",
+            if check.ok { "ok  " } else { "FAIL" },
+            check.message
+        );
+    }
+    let n = report.checks.len();
+    if report.passed() {
+        println!("{}: all {n} checks passed", args.dir.display());
+        Ok(())
+    } else {
+        anyhow::bail!(
+            "{}: {} of {n} checks failed",
+            args.dir.display(),
+            report.failures()
+        )
+    }
+}

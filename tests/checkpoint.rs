@@ -1,0 +1,728 @@
+//! Resumable runs end to end: a run stopped and resumed (on another thread
+//! count, after Ctrl-C, after `kill -9` at pseudo-random moments) equals the
+//! run that was never stopped, bit for bit; `verify` finds a flipped bit, a
+//! truncated table and a corrupted state; bad files are refused without
+//! anything being overwritten; and a box of more than 2^32 voxels addresses
+//! the right bits.
+
+use std::collections::BTreeMap;
+use std::io::{Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+use voxpack::grid::Dims;
+use voxpack::{Grid, ShapeSpec, Sprite};
+
+fn voxpack(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_voxpack"))
+        .args(args)
+        .output()
+        .expect("run voxpack")
+}
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_voxpack"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start voxpack")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn ok(o: Output) -> Output {
+    assert!(o.status.success(), "voxpack failed:\n{}", text(&o));
+    o
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// 140 particles in a small walled box; the settle window is longer than
+/// the runs, so every run here ends at its step limit.
+const SCENE: &str = r#"
+seed = 11
+rebound = 0.15
+[box]
+nx = 40
+ny = 36
+nz = 70
+x = "wall"
+[insertion]
+per_event = 2
+every = 2
+[stop]
+max_steps = 360
+settle_window = 5000
+[[species]]
+name = "ball"
+shape = "sphere"
+diameter = 7
+count = 80
+[[species]]
+shape = "cuboid"
+size = [6, 4, 3]
+count = 40
+[[species]]
+shape = "cylinder"
+diameter = 5
+length = 7
+count = 20
+"#;
+
+/// The same scene, long enough (a few thousand steps) to be stopped while
+/// it runs.
+fn long_scene() -> String {
+    SCENE
+        .replace("max_steps = 360", "max_steps = 2500")
+        .replace("count = 80", "count = 160")
+}
+
+fn scene_file(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, body).unwrap();
+    p
+}
+
+/// The files that must agree bit for bit between two runs.
+fn result_files(dir: &Path) -> Vec<(&'static str, Vec<u8>)> {
+    ["box.bits", "particles.bin", "particles.csv", "profile.csv"]
+        .into_iter()
+        .map(|f| {
+            (
+                f,
+                std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}")),
+            )
+        })
+        .collect()
+}
+
+fn assert_same_results(a: &Path, b: &Path) {
+    for ((name, x), (_, y)) in result_files(a).into_iter().zip(result_files(b)) {
+        assert!(
+            x == y,
+            "{name} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+/// Every file of a folder, by name.
+fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect()
+}
+
+fn wait_for(path: &Path) {
+    let start = Instant::now();
+    while !path.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{} never appeared",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+fn signal(child: &Child, name: &str) {
+    let st = Command::new("kill")
+        .args([name, &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(st.success());
+}
+
+#[test]
+fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_file(dir.path(), "s.toml", SCENE);
+    let straight = dir.path().join("straight");
+    ok(voxpack(&[
+        "run",
+        s(&scene),
+        "--out",
+        s(&straight),
+        "-q",
+        "-j",
+        "1",
+    ]));
+    for (backing, first, second) in [("memory", "2", "1"), ("mmap", "1", "2")] {
+        let out = dir.path().join(backing);
+        let run = [
+            "run",
+            s(&scene),
+            "--out",
+            s(&out),
+            "-q",
+            "-j",
+            first,
+            "--backing",
+            backing,
+        ];
+        ok(voxpack(&[&run[..], &["--max-steps", "130"]].concat()));
+        let o = ok(voxpack(&[
+            "resume",
+            s(&out),
+            "--until",
+            "360",
+            "-q",
+            "-j",
+            second,
+        ]));
+        assert!(text(&o).contains("in 360 steps"), "{}", text(&o));
+        assert_same_results(&straight, &out);
+        let o = ok(voxpack(&["verify", s(&out)]));
+        assert!(text(&o).contains("all 6 checks passed"), "{}", text(&o));
+    }
+    let summary = std::fs::read_to_string(dir.path().join("mmap/summary.json")).unwrap();
+    assert!(summary.contains("\"backing\": \"mmap\""), "{summary}");
+
+    // A mapped box that ran ahead of its checkpoint (as after a kill): the
+    // resume re-draws it from the table, says so, and goes on to the same
+    // result.
+    let ahead = dir.path().join("ahead");
+    ok(voxpack(&[
+        "run",
+        s(&scene),
+        "--out",
+        s(&ahead),
+        "-q",
+        "--backing",
+        "mmap",
+        "--max-steps",
+        "130",
+    ]));
+    let mut bits = std::fs::read(ahead.join("box.bits")).unwrap();
+    for b in bits.iter_mut().skip(3).step_by(97) {
+        *b ^= 0x24;
+    }
+    std::fs::write(ahead.join("box.bits"), &bits).unwrap();
+    let o = voxpack(&["verify", s(&ahead)]);
+    assert_eq!(o.status.code(), Some(1));
+    let o = ok(voxpack(&["resume", s(&ahead), "--until", "360", "-q"]));
+    assert!(
+        text(&o).contains("the box ran ahead of the checkpoint"),
+        "{}",
+        text(&o)
+    );
+    assert!(
+        text(&o).contains("re-drawn from particles.bin, it matches the checkpoint again"),
+        "{}",
+        text(&o)
+    );
+    assert_same_results(&straight, &ahead);
+}
+
+#[test]
+fn ctrl_c_and_sigterm_checkpoint_and_say_how_to_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_file(dir.path(), "long.toml", &long_scene());
+    let straight = dir.path().join("straight");
+    ok(voxpack(&[
+        "run",
+        s(&scene),
+        "--out",
+        s(&straight),
+        "-q",
+        "-j",
+        "1",
+    ]));
+    for (sig, backing) in [("-INT", "mmap"), ("-TERM", "memory")] {
+        let out = dir.path().join(format!("run{sig}"));
+        // No checkpoints but the first, the one on the signal and the last.
+        let args = [
+            "run",
+            s(&scene),
+            "--out",
+            s(&out),
+            "-q",
+            "-j",
+            "2",
+            "--backing",
+            backing,
+        ];
+        let child = spawn(
+            &[
+                &args[..],
+                &["--checkpoint-steps", "0", "--checkpoint-seconds", "0"],
+            ]
+            .concat(),
+        );
+        wait_for(&out.join("state.json"));
+        std::thread::sleep(Duration::from_millis(40));
+        signal(&child, sig);
+        let o = child.wait_with_output().unwrap();
+        let msg = text(&o);
+        assert_eq!(o.status.code(), Some(130), "{sig}: {msg}");
+        assert!(
+            msg.contains(&format!("voxpack resume {}", out.display())),
+            "{msg}"
+        );
+        assert!(
+            !out.join("summary.json").exists(),
+            "{sig}: the run had finished before the signal"
+        );
+        // The folder is a complete checkpoint: verify passes as it stands.
+        ok(voxpack(&["verify", s(&out)]));
+        ok(voxpack(&["resume", s(&out), "-q", "-j", "1"]));
+        assert_same_results(&straight, &out);
+    }
+}
+
+/// A small generator with a fixed seed, for the kill moments.
+struct Lcg(u64);
+impl Lcg {
+    fn below(&mut self, n: u64) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 33) % n
+    }
+}
+
+#[test]
+fn killed_with_sigkill_at_random_moments_it_always_resumes_to_the_same_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_file(dir.path(), "long.toml", &long_scene());
+    let straight = dir.path().join("straight");
+    ok(voxpack(&[
+        "run",
+        s(&scene),
+        "--out",
+        s(&straight),
+        "-q",
+        "-j",
+        "1",
+    ]));
+    let mut rng = Lcg(20_260_513);
+    for backing in ["mmap", "memory"] {
+        let out = dir.path().join(backing);
+        let (mut kills, mut redraws) = (0, 0);
+        let mut child = spawn(&[
+            "run",
+            s(&scene),
+            "--out",
+            s(&out),
+            "-q",
+            "--backing",
+            backing,
+            "--checkpoint-steps",
+            "5",
+        ]);
+        wait_for(&out.join("state.json"));
+        for round in 0..4 {
+            std::thread::sleep(Duration::from_millis(5 + rng.below(120)));
+            child.kill().unwrap(); // SIGKILL
+            let status = child.wait().unwrap();
+            let mut err = String::new();
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
+            redraws += err.matches("re-drawn from particles.bin").count();
+            if status.success() {
+                break; // it finished first
+            }
+            kills += 1;
+            let threads = ["1", "2"][round % 2];
+            child = spawn(&["resume", s(&out), "-q", "-j", threads]);
+        }
+        // The last resume runs to the end.
+        let o = child.wait_with_output().unwrap();
+        assert!(
+            o.status.success(),
+            "{backing}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        redraws += String::from_utf8_lossy(&o.stderr)
+            .matches("re-drawn from particles.bin")
+            .count();
+        eprintln!("{backing}: {kills} kills, {redraws} boxes re-drawn on resume");
+        assert!(
+            kills >= 2,
+            "{backing}: only {kills} kills landed before the run finished"
+        );
+        assert_same_results(&straight, &out);
+        ok(voxpack(&["verify", s(&out)]));
+    }
+}
+
+/// A finished run's folder.
+fn finished_run(dir: &Path, name: &str, backing: &str) -> PathBuf {
+    let scene = scene_file(dir, "s.toml", SCENE);
+    let out = dir.join(name);
+    ok(voxpack(&[
+        "run",
+        s(&scene),
+        "--out",
+        s(&out),
+        "-q",
+        "--backing",
+        backing,
+    ]));
+    out
+}
+
+/// Damages a copy of `good`, then checks that verify and resume fail with
+/// `expected` and leave every file as it was.
+fn assert_refused(good: &Path, name: &str, damage: impl Fn(&Path), expected: &[&str]) {
+    let bad = good.with_file_name(name);
+    std::fs::create_dir(&bad).unwrap();
+    for (f, bytes) in snapshot(good) {
+        std::fs::write(bad.join(f), bytes).unwrap();
+    }
+    damage(&bad);
+    let before = snapshot(&bad);
+    let o = voxpack(&["verify", s(&bad)]);
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{name}: verify passed:\n{msg}");
+    for part in expected {
+        assert!(
+            msg.contains(part),
+            "{name}: verify does not say {part:?}:\n{msg}"
+        );
+    }
+    assert!(msg.contains("checks failed"), "{msg}");
+    let o = voxpack(&["resume", s(&bad), "--steps", "10"]);
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{name}: resume went on:\n{msg}");
+    assert!(
+        msg.contains(expected[0]),
+        "{name}: resume does not say {:?}:\n{msg}",
+        expected[0]
+    );
+    assert!(snapshot(&bad) == before, "{name}: a file was changed");
+}
+
+#[test]
+fn verify_passes_good_runs_and_names_what_is_wrong_in_bad_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = finished_run(dir.path(), "good", "memory");
+    let o = ok(voxpack(&["verify", s(&good)]));
+    let msg = text(&o);
+    for part in [
+        "ok    state.json: step 360 (finished: max_steps), 140 particles",
+        "bit for bit",
+        "no two particles overlap",
+    ] {
+        assert!(msg.contains(part), "{msg}");
+    }
+
+    // A flipped bit in the box: verify names it and its voxel. (Resume
+    // would re-draw the box, so only verify is asked here.)
+    let flipped = dir.path().join("flipped");
+    std::fs::create_dir(&flipped).unwrap();
+    for (f, bytes) in snapshot(&good) {
+        std::fs::write(flipped.join(f), bytes).unwrap();
+    }
+    let mut bits = std::fs::read(flipped.join("box.bits")).unwrap();
+    let (word, bit) = (3 * 36 + 5, 17); // voxel (17, 5, 3): layer 3, row 5
+    bits[word * 8 + bit / 8] ^= 1 << (bit % 8);
+    std::fs::write(flipped.join("box.bits"), &bits).unwrap();
+    let o = voxpack(&["verify", s(&flipped)]);
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{msg}");
+    assert!(msg.contains("box.bits: CRC-32"), "{msg}");
+    assert!(msg.contains("differs from the box re-drawn from particles.bin in 1 voxel(s); the first at (x, y, z) = (17, 5, 3)"), "{msg}");
+    assert!(msg.contains("2 of 6 checks failed"), "{msg}");
+
+    let truncate = |dir: &Path| {
+        let t = std::fs::read(dir.join("particles.bin")).unwrap();
+        std::fs::write(dir.join("particles.bin"), &t[..t.len() - 30]).unwrap();
+    };
+    assert_refused(
+        &good,
+        "truncated",
+        truncate,
+        &[
+            "particles.bin: truncated: 3362 bytes, but its header promises 140 particles (3392 bytes)",
+        ],
+    );
+
+    let corrupt_state = |dir: &Path| {
+        let t = std::fs::read_to_string(dir.join("state.json")).unwrap();
+        std::fs::write(
+            dir.join("state.json"),
+            t.replace("\"max_steps\": 360", "\"max_steps\": 999"),
+        )
+        .unwrap();
+    };
+    assert_refused(
+        &good,
+        "corrupt-state",
+        corrupt_state,
+        &["state.json: checksum mismatch"],
+    );
+
+    let cut_state = |dir: &Path| {
+        let t = std::fs::read(dir.join("state.json")).unwrap();
+        std::fs::write(dir.join("state.json"), &t[..t.len() / 2]).unwrap();
+    };
+    assert_refused(
+        &good,
+        "cut-state",
+        cut_state,
+        &["state.json: not valid JSON"],
+    );
+
+    let foreign = |dir: &Path| {
+        std::fs::write(dir.join("state.json"), "{\"name\": \"something else\"}").unwrap()
+    };
+    assert_refused(
+        &good,
+        "foreign",
+        foreign,
+        &["state.json: not a voxpack run state"],
+    );
+
+    let new_version = |dir: &Path| {
+        let mut t = std::fs::read(dir.join("particles.bin")).unwrap();
+        t[8] = 2;
+        std::fs::write(dir.join("particles.bin"), &t).unwrap();
+    };
+    assert_refused(
+        &good,
+        "version",
+        new_version,
+        &["particles.bin: particle table format version 2; this voxpack reads version 1"],
+    );
+
+    let edited_scene = |dir: &Path| {
+        let t = std::fs::read_to_string(dir.join("scene.toml")).unwrap();
+        std::fs::write(
+            dir.join("scene.toml"),
+            t.replace("rebound = 0.15", "rebound = 0.2"),
+        )
+        .unwrap();
+    };
+    assert_refused(
+        &good,
+        "edited-scene",
+        edited_scene,
+        &["scene.toml: changed since the run wrote it"],
+    );
+
+    let short_box = |dir: &Path| {
+        let t = std::fs::read(dir.join("box.bits")).unwrap();
+        std::fs::write(dir.join("box.bits"), &t[..t.len() - 8]).unwrap();
+    };
+    assert_refused(
+        &good,
+        "short-box",
+        short_box,
+        &["box.bits: 20152 bytes, but the box of the scene (40 x 36 x 70) needs 20160 bytes"],
+    );
+
+    let missing = |dir: &Path| std::fs::remove_file(dir.join("state.json")).unwrap();
+    assert_refused(
+        &good,
+        "no-state",
+        missing,
+        &["state.json: missing: the folder holds no checkpoint"],
+    );
+}
+
+#[test]
+fn extensions_finished_runs_and_interrupted_checkpoints() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_file(dir.path(), "s.toml", SCENE);
+    let straight = dir.path().join("straight");
+    ok(voxpack(&[
+        "run",
+        s(&scene),
+        "--out",
+        s(&straight),
+        "-q",
+        "--max-steps",
+        "300",
+    ]));
+
+    // A finished run: resume has nothing to do; with --steps it goes on.
+    let out = dir.path().join("out");
+    ok(voxpack(&[
+        "run",
+        s(&scene),
+        "--out",
+        s(&out),
+        "-q",
+        "--max-steps",
+        "200",
+    ]));
+    let o = ok(voxpack(&["resume", s(&out)]));
+    assert!(
+        text(&o).contains("finished at step 200 (max steps reached); nothing to do"),
+        "{}",
+        text(&o)
+    );
+    let before_ext = snapshot(&out);
+
+    // A checkpoint interrupted between its last two renames: the state is
+    // the new one, particles.bin still the old one, the new table beside it.
+    ok(voxpack(&["resume", s(&out), "--steps", "50", "-q"]));
+    std::fs::rename(out.join("particles.bin"), out.join("particles.bin.next")).unwrap();
+    std::fs::write(out.join("particles.bin"), &before_ext["particles.bin"]).unwrap();
+    let o = ok(voxpack(&["verify", s(&out)]));
+    assert!(
+        text(&o).contains("still particles.bin.next"),
+        "{}",
+        text(&o)
+    );
+    let o = ok(voxpack(&["resume", s(&out), "--until", "300", "-q"]));
+    assert!(
+        text(&o).contains("completed the checkpoint of step 250"),
+        "{}",
+        text(&o)
+    );
+    assert!(!out.join("particles.bin.next").exists());
+    assert_same_results(&straight, &out);
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"steps\": 300"), "{summary}");
+
+    // Stopped after its last checkpoint but before its results: resume
+    // writes them.
+    for f in ["summary.json", "particles.csv", "profile.csv"] {
+        std::fs::remove_file(out.join(f)).unwrap();
+    }
+    ok(voxpack(&["resume", s(&out), "-q"]));
+    assert_same_results(&straight, &out);
+
+    // Bad extensions.
+    let o = voxpack(&["resume", s(&out), "--until", "100"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o).contains("--until 100: the run is already at step 300"),
+        "{}",
+        text(&o)
+    );
+    let o = voxpack(&["resume", s(&dir.path().join("nowhere"))]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("is not a folder"), "{}", text(&o));
+    // A run folder is not reused by `run`.
+    let o = voxpack(&["run", s(&scene), "--out", s(&out)]);
+    assert!(text(&o).contains("already holds a run"), "{}", text(&o));
+}
+
+#[test]
+fn a_mapped_run_reserves_the_blocks_of_its_box() {
+    use std::os::unix::fs::MetadataExt;
+    let dir = tempfile::tempdir().unwrap();
+    let out = finished_run(dir.path(), "mapped", "mmap");
+    let meta = std::fs::metadata(out.join("box.bits")).unwrap();
+    assert_eq!(meta.len(), 36 * 70 * 8);
+    assert!(
+        meta.blocks() * 512 >= meta.len(),
+        "{} blocks for {} bytes",
+        meta.blocks(),
+        meta.len()
+    );
+}
+
+/// Reads the bit of voxel (x, y, z) straight from the box file, with the
+/// layout computed here in u64.
+fn file_bit(path: &Path, nx: u64, ny: u64, [x, y, z]: [u64; 3]) -> bool {
+    let wpr = nx.div_ceil(64);
+    let byte = ((z * ny + y) * wpr + x / 64) * 8 + (x % 64) / 8;
+    let mut f = std::fs::File::open(path).unwrap();
+    f.seek(SeekFrom::Start(byte)).unwrap();
+    let mut b = [0u8];
+    f.read_exact(&mut b).unwrap();
+    b[0] >> (x % 8) & 1 == 1
+}
+
+#[test]
+fn a_box_of_more_than_2_pow_32_voxels_reads_and_writes_the_right_bits() {
+    use std::os::unix::fs::MetadataExt;
+    let (nx, ny, nz) = (2048u32, 2048u32, 1025u32);
+    let dims = Dims::new(nx, ny, nz, true, true);
+    assert!(dims.voxels() > 1 << 32);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("box.bits");
+    let mut grid = Grid::create_sparse(dims, &path).unwrap();
+    let corners = [
+        [0, 0, 0],
+        [nx - 1, ny - 1, nz - 1],
+        [1234, 2000, nz - 1],
+        [5, 7, 600],
+        [63, 0, 1024],
+        [64, 1, 1024],
+    ];
+    for &[x, y, z] in &corners {
+        grid.put(x, y, z, true);
+    }
+    // A sphere wrapping across the periodic y face in the top layers.
+    let sprite = Sprite::new(&ShapeSpec::Sphere { diameter: 9.0 }.voxelise(), &dims);
+    let origin = [1000, 2044, nz as i64 - 9];
+    let mut view = grid.view();
+    assert!(!view.hits(&sprite.full, origin));
+    view.draw(&sprite.full, origin);
+    assert!(view.hits(&sprite.full, origin));
+    let centre = [1004u32, 0, nz - 5]; // y = 2048 wraps to 0
+    assert!(grid.get(centre[0], centre[1], centre[2]));
+    assert!(!grid.get(1004, 2040, nz - 5));
+    grid.save(&path).unwrap();
+    drop(grid);
+
+    let meta = std::fs::metadata(&path).unwrap();
+    assert_eq!(meta.len(), dims.bytes());
+    assert!(
+        meta.blocks() * 512 < 16 << 20,
+        "the sparse box takes {} bytes on disk",
+        meta.blocks() * 512
+    );
+    let (nx64, ny64) = (nx as u64, ny as u64);
+    for &[x, y, z] in &corners {
+        assert!(
+            file_bit(&path, nx64, ny64, [x as u64, y as u64, z as u64]),
+            "({x}, {y}, {z})"
+        );
+    }
+    assert!(file_bit(
+        &path,
+        nx64,
+        ny64,
+        [centre[0] as u64, 0, centre[2] as u64]
+    ));
+    assert!(!file_bit(&path, nx64, ny64, [1, 0, 0]));
+    assert!(!file_bit(
+        &path,
+        nx64,
+        ny64,
+        [nx64 - 2, ny64 - 1, nz as u64 - 1]
+    ));
+
+    // Mapped again, the same bits; erasing the sphere leaves the others.
+    let mut grid = Grid::open_mapped(dims, &path).unwrap();
+    for &[x, y, z] in &corners {
+        assert!(grid.get(x, y, z));
+    }
+    grid.view().erase(&sprite.full, origin);
+    assert!(!grid.get(centre[0], centre[1], centre[2]));
+    assert!(grid.get(nx - 1, ny - 1, nz - 1));
+    let (word, bit) = dims.locate(nx - 1, ny - 1, nz - 1);
+    assert_eq!(
+        word as u64 * 64 + bit as u64,
+        ((nz as u64 - 1) * ny64 + ny64 - 1) * 2048 + 2047
+    );
+    assert!(word as u64 * 64 > 1 << 32);
+}
