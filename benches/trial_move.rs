@@ -206,7 +206,7 @@ impl Free {
             id: 0,
             species: 0,
             orient: 0,
-            pos: [d; 3],
+            pos: [d as i32; 3],
         };
         grid.view().draw(&sprite.full, particle.origin());
         let rule = MoveRule {

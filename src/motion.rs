@@ -77,7 +77,7 @@ pub fn try_shell_move(view: &mut GridView, sprite: &Sprite, p: &mut Particle, d:
         return false;
     }
     view.flip(&sprite.change[dir], origin);
-    p.pos = new.map(|v| v as u32);
+    p.pos = new.map(|v| v as i32);
     true
 }
 
@@ -94,14 +94,16 @@ pub fn try_naive_move(view: &mut GridView, sprite: &Sprite, p: &mut Particle, d:
         return false;
     }
     view.draw(&sprite.full, new);
-    p.pos = new.map(|v| v as u32);
+    p.pos = new.map(|v| v as i32);
     true
 }
 
 /// Tries to move `p` by `d` and turn it from the sprite `old` to the sprite
-/// `new` of orientation `orient`. A turn changes the whole footprint, so the
-/// particle is erased, the new footprint tested, and the particle drawn where
-/// it ends up; any overlap rejects the whole trial.
+/// `new` of orientation `orient`. A turn changes the whole footprint, so no
+/// precomputed shell serves; instead the voxels of the new footprint that
+/// the old one does not cover are found by a merge of the two row lists
+/// (into `scratch`) and only those are tested: a rejected turn touches the
+/// box only to read. Any overlap rejects the whole trial.
 pub fn try_turn_move(
     view: &mut GridView,
     old: &Sprite,
@@ -109,18 +111,19 @@ pub fn try_turn_move(
     p: &mut Particle,
     d: [i64; 3],
     orient: u32,
+    scratch: &mut SegList,
 ) -> bool {
     let origin = p.origin();
     let Some(to) = moved_origin(&view.dims(), &new.full, origin, d) else {
         return false;
     };
-    view.erase(&old.full, origin);
-    if view.hits(&new.full, to) {
-        view.draw(&old.full, origin);
+    new.full.subtract_into(&old.full, d, scratch);
+    if view.hits(scratch, to) {
         return false;
     }
+    view.erase(&old.full, origin);
     view.draw(&new.full, to);
-    p.pos = to.map(|v| v as u32);
+    p.pos = to.map(|v| v as i32);
     p.orient = orient;
     true
 }

@@ -11,9 +11,12 @@ pub struct Particle {
     /// Orientation index on the species' orientation lattice (see
     /// the `orient` module); 0 is the reference orientation.
     pub orient: u32,
-    /// Origin (low corner of the sprite's bounding box), in voxels. On a
-    /// periodic axis it lies in `0..n` and the particle may wrap.
-    pub pos: [u32; 3],
+    /// Anchor in voxels: the low corner of the reference orientation's
+    /// bounding box; a sprite's voxels are given as offsets from it, which a
+    /// turned sprite may have below 0, so near the floor or a wall the anchor
+    /// itself can be negative. On a periodic axis it lies in `0..n` and the
+    /// particle may wrap.
+    pub pos: [i32; 3],
 }
 
 impl Particle {
@@ -25,9 +28,8 @@ impl Particle {
     /// Key of the sweep order: bottom to top, then y, x and id, so that a
     /// sweep walks the box in memory order.
     pub fn sweep_key(&self) -> u128 {
-        (self.pos[2] as u128) << 96
-            | (self.pos[1] as u128) << 64
-            | (self.pos[0] as u128) << 32
-            | self.id as u128
+        // Shifted to unsigned so that the order is the numeric order.
+        let key = |v: i32| (v as i64 - i32::MIN as i64) as u128;
+        key(self.pos[2]) << 96 | key(self.pos[1]) << 64 | key(self.pos[0]) << 32 | self.id as u128
     }
 }

@@ -13,6 +13,9 @@ use std::path::Path;
 /// offsets are stored as `i16`.
 pub const MAX_PARTICLE_EXTENT: u32 = 30_000;
 
+/// The largest box side, in voxels.
+pub const MAX_BOX_SIDE: u32 = 1 << 30;
+
 /// A whole scene, as read from its TOML file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -266,6 +269,10 @@ impl Scene {
             if n < 2 {
                 return Err(Error::value(key, format!("{n} voxels; at least 2")));
             }
+            // Anchors are stored as i32 and may lie a particle's size outside.
+            if n > MAX_BOX_SIDE {
+                return Err(Error::value(key, format!("{n} voxels; at most {MAX_BOX_SIDE}")));
+            }
         }
         if self.insertion.per_event == 0 {
             return Err(Error::value("insertion.per_event", "0; at least 1"));
@@ -441,7 +448,19 @@ impl Scene {
         // Angles about which the shape is symmetric at voxel level change
         // nothing: the body turns about its own z first (Rz), so an
         // axisymmetric body along z ignores c.
-        let active = match self.shape_spec(i)? {
+        let shape = self.shape_spec(i)?;
+        let thinnest = shape.extent().into_iter().fold(f64::INFINITY, f64::min);
+        if thinnest < 2.0 {
+            return Err(Error::value(
+                format!("species[{i}].rotation"),
+                format!(
+                    "the shape is {thinnest} voxel(s) thin; digitised at turned orientations a shape under 2 voxels thick \
+                     breaks apart, vanishes or doubles its volume, so it cannot turn: make its thinnest extent at least 2 \
+                     voxels or remove the rotation block"
+                ),
+            ));
+        }
+        let active = match shape {
             ShapeSpec::Sphere { .. } => return Ok(None),
             ShapeSpec::Cylinder { .. } => [true, true, false],
             ShapeSpec::Ellipsoid { size } if size[0] == size[1] => [true, true, false],

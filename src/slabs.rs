@@ -64,7 +64,7 @@ pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<us
     let slabs = by_height.min(by_count).min(limit.unwrap_or(MAX_SLABS)).clamp(1, MAX_SLABS);
     let mut a = vec![0u32];
     for k in 1..slabs {
-        let z = particles[k * particles.len() / slabs].pos[2];
+        let z = particles[k * particles.len() / slabs].pos[2].max(0) as u32;
         let last = *a.last().expect("a starts with 0");
         if z >= last + min_thickness && z + min_thickness <= top {
             a.push(z);
@@ -93,7 +93,7 @@ mod tests {
         Catalog::new(&scene, Dims::new(64, 64, 400, true, true), 1 << 20).unwrap()
     }
 
-    fn particles_at(zs: &[u32]) -> Vec<Particle> {
+    fn particles_at(zs: &[i32]) -> Vec<Particle> {
         zs.iter()
             .enumerate()
             .map(|(i, &z)| Particle { id: i as u32, species: 0, orient: 0, pos: [0, 0, z] })
@@ -103,7 +103,7 @@ mod tests {
     #[test]
     fn borders_are_thick_enough_and_every_particle_fits_a_phase() {
         let catalog = spheres();
-        let zs: Vec<u32> = (0..2000).map(|i| (i * 7919 % 300) as u32).collect();
+        let zs: Vec<i32> = (0..2000).map(|i| i * 7919 % 300).collect();
         let mut ps = particles_at(&zs);
         ps.sort_unstable_by_key(Particle::sweep_key);
         let plan = plan(&ps, &catalog, 400, None);

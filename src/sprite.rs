@@ -96,6 +96,43 @@ impl SegList {
         });
     }
 
+    /// Fills `out` with the voxels of `self` that `other`, placed `d` away
+    /// (its anchor at `-d` from ours), does not cover: what a particle turning
+    /// from `other` to `self` while moving by `d` newly occupies. Both lists
+    /// are in (z, y, x) order, so one merge-walk finds each row's partner.
+    pub fn subtract_into(&self, other: &SegList, d: [i64; 3], out: &mut SegList) {
+        out.segs.clear();
+        out.lo = self.lo;
+        out.hi = self.hi;
+        let key = |dz: i64, dy: i64| (dz, dy);
+        let mut row_start = 0;
+        for s in &self.segs {
+            let want = key(s.dz as i64, s.dy as i64);
+            // Other's segments by row, in our frame.
+            let other_key = |o: &Seg| key(o.dz as i64 - d[2], o.dy as i64 - d[1]);
+            while row_start < other.segs.len() && other_key(&other.segs[row_start]) < want {
+                row_start += 1;
+            }
+            let mut own = 0u64;
+            let mut i = row_start;
+            while i < other.segs.len() && other_key(&other.segs[i]) == want {
+                let o = &other.segs[i];
+                // Bit b of ours is voxel s.x + b; of theirs, o.x - d[0] + b.
+                let shift = o.x as i64 - d[0] - s.x as i64;
+                own |= match shift {
+                    0..=63 => o.bits << shift,
+                    -63..=-1 => o.bits >> -shift,
+                    _ => 0,
+                };
+                i += 1;
+            }
+            let bits = s.bits & !own;
+            if bits != 0 {
+                out.segs.push(Seg { bits, ..*s });
+            }
+        }
+    }
+
     /// Number of voxels in the list.
     pub fn voxels(&self) -> u64 {
         self.segs.iter().map(|s| s.bits.count_ones() as u64).sum()
@@ -296,6 +333,31 @@ mod tests {
                 ga.view().draw(&a.full, [150, 45, 45]);
                 gb.view().draw(&b.full, [150, 45, 45]);
                 assert!(ga.words() == gb.words(), "{spec:?} {index}");
+            }
+        }
+    }
+
+    #[test]
+    fn subtraction_leaves_exactly_the_newly_covered_voxels() {
+        let dims = Dims::new(200, 90, 90, true, true);
+        let lat = crate::orient::Lattice::new(15).unwrap();
+        let spec = ShapeSpec::Cuboid { size: [70.0, 5.0, 3.0] };
+        let mut out = SegList::default();
+        for (from, to) in [(0, 1), (lat.index([1, 2, 3]), lat.index([1, 3, 3])), (40, 40)] {
+            let old = Sprite::from_runs(&spec.runs_rotated(&lat.matrix(from)), &dims);
+            let new = Sprite::from_runs(&spec.runs_rotated(&lat.matrix(to)), &dims);
+            for d in [[1, -1, 0], [-1, 1, 1], [1, 1, -1]] {
+                new.full.subtract_into(&old.full, d, &mut out);
+                let anchor = [100, 45, 45];
+                let moved = [anchor[0] + d[0], anchor[1] + d[1], anchor[2] + d[2]];
+                let mut g_old = crate::grid::Grid::in_memory(dims);
+                g_old.view().draw(&old.full, anchor);
+                let mut g_new = crate::grid::Grid::in_memory(dims);
+                g_new.view().draw(&new.full, moved);
+                let mut g_out = crate::grid::Grid::in_memory(dims);
+                g_out.view().draw(&out, moved);
+                let expect: Vec<u64> = g_new.words().iter().zip(g_old.words()).map(|(n, o)| n & !o).collect();
+                assert_eq!(g_out.words(), &expect[..], "{from} -> {to} by {d:?}");
             }
         }
     }

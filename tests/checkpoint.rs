@@ -726,3 +726,49 @@ fn a_box_of_more_than_2_pow_32_voxels_reads_and_writes_the_right_bits() {
     );
     assert!(word as u64 * 64 > 1 << 32);
 }
+
+#[test]
+fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = scene_file(
+        dir.path(),
+        "bad.toml",
+        &format!("{SCENE}\n[checkpoint]\nevery_seconds = -1\n"),
+    );
+    let o = voxpack(&["check", s(&bad)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o).contains("checkpoint.every_seconds"),
+        "{}",
+        text(&o)
+    );
+    let typo = scene_file(
+        dir.path(),
+        "typo.toml",
+        &format!("{SCENE}\n[checkpoint]\nevery_step = 5\n"),
+    );
+    let o = voxpack(&["check", s(&typo)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("every_step"), "{}", text(&o));
+    let good = scene_file(dir.path(), "good.toml", SCENE);
+    let out = dir.path().join("out");
+    let o = voxpack(&["run", s(&good), "--out", s(&out), "--checkpoint-seconds=-5"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("--checkpoint-seconds"), "{}", text(&o));
+    assert!(!out.exists(), "a refused run created its folder");
+    // Flags given to `run` are written to the scene copy.
+    ok(voxpack(&[
+        "run",
+        s(&good),
+        "--out",
+        s(&out),
+        "-q",
+        "--checkpoint-steps",
+        "40",
+    ]));
+    let copy = std::fs::read_to_string(out.join("scene.toml")).unwrap();
+    assert!(copy.contains("every_steps = 40"), "{copy}");
+    let state = std::fs::read_to_string(out.join("state.json")).unwrap();
+    // Step 0, steps 40, 80, ..., 360: ten checkpoints.
+    assert!(state.contains("\"checkpoints\": 10"), "{state}");
+}

@@ -167,9 +167,10 @@ count = 1
         for z in 0..dims.nz {
             for y in 0..dims.ny {
                 for x in 0..dims.nx {
-                    let dx = (x + dims.nx - p.pos[0]) % dims.nx;
-                    let dy = (y + dims.ny - p.pos[1]) % dims.ny;
-                    let inside = dx < 4 && dy < 3 && z >= p.pos[2] && z < p.pos[2] + 2;
+                    let dx = (x + dims.nx - p.pos[0] as u32) % dims.nx;
+                    let dy = (y + dims.ny - p.pos[1] as u32) % dims.ny;
+                    let pz = p.pos[2] as u32;
+                    let inside = dx < 4 && dy < 3 && z >= pz && z < pz + 2;
                     assert_eq!(grid.get(x, y, z), inside, "voxel ({x},{y},{z}) with origin {:?}", p.pos);
                 }
             }

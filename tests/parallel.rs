@@ -62,6 +62,32 @@ fn one_to_four_threads_give_bit_identical_results() {
     }
 }
 
+/// DEEP with turning platelets and needles.
+fn deep_turning() -> String {
+    DEEP.replace(
+        "size = [9, 5, 3]\ncount = 200",
+        "size = [9, 5, 3]\ncount = 200\n[species.rotation]\nstep = 10\nmax_change = 20\ninitial = \"random\"",
+    )
+    .replace("length = 8\ncount = 100", "length = 8\ncount = 100\n[species.rotation]\nstep = 15\nmax_deviation = [45, 45, 0]")
+}
+
+#[test]
+fn with_rotation_one_to_four_threads_give_bit_identical_results() {
+    let text = deep_turning();
+    let reference = run_with(&text, 1, None);
+    assert!(reference.catalog().rule(1).is_some() && reference.catalog().rule(2).is_some());
+    assert!(reference.particles().iter().any(|p| p.orient != 0));
+    let moves = reference.moves();
+    assert!(moves.serial * 10 < moves.trials, "too many serial moves: {moves:?}");
+    for threads in [2, 3, 4] {
+        let e = run_with(&text, threads, None);
+        assert!(e.grid().words() == reference.grid().words(), "{threads} threads: boxes differ");
+        assert_eq!(e.particles(), reference.particles(), "{threads} threads: particles differ");
+        assert_eq!(e.moves(), moves);
+    }
+    assert_redraw_invariant(&reference);
+}
+
 #[test]
 fn parallel_runs_keep_the_redraw_invariant() {
     for threads in [1, 3] {

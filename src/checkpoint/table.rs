@@ -143,7 +143,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Particle>> {
                 id: u32_at(0),
                 species: u16_at(4),
                 orient: u32_at(8),
-                pos: [u32_at(12), u32_at(16), u32_at(20)],
+                pos: [12, 16, 20].map(|o| u32_at(o) as i32),
             }
         })
         .collect();
@@ -161,7 +161,7 @@ mod tests {
                 id: i,
                 species: (i % 2) as u16,
                 orient: i * 3 + 70_000,
-                pos: [i, 1000 + i, u32::MAX - i],
+                pos: [i as i32, 1000 + i as i32, -1 - i as i32],
             })
             .collect()
     }

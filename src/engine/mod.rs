@@ -297,7 +297,7 @@ impl Engine {
                 id,
                 species,
                 orient,
-                pos: origin.map(|v| v as u32),
+                pos: origin.map(|v| v as i32),
             });
             placed += 1;
         }

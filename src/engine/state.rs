@@ -66,7 +66,7 @@ impl Engine {
             for a in 0..3 {
                 let (n, periodic) = limits[a];
                 let v = p.pos[a] as i64;
-                let ok = if periodic { p.pos[a] < n } else { v + segs.lo[a] >= 0 && v + segs.hi[a] <= n as i64 };
+                let ok = if periodic { v >= 0 && v < n as i64 } else { v + segs.lo[a] >= 0 && v + segs.hi[a] <= n as i64 };
                 if !ok {
                     return Err(bad(format!("position {:?} lies outside the box", p.pos)));
                 }

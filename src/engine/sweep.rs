@@ -9,6 +9,7 @@ use crate::motion::{MoveRule, try_naive_move, try_shell_move, try_turn_move};
 use crate::particle::Particle;
 use crate::rng::{entry_stream, stream};
 use crate::slabs::{self, SlabPlan};
+use crate::sprite::SegList;
 use rayon::prelude::*;
 
 impl Engine {
@@ -19,7 +20,7 @@ impl Engine {
         let plan: SlabPlan = slabs::plan(&self.particles, &self.catalog, dims.nz, self.slab_limit);
         // Heights at the start of the step, sorted: they cut the particle
         // table into the slabs' ranges in both phases.
-        let z0: Vec<u32> = self.particles.iter().map(|p| p.pos[2]).collect();
+        let z0: Vec<i32> = self.particles.iter().map(|p| p.pos[2]).collect();
         let mut moved = vec![false; self.particles.len()];
         for borders in [&plan.a, &plan.b] {
             let counts = self.parallel_phase(borders, &z0, &mut moved);
@@ -35,14 +36,14 @@ impl Engine {
     /// reach lies inside one slab of `borders`; marks them moved. Each slab
     /// owns its layers' words and the range of the particle table whose
     /// step-start heights `z0` fall in it.
-    fn parallel_phase(&mut self, borders: &[u32], z0: &[u32], moved: &mut [bool]) -> MoveCounts {
+    fn parallel_phase(&mut self, borders: &[u32], z0: &[i32], moved: &mut [bool]) -> MoveCounts {
         let dims = self.grid.dims();
         let slab_count = borders.len() - 1;
         let mut jobs = Vec::with_capacity(slab_count);
         let (mut words, mut particles, mut flags) = (self.grid.words_mut(), &mut self.particles[..], moved);
         let mut first = 0;
         for k in 0..slab_count {
-            let end = z0.partition_point(|&z| z < borders[k + 1]);
+            let end = z0.partition_point(|&z| (z as i64) < borders[k + 1] as i64);
             let (w, w_rest) = words.split_at_mut((borders[k + 1] - borders[k]) as usize * dims.layer_words());
             let (p, p_rest) = particles.split_at_mut(end - first);
             let (f, f_rest) = flags.split_at_mut(end - first);
@@ -86,6 +87,7 @@ pub fn sweep_slab(
 ) -> MoveCounts {
     let (z0, z1, nz) = (view.z0(), view.z1(), view.dims().nz);
     let mut counts = MoveCounts::default();
+    let mut scratch = SegList::default();
     for (p, done) in particles.iter_mut().zip(moved.iter_mut()) {
         if *done {
             continue;
@@ -108,7 +110,7 @@ pub fn sweep_slab(
                         let turned = catalog.get(p.species, o);
                         // An orientation at which the digitised shape
                         // vanishes is never taken: the particle is kept.
-                        turned.voxels > 0 && try_turn_move(view, &sprite, &turned, p, d, o)
+                        turned.voxels > 0 && try_turn_move(view, &sprite, &turned, p, d, o, &mut scratch)
                     }
                     None => try_naive_move(view, &sprite, p, d),
                 }

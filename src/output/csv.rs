@@ -11,9 +11,9 @@ struct ParticleRow<'a> {
     species: u16,
     name: &'a str,
     /// Origin: the low corner of the particle's bounding box.
-    x: u32,
-    y: u32,
-    z: u32,
+    x: i32,
+    y: i32,
+    z: i32,
     /// Centroid of the particle's voxels, wrapped into the box on periodic
     /// axes.
     cx: f64,

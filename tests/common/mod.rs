@@ -38,7 +38,7 @@ pub fn assert_inside_walls(engine: &Engine) {
             let (n, periodic) = limits[a];
             let v = p.pos[a] as i64;
             if periodic {
-                assert!(p.pos[a] < n, "particle {} axis {a} at {} >= {n}", p.id, p.pos[a]);
+                assert!(v >= 0 && v < n as i64, "particle {} axis {a} at {v} outside 0..{n}", p.id);
             } else {
                 assert!(v + segs.lo[a] >= 0 && v + segs.hi[a] <= n as i64, "particle {} leaves the box on axis {a}", p.id);
             }

@@ -1,0 +1,203 @@
+//! Turning particles: rotated maps that neither erode nor grow, turns that
+//! never drift or leave their limits, and packings with rotation that keep
+//! the re-draw invariant.
+
+mod common;
+
+use common::*;
+use voxpack::orient::Lattice;
+use voxpack::sprite::Sprite;
+use voxpack::{Engine, Scene, ShapeSpec};
+
+/// Counts and connectivity of a shape at every orientation of a 30° lattice
+/// (1,728 orientations), against its reference map.
+fn check_every_orientation(spec: ShapeSpec, tolerance: f64, faces_connected: bool) {
+    let lat = Lattice::new(30).unwrap();
+    let reference = spec.voxelise().count() as f64;
+    for index in 0..lat.n.pow(3) {
+        let map = spec.voxelise_rotated(&lat.matrix(index)).map;
+        let ratio = map.count() as f64 / reference;
+        assert!(
+            (ratio - 1.0).abs() <= tolerance,
+            "{spec:?} at {:?}: {} voxels against {reference}",
+            lat.degrees(index),
+            map.count()
+        );
+        assert!(map.is_connected(false), "{spec:?} at {:?} falls apart", lat.degrees(index));
+        if faces_connected {
+            assert!(map.is_connected(true), "{spec:?} at {:?} is not face-connected", lat.degrees(index));
+        }
+    }
+}
+
+#[test]
+fn a_2x2x60_needle_keeps_its_volume_within_10_percent_and_stays_face_connected() {
+    check_every_orientation(ShapeSpec::Cuboid { size: [2.0, 2.0, 60.0] }, 0.10, true);
+}
+
+#[test]
+fn a_60x60x2_platelet_keeps_its_volume_within_1_percent() {
+    check_every_orientation(ShapeSpec::Cuboid { size: [60.0, 60.0, 2.0] }, 0.01, true);
+}
+
+#[test]
+fn a_20_to_1_ellipsoid_two_voxels_thick_stays_in_one_piece() {
+    // Its reference map is itself 34 % above the ideal volume (112 voxels
+    // against 83.8): turned maps lie between 0.88 and 1.34 of the ideal
+    // volume, so within 35 % of the reference; face-connectivity is lost at
+    // oblique angles, touching-voxel connectivity never.
+    let spec = ShapeSpec::Ellipsoid { size: [40.0, 2.0, 2.0] };
+    check_every_orientation(spec, 0.35, false);
+    let ideal = std::f64::consts::PI / 6.0 * 40.0 * 2.0 * 2.0;
+    let lat = Lattice::new(30).unwrap();
+    for index in 0..lat.n.pow(3) {
+        let n = spec.voxelise_rotated(&lat.matrix(index)).map.count() as f64;
+        assert!((0.85..=1.36).contains(&(n / ideal)), "{n} voxels at {:?}", lat.degrees(index));
+    }
+}
+
+#[test]
+fn a_moderate_ellipsoid_keeps_its_volume_within_3_percent() {
+    check_every_orientation(ShapeSpec::Ellipsoid { size: [16.0, 8.0, 8.0] }, 0.03, true);
+}
+
+#[test]
+fn a_one_voxel_thick_shape_may_not_turn_and_the_error_says_why() {
+    for shape in ["shape = \"cuboid\"\nsize = [30, 30, 1]", "shape = \"ellipsoid\"\nsize = [20, 1, 1]"] {
+        let text = format!(
+            "[box]\nnx = 64\nny = 64\nnz = 64\n[[species]]\n{shape}\ncount = 1\n[species.rotation]\nstep = 15\n"
+        );
+        let err = Scene::parse(&text).unwrap_err().to_string();
+        assert!(err.contains("species[0].rotation"), "{err}");
+        assert!(err.contains("at least 2"), "{err}");
+        // Without rotation it packs as it is.
+        Scene::parse(&text.replace("[species.rotation]\nstep = 15\n", "")).unwrap();
+    }
+}
+
+// Rebound 1: no drift, so the needle wanders and turns freely rather than
+// lying on the floor, where most turns would dig into it.
+const NEEDLE: &str = r#"
+seed = 3
+rebound = 1.0
+[box]
+nx = 40
+ny = 40
+nz = 40
+[stop]
+max_steps = 1000000
+settle_window = 1000000
+[[species]]
+shape = "cuboid"
+size = [2, 3, 12]
+count = 1
+[species.rotation]
+step = 15
+max_deviation = [30, 45, 180]
+max_change = 15
+initial = "random"
+"#;
+
+#[test]
+fn a_million_turns_never_drift_nor_leave_the_limits() {
+    let scene = Scene::parse(NEEDLE).unwrap();
+    let spec = scene.shape_spec(0).unwrap();
+    let mut engine = Engine::in_memory(scene).unwrap();
+    let rule = *engine.catalog().rule(0).unwrap();
+    let mut initial = None;
+    let mut turns = 0u64;
+    let mut last = 0;
+    engine.run(|e| {
+        let p = e.particles()[0];
+        let start = *initial.get_or_insert(p.orient);
+        assert!(rule.within_limits(p.orient, start), "step {}: {:?}", e.step(), rule.lattice.difference(start, p.orient));
+        turns += (p.orient != last) as u64;
+        last = p.orient;
+    });
+    assert_eq!(engine.step(), 1_000_000);
+    assert!(turns > 100_000, "only {turns} turns: the test tests little");
+    // The box holds exactly the map of the current index, voxelised afresh
+    // from the analytic shape.
+    let p = engine.particles()[0];
+    let fresh = Sprite::from_runs(&spec.runs_rotated(&rule.lattice.matrix(p.orient)), &engine.grid().dims());
+    let mut grid = voxpack::Grid::in_memory(engine.grid().dims());
+    grid.view().draw(&fresh.full, p.origin());
+    assert!(grid.words() == engine.grid().words());
+    assert_eq!(engine.grid().count_solid(), spec.voxelise_rotated(&rule.lattice.matrix(p.orient)).map.count());
+}
+
+const MIXED_TURNING: &str = r#"
+seed = 8
+rebound = 0.2
+[box]
+nx = 70
+ny = 60
+nz = 110
+x = "wall"
+[insertion]
+per_event = 2
+every = 3
+[stop]
+max_steps = 800
+[[species]]
+shape = "cuboid"
+size = [12, 12, 2]
+count = 80
+[species.rotation]
+step = 10
+max_deviation = [40, 40, 180]
+max_change = 10
+initial = "random"
+[[species]]
+shape = "ellipsoid"
+size = [14, 5, 5]
+count = 60
+[species.rotation]
+step = 5
+max_change = 10
+[[species]]
+shape = "cylinder"
+diameter = 4
+length = 10
+count = 60
+[species.rotation]
+step = 15
+initial = [90, 0, 0]
+[[species]]
+shape = "sphere"
+diameter = 6
+count = 60
+"#;
+
+#[test]
+fn packings_with_rotation_keep_the_redraw_invariant() {
+    for text in [MIXED_TURNING.to_string(), MIXED_TURNING.replace("\"wall\"", "\"periodic\"")] {
+        let engine = run_scene(&text);
+        assert_eq!(engine.particles().len(), 260);
+        assert!(engine.particles().iter().any(|p| p.species == 0 && p.orient != 0));
+        assert_redraw_invariant(&engine);
+        assert_inside_walls(&engine);
+        assert!(engine.catalog().stats().sprites > 10);
+    }
+}
+
+#[test]
+fn a_sphere_with_a_rotation_block_packs_exactly_as_without() {
+    let plain = "seed = 2\n[box]\nnx = 40\nny = 40\nnz = 60\n[stop]\nmax_steps = 400\n[[species]]\nshape = \"sphere\"\ndiameter = 7\ncount = 40\n";
+    let turning = format!("{plain}[species.rotation]\nstep = 5\ninitial = \"random\"\n");
+    let a = run_scene(plain);
+    let b = run_scene(&turning);
+    assert!(b.catalog().rule(0).is_none(), "a sphere needs no rotation work");
+    assert!(a.grid().words() == b.grid().words());
+    assert_eq!(a.particles(), b.particles());
+}
+
+#[test]
+fn an_axisymmetric_cylinder_never_turns_about_its_axis() {
+    let engine = run_scene(&MIXED_TURNING.replace("max_steps = 800", "max_steps = 300"));
+    let rule = *engine.catalog().rule(2).unwrap();
+    assert_eq!(rule.active, [true, true, false]);
+    for p in engine.particles().iter().filter(|p| p.species == 2) {
+        assert_eq!(rule.lattice.steps(p.orient)[2], 0);
+    }
+}
