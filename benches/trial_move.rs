@@ -176,7 +176,7 @@ impl Sweeper {
             for p in &mut self.particles[self.next..end] {
                 let d = rule.draw(p.id, step);
                 let sprite = engine.sprite(p);
-                accepted += mover(&mut view, &sprite, p, d) as u64;
+                accepted += mover(&mut view, sprite, p, d) as u64;
             }
             time += t.elapsed();
             n -= (end - self.next) as u64;
@@ -232,7 +232,11 @@ impl Free {
         let t = Instant::now();
         for _ in 0..n {
             let d = self.rule.draw(0, self.k / 2);
-            let d = if self.k % 2 == 0 { d } else { d.map(|v| -v) };
+            let d = if self.k.is_multiple_of(2) {
+                d
+            } else {
+                d.map(|v| -v)
+            };
             accepted += mover(&mut view, &self.sprite, &mut self.particle, d) as u64;
             self.k += 1;
         }

@@ -2,8 +2,14 @@
 //! its translation shells. A turning species has one sprite per orientation
 //! it visits, re-voxelised from its analytic reference at that orientation
 //! (never from another map) when first needed, and kept in a cache that all
-//! threads share, within a memory budget. Sprites are pure functions of
-//! (species, orientation), so what the cache holds never changes a result.
+//! threads share. Sprites are pure functions of (species, orientation), so
+//! what the cache holds never changes a result.
+//!
+//! The cache is a two-level table of `OnceLock`s indexed by orientation: a
+//! lookup is two loads with no lock and no reference count; a miss builds
+//! the sprite once (a thread racing for the same one waits for it). The
+//! memory budget is enforced between steps, when nothing borrows a sprite:
+//! over budget, the cache is emptied and refills on demand.
 
 use crate::error::Result;
 use crate::grid::Dims;
@@ -11,31 +17,55 @@ use crate::orient::RotationRule;
 use crate::scene::Scene;
 use crate::shape::ShapeSpec;
 use crate::sprite::Sprite;
-use std::collections::HashMap;
-use std::ops::Deref;
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, RwLock};
 
 /// Default memory budget of the rotated-sprite cache.
 pub const DEFAULT_CACHE_BYTES: usize = 1 << 30;
 
-/// Shards of the cache, so threads rarely wait on one lock.
-const SHARDS: usize = 64;
+/// Orientations per lazily allocated chunk of a table.
+const CHUNK_BITS: u32 = 12;
+/// Chunks in a table: orientation indices are below 2^27.
+const CHUNKS: usize = 1 << (27 - CHUNK_BITS);
 
-/// The sprite of a particle: borrowed for a fixed species, shared for a
-/// turning one.
-pub enum SpriteRef<'a> {
-    Fixed(&'a Sprite),
-    Cached(Arc<Sprite>),
+type Chunk = Box<[OnceLock<Box<Sprite>>]>;
+
+/// The sprites of one turning species built so far, by orientation.
+struct Table {
+    chunks: Box<[OnceLock<Chunk>]>,
 }
 
-impl Deref for SpriteRef<'_> {
-    type Target = Sprite;
-    fn deref(&self) -> &Sprite {
-        match self {
-            SpriteRef::Fixed(s) => s,
-            SpriteRef::Cached(s) => s,
+impl Table {
+    fn new() -> Table {
+        Table {
+            chunks: (0..CHUNKS).map(|_| OnceLock::new()).collect(),
         }
+    }
+
+    /// The sprite of `orient`, made by `build` (and announced to `built`)
+    /// if it is not there yet.
+    #[inline]
+    fn get(
+        &self,
+        orient: u32,
+        build: impl FnOnce() -> Sprite,
+        built: impl FnOnce(&Sprite),
+    ) -> &Sprite {
+        let chunk = self.chunks[(orient >> CHUNK_BITS) as usize]
+            .get_or_init(|| (0..1 << CHUNK_BITS).map(|_| OnceLock::new()).collect());
+        let slot = &chunk[(orient & ((1 << CHUNK_BITS) - 1)) as usize];
+        if let Some(s) = slot.get() {
+            return s;
+        }
+        let mut fresh = false;
+        let sprite = slot.get_or_init(|| {
+            fresh = true;
+            Box::new(build())
+        });
+        if fresh {
+            built(sprite);
+        }
+        sprite
     }
 }
 
@@ -45,9 +75,11 @@ pub struct CacheStats {
     pub budget_bytes: usize,
     pub bytes: usize,
     pub peak_bytes: usize,
+    /// Sprites in the cache now.
     pub sprites: usize,
-    pub hits: u64,
-    pub misses: u64,
+    /// Sprites built since this process started the run.
+    pub built: u64,
+    /// Sprites dropped to keep within the budget.
     pub evictions: u64,
 }
 
@@ -56,7 +88,7 @@ enum Entry {
     Turning {
         shape: ShapeSpec,
         rule: RotationRule,
-        shards: Vec<RwLock<HashMap<u32, Arc<Sprite>>>>,
+        table: Table,
     },
 }
 
@@ -71,9 +103,8 @@ pub struct Catalog {
     bytes: AtomicUsize,
     peak: AtomicUsize,
     count: AtomicUsize,
-    hits: AtomicU64,
-    misses: AtomicU64,
-    evictions: AtomicU64,
+    built: AtomicU64,
+    evictions: u64,
 }
 
 impl Catalog {
@@ -94,9 +125,15 @@ impl Catalog {
                     // the reference box's centre.
                     let centre = shape.extent()[2].ceil().max(1.0) / 2.0;
                     let radius = shape.extent().iter().map(|e| e * e).sum::<f64>().sqrt() / 2.0;
-                    reach.push(((centre - radius).floor() as i64 - 2, (centre + radius).ceil() as i64 + 2));
-                    let shards = (0..SHARDS).map(|_| RwLock::new(HashMap::new())).collect();
-                    entries.push(Entry::Turning { shape, rule, shards });
+                    reach.push((
+                        (centre - radius).floor() as i64 - 2,
+                        (centre + radius).ceil() as i64 + 2,
+                    ));
+                    entries.push(Entry::Turning {
+                        shape,
+                        rule,
+                        table: Table::new(),
+                    });
                 }
             }
         }
@@ -108,9 +145,8 @@ impl Catalog {
             bytes: AtomicUsize::new(0),
             peak: AtomicUsize::new(0),
             count: AtomicUsize::new(0),
-            hits: AtomicU64::new(0),
-            misses: AtomicU64::new(0),
-            evictions: AtomicU64::new(0),
+            built: AtomicU64::new(0),
+            evictions: 0,
         })
     }
 
@@ -120,9 +156,13 @@ impl Catalog {
             .iter()
             .map(|e| match e {
                 Entry::Fixed(s) => s.extent.into_iter().max().unwrap_or(0),
-                Entry::Turning { shape, .. } => {
-                    shape.extent().iter().map(|e| e * e).sum::<f64>().sqrt().ceil() as u32
-                }
+                Entry::Turning { shape, .. } => shape
+                    .extent()
+                    .iter()
+                    .map(|e| e * e)
+                    .sum::<f64>()
+                    .sqrt()
+                    .ceil() as u32,
             })
             .max()
             .unwrap_or(0)
@@ -134,6 +174,7 @@ impl Catalog {
     }
 
     /// The rotation rule of `species`, if it turns.
+    #[inline]
     pub fn rule(&self, species: u16) -> Option<&RotationRule> {
         match &self.entries[species as usize] {
             Entry::Fixed(_) => None,
@@ -151,48 +192,42 @@ impl Catalog {
     /// The sprite of `species` at orientation `orient` (ignored for a fixed
     /// species).
     #[inline]
-    pub fn get(&self, species: u16, orient: u32) -> SpriteRef<'_> {
+    pub fn get(&self, species: u16, orient: u32) -> &Sprite {
         match &self.entries[species as usize] {
-            Entry::Fixed(s) => SpriteRef::Fixed(s),
-            Entry::Turning { shape, rule, shards } => {
-                SpriteRef::Cached(self.cached(shape, rule, &shards[orient as usize % SHARDS], orient))
-            }
+            Entry::Fixed(s) => s,
+            Entry::Turning { shape, rule, table } => table.get(
+                orient,
+                || {
+                    Sprite::from_runs(
+                        &shape.runs_rotated(&rule.lattice.matrix(orient)),
+                        &self.dims,
+                    )
+                },
+                |sprite| {
+                    let size = sprite.bytes();
+                    let now = self.bytes.fetch_add(size, Ordering::Relaxed) + size;
+                    self.peak.fetch_max(now, Ordering::Relaxed);
+                    self.count.fetch_add(1, Ordering::Relaxed);
+                    self.built.fetch_add(1, Ordering::Relaxed);
+                },
+            ),
         }
     }
 
-    fn cached(
-        &self,
-        shape: &ShapeSpec,
-        rule: &RotationRule,
-        shard: &RwLock<HashMap<u32, Arc<Sprite>>>,
-        orient: u32,
-    ) -> Arc<Sprite> {
-        if let Some(s) = shard.read().expect("no thread panics holding the lock").get(&orient) {
-            self.hits.fetch_add(1, Ordering::Relaxed);
-            return Arc::clone(s);
+    /// Empties the cache if it holds more than its budget. It takes `&mut`,
+    /// so no sprite is borrowed: the engine calls it between steps.
+    pub fn enforce_budget(&mut self) {
+        if *self.bytes.get_mut() <= self.budget {
+            return;
         }
-        self.misses.fetch_add(1, Ordering::Relaxed);
-        let runs = shape.runs_rotated(&rule.lattice.matrix(orient));
-        let sprite = Arc::new(Sprite::from_runs(&runs, &self.dims));
-        let size = sprite.bytes();
-        let mut map = shard.write().expect("no thread panics holding the lock");
-        if let Some(s) = map.get(&orient) {
-            return Arc::clone(s);
+        for entry in &mut self.entries {
+            if let Entry::Turning { table, .. } = entry {
+                *table = Table::new();
+            }
         }
-        if self.bytes.load(Ordering::Relaxed) + size > self.budget && !map.is_empty() {
-            // Over budget: drop this shard's sprites (those in use live on
-            // in their particles' hands until the move is done).
-            let freed: usize = map.values().map(|s| s.bytes()).sum();
-            self.bytes.fetch_sub(freed, Ordering::Relaxed);
-            self.count.fetch_sub(map.len(), Ordering::Relaxed);
-            self.evictions.fetch_add(map.len() as u64, Ordering::Relaxed);
-            map.clear();
-        }
-        map.insert(orient, Arc::clone(&sprite));
-        let now = self.bytes.fetch_add(size, Ordering::Relaxed) + size;
-        self.peak.fetch_max(now, Ordering::Relaxed);
-        self.count.fetch_add(1, Ordering::Relaxed);
-        sprite
+        self.evictions += *self.count.get_mut() as u64;
+        *self.count.get_mut() = 0;
+        *self.bytes.get_mut() = 0;
     }
 
     /// The cache's size and counters.
@@ -202,9 +237,37 @@ impl Catalog {
             bytes: self.bytes.load(Ordering::Relaxed),
             peak_bytes: self.peak.load(Ordering::Relaxed),
             sprites: self.count.load(Ordering::Relaxed),
-            hits: self.hits.load(Ordering::Relaxed),
-            misses: self.misses.load(Ordering::Relaxed),
-            evictions: self.evictions.load(Ordering::Relaxed),
+            built: self.built.load(Ordering::Relaxed),
+            evictions: self.evictions,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cache_builds_once_and_empties_over_budget() {
+        let text = "[box]\nnx = 64\nny = 64\nnz = 64\n[[species]]\nshape = \"cuboid\"\nsize = [12, 6, 3]\ncount = 1\n\
+                    [species.rotation]\nstep = 10\n";
+        let scene = Scene::parse(text).unwrap();
+        let dims = Dims::new(64, 64, 64, true, true);
+        let mut catalog = Catalog::new(&scene, dims, 5_000).unwrap();
+        let rule = *catalog.rule(0).unwrap();
+        let a = catalog.get(0, rule.lattice.index([1, 2, 3])).voxels;
+        assert_eq!(catalog.get(0, rule.lattice.index([1, 2, 3])).voxels, a);
+        assert_eq!(catalog.stats().built, 1);
+        for i in 0..30 {
+            catalog.get(0, rule.lattice.index([i, 0, 0]));
+        }
+        let before = catalog.stats();
+        assert!(before.bytes > 5_000, "{before:?}");
+        catalog.enforce_budget();
+        let after = catalog.stats();
+        assert_eq!((after.sprites, after.bytes), (0, 0));
+        assert_eq!(after.evictions, before.sprites as u64);
+        // Rebuilt on demand, the same.
+        assert_eq!(catalog.get(0, rule.lattice.index([1, 2, 3])).voxels, a);
     }
 }

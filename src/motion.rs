@@ -43,7 +43,12 @@ impl MoveRule {
 /// `None` when the voxels of `segs` (offsets from the anchor) would leave
 /// the box through a wall, the floor or the top.
 #[inline]
-pub fn moved_origin(dims: &Dims, segs: &SegList, origin: [i64; 3], d: [i64; 3]) -> Option<[i64; 3]> {
+pub fn moved_origin(
+    dims: &Dims,
+    segs: &SegList,
+    origin: [i64; 3],
+    d: [i64; 3],
+) -> Option<[i64; 3]> {
     let mut out = [0; 3];
     let sizes = [dims.nx as i64, dims.ny as i64, dims.nz as i64];
     let periodic = [dims.periodic_x, dims.periodic_y, false];
@@ -100,10 +105,11 @@ pub fn try_naive_move(view: &mut GridView, sprite: &Sprite, p: &mut Particle, d:
 
 /// Tries to move `p` by `d` and turn it from the sprite `old` to the sprite
 /// `new` of orientation `orient`. A turn changes the whole footprint, so no
-/// precomputed shell serves; instead the voxels of the new footprint that
-/// the old one does not cover are found by a merge of the two row lists
-/// (into `scratch`) and only those are tested: a rejected turn touches the
-/// box only to read. Any overlap rejects the whole trial.
+/// precomputed shell serves; instead only the voxels of the new footprint
+/// that the old one does not cover are tested, found row by row by a merge
+/// of the two lists while testing (so a collision stops it early), and a
+/// rejected turn touches the box only to read. Any overlap rejects the whole
+/// trial.
 pub fn try_turn_move(
     view: &mut GridView,
     old: &Sprite,
@@ -111,14 +117,13 @@ pub fn try_turn_move(
     p: &mut Particle,
     d: [i64; 3],
     orient: u32,
-    scratch: &mut SegList,
 ) -> bool {
     let origin = p.origin();
     let Some(to) = moved_origin(&view.dims(), &new.full, origin, d) else {
         return false;
     };
-    new.full.subtract_into(&old.full, d, scratch);
-    if view.hits(scratch, to) {
+    let mut uncovered = new.full.uncovered(&old.full, d);
+    if view.hits_mapped(&new.full, to, |s| uncovered.bits(s)) {
         return false;
     }
     view.erase(&old.full, origin);
@@ -134,9 +139,18 @@ mod tests {
 
     #[test]
     fn rule_draws_every_axis_and_respects_rebound() {
-        let never = MoveRule { seed: 3, rebound: 0.0 };
-        let always = MoveRule { seed: 3, rebound: 1.0 };
-        let half = MoveRule { seed: 3, rebound: 0.5 };
+        let never = MoveRule {
+            seed: 3,
+            rebound: 0.0,
+        };
+        let always = MoveRule {
+            seed: 3,
+            rebound: 1.0,
+        };
+        let half = MoveRule {
+            seed: 3,
+            rebound: 0.5,
+        };
         let (mut up_half, mut down, n) = (0, 0, 20_000);
         for step in 0..n {
             let d = never.draw(5, step);
@@ -158,18 +172,34 @@ mod tests {
     #[test]
     fn walls_floor_and_top_stop_a_move_and_periodic_axes_wrap() {
         let walls = Dims::new(20, 20, 20, false, false);
-        let cube = Sprite::new(&crate::shape::ShapeSpec::Cuboid { size: [4.0; 3] }.voxelise(), &walls);
+        let cube = Sprite::new(
+            &crate::shape::ShapeSpec::Cuboid { size: [4.0; 3] }.voxelise(),
+            &walls,
+        );
         let c = &cube.full;
         assert_eq!(moved_origin(&walls, c, [0, 5, 5], [-1, 1, 1]), None);
         assert_eq!(moved_origin(&walls, c, [16, 5, 5], [1, 1, 1]), None);
         assert_eq!(moved_origin(&walls, c, [5, 5, 0], [1, 1, -1]), None);
         assert_eq!(moved_origin(&walls, c, [5, 5, 16], [1, 1, 1]), None);
-        assert_eq!(moved_origin(&walls, c, [15, 5, 15], [1, 1, 1]), Some([16, 6, 16]));
+        assert_eq!(
+            moved_origin(&walls, c, [15, 5, 15], [1, 1, 1]),
+            Some([16, 6, 16])
+        );
         // Offsets below the anchor count too.
-        let shifted = SegList { lo: [-2, 0, 0], hi: [2, 4, 4], ..c.clone() };
+        let shifted = SegList {
+            lo: [-2, 0, 0],
+            hi: [2, 4, 4],
+            ..c.clone()
+        };
         assert_eq!(moved_origin(&walls, &shifted, [2, 5, 5], [-1, 1, 1]), None);
-        assert_eq!(moved_origin(&walls, &shifted, [3, 5, 5], [-1, 1, 1]), Some([2, 6, 6]));
+        assert_eq!(
+            moved_origin(&walls, &shifted, [3, 5, 5], [-1, 1, 1]),
+            Some([2, 6, 6])
+        );
         let periodic = Dims::new(100, 37, 20, true, true);
-        assert_eq!(moved_origin(&periodic, c, [0, 36, 5], [-1, 1, 0]), Some([99, 0, 5]));
+        assert_eq!(
+            moved_origin(&periodic, c, [0, 36, 5], [-1, 1, 0]),
+            Some([99, 0, 5])
+        );
     }
 }

@@ -1,7 +1,8 @@
 //! Orientations on an integer lattice, and the rotation moves between them.
 //!
 //! An orientation is three angles `(a, b, c)`, each a whole number of
-//! lattice steps of `step` degrees, packed into one `u32` index. Its
+//! lattice steps of `step` degrees, packed into one `u32` index, 9 bits an
+//! angle (`a << 18 | b << 9 | c`), so that unpacking needs no division. Its
 //! rotation is `R = Rx(a)·Ry(b)·Rz(c)` (the body is turned about its own z
 //! first), computed in `f64` from the integers every time it is needed, never
 //! by composing earlier rotations, so no error accumulates over a run.
@@ -34,13 +35,26 @@ impl Lattice {
     }
 
     /// The index of the angles `(a, b, c)` in lattice steps, each `< n`.
+    #[inline]
     pub fn index(&self, steps: [u32; 3]) -> u32 {
-        (steps[0] * self.n + steps[1]) * self.n + steps[2]
+        steps[0] << 18 | steps[1] << 9 | steps[2]
     }
 
     /// The angles of `index` in lattice steps.
+    #[inline]
     pub fn steps(&self, index: u32) -> [u32; 3] {
-        [index / (self.n * self.n), index / self.n % self.n, index % self.n]
+        [index >> 18, index >> 9 & 511, index & 511]
+    }
+
+    /// Whether `index` names an orientation of this lattice.
+    pub fn contains(&self, index: u32) -> bool {
+        index < 1 << 27 && self.steps(index).iter().all(|&s| s < self.n)
+    }
+
+    /// Every orientation of the lattice.
+    pub fn all(&self) -> impl Iterator<Item = u32> + '_ {
+        let n = self.n;
+        (0..n * n * n).map(move |i| self.index([i / (n * n), i / n % n, i % n]))
     }
 
     /// The angles of `index` in whole degrees.
@@ -75,7 +89,17 @@ impl Lattice {
     pub fn difference(&self, from: u32, to: u32) -> [i64; 3] {
         let (f, t) = (self.steps(from), self.steps(to));
         let n = self.n as i64;
-        std::array::from_fn(|i| (t[i] as i64 - f[i] as i64 + n / 2).rem_euclid(n) - n / 2)
+        std::array::from_fn(|i| {
+            // Both in 0..n, so one correction brings it into -n/2..n/2.
+            let v = t[i] as i64 - f[i] as i64;
+            if v >= n - n / 2 {
+                v - n
+            } else if v < -(n / 2) {
+                v + n
+            } else {
+                v
+            }
+        })
     }
 }
 
@@ -107,16 +131,36 @@ pub fn quaternion(r: &Matrix) -> [f64; 4] {
     let t = r[0][0] + r[1][1] + r[2][2];
     let q = if t > 0.0 {
         let s = (t + 1.0).sqrt() * 2.0;
-        [0.25 * s, (r[2][1] - r[1][2]) / s, (r[0][2] - r[2][0]) / s, (r[1][0] - r[0][1]) / s]
+        [
+            0.25 * s,
+            (r[2][1] - r[1][2]) / s,
+            (r[0][2] - r[2][0]) / s,
+            (r[1][0] - r[0][1]) / s,
+        ]
     } else if r[0][0] > r[1][1] && r[0][0] > r[2][2] {
         let s = (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt() * 2.0;
-        [(r[2][1] - r[1][2]) / s, 0.25 * s, (r[0][1] + r[1][0]) / s, (r[0][2] + r[2][0]) / s]
+        [
+            (r[2][1] - r[1][2]) / s,
+            0.25 * s,
+            (r[0][1] + r[1][0]) / s,
+            (r[0][2] + r[2][0]) / s,
+        ]
     } else if r[1][1] > r[2][2] {
         let s = (1.0 + r[1][1] - r[0][0] - r[2][2]).sqrt() * 2.0;
-        [(r[0][2] - r[2][0]) / s, (r[0][1] + r[1][0]) / s, 0.25 * s, (r[1][2] + r[2][1]) / s]
+        [
+            (r[0][2] - r[2][0]) / s,
+            (r[0][1] + r[1][0]) / s,
+            0.25 * s,
+            (r[1][2] + r[2][1]) / s,
+        ]
     } else {
         let s = (1.0 + r[2][2] - r[0][0] - r[1][1]).sqrt() * 2.0;
-        [(r[1][0] - r[0][1]) / s, (r[0][2] + r[2][0]) / s, (r[1][2] + r[2][1]) / s, 0.25 * s]
+        [
+            (r[1][0] - r[0][1]) / s,
+            (r[0][2] + r[2][0]) / s,
+            (r[1][2] + r[2][1]) / s,
+            0.25 * s,
+        ]
     };
     // One sign convention: w >= 0.
     if q[0] < 0.0 { q.map(|v| -v) } else { q }
@@ -127,11 +171,28 @@ pub fn uniform_rotation(rng: &mut impl Rng) -> Matrix {
     let (u1, u2, u3) = (unit_f64(rng), unit_f64(rng), unit_f64(rng));
     let tau = std::f64::consts::TAU;
     let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-    let [w, x, y, z] = [a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin(), b * (tau * u3).cos()];
+    let [w, x, y, z] = [
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+        b * (tau * u3).cos(),
+    ];
     [
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
-        [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
-        [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - z * w),
+            2.0 * (x * z + y * w),
+        ],
+        [
+            2.0 * (x * y + z * w),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - x * w),
+        ],
+        [
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + x * w),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
     ]
 }
 
@@ -179,7 +240,9 @@ impl RotationRule {
     /// `index` with its inactive angles set to 0.
     pub fn mask_inactive(&self, index: u32) -> u32 {
         let s = self.lattice.steps(index);
-        self.lattice.index(std::array::from_fn(|i| if self.active[i] { s[i] } else { 0 }))
+        self.lattice.index(std::array::from_fn(
+            |i| if self.active[i] { s[i] } else { 0 },
+        ))
     }
 
     /// A trial orientation from `current`: each active angle changes by a
@@ -205,7 +268,16 @@ impl RotationRule {
             let c = lo + below(rng, (hi - lo + 1) as u64) as i64;
             if c != 0 {
                 changed = true;
-                steps[i] = (steps[i] as i64 + c).rem_euclid(lat.n as i64) as u32;
+                // |c| <= 180° so one correction wraps it into 0..n.
+                let n = lat.n as i64;
+                let v = steps[i] as i64 + c;
+                steps[i] = if v < 0 {
+                    v + n
+                } else if v >= n {
+                    v - n
+                } else {
+                    v
+                } as u32;
             }
         }
         changed.then(|| lat.index(steps))
@@ -215,7 +287,9 @@ impl RotationRule {
     pub fn within_limits(&self, current: u32, initial: u32) -> bool {
         let dev = self.lattice.difference(initial, current);
         let half = self.lattice.n as i64 / 2;
-        (0..3).all(|i| self.max_deviation[i] as i64 >= half || dev[i].abs() <= self.max_deviation[i] as i64)
+        (0..3).all(|i| {
+            self.max_deviation[i] as i64 >= half || dev[i].abs() <= self.max_deviation[i] as i64
+        })
     }
 }
 
@@ -231,7 +305,7 @@ mod tests {
     #[test]
     fn matrices_are_rotations_and_euler_angles_round_trip() {
         let lat = Lattice::new(15).unwrap();
-        for index in (0..lat.n.pow(3)).step_by(37) {
+        for index in lat.all().step_by(37) {
             let r = lat.matrix(index);
             let rt: Matrix = std::array::from_fn(|i| std::array::from_fn(|j| r[j][i]));
             let id = mul(&r, &rt);
@@ -256,7 +330,7 @@ mod tests {
     #[test]
     fn quaternions_are_unit_and_match_the_matrix() {
         let lat = Lattice::new(10).unwrap();
-        for index in (0..lat.n.pow(3)).step_by(101) {
+        for index in lat.all().step_by(101) {
             let r = lat.matrix(index);
             let [w, x, y, z] = quaternion(&r);
             assert!(((w * w + x * x + y * y + z * z) - 1.0).abs() < 1e-12);

@@ -73,7 +73,11 @@ impl Plan {
             BackingChoice::Mmap => true,
             BackingChoice::Auto => self.dims.bytes() > mmap_above,
         };
-        if mapped { Backing::Mapped(out.join(BOX_FILE)) } else { Backing::Memory }
+        if mapped {
+            Backing::Mapped(out.join(BOX_FILE))
+        } else {
+            Backing::Memory
+        }
     }
 
     /// Checks that the box fits where it will live: RAM for a memory box
@@ -100,7 +104,11 @@ impl Plan {
                 if bytes > free {
                     return Err(Error::TooLarge {
                         bytes,
-                        message: format!("only {} free on the disk of {}", human_bytes(free), dir.display()),
+                        message: format!(
+                            "only {} free on the disk of {}",
+                            human_bytes(free),
+                            dir.display()
+                        ),
                     });
                 }
             }
@@ -170,7 +178,10 @@ impl Plan {
         let _ = writeln!(
             s,
             "rule       rebound {}; stop at {} steps or when settled (mean height falls < {} voxels in {} steps)",
-            scene.rebound, scene.stop.max_steps, scene.stop.settle_tolerance, scene.stop.settle_window
+            scene.rebound,
+            scene.stop.max_steps,
+            scene.stop.settle_tolerance,
+            scene.stop.settle_window
         );
         s
     }
@@ -201,5 +212,9 @@ pub fn human_bytes(bytes: u64) -> String {
         v /= 1024.0;
         u += 1;
     }
-    if u == 0 { format!("{bytes} B") } else { format!("{v:.1} {}", units[u]) }
+    if u == 0 {
+        format!("{bytes} B")
+    } else {
+        format!("{v:.1} {}", units[u])
+    }
 }

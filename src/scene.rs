@@ -271,7 +271,10 @@ impl Scene {
             }
             // Anchors are stored as i32 and may lie a particle's size outside.
             if n > MAX_BOX_SIDE {
-                return Err(Error::value(key, format!("{n} voxels; at most {MAX_BOX_SIDE}")));
+                return Err(Error::value(
+                    key,
+                    format!("{n} voxels; at most {MAX_BOX_SIDE}"),
+                ));
             }
         }
         if self.insertion.per_event == 0 {
@@ -303,7 +306,10 @@ impl Scene {
             return Err(Error::value("species", "no species; at least one"));
         }
         if self.total_particles() == 0 {
-            return Err(Error::value("species.count", "all counts are 0; at least one particle"));
+            return Err(Error::value(
+                "species.count",
+                "all counts are 0; at least one particle",
+            ));
         }
         for i in 0..self.species.len() {
             self.rotation_rule(i)?;
@@ -319,7 +325,13 @@ impl Scene {
             let ext = match self.rotation_rule(i)? {
                 None => map.extent(),
                 Some(_) => {
-                    let d = self.shape_spec(i)?.extent().iter().map(|e| e * e).sum::<f64>().sqrt();
+                    let d = self
+                        .shape_spec(i)?
+                        .extent()
+                        .iter()
+                        .map(|e| e * e)
+                        .sum::<f64>()
+                        .sqrt();
                     [d.ceil() as u32 + 1; 3]
                 }
             };
@@ -353,7 +365,10 @@ impl Scene {
         let key = |k: &str| format!("species[{i}].{k}");
         let positive = |k: &str, v: Option<f64>| -> Result<f64> {
             match v {
-                None => Err(Error::value(key(k), format!("missing; a {} needs it", s.shape))),
+                None => Err(Error::value(
+                    key(k),
+                    format!("missing; a {} needs it", s.shape),
+                )),
                 Some(v) if !(v.is_finite() && v > 0.0) => Err(Error::value(
                     key(k),
                     format!("{v}; a size must be a finite number of voxels > 0"),
@@ -363,13 +378,18 @@ impl Scene {
         };
         let unused = |k: &str, present: bool| -> Result<()> {
             if present {
-                Err(Error::value(key(k), format!("does not apply to a {}", s.shape)))
+                Err(Error::value(
+                    key(k),
+                    format!("does not apply to a {}", s.shape),
+                ))
             } else {
                 Ok(())
             }
         };
         let size3 = |k: &str| -> Result<[f64; 3]> {
-            let v = s.size.ok_or_else(|| Error::value(key(k), format!("missing; a {} needs [x, y, z]", s.shape)))?;
+            let v = s.size.ok_or_else(|| {
+                Error::value(key(k), format!("missing; a {} needs [x, y, z]", s.shape))
+            })?;
             for c in v {
                 positive(k, Some(c))?;
             }
@@ -416,30 +436,48 @@ impl Scene {
         };
         let key = |k: &str| format!("species[{i}].rotation.{k}");
         let lattice = Lattice::new(spec.step).ok_or_else(|| {
-            Error::value(key("step"), format!("{} degrees; it must divide 360 (e.g. 1, 2, 5, 10, 15)", spec.step))
+            Error::value(
+                key("step"),
+                format!(
+                    "{} degrees; it must divide 360 (e.g. 1, 2, 5, 10, 15)",
+                    spec.step
+                ),
+            )
         })?;
         for (a, &dev) in spec.max_deviation.iter().enumerate() {
             if dev > 180 {
-                return Err(Error::value(key("max_deviation"), format!("{dev} degrees for angle {a}; at most 180 (free)")));
+                return Err(Error::value(
+                    key("max_deviation"),
+                    format!("{dev} degrees for angle {a}; at most 180 (free)"),
+                ));
             }
         }
         let change = spec.max_change.unwrap_or(spec.step);
         if change % spec.step != 0 || change > 180 {
             return Err(Error::value(
                 key("max_change"),
-                format!("{change} degrees; a multiple of step ({}) up to 180", spec.step),
+                format!(
+                    "{change} degrees; a multiple of step ({}) up to 180",
+                    spec.step
+                ),
             ));
         }
         let initial = match &spec.initial {
             InitialSpec::Named(name) if name == "random" => Initial::Random,
             InitialSpec::Named(other) => {
-                return Err(Error::value(key("initial"), format!("`{other}`; \"random\" or angles [a, b, c] in degrees")));
+                return Err(Error::value(
+                    key("initial"),
+                    format!("`{other}`; \"random\" or angles [a, b, c] in degrees"),
+                ));
             }
             InitialSpec::Angles(angles) => {
                 if let Some(a) = angles.iter().find(|&&a| a % spec.step != 0 || a >= 360) {
                     return Err(Error::value(
                         key("initial"),
-                        format!("angle {a}; angles must be multiples of step ({}) below 360", spec.step),
+                        format!(
+                            "angle {a}; angles must be multiples of step ({}) below 360",
+                            spec.step
+                        ),
                     ));
                 }
                 Initial::Fixed(lattice.index(angles.map(|a| a / spec.step)))

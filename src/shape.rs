@@ -17,13 +17,22 @@ use serde::{Deserialize, Serialize};
 /// An analytic shape with its size in voxels. Axes are those of the box.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum ShapeSpec {
-    Sphere { diameter: f64 },
+    Sphere {
+        diameter: f64,
+    },
     /// Full axis lengths along x, y, z.
-    Ellipsoid { size: [f64; 3] },
+    Ellipsoid {
+        size: [f64; 3],
+    },
     /// Full edge lengths along x, y, z.
-    Cuboid { size: [f64; 3] },
+    Cuboid {
+        size: [f64; 3],
+    },
     /// Axis along z.
-    Cylinder { diameter: f64, length: f64 },
+    Cylinder {
+        diameter: f64,
+        length: f64,
+    },
 }
 
 impl ShapeSpec {
@@ -67,12 +76,18 @@ impl ShapeSpec {
     pub fn voxelise_rotated(&self, r: &crate::orient::Matrix) -> PlacedMap {
         let runs = self.runs_rotated(r);
         if runs.is_empty() {
-            return PlacedMap { map: VoxelMap::empty([0; 3]), offset: [0; 3] };
+            return PlacedMap {
+                map: VoxelMap::empty([0; 3]),
+                offset: [0; 3],
+            };
         }
         let mut lo = [i64::MAX; 3];
         let mut hi = [i64::MIN; 3];
         for run in &runs {
-            for (a, (v0, v1)) in [(run.x0, run.x1), (run.y, run.y + 1), (run.z, run.z + 1)].into_iter().enumerate() {
+            for (a, (v0, v1)) in [(run.x0, run.x1), (run.y, run.y + 1), (run.z, run.z + 1)]
+                .into_iter()
+                .enumerate()
+            {
                 lo[a] = lo[a].min(v0);
                 hi[a] = hi[a].max(v1);
             }
@@ -80,7 +95,11 @@ impl ShapeSpec {
         let mut map = VoxelMap::empty(std::array::from_fn(|a| (hi[a] - lo[a]) as u32));
         for run in &runs {
             for x in run.x0..run.x1 {
-                map.set((x - lo[0]) as u32, (run.y - lo[1]) as u32, (run.z - lo[2]) as u32);
+                map.set(
+                    (x - lo[0]) as u32,
+                    (run.y - lo[1]) as u32,
+                    (run.z - lo[2]) as u32,
+                );
             }
         }
         PlacedMap { map, offset: lo }
@@ -96,12 +115,25 @@ impl ShapeSpec {
         let radius = self.extent().iter().map(|e| e * e).sum::<f64>().sqrt() / 2.0;
         // Rows outside the turned body's bounding box cannot meet the shape.
         let half = self.extent().map(|e| e / 2.0);
-        let reach: [f64; 3] = std::array::from_fn(|a| (0..3).map(|b| r[a][b].abs() * half[b]).sum::<f64>().min(radius));
+        let reach: [f64; 3] = std::array::from_fn(|a| {
+            (0..3)
+                .map(|b| r[a][b].abs() * half[b])
+                .sum::<f64>()
+                .min(radius)
+        });
         let lo: [i64; 3] = std::array::from_fn(|a| (centre[a] - reach[a]).floor() as i64 - 1);
         let hi: [i64; 3] = std::array::from_fn(|a| (centre[a] + reach[a]).ceil() as i64 + 1);
         // Body coordinates (the transpose is the inverse) of a box point.
-        let body = |p: [f64; 3]| -> [f64; 3] { std::array::from_fn(|a| r[0][a] * p[0] + r[1][a] * p[1] + r[2][a] * p[2]) };
-        let centre_of = |x: i64, y: i64, z: i64| body([x as f64 + 0.5 - centre[0], y as f64 + 0.5 - centre[1], z as f64 + 0.5 - centre[2]]);
+        let body = |p: [f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|a| r[0][a] * p[0] + r[1][a] * p[1] + r[2][a] * p[2])
+        };
+        let centre_of = |x: i64, y: i64, z: i64| {
+            body([
+                x as f64 + 0.5 - centre[0],
+                y as f64 + 0.5 - centre[1],
+                z as f64 + 0.5 - centre[2],
+            ])
+        };
         let step = body([1.0, 0.0, 0.0]);
         let mut runs = Vec::new();
         for z in lo[2]..hi[2] {
@@ -148,9 +180,13 @@ impl ShapeSpec {
         // t with |start[axis] + t·dir[axis]| <= half.
         let slab = |axis: usize, half: f64| -> Option<(f64, f64)> {
             if dir[axis].abs() < 1e-12 {
-                return (start[axis].abs() <= half + 1e-9).then_some((f64::NEG_INFINITY, f64::INFINITY));
+                return (start[axis].abs() <= half + 1e-9)
+                    .then_some((f64::NEG_INFINITY, f64::INFINITY));
             }
-            let (u, v) = ((-half - start[axis]) / dir[axis], (half - start[axis]) / dir[axis]);
+            let (u, v) = (
+                (-half - start[axis]) / dir[axis],
+                (half - start[axis]) / dir[axis],
+            );
             Some((u.min(v), u.max(v)))
         };
         let meet = |a: (f64, f64), b: (f64, f64)| -> Option<(f64, f64)> {
@@ -165,7 +201,9 @@ impl ShapeSpec {
             ShapeSpec::Ellipsoid { size } => {
                 let h = size.map(|s| s / 2.0);
                 let a: f64 = (0..3).map(|i| (dir[i] / h[i]).powi(2)).sum();
-                let b: f64 = (0..3).map(|i| 2.0 * start[i] * dir[i] / (h[i] * h[i])).sum();
+                let b: f64 = (0..3)
+                    .map(|i| 2.0 * start[i] * dir[i] / (h[i] * h[i]))
+                    .sum();
                 let c: f64 = (0..3).map(|i| (start[i] / h[i]).powi(2)).sum::<f64>() - 1.0;
                 quadratic(a, b, c)
             }
@@ -329,7 +367,11 @@ impl VoxelMap {
         seen[start] = true;
         let mut reached = 1u64;
         while let Some(idx) = stack.pop() {
-            let (i, j, k) = (idx as i64 % e[0], idx as i64 / e[0] % e[1], idx as i64 / (e[0] * e[1]));
+            let (i, j, k) = (
+                idx as i64 % e[0],
+                idx as i64 / e[0] % e[1],
+                idx as i64 / (e[0] * e[1]),
+            );
             for dz in -1..=1i64 {
                 for dy in -1..=1i64 {
                     for dx in -1..=1i64 {
@@ -386,7 +428,10 @@ mod tests {
     #[test]
     fn sphere_counts_match_chord_counts_and_known_values() {
         // d = 16 is the sphere of the design's measured probe: 2,176 voxels.
-        assert_eq!(ShapeSpec::Sphere { diameter: 16.0 }.voxelise().count(), 2176);
+        assert_eq!(
+            ShapeSpec::Sphere { diameter: 16.0 }.voxelise().count(),
+            2176
+        );
         assert_eq!(ShapeSpec::Sphere { diameter: 1.0 }.voxelise().count(), 1);
         assert_eq!(ShapeSpec::Sphere { diameter: 2.0 }.voxelise().count(), 8);
         assert_eq!(ShapeSpec::Sphere { diameter: 3.0 }.voxelise().count(), 19);
@@ -398,18 +443,29 @@ mod tests {
 
     #[test]
     fn cuboid_counts_are_products() {
-        let map = ShapeSpec::Cuboid { size: [3.0, 5.0, 7.0] }.voxelise();
+        let map = ShapeSpec::Cuboid {
+            size: [3.0, 5.0, 7.0],
+        }
+        .voxelise();
         assert_eq!(map.count(), 105);
         assert_eq!(map.extent(), [3, 5, 7]);
         // A fractional edge of 3.5 spans centres at distance 1.5 <= 1.75 of
         // the centre of a 4-voxel box: 4 voxels.
-        let map = ShapeSpec::Cuboid { size: [3.5, 2.0, 1.0] }.voxelise();
+        let map = ShapeSpec::Cuboid {
+            size: [3.5, 2.0, 1.0],
+        }
+        .voxelise();
         assert_eq!(map.count(), 8);
     }
 
     #[test]
     fn cylinder_count_is_disc_times_length() {
-        let disc = ShapeSpec::Cylinder { diameter: 10.0, length: 1.0 }.voxelise().count();
+        let disc = ShapeSpec::Cylinder {
+            diameter: 10.0,
+            length: 1.0,
+        }
+        .voxelise()
+        .count();
         // Disc of diameter 10 by the centre rule: 4 · Σ over quadrant rows.
         let mut quadrant = 0;
         for j in 0..5 {
@@ -421,17 +477,27 @@ mod tests {
             }
         }
         assert_eq!(disc, 4 * quadrant);
-        let map = ShapeSpec::Cylinder { diameter: 10.0, length: 6.0 }.voxelise();
+        let map = ShapeSpec::Cylinder {
+            diameter: 10.0,
+            length: 6.0,
+        }
+        .voxelise();
         assert_eq!(map.count(), 6 * disc);
         assert_eq!(map.extent(), [10, 10, 6]);
     }
 
     #[test]
     fn ellipsoid_reduces_to_sphere_and_is_symmetric() {
-        let e = ShapeSpec::Ellipsoid { size: [9.0, 9.0, 9.0] }.voxelise();
+        let e = ShapeSpec::Ellipsoid {
+            size: [9.0, 9.0, 9.0],
+        }
+        .voxelise();
         let s = ShapeSpec::Sphere { diameter: 9.0 }.voxelise();
         assert_eq!(e, s);
-        let e = ShapeSpec::Ellipsoid { size: [12.0, 8.0, 6.0] }.voxelise();
+        let e = ShapeSpec::Ellipsoid {
+            size: [12.0, 8.0, 6.0],
+        }
+        .voxelise();
         assert_eq!(e.extent(), [12, 8, 6]);
         let [nx, ny, nz] = e.extent().map(|v| v as i64);
         for k in 0..nz {
@@ -449,9 +515,16 @@ mod tests {
         let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         for spec in [
             ShapeSpec::Sphere { diameter: 7.5 },
-            ShapeSpec::Ellipsoid { size: [12.0, 8.0, 6.0] },
-            ShapeSpec::Cuboid { size: [3.5, 5.0, 2.0] },
-            ShapeSpec::Cylinder { diameter: 6.0, length: 9.0 },
+            ShapeSpec::Ellipsoid {
+                size: [12.0, 8.0, 6.0],
+            },
+            ShapeSpec::Cuboid {
+                size: [3.5, 5.0, 2.0],
+            },
+            ShapeSpec::Cylinder {
+                diameter: 6.0,
+                length: 9.0,
+            },
         ] {
             let placed = spec.voxelise_rotated(&id);
             // The reference map by the rule applied directly, unrotated.
@@ -471,7 +544,13 @@ mod tests {
             assert_eq!(placed.map, reference, "{spec:?}");
             assert_eq!(placed.offset, shift.map(|v| v as i64));
             let untrimmed = spec.extent().map(|e| e.ceil() as u32);
-            assert!(placed.offset.iter().zip(untrimmed).all(|(&o, n)| o >= 0 && o < n as i64));
+            assert!(
+                placed
+                    .offset
+                    .iter()
+                    .zip(untrimmed)
+                    .all(|(&o, n)| o >= 0 && o < n as i64)
+            );
         }
     }
 
@@ -488,8 +567,11 @@ mod tests {
         for k in 0..size[2] {
             for j in 0..size[1] {
                 for i in 0..size[0] {
-                    let p: [f64; 3] = std::array::from_fn(|a| (lo[a] + [i, j, k][a] as i64) as f64 + 0.5 - centre[a]);
-                    let q: [f64; 3] = std::array::from_fn(|a| r[0][a] * p[0] + r[1][a] * p[1] + r[2][a] * p[2]);
+                    let p: [f64; 3] = std::array::from_fn(|a| {
+                        (lo[a] + [i, j, k][a] as i64) as f64 + 0.5 - centre[a]
+                    });
+                    let q: [f64; 3] =
+                        std::array::from_fn(|a| r[0][a] * p[0] + r[1][a] * p[1] + r[2][a] * p[2]);
                     // (the voxeliser's `body` closure does exactly this)
                     if spec.contains(q) {
                         map.set(i, j, k);
@@ -499,9 +581,15 @@ mod tests {
         }
         let (map, shift) = map.trimmed_with_shift();
         if map.count() == 0 {
-            return PlacedMap { map, offset: [0; 3] };
+            return PlacedMap {
+                map,
+                offset: [0; 3],
+            };
         }
-        PlacedMap { map, offset: std::array::from_fn(|a| lo[a] + shift[a] as i64) }
+        PlacedMap {
+            map,
+            offset: std::array::from_fn(|a| lo[a] + shift[a] as i64),
+        }
     }
 
     #[test]
@@ -510,23 +598,44 @@ mod tests {
         for spec in [
             ShapeSpec::Sphere { diameter: 9.0 },
             ShapeSpec::Sphere { diameter: 16.0 },
-            ShapeSpec::Ellipsoid { size: [20.0, 1.5, 1.0] },
-            ShapeSpec::Ellipsoid { size: [12.0, 8.0, 6.0] },
-            ShapeSpec::Cuboid { size: [2.0, 2.0, 30.0] },
-            ShapeSpec::Cuboid { size: [16.0, 16.0, 3.0] },
-            ShapeSpec::Cylinder { diameter: 6.0, length: 9.0 },
-            ShapeSpec::Cylinder { diameter: 10.0, length: 2.0 },
+            ShapeSpec::Ellipsoid {
+                size: [20.0, 1.5, 1.0],
+            },
+            ShapeSpec::Ellipsoid {
+                size: [12.0, 8.0, 6.0],
+            },
+            ShapeSpec::Cuboid {
+                size: [2.0, 2.0, 30.0],
+            },
+            ShapeSpec::Cuboid {
+                size: [16.0, 16.0, 3.0],
+            },
+            ShapeSpec::Cylinder {
+                diameter: 6.0,
+                length: 9.0,
+            },
+            ShapeSpec::Cylinder {
+                diameter: 10.0,
+                length: 2.0,
+            },
         ] {
-            for index in (0..lat.n.pow(3)).step_by(97) {
+            for index in lat.all().step_by(97) {
                 let r = lat.matrix(index);
-                assert_eq!(spec.voxelise_rotated(&r), brute_force(&spec, &r), "{spec:?} at {:?}", lat.degrees(index));
+                assert_eq!(
+                    spec.voxelise_rotated(&r),
+                    brute_force(&spec, &r),
+                    "{spec:?} at {:?}",
+                    lat.degrees(index)
+                );
             }
         }
     }
 
     #[test]
     fn a_quarter_turn_transposes_a_cuboid_exactly() {
-        let spec = ShapeSpec::Cuboid { size: [6.0, 4.0, 2.0] };
+        let spec = ShapeSpec::Cuboid {
+            size: [6.0, 4.0, 2.0],
+        };
         let lat = crate::orient::Lattice::new(90).unwrap();
         let turned = spec.voxelise_rotated(&lat.matrix(lat.index([0, 0, 1])));
         assert_eq!(turned.map.extent(), [4, 6, 2]);

@@ -61,7 +61,10 @@ pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<us
         .unwrap_or(0);
     let by_height = (top / min_thickness) as usize;
     let by_count = particles.len() / MIN_PARTICLES_PER_SLAB;
-    let slabs = by_height.min(by_count).min(limit.unwrap_or(MAX_SLABS)).clamp(1, MAX_SLABS);
+    let slabs = by_height
+        .min(by_count)
+        .min(limit.unwrap_or(MAX_SLABS))
+        .clamp(1, MAX_SLABS);
     let mut a = vec![0u32];
     for k in 1..slabs {
         let z = particles[k * particles.len() / slabs].pos[2].max(0) as u32;
@@ -96,7 +99,12 @@ mod tests {
     fn particles_at(zs: &[i32]) -> Vec<Particle> {
         zs.iter()
             .enumerate()
-            .map(|(i, &z)| Particle { id: i as u32, species: 0, orient: 0, pos: [0, 0, z] })
+            .map(|(i, &z)| Particle {
+                id: i as u32,
+                species: 0,
+                orient: 0,
+                pos: [0, 0, z],
+            })
             .collect()
     }
 
@@ -115,7 +123,10 @@ mod tests {
         assert_eq!((plan.b[0], *plan.b.last().unwrap()), (0, 400));
         for p in &ps {
             let r = reach(p, &catalog, 400);
-            assert!(slab_holding(&plan.a, r).is_some() || slab_holding(&plan.b, r).is_some(), "{r:?}");
+            assert!(
+                slab_holding(&plan.a, r).is_some() || slab_holding(&plan.b, r).is_some(),
+                "{r:?}"
+            );
         }
     }
 

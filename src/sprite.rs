@@ -36,7 +36,12 @@ pub struct SegList {
 impl SegList {
     /// Segments of the voxels `(i, j, k)` in the given ranges for which
     /// `solid` holds, one row at a time.
-    fn build(dims: &Dims, lo: [i64; 3], hi: [i64; 3], solid: impl Fn(i64, i64, i64) -> bool) -> SegList {
+    fn build(
+        dims: &Dims,
+        lo: [i64; 3],
+        hi: [i64; 3],
+        solid: impl Fn(i64, i64, i64) -> bool,
+    ) -> SegList {
         let mut out = SegList {
             segs: Vec::new(),
             lo: [i64::MAX; 3],
@@ -65,7 +70,10 @@ impl SegList {
                         dy: j as i16,
                         dz: k as i16,
                     });
-                    for (a, (v0, v1)) in [(i, i + width), (j, j + 1), (k, k + 1)].into_iter().enumerate() {
+                    for (a, (v0, v1)) in [(i, i + width), (j, j + 1), (k, k + 1)]
+                        .into_iter()
+                        .enumerate()
+                    {
                         out.lo[a] = out.lo[a].min(v0);
                         out.hi[a] = out.hi[a].max(v1);
                     }
@@ -89,44 +97,43 @@ impl SegList {
         self.segs.sort_by_key(|s| {
             let width = 64 - s.bits.leading_zeros() as i64;
             // The segment's voxel farthest along x in the direction of the move.
-            let x = if d[0] > 0 { s.x as i64 + width - 1 } else { s.x as i64 };
+            let x = if d[0] > 0 {
+                s.x as i64 + width - 1
+            } else {
+                s.x as i64
+            };
             // Twice the offset from the sprite's centre, to stay in integers.
-            let off = [2 * x + 1 - e[0], 2 * s.dy as i64 + 1 - e[1], 2 * s.dz as i64 + 1 - e[2]];
+            let off = [
+                2 * x + 1 - e[0],
+                2 * s.dy as i64 + 1 - e[1],
+                2 * s.dz as i64 + 1 - e[2],
+            ];
             -(d[0] * off[0] + d[1] * off[1] + d[2] * off[2])
         });
     }
 
-    /// Fills `out` with the voxels of `self` that `other`, placed `d` away
-    /// (its anchor at `-d` from ours), does not cover: what a particle turning
-    /// from `other` to `self` while moving by `d` newly occupies. Both lists
-    /// are in (z, y, x) order, so one merge-walk finds each row's partner.
+    /// A walker over `self`'s segments, in order, that gives each one's
+    /// bits less those covered by `other` placed `d` away (its anchor at
+    /// `-d` from ours): what a particle turning from `other` to `self` while
+    /// moving by `d` newly occupies. Both lists are in (z, y, x) order, so
+    /// one merge-walk finds each row's partner.
+    pub fn uncovered<'a>(&self, other: &'a SegList, d: [i64; 3]) -> Uncovered<'a> {
+        Uncovered {
+            other,
+            d,
+            row_start: 0,
+        }
+    }
+
+    /// Fills `out` with the segments of `self` less what `other`, placed
+    /// `d` away, covers (see [`SegList::uncovered`]).
     pub fn subtract_into(&self, other: &SegList, d: [i64; 3], out: &mut SegList) {
         out.segs.clear();
         out.lo = self.lo;
         out.hi = self.hi;
-        let key = |dz: i64, dy: i64| (dz, dy);
-        let mut row_start = 0;
+        let mut walk = self.uncovered(other, d);
         for s in &self.segs {
-            let want = key(s.dz as i64, s.dy as i64);
-            // Other's segments by row, in our frame.
-            let other_key = |o: &Seg| key(o.dz as i64 - d[2], o.dy as i64 - d[1]);
-            while row_start < other.segs.len() && other_key(&other.segs[row_start]) < want {
-                row_start += 1;
-            }
-            let mut own = 0u64;
-            let mut i = row_start;
-            while i < other.segs.len() && other_key(&other.segs[i]) == want {
-                let o = &other.segs[i];
-                // Bit b of ours is voxel s.x + b; of theirs, o.x - d[0] + b.
-                let shift = o.x as i64 - d[0] - s.x as i64;
-                own |= match shift {
-                    0..=63 => o.bits << shift,
-                    -63..=-1 => o.bits >> -shift,
-                    _ => 0,
-                };
-                i += 1;
-            }
-            let bits = s.bits & !own;
+            let bits = walk.bits(s);
             if bits != 0 {
                 out.segs.push(Seg { bits, ..*s });
             }
@@ -136,6 +143,39 @@ impl SegList {
     /// Number of voxels in the list.
     pub fn voxels(&self) -> u64 {
         self.segs.iter().map(|s| s.bits.count_ones() as u64).sum()
+    }
+}
+
+/// The state of a merge-walk of [`SegList::uncovered`].
+pub struct Uncovered<'a> {
+    other: &'a SegList,
+    d: [i64; 3],
+    row_start: usize,
+}
+
+impl Uncovered<'_> {
+    /// The bits of `s` not covered; call for the segments in list order.
+    #[inline]
+    pub fn bits(&mut self, s: &Seg) -> u64 {
+        let (d, segs) = (self.d, &self.other.segs);
+        // Rows (z, y) as one ordered number; other's rows in our frame.
+        let row = |z: i64, y: i64| (z << 32) + (y + (1 << 31));
+        let want = row(s.dz as i64, s.dy as i64);
+        let key = |o: &Seg| row(o.dz as i64 - d[2], o.dy as i64 - d[1]);
+        while self.row_start < segs.len() && key(&segs[self.row_start]) < want {
+            self.row_start += 1;
+        }
+        let mut own = 0u64;
+        for o in segs[self.row_start..].iter().take_while(|o| key(o) == want) {
+            // Bit b of ours is voxel s.x + b; of theirs, o.x - d[0] + b.
+            let shift = o.x as i64 - d[0] - s.x as i64;
+            own |= match shift {
+                0..=63 => o.bits << shift,
+                -63..=-1 => o.bits >> -shift,
+                _ => 0,
+            };
+        }
+        s.bits & !own
     }
 }
 
@@ -183,11 +223,16 @@ impl Sprite {
             }
             let (lo, hi) = ([-1; 3], [e[0] + 1, e[1] + 1, e[2] + 1]);
             let moved = |i: i64, j: i64, k: i64| map.get(i - d[0], j - d[1], k - d[2]);
-            let mut shell = SegList::build(dims, lo, hi, |i, j, k| moved(i, j, k) && !map.get(i, j, k));
+            let mut shell =
+                SegList::build(dims, lo, hi, |i, j, k| moved(i, j, k) && !map.get(i, j, k));
             shell.order_farthest_ahead(d, e);
             lead.push(shell);
-            trail.push(SegList::build(dims, lo, hi, |i, j, k| map.get(i, j, k) && !moved(i, j, k)));
-            change.push(SegList::build(dims, lo, hi, |i, j, k| map.get(i, j, k) != moved(i, j, k)));
+            trail.push(SegList::build(dims, lo, hi, |i, j, k| {
+                map.get(i, j, k) && !moved(i, j, k)
+            }));
+            change.push(SegList::build(dims, lo, hi, |i, j, k| {
+                map.get(i, j, k) != moved(i, j, k)
+            }));
         }
         Sprite {
             extent: map.extent(),
@@ -248,7 +293,10 @@ impl Sprite {
             sum[1] += len * (run.y as f64 + 0.5);
             sum[2] += len * (run.z as f64 + 0.5);
             voxels += (run.x1 - run.x0) as u64;
-            for (a, (v0, v1)) in [(run.x0, run.x1), (run.y, run.y + 1), (run.z, run.z + 1)].into_iter().enumerate() {
+            for (a, (v0, v1)) in [(run.x0, run.x1), (run.y, run.y + 1), (run.z, run.z + 1)]
+                .into_iter()
+                .enumerate()
+            {
                 full.lo[a] = full.lo[a].min(v0);
                 full.hi[a] = full.hi[a].max(v1);
             }
@@ -276,7 +324,12 @@ impl Sprite {
     /// Bytes held by the sprite's segment lists.
     pub fn bytes(&self) -> usize {
         let seg = std::mem::size_of::<Seg>();
-        let lists = self.lead.iter().chain(&self.trail).chain(&self.change).chain(std::iter::once(&self.full));
+        let lists = self
+            .lead
+            .iter()
+            .chain(&self.trail)
+            .chain(&self.change)
+            .chain(std::iter::once(&self.full));
         lists.map(|l| l.segs.len() * seg).sum()
     }
 }
@@ -291,8 +344,12 @@ mod tests {
         let dims = Dims::new(200, 50, 50, true, true);
         for spec in [
             ShapeSpec::Sphere { diameter: 16.0 },
-            ShapeSpec::Cuboid { size: [70.0, 3.0, 2.0] },
-            ShapeSpec::Ellipsoid { size: [9.0, 5.0, 3.0] },
+            ShapeSpec::Cuboid {
+                size: [70.0, 3.0, 2.0],
+            },
+            ShapeSpec::Ellipsoid {
+                size: [9.0, 5.0, 3.0],
+            },
         ] {
             let map = spec.voxelise();
             let s = Sprite::new(&map, &dims);
@@ -302,9 +359,17 @@ mod tests {
                     continue;
                 }
                 // Moving adds as many voxels as it removes.
-                assert_eq!(s.lead[idx].voxels(), s.trail[idx].voxels(), "{spec:?} {idx}");
+                assert_eq!(
+                    s.lead[idx].voxels(),
+                    s.trail[idx].voxels(),
+                    "{spec:?} {idx}"
+                );
                 assert!(s.lead[idx].voxels() > 0);
-                assert_eq!(s.change[idx].voxels(), 2 * s.lead[idx].voxels(), "{spec:?} {idx}");
+                assert_eq!(
+                    s.change[idx].voxels(),
+                    2 * s.lead[idx].voxels(),
+                    "{spec:?} {idx}"
+                );
             }
         }
     }
@@ -314,16 +379,26 @@ mod tests {
         let dims = Dims::new(300, 90, 90, true, true);
         let lat = crate::orient::Lattice::new(30).unwrap();
         for spec in [
-            ShapeSpec::Cuboid { size: [70.0, 3.0, 2.0] },
-            ShapeSpec::Ellipsoid { size: [12.0, 8.0, 6.0] },
-            ShapeSpec::Cylinder { diameter: 5.0, length: 9.0 },
+            ShapeSpec::Cuboid {
+                size: [70.0, 3.0, 2.0],
+            },
+            ShapeSpec::Ellipsoid {
+                size: [12.0, 8.0, 6.0],
+            },
+            ShapeSpec::Cylinder {
+                diameter: 5.0,
+                length: 9.0,
+            },
         ] {
-            for index in (0..lat.n.pow(3)).step_by(13) {
+            for index in lat.all().step_by(13) {
                 let r = lat.matrix(index);
                 let a = Sprite::from_runs(&spec.runs_rotated(&r), &dims);
                 let b = Sprite::footprint(&spec.voxelise_rotated(&r), &dims);
                 assert_eq!(a.voxels, b.voxels);
-                assert_eq!((a.full.lo, a.full.hi, a.extent), (b.full.lo, b.full.hi, b.extent));
+                assert_eq!(
+                    (a.full.lo, a.full.hi, a.extent),
+                    (b.full.lo, b.full.hi, b.extent)
+                );
                 for i in 0..3 {
                     assert!((a.centroid[i] - b.centroid[i]).abs() < 1e-9);
                 }
@@ -341,9 +416,15 @@ mod tests {
     fn subtraction_leaves_exactly_the_newly_covered_voxels() {
         let dims = Dims::new(200, 90, 90, true, true);
         let lat = crate::orient::Lattice::new(15).unwrap();
-        let spec = ShapeSpec::Cuboid { size: [70.0, 5.0, 3.0] };
+        let spec = ShapeSpec::Cuboid {
+            size: [70.0, 5.0, 3.0],
+        };
         let mut out = SegList::default();
-        for (from, to) in [(0, 1), (lat.index([1, 2, 3]), lat.index([1, 3, 3])), (40, 40)] {
+        for (from, to) in [
+            (0, 1),
+            (lat.index([1, 2, 3]), lat.index([1, 3, 3])),
+            (lat.index([2, 0, 1]), lat.index([2, 0, 1])),
+        ] {
             let old = Sprite::from_runs(&spec.runs_rotated(&lat.matrix(from)), &dims);
             let new = Sprite::from_runs(&spec.runs_rotated(&lat.matrix(to)), &dims);
             for d in [[1, -1, 0], [-1, 1, 1], [1, 1, -1]] {
@@ -356,7 +437,12 @@ mod tests {
                 g_new.view().draw(&new.full, moved);
                 let mut g_out = crate::grid::Grid::in_memory(dims);
                 g_out.view().draw(&out, moved);
-                let expect: Vec<u64> = g_new.words().iter().zip(g_old.words()).map(|(n, o)| n & !o).collect();
+                let expect: Vec<u64> = g_new
+                    .words()
+                    .iter()
+                    .zip(g_old.words())
+                    .map(|(n, o)| n & !o)
+                    .collect();
                 assert_eq!(g_out.words(), &expect[..], "{from} -> {to} by {d:?}");
             }
         }

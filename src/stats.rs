@@ -226,8 +226,8 @@ pub fn bulk_margin(scene: &Scene, largest_extent: u32) -> u32 {
 
 #[cfg(test)]
 mod tests {
-    use crate::sprite::Sprite;
     use super::*;
+    use crate::sprite::Sprite;
 
     /// A box with the voxels `x0..x1 × y0..y1 × z0..z1` solid.
     fn with_block(dims: Dims, lo: [u32; 3], hi: [u32; 3]) -> Grid {
@@ -392,7 +392,7 @@ mod tests {
         let text = "[box]\nnx = 40\nny = 40\nnz = 40\n[[species]]\nshape = \"cuboid\"\nsize = [3, 5, 2]\ncount = 1\n";
         let mut scene = Scene::parse(text).unwrap();
         let dims = crate::engine::scene_dims(&scene);
-        let sprites = vec![Sprite::new(&scene.shape_spec(0).unwrap().voxelise(), &dims)];
+        let sprites = [Sprite::new(&scene.shape_spec(0).unwrap().voxelise(), &dims)];
         assert_eq!(
             bulk_margin(&scene, sprites[0].extent.into_iter().max().unwrap()),
             2 * sprites[0].extent.into_iter().max().unwrap()

@@ -46,8 +46,8 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// 140 particles in a small walled box; the settle window is longer than
-/// the runs, so every run here ends at its step limit.
+/// 140 particles in a small walled box, the cuboids turning; the settle
+/// window is longer than the runs, so every run here ends at its step limit.
 const SCENE: &str = r#"
 seed = 11
 rebound = 0.15
@@ -71,6 +71,7 @@ count = 80
 shape = "cuboid"
 size = [6, 4, 3]
 count = 40
+rotation = { step = 15, max_deviation = [45, 45, 180], initial = "random" }
 [[species]]
 shape = "cylinder"
 diameter = 5
@@ -771,4 +772,13 @@ fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
     let state = std::fs::read_to_string(out.join("state.json")).unwrap();
     // Step 0, steps 40, 80, ..., 360: ten checkpoints.
     assert!(state.contains("\"checkpoints\": 10"), "{state}");
+}
+
+#[test]
+fn resume_and_verify_have_help() {
+    for cmd in ["resume", "verify"] {
+        let o = ok(voxpack(&[cmd, "--help"]));
+        let help = String::from_utf8_lossy(&o.stdout);
+        assert!(help.contains("Usage") && help.contains("<DIR>"), "{help}");
+    }
 }

@@ -7,7 +7,10 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn voxpack(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_voxpack")).args(args).output().expect("run voxpack")
+    Command::new(env!("CARGO_BIN_EXE_voxpack"))
+        .args(args)
+        .output()
+        .expect("run voxpack")
 }
 
 fn stderr(o: &Output) -> String {
@@ -51,7 +54,15 @@ fn run_writes_every_result_and_says_where() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("packed 100 of 100 particles"), "{stdout}");
     assert!(stdout.contains(out.to_str().unwrap()), "{stdout}");
-    for f in ["summary.json", "particles.csv", "profile.csv", "slice_xz.png", "heightmap.png", "box.bits", "scene.toml"] {
+    for f in [
+        "summary.json",
+        "particles.csv",
+        "profile.csv",
+        "slice_xz.png",
+        "heightmap.png",
+        "box.bits",
+        "scene.toml",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let csv = std::fs::read_to_string(out.join("particles.csv")).unwrap();
@@ -59,7 +70,11 @@ fn run_writes_every_result_and_says_where() {
     // The box file holds exactly the voxels of the particle table.
     let bits = std::fs::read(out.join("box.bits")).unwrap();
     let ones: u64 = bits.iter().map(|b| b.count_ones() as u64).sum();
-    let voxels: u64 = csv.lines().skip(1).map(|l| l.rsplit(',').next().unwrap().parse::<u64>().unwrap()).sum();
+    let voxels: u64 = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse::<u64>().unwrap())
+        .sum();
     assert_eq!(ones, voxels);
     assert_eq!(bits.len(), 40 * 60 * 8);
 }
@@ -71,10 +86,21 @@ fn mmap_and_memory_backings_give_the_same_box() {
     let mut boxes = Vec::new();
     for backing in ["memory", "mmap"] {
         let out = dir.path().join(backing);
-        let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet", "--backing", backing]);
+        let o = voxpack(&[
+            "run",
+            &scene,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--backing",
+            backing,
+        ]);
         assert!(o.status.success(), "{}", stderr(&o));
         assert!(String::from_utf8_lossy(&o.stdout).contains(&format!("({backing})")));
-        boxes.push((std::fs::read(out.join("box.bits")).unwrap(), std::fs::read(out.join("particles.csv")).unwrap()));
+        boxes.push((
+            std::fs::read(out.join("box.bits")).unwrap(),
+            std::fs::read(out.join("particles.csv")).unwrap(),
+        ));
     }
     assert!(boxes[0] == boxes[1], "backings differ");
 }
@@ -84,9 +110,21 @@ fn a_folder_holding_a_run_is_refused_and_left_alone() {
     let dir = tempfile::tempdir().unwrap();
     let scene = write_scene(dir.path(), "small.toml", SMALL);
     let out = dir.path().join("out");
-    assert!(voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet"]).status.success());
+    assert!(
+        voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet"])
+            .status
+            .success()
+    );
     let before = std::fs::read(out.join("summary.json")).unwrap();
-    let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet", "--seed", "9"]);
+    let o = voxpack(&[
+        "run",
+        &scene,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--seed",
+        "9",
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("already holds a run"), "{}", stderr(&o));
     assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
@@ -95,7 +133,11 @@ fn a_folder_holding_a_run_is_refused_and_left_alone() {
 #[test]
 fn a_bad_scene_fails_naming_the_key_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = write_scene(dir.path(), "bad.toml", &SMALL.replace("seed = 4", "seed = 4\nrebound = 2"));
+    let scene = write_scene(
+        dir.path(),
+        "bad.toml",
+        &SMALL.replace("seed = 4", "seed = 4\nrebound = 2"),
+    );
     let out = dir.path().join("out");
     let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
@@ -109,15 +151,32 @@ fn a_bad_scene_fails_naming_the_key_and_writes_nothing() {
 #[test]
 fn a_box_too_large_for_memory_or_disk_is_refused_before_anything_is_written() {
     let dir = tempfile::tempdir().unwrap();
-    let huge = SMALL.replace("nx = 48\nny = 40\nnz = 60", "nx = 200000\nny = 200000\nnz = 1000");
+    let huge = SMALL.replace(
+        "nx = 48\nny = 40\nnz = 60",
+        "nx = 200000\nny = 200000\nnz = 1000",
+    );
     let scene = write_scene(dir.path(), "huge.toml", &huge);
     for backing in ["memory", "mmap"] {
         let out = dir.path().join(backing);
-        let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--backing", backing]);
+        let o = voxpack(&[
+            "run",
+            &scene,
+            "--out",
+            out.to_str().unwrap(),
+            "--backing",
+            backing,
+        ]);
         assert_eq!(o.status.code(), Some(1));
         let msg = stderr(&o);
         assert!(msg.contains("does not fit"), "{msg}");
-        assert!(msg.contains(if backing == "memory" { "memory" } else { "disk" }), "{msg}");
+        assert!(
+            msg.contains(if backing == "memory" {
+                "memory"
+            } else {
+                "disk"
+            }),
+            "{msg}"
+        );
         assert!(!out.exists(), "{backing}: output folder was created");
     }
 }
@@ -129,14 +188,25 @@ fn check_describes_the_scene() {
     let o = voxpack(&["check", &scene]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    for part in ["valid", "115200 voxels", "metadata 24 bytes each", "ball", "x60", "72 voxels each"] {
+    for part in [
+        "valid",
+        "115200 voxels",
+        "metadata 24 bytes each",
+        "ball",
+        "x60",
+        "72 voxels each",
+    ] {
         assert!(text.contains(part), "check output lacks {part:?}:\n{text}");
     }
 }
 
 #[test]
 fn help_is_available_for_every_command() {
-    for args in [vec!["--help"], vec!["run", "--help"], vec!["check", "--help"]] {
+    for args in [
+        vec!["--help"],
+        vec!["run", "--help"],
+        vec!["check", "--help"],
+    ] {
         let o = voxpack(&args);
         assert!(o.status.success());
         assert!(String::from_utf8_lossy(&o.stdout).contains("Usage"));

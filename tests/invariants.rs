@@ -67,14 +67,21 @@ count = 40
 
 #[test]
 fn shell_move_equals_naive_move_on_random_states() {
-    for text in [MIXED_WALLS, &MIXED_WALLS.replace("\"wall\"", "\"periodic\"")] {
+    for text in [
+        MIXED_WALLS,
+        &MIXED_WALLS.replace("\"wall\"", "\"periodic\""),
+    ] {
         let engine = run_scene(text);
         let dims = engine.grid().dims();
         let catalog = engine.catalog();
         let mut shell_grid = Grid::in_memory(dims);
-        shell_grid.words_mut().copy_from_slice(engine.grid().words());
+        shell_grid
+            .words_mut()
+            .copy_from_slice(engine.grid().words());
         let mut naive_grid = Grid::in_memory(dims);
-        naive_grid.words_mut().copy_from_slice(engine.grid().words());
+        naive_grid
+            .words_mut()
+            .copy_from_slice(engine.grid().words());
         let mut shell: Vec<Particle> = engine.particles().to_vec();
         let mut naive = shell.clone();
         let mut rng = stream(99, 0, 0);
@@ -88,17 +95,23 @@ fn shell_move_equals_naive_move_on_random_states() {
                 }
             };
             let sprite = catalog.get(shell[i].species, 0);
-            let a = try_shell_move(&mut shell_grid.view(), &sprite, &mut shell[i], d);
-            let b = try_naive_move(&mut naive_grid.view(), &sprite, &mut naive[i], d);
+            let a = try_shell_move(&mut shell_grid.view(), sprite, &mut shell[i], d);
+            let b = try_naive_move(&mut naive_grid.view(), sprite, &mut naive[i], d);
             assert_eq!(a, b, "trial {t}: particle {i} move {d:?}");
             assert_eq!(shell[i], naive[i]);
             accepted += a as u32;
             if t % 1000 == 0 {
-                assert!(shell_grid.words() == naive_grid.words(), "boxes differ after trial {t}");
+                assert!(
+                    shell_grid.words() == naive_grid.words(),
+                    "boxes differ after trial {t}"
+                );
             }
         }
         assert!(shell_grid.words() == naive_grid.words());
-        assert!(accepted > 1000, "too few accepted moves to test anything: {accepted}");
+        assert!(
+            accepted > 1000,
+            "too few accepted moves to test anything: {accepted}"
+        );
         let again = redraw(dims, catalog, &shell);
         assert!(again.words() == shell_grid.words());
     }
@@ -117,7 +130,9 @@ fn same_seed_repeats_and_another_seed_differs() {
 
 #[test]
 fn walls_and_floor_are_never_entered() {
-    let text = MIXED_WALLS.replace("y = \"periodic\"", "y = \"wall\"").replace("rebound = 0.3", "rebound = 1.0");
+    let text = MIXED_WALLS
+        .replace("y = \"periodic\"", "y = \"wall\"")
+        .replace("rebound = 0.3", "rebound = 1.0");
     let mut engine = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
     let d = engine.grid().dims();
     let mut touched_floor = false;
@@ -126,7 +141,10 @@ fn walls_and_floor_are_never_entered() {
             touched_floor |= p.pos[2] == 0;
         }
     });
-    assert!(touched_floor, "no particle reached the floor: the test tests nothing");
+    assert!(
+        touched_floor,
+        "no particle reached the floor: the test tests nothing"
+    );
     assert_inside_walls(&engine);
     assert_redraw_invariant(&engine);
     // The padding bits beyond nx are never set.
@@ -161,7 +179,12 @@ count = 1
     let sprite = engine.catalog().get(0, 0).clone();
     let dims = engine.grid().dims();
     let mut grid = Grid::in_memory(dims);
-    let mut p = Particle { id: 0, species: 0, orient: 0, pos: [98, 35, 5] };
+    let mut p = Particle {
+        id: 0,
+        species: 0,
+        orient: 0,
+        pos: [98, 35, 5],
+    };
     grid.view().draw(&sprite.full, p.origin());
     let expect = |grid: &Grid, p: &Particle| {
         for z in 0..dims.nz {
@@ -171,7 +194,12 @@ count = 1
                     let dy = (y + dims.ny - p.pos[1] as u32) % dims.ny;
                     let pz = p.pos[2] as u32;
                     let inside = dx < 4 && dy < 3 && z >= pz && z < pz + 2;
-                    assert_eq!(grid.get(x, y, z), inside, "voxel ({x},{y},{z}) with origin {:?}", p.pos);
+                    assert_eq!(
+                        grid.get(x, y, z),
+                        inside,
+                        "voxel ({x},{y},{z}) with origin {:?}",
+                        p.pos
+                    );
                 }
             }
         }
@@ -180,7 +208,11 @@ count = 1
     // Walk across both edges and back in every direction.
     let mut rng = stream(1, 2, 3);
     for _ in 0..400 {
-        let d = [below(&mut rng, 2) as i64 * 2 - 1, below(&mut rng, 2) as i64 * 2 - 1, below(&mut rng, 3) as i64 - 1];
+        let d = [
+            below(&mut rng, 2) as i64 * 2 - 1,
+            below(&mut rng, 2) as i64 * 2 - 1,
+            below(&mut rng, 3) as i64 - 1,
+        ];
         try_shell_move(&mut grid.view(), &sprite, &mut p, d);
         assert!(p.pos[0] < 100 && p.pos[1] < 37);
     }

@@ -50,12 +50,22 @@ fn one_to_four_threads_give_bit_identical_results() {
         let reference = run_with(&text, 1, None);
         assert!(reference.particles().len() == 600);
         let moves = reference.moves();
-        assert!(moves.serial * 20 < moves.trials, "too many serial moves: {moves:?}");
+        assert!(
+            moves.serial * 20 < moves.trials,
+            "too many serial moves: {moves:?}"
+        );
         for threads in [2, 3, 4] {
             let e = run_with(&text, threads, None);
             assert_eq!(e.threads(), threads);
-            assert!(e.grid().words() == reference.grid().words(), "{threads} threads: boxes differ");
-            assert_eq!(e.particles(), reference.particles(), "{threads} threads: particles differ");
+            assert!(
+                e.grid().words() == reference.grid().words(),
+                "{threads} threads: boxes differ"
+            );
+            assert_eq!(
+                e.particles(),
+                reference.particles(),
+                "{threads} threads: particles differ"
+            );
             assert_eq!(e.moves(), moves);
             assert_eq!(e.step(), reference.step());
         }
@@ -78,11 +88,21 @@ fn with_rotation_one_to_four_threads_give_bit_identical_results() {
     assert!(reference.catalog().rule(1).is_some() && reference.catalog().rule(2).is_some());
     assert!(reference.particles().iter().any(|p| p.orient != 0));
     let moves = reference.moves();
-    assert!(moves.serial * 10 < moves.trials, "too many serial moves: {moves:?}");
+    assert!(
+        moves.serial * 10 < moves.trials,
+        "too many serial moves: {moves:?}"
+    );
     for threads in [2, 3, 4] {
         let e = run_with(&text, threads, None);
-        assert!(e.grid().words() == reference.grid().words(), "{threads} threads: boxes differ");
-        assert_eq!(e.particles(), reference.particles(), "{threads} threads: particles differ");
+        assert!(
+            e.grid().words() == reference.grid().words(),
+            "{threads} threads: boxes differ"
+        );
+        assert_eq!(
+            e.particles(),
+            reference.particles(),
+            "{threads} threads: particles differ"
+        );
         assert_eq!(e.moves(), moves);
     }
     assert_redraw_invariant(&reference);

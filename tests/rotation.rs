@@ -14,7 +14,7 @@ use voxpack::{Engine, Scene, ShapeSpec};
 fn check_every_orientation(spec: ShapeSpec, tolerance: f64, faces_connected: bool) {
     let lat = Lattice::new(30).unwrap();
     let reference = spec.voxelise().count() as f64;
-    for index in 0..lat.n.pow(3) {
+    for index in lat.all() {
         let map = spec.voxelise_rotated(&lat.matrix(index)).map;
         let ratio = map.count() as f64 / reference;
         assert!(
@@ -23,21 +23,41 @@ fn check_every_orientation(spec: ShapeSpec, tolerance: f64, faces_connected: boo
             lat.degrees(index),
             map.count()
         );
-        assert!(map.is_connected(false), "{spec:?} at {:?} falls apart", lat.degrees(index));
+        assert!(
+            map.is_connected(false),
+            "{spec:?} at {:?} falls apart",
+            lat.degrees(index)
+        );
         if faces_connected {
-            assert!(map.is_connected(true), "{spec:?} at {:?} is not face-connected", lat.degrees(index));
+            assert!(
+                map.is_connected(true),
+                "{spec:?} at {:?} is not face-connected",
+                lat.degrees(index)
+            );
         }
     }
 }
 
 #[test]
 fn a_2x2x60_needle_keeps_its_volume_within_10_percent_and_stays_face_connected() {
-    check_every_orientation(ShapeSpec::Cuboid { size: [2.0, 2.0, 60.0] }, 0.10, true);
+    check_every_orientation(
+        ShapeSpec::Cuboid {
+            size: [2.0, 2.0, 60.0],
+        },
+        0.10,
+        true,
+    );
 }
 
 #[test]
 fn a_60x60x2_platelet_keeps_its_volume_within_1_percent() {
-    check_every_orientation(ShapeSpec::Cuboid { size: [60.0, 60.0, 2.0] }, 0.01, true);
+    check_every_orientation(
+        ShapeSpec::Cuboid {
+            size: [60.0, 60.0, 2.0],
+        },
+        0.01,
+        true,
+    );
 }
 
 #[test]
@@ -46,24 +66,39 @@ fn a_20_to_1_ellipsoid_two_voxels_thick_stays_in_one_piece() {
     // against 83.8): turned maps lie between 0.88 and 1.34 of the ideal
     // volume, so within 35 % of the reference; face-connectivity is lost at
     // oblique angles, touching-voxel connectivity never.
-    let spec = ShapeSpec::Ellipsoid { size: [40.0, 2.0, 2.0] };
+    let spec = ShapeSpec::Ellipsoid {
+        size: [40.0, 2.0, 2.0],
+    };
     check_every_orientation(spec, 0.35, false);
     let ideal = std::f64::consts::PI / 6.0 * 40.0 * 2.0 * 2.0;
     let lat = Lattice::new(30).unwrap();
-    for index in 0..lat.n.pow(3) {
+    for index in lat.all() {
         let n = spec.voxelise_rotated(&lat.matrix(index)).map.count() as f64;
-        assert!((0.85..=1.36).contains(&(n / ideal)), "{n} voxels at {:?}", lat.degrees(index));
+        assert!(
+            (0.85..=1.36).contains(&(n / ideal)),
+            "{n} voxels at {:?}",
+            lat.degrees(index)
+        );
     }
 }
 
 #[test]
 fn a_moderate_ellipsoid_keeps_its_volume_within_3_percent() {
-    check_every_orientation(ShapeSpec::Ellipsoid { size: [16.0, 8.0, 8.0] }, 0.03, true);
+    check_every_orientation(
+        ShapeSpec::Ellipsoid {
+            size: [16.0, 8.0, 8.0],
+        },
+        0.03,
+        true,
+    );
 }
 
 #[test]
 fn a_one_voxel_thick_shape_may_not_turn_and_the_error_says_why() {
-    for shape in ["shape = \"cuboid\"\nsize = [30, 30, 1]", "shape = \"ellipsoid\"\nsize = [20, 1, 1]"] {
+    for shape in [
+        "shape = \"cuboid\"\nsize = [30, 30, 1]",
+        "shape = \"ellipsoid\"\nsize = [20, 1, 1]",
+    ] {
         let text = format!(
             "[box]\nnx = 64\nny = 64\nnz = 64\n[[species]]\n{shape}\ncount = 1\n[species.rotation]\nstep = 15\n"
         );
@@ -110,7 +145,12 @@ fn a_million_turns_never_drift_nor_leave_the_limits() {
     engine.run(|e| {
         let p = e.particles()[0];
         let start = *initial.get_or_insert(p.orient);
-        assert!(rule.within_limits(p.orient, start), "step {}: {:?}", e.step(), rule.lattice.difference(start, p.orient));
+        assert!(
+            rule.within_limits(p.orient, start),
+            "step {}: {:?}",
+            e.step(),
+            rule.lattice.difference(start, p.orient)
+        );
         turns += (p.orient != last) as u64;
         last = p.orient;
     });
@@ -119,11 +159,19 @@ fn a_million_turns_never_drift_nor_leave_the_limits() {
     // The box holds exactly the map of the current index, voxelised afresh
     // from the analytic shape.
     let p = engine.particles()[0];
-    let fresh = Sprite::from_runs(&spec.runs_rotated(&rule.lattice.matrix(p.orient)), &engine.grid().dims());
+    let fresh = Sprite::from_runs(
+        &spec.runs_rotated(&rule.lattice.matrix(p.orient)),
+        &engine.grid().dims(),
+    );
     let mut grid = voxpack::Grid::in_memory(engine.grid().dims());
     grid.view().draw(&fresh.full, p.origin());
     assert!(grid.words() == engine.grid().words());
-    assert_eq!(engine.grid().count_solid(), spec.voxelise_rotated(&rule.lattice.matrix(p.orient)).map.count());
+    assert_eq!(
+        engine.grid().count_solid(),
+        spec.voxelise_rotated(&rule.lattice.matrix(p.orient))
+            .map
+            .count()
+    );
 }
 
 const MIXED_TURNING: &str = r#"
@@ -171,10 +219,18 @@ count = 60
 
 #[test]
 fn packings_with_rotation_keep_the_redraw_invariant() {
-    for text in [MIXED_TURNING.to_string(), MIXED_TURNING.replace("\"wall\"", "\"periodic\"")] {
+    for text in [
+        MIXED_TURNING.to_string(),
+        MIXED_TURNING.replace("\"wall\"", "\"periodic\""),
+    ] {
         let engine = run_scene(&text);
         assert_eq!(engine.particles().len(), 260);
-        assert!(engine.particles().iter().any(|p| p.species == 0 && p.orient != 0));
+        assert!(
+            engine
+                .particles()
+                .iter()
+                .any(|p| p.species == 0 && p.orient != 0)
+        );
         assert_redraw_invariant(&engine);
         assert_inside_walls(&engine);
         assert!(engine.catalog().stats().sprites > 10);
@@ -187,7 +243,10 @@ fn a_sphere_with_a_rotation_block_packs_exactly_as_without() {
     let turning = format!("{plain}[species.rotation]\nstep = 5\ninitial = \"random\"\n");
     let a = run_scene(plain);
     let b = run_scene(&turning);
-    assert!(b.catalog().rule(0).is_none(), "a sphere needs no rotation work");
+    assert!(
+        b.catalog().rule(0).is_none(),
+        "a sphere needs no rotation work"
+    );
     assert!(a.grid().words() == b.grid().words());
     assert_eq!(a.particles(), b.particles());
 }

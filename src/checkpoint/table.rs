@@ -14,7 +14,8 @@
 //! | 28 | 4 | reserved, 0 |
 //!
 //! A record: `id: u32`, `species: u16`, 2 reserved bytes (0), `orient: u32`,
-//! `x, y, z: u32` (the origin, see [`Particle`]).
+//! `x, y, z: i32` (the anchor, see [`Particle`]; negative where a turned
+//! sprite's voxels lie above its anchor near the floor or a wall).
 
 use super::atomic::bad_file;
 use super::checksum::crc32;
@@ -143,7 +144,8 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Particle>> {
                 id: u32_at(0),
                 species: u16_at(4),
                 orient: u32_at(8),
-                pos: [12, 16, 20].map(|o| u32_at(o) as i32),
+                pos: [12, 16, 20]
+                    .map(|o| i32::from_le_bytes(r[o..o + 4].try_into().expect("4 bytes"))),
             }
         })
         .collect();

@@ -76,6 +76,10 @@ pub struct RunArgs {
     pub slabs: Option<usize>,
     #[command(flatten)]
     pub checkpoints: CheckpointArgs,
+    /// Memory budget of the cache of turned sprites, in MiB; over it the
+    /// cache is emptied between steps and refills on demand.
+    #[arg(long, default_value_t = 1024)]
+    pub sprite_cache_mib: usize,
     /// No progress bar; only the final line.
     #[arg(long, short)]
     pub quiet: bool,

@@ -103,6 +103,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
     let mut engine = Engine::new(scene, grid)?;
     engine.set_threads(threads)?;
     engine.set_slab_limit(args.slabs);
+    engine.set_cache_budget(args.sprite_cache_mib.saturating_mul(1 << 20))?;
     let meta = RunMeta {
         settle_rule: true,
         slab_limit: args.slabs,

@@ -9,13 +9,14 @@
 //! from a stream keyed by (seed, particle id, step) and the slabs from the
 //! state, so the result is the same on any number of threads.
 
+use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
 use crate::error::{Error, Result};
 use crate::grid::{Dims, Grid, GridView};
 use crate::motion::MoveRule;
 use crate::particle::Particle;
-use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES, SpriteRef};
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
 use crate::scene::{Boundary, Scene};
+use crate::sprite::Sprite;
 use rayon::prelude::*;
 
 mod state;
@@ -112,7 +113,13 @@ pub struct Timing {
 /// The box dimensions a scene asks for.
 pub fn scene_dims(scene: &Scene) -> Dims {
     let b = &scene.box_;
-    Dims::new(b.nx, b.ny, b.nz, b.x == Boundary::Periodic, b.y == Boundary::Periodic)
+    Dims::new(
+        b.nx,
+        b.ny,
+        b.nz,
+        b.x == Boundary::Periodic,
+        b.y == Boundary::Periodic,
+    )
 }
 
 impl Engine {
@@ -120,7 +127,10 @@ impl Engine {
     pub fn new(scene: Scene, grid: Grid) -> Result<Engine> {
         let dims = grid.dims();
         if dims != scene_dims(&scene) {
-            return Err(Error::value("box", "the grid does not match the scene's box"));
+            return Err(Error::value(
+                "box",
+                "the grid does not match the scene's box",
+            ));
         }
         let catalog = Catalog::new(&scene, dims, DEFAULT_CACHE_BYTES)?;
         // Species enter in a shuffled order drawn from the seed.
@@ -163,7 +173,9 @@ impl Engine {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
-                .map_err(|e| Error::value("threads", format!("cannot start {threads} threads: {e}")))?;
+                .map_err(|e| {
+                    Error::value("threads", format!("cannot start {threads} threads: {e}"))
+                })?;
             Some(pool)
         };
         Ok(())
@@ -197,7 +209,7 @@ impl Engine {
         &self.catalog
     }
     /// The sprite of particle `p`.
-    pub fn sprite(&self, p: &Particle) -> SpriteRef<'_> {
+    pub fn sprite(&self, p: &Particle) -> &Sprite {
         self.catalog.get(p.species, p.orient)
     }
     /// Sets the memory budget of the rotated-sprite cache (before the run).
@@ -252,11 +264,14 @@ impl Engine {
         }
         // Keys are unique, so every sort gives the same order.
         match &self.pool {
-            Some(pool) => pool.install(|| self.particles.par_sort_unstable_by_key(Particle::sweep_key)),
+            Some(pool) => {
+                pool.install(|| self.particles.par_sort_unstable_by_key(Particle::sweep_key))
+            }
             None => self.particles.sort_unstable_by_key(Particle::sweep_key),
         }
         self.sweep();
         self.step += 1;
+        self.catalog.enforce_budget();
         self.update_stop();
         self.timing.total += start.elapsed().as_secs_f64();
     }
@@ -272,14 +287,23 @@ impl Engine {
                 break;
             };
             let id = self.particles.len() as u32;
-            let orient = self.catalog.rule(species).map_or(0, |r| r.initial_orientation(&mut entry_stream(self.scene.seed, id)));
+            let orient = self.catalog.rule(species).map_or(0, |r| {
+                r.initial_orientation(&mut entry_stream(self.scene.seed, id))
+            });
             let sprite = self.catalog.get(species, orient);
             let (lo, hi) = (sprite.full.lo, sprite.full.hi);
             // Anchors that keep the sprite inside on a wall axis.
             let span = |a: usize, n: u32, periodic: bool| {
-                if periodic { (0, n as u64) } else { (-lo[a], (n as i64 - (hi[a] - lo[a]) + 1) as u64) }
+                if periodic {
+                    (0, n as u64)
+                } else {
+                    (-lo[a], (n as i64 - (hi[a] - lo[a]) + 1) as u64)
+                }
             };
-            let (sx, sy) = (span(0, dims.nx, dims.periodic_x), span(1, dims.ny, dims.periodic_y));
+            let (sx, sy) = (
+                span(0, dims.nx, dims.periodic_x),
+                span(1, dims.ny, dims.periodic_y),
+            );
             let z = dims.nz as i64 - hi[2];
             let mut view = GridView::new(dims, 0, self.grid.words_mut());
             let mut spot = None;
@@ -301,7 +325,11 @@ impl Engine {
             });
             placed += 1;
         }
-        self.failed_events = if placed == 0 { self.failed_events + 1 } else { 0 };
+        self.failed_events = if placed == 0 {
+            self.failed_events + 1
+        } else {
+            0
+        };
     }
 
     /// Mean height of the particles' centroids.

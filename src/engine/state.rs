@@ -42,31 +42,56 @@ impl Engine {
     /// A run continued from a saved state. `grid` must already hold exactly
     /// the `particles` (the caller checks it, or re-draws it); the particle
     /// table is checked against the scene here.
-    pub fn resume(scene: Scene, grid: Grid, mut particles: Vec<Particle>, state: EngineState) -> Result<Engine> {
+    pub fn resume(
+        scene: Scene,
+        grid: Grid,
+        mut particles: Vec<Particle>,
+        state: EngineState,
+    ) -> Result<Engine> {
         let mut engine = Engine::new(scene, grid)?;
         let dims = engine.grid.dims();
-        let limits = [(dims.nx, dims.periodic_x), (dims.ny, dims.periodic_y), (dims.nz, false)];
+        let limits = [
+            (dims.nx, dims.periodic_x),
+            (dims.ny, dims.periodic_y),
+            (dims.nz, false),
+        ];
         particles.sort_unstable_by_key(|p| p.id);
         for (i, p) in particles.iter().enumerate() {
-            let bad = |what: String| Error::value("particles", format!("particle {}: {what}", p.id));
+            let bad =
+                |what: String| Error::value("particles", format!("particle {}: {what}", p.id));
             if p.id as usize != i {
-                return Err(bad(format!("ids must run 0..{} without gaps", particles.len())));
+                return Err(bad(format!(
+                    "ids must run 0..{} without gaps",
+                    particles.len()
+                )));
             }
             if engine.schedule.get(i) != Some(&p.species) {
-                return Err(bad(format!("species {} is not the scene's species for this id", p.species)));
+                return Err(bad(format!(
+                    "species {} is not the scene's species for this id",
+                    p.species
+                )));
             }
             if let Some(rule) = engine.catalog.rule(p.species) {
-                if p.orient >= rule.lattice.n.pow(3) || rule.mask_inactive(p.orient) != p.orient {
-                    return Err(bad(format!("orientation {} is not on the species' lattice", p.orient)));
+                if !rule.lattice.contains(p.orient) || rule.mask_inactive(p.orient) != p.orient {
+                    return Err(bad(format!(
+                        "orientation {} is not on the species' lattice",
+                        p.orient
+                    )));
                 }
             } else if p.orient != 0 {
-                return Err(bad(format!("orientation {} for a species that does not turn", p.orient)));
+                return Err(bad(format!(
+                    "orientation {} for a species that does not turn",
+                    p.orient
+                )));
             }
             let segs = &engine.catalog.get(p.species, p.orient).full;
-            for a in 0..3 {
-                let (n, periodic) = limits[a];
+            for (a, &(n, periodic)) in limits.iter().enumerate() {
                 let v = p.pos[a] as i64;
-                let ok = if periodic { v >= 0 && v < n as i64 } else { v + segs.lo[a] >= 0 && v + segs.hi[a] <= n as i64 };
+                let ok = if periodic {
+                    v >= 0 && v < n as i64
+                } else {
+                    v + segs.lo[a] >= 0 && v + segs.hi[a] <= n as i64
+                };
                 if !ok {
                     return Err(bad(format!("position {:?} lies outside the box", p.pos)));
                 }
@@ -80,7 +105,12 @@ impl Engine {
                 placed: particles.len() as u64,
                 total: engine.schedule.len() as u64,
             }),
-            Some(other) => return Err(Error::value("state.stop", format!("unknown stop reason `{other}`"))),
+            Some(other) => {
+                return Err(Error::value(
+                    "state.stop",
+                    format!("unknown stop reason `{other}`"),
+                ));
+            }
         };
         engine.particles = particles;
         engine.step = state.step;

@@ -3,13 +3,12 @@
 //! fit no slab.
 
 use super::{Engine, MoveCounts};
-use crate::grid::GridView;
 use crate::catalog::Catalog;
+use crate::grid::GridView;
 use crate::motion::{MoveRule, try_naive_move, try_shell_move, try_turn_move};
 use crate::particle::Particle;
 use crate::rng::{entry_stream, stream};
 use crate::slabs::{self, SlabPlan};
-use crate::sprite::SegList;
 use rayon::prelude::*;
 
 impl Engine {
@@ -27,7 +26,14 @@ impl Engine {
             self.moves += counts;
         }
         let mut view = GridView::new(dims, 0, self.grid.words_mut());
-        let mut counts = sweep_slab(&mut view, &mut self.particles, &mut moved, &self.catalog, self.rule, self.step);
+        let mut counts = sweep_slab(
+            &mut view,
+            &mut self.particles,
+            &mut moved,
+            &self.catalog,
+            self.rule,
+            self.step,
+        );
         counts.serial = counts.trials;
         self.moves += counts;
     }
@@ -40,11 +46,13 @@ impl Engine {
         let dims = self.grid.dims();
         let slab_count = borders.len() - 1;
         let mut jobs = Vec::with_capacity(slab_count);
-        let (mut words, mut particles, mut flags) = (self.grid.words_mut(), &mut self.particles[..], moved);
+        let (mut words, mut particles, mut flags) =
+            (self.grid.words_mut(), &mut self.particles[..], moved);
         let mut first = 0;
         for k in 0..slab_count {
             let end = z0.partition_point(|&z| (z as i64) < borders[k + 1] as i64);
-            let (w, w_rest) = words.split_at_mut((borders[k + 1] - borders[k]) as usize * dims.layer_words());
+            let (w, w_rest) =
+                words.split_at_mut((borders[k + 1] - borders[k]) as usize * dims.layer_words());
             let (p, p_rest) = particles.split_at_mut(end - first);
             let (f, f_rest) = flags.split_at_mut(end - first);
             (words, particles, flags, first) = (w_rest, p_rest, f_rest, end);
@@ -56,7 +64,9 @@ impl Engine {
         };
         let start = std::time::Instant::now();
         let counts: Vec<MoveCounts> = match &self.pool {
-            Some(pool) if slab_count > 1 => pool.install(|| jobs.into_par_iter().map(run).collect()),
+            Some(pool) if slab_count > 1 => {
+                pool.install(|| jobs.into_par_iter().map(run).collect())
+            }
             _ => jobs.into_iter().map(run).collect(),
         };
         let mut total = MoveCounts::default();
@@ -70,7 +80,6 @@ impl Engine {
         }
         total
     }
-
 }
 
 /// One slab's share of a phase: each particle of `particles` (in order)
@@ -87,7 +96,6 @@ pub fn sweep_slab(
 ) -> MoveCounts {
     let (z0, z1, nz) = (view.z0(), view.z1(), view.dims().nz);
     let mut counts = MoveCounts::default();
-    let mut scratch = SegList::default();
     for (p, done) in particles.iter_mut().zip(moved.iter_mut()) {
         if *done {
             continue;
@@ -102,7 +110,7 @@ pub fn sweep_slab(
         counts.trials += 1;
         let sprite = catalog.get(p.species, p.orient);
         let accepted = match catalog.rule(p.species) {
-            None => try_shell_move(view, &sprite, p, d),
+            None => try_shell_move(view, sprite, p, d),
             Some(turn) => {
                 let initial = turn.initial_orientation(&mut entry_stream(rule.seed, p.id));
                 match turn.draw(p.orient, initial, &mut rng) {
@@ -110,9 +118,9 @@ pub fn sweep_slab(
                         let turned = catalog.get(p.species, o);
                         // An orientation at which the digitised shape
                         // vanishes is never taken: the particle is kept.
-                        turned.voxels > 0 && try_turn_move(view, &sprite, &turned, p, d, o, &mut scratch)
+                        turned.voxels > 0 && try_turn_move(view, sprite, turned, p, d, o)
                     }
-                    None => try_naive_move(view, &sprite, p, d),
+                    None => try_naive_move(view, sprite, p, d),
                 }
             }
         };

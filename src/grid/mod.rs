@@ -10,7 +10,7 @@
 mod mapped;
 
 use crate::error::{Error, Result};
-use crate::sprite::SegList;
+use crate::sprite::{Seg, SegList};
 use mapped::MappedWords;
 use std::path::{Path, PathBuf};
 
@@ -100,9 +100,9 @@ impl Grid {
                 v.resize(words, 0);
                 Store::Memory(v)
             }
-            Backing::Mapped(path) => Store::Mapped(
-                MappedWords::create(path, words).map_err(|e| Error::io(path, e))?,
-            ),
+            Backing::Mapped(path) => {
+                Store::Mapped(MappedWords::create(path, words).map_err(|e| Error::io(path, e))?)
+            }
         };
         Ok(Grid { dims, store })
     }
@@ -131,7 +131,8 @@ impl Grid {
     /// tests of boxes larger than a disk would hold; a run uses
     /// [`Grid::new`], which reserves them.
     pub fn create_sparse(dims: Dims, path: &Path) -> Result<Grid> {
-        let store = MappedWords::create_sparse(path, dims.total_words()).map_err(|e| Error::io(path, e))?;
+        let store =
+            MappedWords::create_sparse(path, dims.total_words()).map_err(|e| Error::io(path, e))?;
         Ok(Grid {
             dims,
             store: Store::Mapped(store),
@@ -269,7 +270,39 @@ impl<'a> GridView<'a> {
     /// `origin` (wrapping periodic axes), until `f` returns true. The
     /// segments must lie within the view's layers.
     #[inline(always)]
-    fn visit(&mut self, segs: &SegList, origin: [i64; 3], mut f: impl FnMut(&mut u64, u64) -> bool) -> bool {
+    fn visit(
+        &mut self,
+        segs: &SegList,
+        origin: [i64; 3],
+        f: impl FnMut(&mut u64, u64) -> bool,
+    ) -> bool {
+        self.visit_mapped(segs, origin, |s| s.bits, f)
+    }
+
+    /// Whether any voxel of `bits_of(seg)`, for the segments of `segs` in
+    /// order, placed at `origin`, is solid. `bits_of` may drop voxels of a
+    /// segment (returning 0 skips it): a turn tests only the voxels its old
+    /// footprint does not cover (see `SegList::uncovered`).
+    #[inline]
+    pub fn hits_mapped(
+        &mut self,
+        segs: &SegList,
+        origin: [i64; 3],
+        bits_of: impl FnMut(&Seg) -> u64,
+    ) -> bool {
+        self.visit_mapped(segs, origin, bits_of, |w, m| *w & m != 0)
+    }
+
+    /// [`GridView::visit`] with each segment's bits given by `bits_of`,
+    /// called once per segment in order.
+    #[inline(always)]
+    fn visit_mapped(
+        &mut self,
+        segs: &SegList,
+        origin: [i64; 3],
+        mut bits_of: impl FnMut(&Seg) -> u64,
+        mut f: impl FnMut(&mut u64, u64) -> bool,
+    ) -> bool {
         let d = self.dims;
         let (nx, ny) = (d.nx as i64, d.ny as i64);
         let [ox, oy, oz] = origin;
@@ -282,14 +315,18 @@ impl<'a> GridView<'a> {
         if inside {
             let base = ((oz - self.z0 as i64) * ny + oy) * wpr;
             for s in &segs.segs {
+                let bits = bits_of(s);
+                if bits == 0 {
+                    continue;
+                }
                 let x = ox + s.x as i64;
                 let idx = (base + s.row_off + (x >> 6)) as usize;
                 let sh = (x & 63) as u32;
-                if f(&mut self.words[idx], s.bits << sh) {
+                if f(&mut self.words[idx], bits << sh) {
                     return true;
                 }
                 // The part that spills into the next word; 0 when sh = 0.
-                let hi = (s.bits >> 1) >> (63 - sh);
+                let hi = (bits >> 1) >> (63 - sh);
                 if hi != 0 && f(&mut self.words[idx + 1], hi) {
                     return true;
                 }
@@ -303,6 +340,10 @@ impl<'a> GridView<'a> {
             let base = ((oz - self.z0 as i64) * ny + oy) * wpr;
             let layer = ny * wpr;
             for s in &segs.segs {
+                let bits = bits_of(s);
+                if bits == 0 {
+                    continue;
+                }
                 let y = oy + s.dy as i64;
                 let wrap = if y < 0 {
                     layer
@@ -314,10 +355,10 @@ impl<'a> GridView<'a> {
                 let x = ox + s.x as i64;
                 let idx = (base + s.row_off + wrap + (x >> 6)) as usize;
                 let sh = (x & 63) as u32;
-                if f(&mut self.words[idx], s.bits << sh) {
+                if f(&mut self.words[idx], bits << sh) {
                     return true;
                 }
-                let hi = (s.bits >> 1) >> (63 - sh);
+                let hi = (bits >> 1) >> (63 - sh);
                 if hi != 0 && f(&mut self.words[idx + 1], hi) {
                     return true;
                 }
@@ -340,19 +381,26 @@ impl<'a> GridView<'a> {
             }
         };
         for s in &segs.segs {
+            let seg_bits = bits_of(s);
+            if seg_bits == 0 {
+                continue;
+            }
             let (x, y) = if short {
                 (once(x0 + s.x as i64, nx), once(y0 + s.dy as i64, ny))
             } else {
-                ((ox + s.x as i64).rem_euclid(nx), (oy + s.dy as i64).rem_euclid(ny))
+                (
+                    (ox + s.x as i64).rem_euclid(nx),
+                    (oy + s.dy as i64).rem_euclid(ny),
+                )
             };
             let z = oz + s.dz as i64 - self.z0 as i64;
             let row = (z * ny + y) * wpr;
-            let width = 64 - s.bits.leading_zeros() as i64;
+            let width = 64 - seg_bits.leading_zeros() as i64;
             let pieces = if x + width <= nx {
-                [(x, s.bits), (0, 0)]
+                [(x, seg_bits), (0, 0)]
             } else {
                 let n1 = (nx - x) as u32;
-                [(x, s.bits & ((1u64 << n1) - 1)), (0, s.bits >> n1)]
+                [(x, seg_bits & ((1u64 << n1) - 1)), (0, seg_bits >> n1)]
             };
             for (x, bits) in pieces {
                 if bits == 0 {
@@ -405,11 +453,18 @@ mod tests {
             let dims = Dims::new(nx, ny, 40, true, true);
             for spec in [
                 ShapeSpec::Sphere { diameter: 16.0 },
-                ShapeSpec::Cuboid { size: [66.0, 3.0, 2.0] },
-                ShapeSpec::Ellipsoid { size: [9.0, 5.0, 3.0] },
+                ShapeSpec::Cuboid {
+                    size: [66.0, 3.0, 2.0],
+                },
+                ShapeSpec::Ellipsoid {
+                    size: [9.0, 5.0, 3.0],
+                },
             ] {
                 let sprite = Sprite::new(&spec.voxelise(), &dims);
-                let lists = std::iter::once(&sprite.full).chain(&sprite.lead).chain(&sprite.trail).chain(&sprite.change);
+                let lists = std::iter::once(&sprite.full)
+                    .chain(&sprite.lead)
+                    .chain(&sprite.trail)
+                    .chain(&sprite.change);
                 for list in lists.filter(|l| !l.segs.is_empty()) {
                     for _ in 0..3 {
                         // Origins well outside 0..n too, to take every path.
@@ -420,8 +475,15 @@ mod tests {
                         let want = voxels_of(&dims, list, origin);
                         let mut grid = Grid::in_memory(dims);
                         grid.view().draw(list, origin);
-                        assert_eq!(grid.count_solid(), want.len() as u64, "{spec:?} at {origin:?}");
-                        assert!(want.iter().all(|&(x, y, z)| grid.get(x, y, z)), "{spec:?} at {origin:?}");
+                        assert_eq!(
+                            grid.count_solid(),
+                            want.len() as u64,
+                            "{spec:?} at {origin:?}"
+                        );
+                        assert!(
+                            want.iter().all(|&(x, y, z)| grid.get(x, y, z)),
+                            "{spec:?} at {origin:?}"
+                        );
                         // A single solid voxel is hit exactly when it is one of the list's.
                         for _ in 0..20 {
                             let mut probe = Grid::in_memory(dims);
@@ -434,7 +496,11 @@ mod tests {
                             };
                             probe.put(v.0, v.1, v.2, true);
                             let hit = probe.view().hits(list, origin);
-                            assert_eq!(hit, want.binary_search(&v).is_ok(), "{spec:?} at {origin:?}, {v:?}");
+                            assert_eq!(
+                                hit,
+                                want.binary_search(&v).is_ok(),
+                                "{spec:?} at {origin:?}, {v:?}"
+                            );
                         }
                         grid.view().flip(list, origin);
                         assert_eq!(grid.count_solid(), 0);

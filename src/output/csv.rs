@@ -1,6 +1,8 @@
 //! The CSV tables: one row per particle, one row per z layer.
 
+use super::orientation::rotation;
 use crate::engine::Engine;
+use crate::orient::quaternion;
 use serde::Serialize;
 use std::io::{self, Write};
 
@@ -19,6 +21,12 @@ struct ParticleRow<'a> {
     cx: f64,
     cy: f64,
     cz: f64,
+    /// Unit quaternion (w ≥ 0) of the particle's rotation, body to box;
+    /// the identity for a species that does not turn.
+    qw: f64,
+    qx: f64,
+    qy: f64,
+    qz: f64,
     voxels: u64,
 }
 
@@ -36,6 +44,9 @@ pub fn write_particles(w: &mut impl Write, engine: &Engine) -> io::Result<()> {
     for p in &particles {
         let sprite = engine.sprite(p);
         let c = sprite.centroid;
+        // `+ 0.0` turns a negative zero into a plain one.
+        let [qw, qx, qy, qz] =
+            quaternion(&rotation(engine.catalog().rule(p.species), p.orient)).map(|v| v + 0.0);
         out.serialize(ParticleRow {
             id: p.id,
             species: p.species,
@@ -46,13 +57,18 @@ pub fn write_particles(w: &mut impl Write, engine: &Engine) -> io::Result<()> {
             cx: wrap(p.pos[0] as f64 + c[0], dims.nx, dims.periodic_x),
             cy: wrap(p.pos[1] as f64 + c[1], dims.ny, dims.periodic_y),
             cz: p.pos[2] as f64 + c[2],
+            qw,
+            qx,
+            qy,
+            qz,
             voxels: sprite.voxels,
         })?;
     }
     // An empty table still gets its header.
     if particles.is_empty() {
         out.write_record([
-            "id", "species", "name", "x", "y", "z", "cx", "cy", "cz", "voxels",
+            "id", "species", "name", "x", "y", "z", "cx", "cy", "cz", "qw", "qx", "qy", "qz",
+            "voxels",
         ])?;
     }
     out.flush()

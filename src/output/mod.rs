@@ -1,13 +1,16 @@
-//! Writing a finished run's results into a folder: the particle table and
-//! the solid-fraction profile as CSV, a JSON summary, and PNG pictures of a
-//! vertical slice and of the height map.
+//! Writing a finished run's results into a folder: the particle table, the
+//! solid-fraction profile and the orientation histogram as CSV, a JSON
+//! summary, PNG pictures of a vertical slice and of the height map, and the
+//! orientation histogram as a PNG chart ([`plot`]).
 //!
 //! Every file is written as `NAME.tmp` beside its final place and renamed
 //! into place only once complete and synced, so an interrupted write never
 //! leaves a half file under the real name.
 
 mod csv;
+pub mod orientation;
 mod picture;
+pub mod plot;
 mod summary;
 
 use crate::engine::{Engine, StopReason};
@@ -44,6 +47,8 @@ pub const PROFILE_CSV: &str = "profile.csv";
 pub const SUMMARY_JSON: &str = "summary.json";
 pub const SLICE_PNG: &str = "slice_xz.png";
 pub const HEIGHTMAP_PNG: &str = "heightmap.png";
+pub const ORIENTATION_CSV: &str = "orientation.csv";
+pub const ORIENTATION_PNG: &str = "orientation.png";
 
 /// Writes every result of `engine`'s run into `dir` (created if missing).
 pub fn write_results(dir: &Path, engine: &Engine, info: &RunInfo) -> Result<Written> {
@@ -63,43 +68,57 @@ pub fn write_results(dir: &Path, engine: &Engine, info: &RunInfo) -> Result<Writ
     put(PROFILE_CSV, &mut |w| {
         csv::write_profile(w, &stats::profile(grid))
     })?;
+    let summary = Summary::new(engine, info, bed);
     put(SUMMARY_JSON, &mut |w| {
-        serde_json::to_writer_pretty(&mut *w, &Summary::new(engine, info, bed.clone()))?;
+        serde_json::to_writer_pretty(&mut *w, &summary)?;
         w.write_all(b"\n")
     })?;
     put(SLICE_PNG, &mut |w| picture::write_slice_xz(w, engine))?;
     put(HEIGHTMAP_PNG, &mut |w| {
         picture::write_height_map(w, grid.dims(), &heights)
     })?;
+    put(ORIENTATION_CSV, &mut |w| {
+        orientation::write_csv(w, &summary.orientation)
+    })?;
+    let chart = orientation::chart(&summary.orientation);
+    put(ORIENTATION_PNG, &mut |w| chart.write(w))?;
     sync_dir(dir)?;
     Ok(written)
 }
 
-/// Writes `dir/name` through `body`: first to `name.tmp`, synced, then
-/// renamed into place. On failure the temporary file is removed and the
-/// error names the file.
+/// Writes `dir/name` through `body` with [`write_atomic_to`].
 fn write_atomic(
     dir: &Path,
     name: &str,
     body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> Result<PathBuf> {
     let path = dir.join(name);
-    let tmp = dir.join(format!("{name}.tmp"));
+    write_atomic_to(&path, body)?;
+    Ok(path)
+}
+
+/// Writes `path` through `body`: first to `path.tmp` beside it, synced,
+/// then renamed into place. On failure the temporary file is removed and
+/// the error names the file.
+fn write_atomic_to(
+    path: &Path,
+    body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
     let result = (|| {
         let mut w = BufWriter::new(File::create(&tmp)?);
         body(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
         drop(file);
-        std::fs::rename(&tmp, &path)
+        std::fs::rename(&tmp, path)
     })();
-    match result {
-        Ok(()) => Ok(path),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(Error::io(path, e))
-        }
-    }
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
 }
 
 /// Makes the renames durable (on Unix, where a folder can be synced).
@@ -160,7 +179,7 @@ count = 20
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("results");
         let written = write_results(&out, &engine, &info).unwrap();
-        assert_eq!(written.files.len(), 5);
+        assert_eq!(written.files.len(), 7);
         for f in &written.files {
             assert!(f.is_file(), "{f:?}");
         }
@@ -171,7 +190,8 @@ count = 20
         assert_eq!(
             header,
             [
-                "id", "species", "name", "x", "y", "z", "cx", "cy", "cz", "voxels"
+                "id", "species", "name", "x", "y", "z", "cx", "cy", "cz", "qw", "qx", "qy", "qz",
+                "voxels"
             ]
         );
         let rows: Vec<::csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
@@ -184,7 +204,10 @@ count = 20
                 let v: f64 = r[c].parse().unwrap();
                 assert!((0.0..40.0).contains(&v), "centroid {v} not wrapped");
             }
-            voxel_sum += r[9].parse::<u64>().unwrap();
+            // Spheres do not turn: the identity quaternion.
+            let q: Vec<f64> = (9..13).map(|c| r[c].parse().unwrap()).collect();
+            assert_eq!(q, [1.0, 0.0, 0.0, 0.0]);
+            voxel_sum += r[13].parse::<u64>().unwrap();
         }
 
         // summary.json parses and agrees with the table and the box.
@@ -208,6 +231,14 @@ count = 20
             ["settled", "max_steps", "box_full"].contains(&v["stop"]["kind"].as_str().unwrap())
         );
         assert_eq!(v["bed"]["bulk_margin"], 12);
+        // Orientation: spheres never turn; their (tied) long axis is body
+        // x, which lies flat.
+        let o = &v["orientation"];
+        assert_eq!(o["all"]["particles"].as_u64().unwrap(), n as u64);
+        assert_eq!(o["species"][0]["name"], "latex");
+        assert_eq!(o["species"][0]["turns"], false);
+        assert_eq!(o["species"][0]["long_axis_unique"], false);
+        assert_eq!(o["all"]["order_parameter_p2"], -0.5);
 
         // profile.csv: one row per layer.
         let mut rdr = ::csv::Reader::from_path(out.join(PROFILE_CSV)).unwrap();
@@ -223,12 +254,142 @@ count = 20
             png_size(&out.join(HEIGHTMAP_PNG)),
             (400, 400, png::ColorType::Grayscale)
         );
+        assert_eq!(
+            png_size(&out.join(ORIENTATION_PNG)),
+            (640, 400, png::ColorType::Rgb)
+        );
 
         // No temporary file is left.
         for e in std::fs::read_dir(&out).unwrap() {
             let name = e.unwrap().file_name();
             assert!(!name.to_string_lossy().ends_with(".tmp"), "{name:?}");
         }
+    }
+
+    /// Platelets that turn (random entry, free turns) beside spheres that
+    /// do not: the orientation outputs agree with each other and with the
+    /// quaternions of the particle table.
+    #[test]
+    fn end_to_end_orientation_outputs_of_turning_particles() {
+        let text = r#"
+seed = 5
+[box]
+nx = 40
+ny = 40
+nz = 40
+[stop]
+max_steps = 300
+[[species]]
+name = "plates"
+shape = "cuboid"
+size = [10, 10, 2]
+count = 30
+[species.rotation]
+step = 15
+initial = "random"
+[[species]]
+name = "beads"
+shape = "sphere"
+diameter = 5
+count = 10
+"#;
+        let (engine, info) = run_scene(text);
+        let n = engine.particles().len();
+        let plates = engine.particles().iter().filter(|p| p.species == 0).count();
+        assert!(plates > 5 && n > plates, "{plates} plates of {n}");
+        assert!(engine.catalog().rule(0).is_some());
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("results");
+        write_results(&out, &engine, &info).unwrap();
+
+        // particles.csv: unit quaternions; the plates' body x axis (their
+        // long axis, tied with y) binned from the quaternions gives the
+        // plates' histogram.
+        let mut rdr = ::csv::Reader::from_path(out.join(PARTICLES_CSV)).unwrap();
+        let rows: Vec<::csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+        assert_eq!(rows.len(), n);
+        let mut from_table = [0u64; orientation::BINS];
+        let mut turned = 0;
+        for r in &rows {
+            let [w, x, y, z]: [f64; 4] = std::array::from_fn(|k| r[9 + k].parse().unwrap());
+            assert!(
+                ((w * w + x * x + y * y + z * z) - 1.0).abs() < 1e-9,
+                "{r:?}"
+            );
+            assert!(w >= 0.0);
+            if &r[2] == "plates" {
+                // Row z of the rotation's column x: 2(xz − wy).
+                let cos = (2.0 * (x * z - w * y)).abs().min(1.0);
+                from_table[orientation::bin(cos.acos().to_degrees())] += 1;
+                turned += usize::from(w < 1.0 - 1e-12);
+            } else {
+                assert_eq!([w, x, y, z], [1.0, 0.0, 0.0, 0.0]);
+            }
+        }
+        assert!(turned > plates / 2, "{turned} of {plates} plates turned");
+
+        // orientation.csv: a row per 5° bin; the species columns add up to
+        // the total, and the totals to the particle count.
+        let mut rdr = ::csv::Reader::from_path(out.join(ORIENTATION_CSV)).unwrap();
+        assert_eq!(
+            rdr.headers().unwrap(),
+            vec!["angle_lo_deg", "angle_hi_deg", "plates", "beads", "total"]
+        );
+        let bins: Vec<Vec<f64>> = rdr
+            .records()
+            .map(|r| r.unwrap().iter().map(|c| c.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(bins.len(), orientation::BINS);
+        let mut total = 0.0;
+        for (k, b) in bins.iter().enumerate() {
+            assert_eq!((b[0], b[1]), (5.0 * k as f64, 5.0 * (k + 1) as f64));
+            assert_eq!(b[2] + b[3], b[4]);
+            assert_eq!(b[2], from_table[k] as f64, "bin {k}");
+            total += b[4];
+        }
+        assert_eq!(total, n as f64);
+        // Beads keep the identity: body x lies flat, in the last bin.
+        assert_eq!(bins[orientation::BINS - 1][3], (n - plates) as f64);
+
+        // summary.json: the orientation block.
+        let text = std::fs::read_to_string(out.join(SUMMARY_JSON)).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let o = &v["orientation"];
+        assert_eq!(o["bin_deg"], 5.0);
+        assert_eq!(o["all"]["particles"].as_u64().unwrap(), n as u64);
+        let (sp, sb) = (&o["species"][0], &o["species"][1]);
+        assert_eq!(
+            (&sp["name"], &sp["turns"]),
+            (&"plates".into(), &true.into())
+        );
+        assert_eq!(
+            (&sb["name"], &sb["turns"]),
+            (&"beads".into(), &false.into())
+        );
+        assert_eq!(sp["particles"].as_u64().unwrap(), plates as u64);
+        assert_eq!(sp["long_axis"], "x");
+        for s in [sp, sb, &o["all"]] {
+            let p2 = s["order_parameter_p2"].as_f64().unwrap();
+            let mean = s["mean_angle_deg"].as_f64().unwrap();
+            assert!(
+                (-0.5..=1.0).contains(&p2) && (0.0..=90.0).contains(&mean),
+                "{s}"
+            );
+            let h: u64 = s["histogram"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|c| c.as_u64().unwrap())
+                .sum();
+            assert_eq!(h, s["particles"].as_u64().unwrap());
+        }
+        assert_eq!(sb["order_parameter_p2"], -0.5);
+
+        // orientation.png decodes.
+        assert_eq!(
+            png_size(&out.join(ORIENTATION_PNG)),
+            (640, 400, png::ColorType::Rgb)
+        );
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! the bed's measures.
 
 use super::RunInfo;
+use super::orientation::{self, Orientation};
 use crate::engine::Engine;
 use crate::scene::Boundary;
 use crate::stats::BedStats;
@@ -27,6 +28,9 @@ pub struct Summary {
     /// The rotated-sprite cache (all zero when no species turns).
     pub sprite_cache: crate::catalog::CacheStats,
     pub bed: BedStats,
+    /// The angle of each particle's long axis to z: per species and over
+    /// all particles (see [`super::orientation`]).
+    pub orientation: Orientation,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -145,6 +149,7 @@ impl Summary {
             threads: info.threads,
             sprite_cache: engine.catalog().stats(),
             bed,
+            orientation: orientation::of_engine(engine),
         }
     }
 }

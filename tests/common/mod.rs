@@ -22,9 +22,20 @@ pub fn run_scene(text: &str) -> Engine {
 pub fn assert_redraw_invariant(engine: &Engine) {
     let grid = engine.grid();
     let again = redraw(grid.dims(), engine.catalog(), engine.particles());
-    assert!(again.words() == grid.words(), "re-drawn box differs from the live box");
-    let expected: u64 = engine.particles().iter().map(|p| engine.sprite(p).voxels).sum();
-    assert_eq!(grid.count_solid(), expected, "solid voxels != sum of particle voxels");
+    assert!(
+        again.words() == grid.words(),
+        "re-drawn box differs from the live box"
+    );
+    let expected: u64 = engine
+        .particles()
+        .iter()
+        .map(|p| engine.sprite(p).voxels)
+        .sum();
+    assert_eq!(
+        grid.count_solid(),
+        expected,
+        "solid voxels != sum of particle voxels"
+    );
 }
 
 /// Asserts every particle lies inside the box on its wall axes and above
@@ -34,13 +45,20 @@ pub fn assert_inside_walls(engine: &Engine) {
     for p in engine.particles() {
         let segs = &engine.sprite(p).full;
         let limits = [(d.nx, d.periodic_x), (d.ny, d.periodic_y), (d.nz, false)];
-        for a in 0..3 {
-            let (n, periodic) = limits[a];
+        for (a, &(n, periodic)) in limits.iter().enumerate() {
             let v = p.pos[a] as i64;
             if periodic {
-                assert!(v >= 0 && v < n as i64, "particle {} axis {a} at {v} outside 0..{n}", p.id);
+                assert!(
+                    v >= 0 && v < n as i64,
+                    "particle {} axis {a} at {v} outside 0..{n}",
+                    p.id
+                );
             } else {
-                assert!(v + segs.lo[a] >= 0 && v + segs.hi[a] <= n as i64, "particle {} leaves the box on axis {a}", p.id);
+                assert!(
+                    v + segs.lo[a] >= 0 && v + segs.hi[a] <= n as i64,
+                    "particle {} leaves the box on axis {a}",
+                    p.id
+                );
             }
         }
     }
