@@ -231,14 +231,13 @@ count = 20
             ["settled", "max_steps", "box_full"].contains(&v["stop"]["kind"].as_str().unwrap())
         );
         assert_eq!(v["bed"]["bulk_margin"], 12);
-        // Orientation: spheres never turn; their (tied) long axis is body
-        // x, which lies flat.
+        // Orientation: a sphere has no shape axis, so it is left out.
         let o = &v["orientation"];
-        assert_eq!(o["all"]["particles"].as_u64().unwrap(), n as u64);
+        assert_eq!(o["all"]["particles"].as_u64().unwrap(), 0);
         assert_eq!(o["species"][0]["name"], "latex");
         assert_eq!(o["species"][0]["turns"], false);
-        assert_eq!(o["species"][0]["long_axis_unique"], false);
-        assert_eq!(o["all"]["order_parameter_p2"], -0.5);
+        assert!(o["species"][0]["axis"].is_null());
+        assert!(o["all"]["order_parameter_p2"].is_null());
 
         // profile.csv: one row per layer.
         let mut rdr = ::csv::Reader::from_path(out.join(PROFILE_CSV)).unwrap();
@@ -302,9 +301,8 @@ count = 10
         let out = dir.path().join("results");
         write_results(&out, &engine, &info).unwrap();
 
-        // particles.csv: unit quaternions; the plates' body x axis (their
-        // long axis, tied with y) binned from the quaternions gives the
-        // plates' histogram.
+        // particles.csv: unit quaternions; the plates' body z axis (their
+        // normal) binned from the quaternions gives the plates' histogram.
         let mut rdr = ::csv::Reader::from_path(out.join(PARTICLES_CSV)).unwrap();
         let rows: Vec<::csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
         assert_eq!(rows.len(), n);
@@ -318,8 +316,8 @@ count = 10
             );
             assert!(w >= 0.0);
             if &r[2] == "plates" {
-                // Row z of the rotation's column x: 2(xz − wy).
-                let cos = (2.0 * (x * z - w * y)).abs().min(1.0);
+                // Row z of the rotation's column z: 1 − 2(x² + y²).
+                let cos = (1.0 - 2.0 * (x * x + y * y)).abs().min(1.0);
                 from_table[orientation::bin(cos.acos().to_degrees())] += 1;
                 turned += usize::from(w < 1.0 - 1e-12);
             } else {
@@ -347,16 +345,16 @@ count = 10
             assert_eq!(b[2], from_table[k] as f64, "bin {k}");
             total += b[4];
         }
-        assert_eq!(total, n as f64);
-        // Beads keep the identity: body x lies flat, in the last bin.
-        assert_eq!(bins[orientation::BINS - 1][3], (n - plates) as f64);
+        // Beads are spheres: no shape axis, never counted.
+        assert_eq!(total, plates as f64);
+        assert!(bins.iter().all(|b| b[3] == 0.0));
 
         // summary.json: the orientation block.
         let text = std::fs::read_to_string(out.join(SUMMARY_JSON)).unwrap();
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
         let o = &v["orientation"];
         assert_eq!(o["bin_deg"], 5.0);
-        assert_eq!(o["all"]["particles"].as_u64().unwrap(), n as u64);
+        assert_eq!(o["all"]["particles"].as_u64().unwrap(), plates as u64);
         let (sp, sb) = (&o["species"][0], &o["species"][1]);
         assert_eq!(
             (&sp["name"], &sp["turns"]),
@@ -367,8 +365,12 @@ count = 10
             (&"beads".into(), &false.into())
         );
         assert_eq!(sp["particles"].as_u64().unwrap(), plates as u64);
-        assert_eq!(sp["long_axis"], "x");
-        for s in [sp, sb, &o["all"]] {
+        assert_eq!(
+            (&sp["axis"], &sp["axis_kind"]),
+            (&"z".into(), &"normal".into())
+        );
+        assert!(sb["axis"].is_null() && sb["order_parameter_p2"].is_null());
+        for s in [sp, &o["all"]] {
             let p2 = s["order_parameter_p2"].as_f64().unwrap();
             let mean = s["mean_angle_deg"].as_f64().unwrap();
             assert!(
@@ -383,7 +385,6 @@ count = 10
                 .sum();
             assert_eq!(h, s["particles"].as_u64().unwrap());
         }
-        assert_eq!(sb["order_parameter_p2"], -0.5);
 
         // orientation.png decodes.
         assert_eq!(

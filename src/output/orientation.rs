@@ -1,16 +1,17 @@
-//! Orientation statistics: the angle θ between each particle's long axis
+//! Orientation statistics: the angle θ between each particle's shape axis
 //! and the box z axis, per species and over all particles, with its mean,
 //! the order parameter S = ⟨P2(cos θ)⟩ = ⟨(3 cos²θ − 1) / 2⟩ and a
 //! histogram in 5° bins; written to `summary.json`, `orientation.csv` and
 //! `orientation.png`.
 //!
-//! The long axis is the body axis (x, y, z of the reference shape) of the
-//! largest reference extent; on a tie the first of the tied axes in the
-//! order x, y, z (so a platelet [10, 10, 2] uses its body x axis, one of
-//! its in-plane axes). Its direction in the box is that column of the
-//! particle's rotation (body to box); a species without a rotation rule
+//! The shape axis is the body axis (x, y, z of the reference shape) whose
+//! extent differs from the two others when two are equal — the long axis of
+//! a needle or a cylinder, the normal of a platelet — and else the longest
+//! (see [`shape_axis`]). A shape with three equal extents (sphere, cube) has
+//! none and is left out. The axis's direction in the box is that column of
+//! the particle's rotation (body to box); a species without a rotation rule
 //! keeps the identity. The axis is a line, not an arrow, so θ = acos |cos θ|
-//! lies in 0..=90°.
+//! lies in 0..=90°. A platelet lying flat has its normal along z: θ = 0.
 //!
 //! For reference: long axes uniform over all directions give S = 0 and a
 //! mean θ of 1 rad = 57.30°; all along z give S = 1, θ = 0; all lying flat
@@ -45,10 +46,35 @@ pub fn rotation(rule: Option<&RotationRule>, orient: u32) -> Matrix {
     rule.map_or(IDENTITY, |r| r.lattice.matrix(orient))
 }
 
-/// The long body axis of a shape of full extents `extent`: the index of
-/// the largest, the first one on a tie.
-pub fn long_axis(extent: [f64; 3]) -> usize {
-    (0..3).fold(0, |best, i| if extent[i] > extent[best] { i } else { best })
+/// Which body axis describes a shape's orientation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AxisKind {
+    /// The longest axis (a needle, a rod, a prolate or general shape).
+    Long,
+    /// The one short axis of a shape with two equal longest extents (a
+    /// platelet, a disc, an oblate shape): its normal.
+    Normal,
+}
+
+/// The body axis whose angle to z describes a shape of full extents
+/// `extent`, and what it is: the extent that differs from the other two
+/// equal ones (the long axis of a needle, the normal of a platelet), else
+/// the longest; `None` when all three are equal (a sphere, a cube), whose
+/// axes are all alike.
+pub fn shape_axis(extent: [f64; 3]) -> Option<(usize, AxisKind)> {
+    let longest = (0..3).fold(0, |best, i| if extent[i] > extent[best] { i } else { best });
+    let ties = (0..3).filter(|&i| extent[i] == extent[longest]).count();
+    match ties {
+        3 => None,
+        2 => {
+            let short = (0..3)
+                .find(|&i| extent[i] != extent[longest])
+                .expect("one differs");
+            Some((short, AxisKind::Normal))
+        }
+        _ => Some((longest, AxisKind::Long)),
+    }
 }
 
 /// |cos θ| between body axis `axis` turned by `r` and the box z axis.
@@ -100,7 +126,7 @@ impl Accumulator {
         self.histogram[bin(theta)] += 1;
     }
 
-    /// Adds the long axis `axis` of a body turned by `r`.
+    /// Adds the shape axis `axis` of a body turned by `r`.
     pub fn add_rotation(&mut self, r: &Matrix, axis: usize) {
         self.add(abs_cos_to_z(r, axis));
     }
@@ -144,12 +170,11 @@ pub struct SpeciesOrientation {
     /// entry, during the run, or both); `false`: every particle keeps the
     /// reference orientation.
     pub turns: bool,
-    /// The body axis taken as the long axis: `x`, `y` or `z`.
-    pub long_axis: &'static str,
-    /// Whether that axis is strictly the longest; `false` when another axis
-    /// is as long (a platelet, a cube, a sphere), whose angle to z then is
-    /// that of one of the equally long axes.
-    pub long_axis_unique: bool,
+    /// The body axis measured: `x`, `y` or `z`; `null` for a shape whose
+    /// three extents are equal (its particles are left out of `all`).
+    pub axis: Option<&'static str>,
+    /// `long` or `normal` (see [`shape_axis`]); `null` with `axis`.
+    pub axis_kind: Option<AxisKind>,
     #[serde(flatten)]
     pub stats: AngleStats,
 }
@@ -170,26 +195,29 @@ pub struct Orientation {
 /// The orientation statistics of `particles` of the species `bodies`
 /// (indexed by `Particle::species`).
 pub fn measure(bodies: &[Body], particles: &[Particle]) -> Orientation {
-    let axes: Vec<usize> = bodies.iter().map(|b| long_axis(b.extent)).collect();
+    let axes: Vec<Option<(usize, AxisKind)>> =
+        bodies.iter().map(|b| shape_axis(b.extent)).collect();
     let mut acc = vec![Accumulator::default(); bodies.len()];
     for p in particles {
         let s = p.species as usize;
-        acc[s].add_rotation(&rotation(bodies[s].rule.as_ref(), p.orient), axes[s]);
+        if let Some((axis, _)) = axes[s] {
+            acc[s].add_rotation(&rotation(bodies[s].rule.as_ref(), p.orient), axis);
+        }
     }
     let mut all = Accumulator::default();
     acc.iter().for_each(|a| all.merge(a));
     Orientation {
-        angle: "between each particle's long axis (body axis of the largest reference extent) and the box z axis, 0..90 degrees",
+        angle: "between each particle's shape axis (the long axis of a needle or rod, the normal of a platelet; spheres and cubes have none) and the box z axis, 0..90 degrees",
         bin_deg: BIN_DEG,
         species: bodies
             .iter()
             .zip(&acc)
             .zip(&axes)
-            .map(|((b, a), &axis)| SpeciesOrientation {
+            .map(|((b, a), axis)| SpeciesOrientation {
                 name: b.name.clone(),
                 turns: b.rule.is_some(),
-                long_axis: AXES[axis],
-                long_axis_unique: (0..3).all(|i| i == axis || b.extent[i] < b.extent[axis]),
+                axis: axis.map(|(a, _)| AXES[a]),
+                axis_kind: axis.map(|(_, k)| k),
                 stats: a.stats(),
             })
             .collect(),
@@ -252,7 +280,7 @@ pub fn chart(o: &Orientation) -> Chart {
         o.species.iter().filter(|s| s.stats.particles > 0).collect();
     let mut chart = Chart::new(
         title,
-        "angle between long axis and z (°)",
+        "angle between shape axis and z (°)",
         format!("particles per {BIN_DEG}° bin (count)"),
     )
     .x_range(0.0, 90.0)
@@ -316,12 +344,13 @@ mod tests {
     }
 
     #[test]
-    fn long_axis_is_the_largest_extent_first_on_ties() {
-        assert_eq!(long_axis([2.0, 2.0, 60.0]), 2);
-        assert_eq!(long_axis([20.0, 1.0, 1.0]), 0);
-        assert_eq!(long_axis([3.0, 7.0, 5.0]), 1);
-        assert_eq!(long_axis([10.0, 10.0, 2.0]), 0);
-        assert_eq!(long_axis([6.0, 6.0, 6.0]), 0);
+    fn the_shape_axis_is_the_odd_extent_else_the_longest() {
+        assert_eq!(shape_axis([2.0, 2.0, 60.0]), Some((2, AxisKind::Long)));
+        assert_eq!(shape_axis([20.0, 1.0, 1.0]), Some((0, AxisKind::Long)));
+        assert_eq!(shape_axis([3.0, 7.0, 5.0]), Some((1, AxisKind::Long)));
+        assert_eq!(shape_axis([10.0, 10.0, 2.0]), Some((2, AxisKind::Normal)));
+        assert_eq!(shape_axis([10.0, 2.0, 10.0]), Some((1, AxisKind::Normal)));
+        assert_eq!(shape_axis([6.0, 6.0, 6.0]), None);
     }
 
     #[test]
@@ -356,7 +385,7 @@ mod tests {
         }
         assert_eq!(o.all.particles, 10);
         assert_eq!((o.species[0].turns, o.species[1].turns), (false, true));
-        assert_eq!(o.species[0].long_axis, "z");
+        assert_eq!(o.species[0].axis, Some("z"));
     }
 
     #[test]
@@ -381,8 +410,8 @@ mod tests {
             assert!(close(s.mean_angle_deg, 90.0, 1e-9), "{s:?}");
             assert_eq!(s.histogram[BINS - 1], s.particles);
         }
-        assert_eq!(o.species[0].long_axis, "x");
-        assert!(o.species[0].long_axis_unique);
+        assert_eq!(o.species[0].axis, Some("x"));
+        assert_eq!(o.species[0].axis_kind, Some(AxisKind::Long));
     }
 
     #[test]
@@ -456,8 +485,8 @@ mod tests {
             assert!(close(s.order_parameter_p2, 0.0, 0.02), "{s:?}");
             assert!(close(s.mean_angle_deg, 1f64.to_degrees(), 1.0), "{s:?}");
         }
-        assert_eq!(o.species[1].long_axis, "x");
-        assert!(!o.species[1].long_axis_unique);
+        assert_eq!(o.species[1].axis, Some("z"));
+        assert_eq!(o.species[1].axis_kind, Some(AxisKind::Normal));
     }
 
     #[test]

@@ -28,7 +28,7 @@ pub struct Summary {
     /// The rotated-sprite cache (all zero when no species turns).
     pub sprite_cache: crate::catalog::CacheStats,
     pub bed: BedStats,
-    /// The angle of each particle's long axis to z: per species and over
+    /// The angle of each particle's shape axis to z: per species and over
     /// all particles (see [`super::orientation`]).
     pub orientation: Orientation,
 }
