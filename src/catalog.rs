@@ -150,19 +150,15 @@ impl Catalog {
         })
     }
 
-    /// The largest extent along any axis of any particle in any orientation.
+    /// The largest extent of any species' reference shape, in voxels: the
+    /// same whether or not the species turns, so that runs with and without
+    /// rotation measure the same bulk region.
     pub fn largest_extent(&self) -> u32 {
         self.entries
             .iter()
             .map(|e| match e {
                 Entry::Fixed(s) => s.extent.into_iter().max().unwrap_or(0),
-                Entry::Turning { shape, .. } => shape
-                    .extent()
-                    .iter()
-                    .map(|e| e * e)
-                    .sum::<f64>()
-                    .sqrt()
-                    .ceil() as u32,
+                Entry::Turning { shape, .. } => shape.extent().into_iter().fold(0.0, f64::max).ceil() as u32,
             })
             .max()
             .unwrap_or(0)

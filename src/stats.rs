@@ -219,7 +219,7 @@ pub fn bed_stats(grid: &Grid, margin: u32) -> BedStats {
 }
 
 /// The bulk margin of a scene: `output.bulk_margin` if set, else twice the
-/// `largest_extent` of its particles (in any orientation).
+/// `largest_extent` of its particles' reference shapes.
 pub fn bulk_margin(scene: &Scene, largest_extent: u32) -> u32 {
     scene.output.bulk_margin.unwrap_or(2 * largest_extent)
 }
