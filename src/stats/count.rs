@@ -1,0 +1,71 @@
+//! Counting solid voxels on the raw box words: `count_ones` per word, with
+//! masks for partial rows and the row padding, never voxel by voxel.
+
+use crate::grid::Grid;
+
+/// Mask of the bits `lo..64` of a word.
+pub fn mask_from(lo: u32) -> u64 {
+    !0u64 << lo
+}
+
+/// Mask of the bits `0..hi` of a word, `hi` in `0..=64`.
+pub fn mask_below(hi: u32) -> u64 {
+    if hi >= 64 { !0 } else { (1u64 << hi) - 1 }
+}
+
+/// Solid voxels of x in `x0..x1` in one row of words.
+pub fn count_row(row: &[u64], x0: u32, x1: u32) -> u64 {
+    if x0 >= x1 {
+        return 0;
+    }
+    let (w0, w1) = ((x0 / 64) as usize, ((x1 - 1) / 64) as usize);
+    let lo = mask_from(x0 % 64);
+    let hi = mask_below((x1 - 1) % 64 + 1);
+    if w0 == w1 {
+        return (row[w0] & lo & hi).count_ones() as u64;
+    }
+    let middle: u64 = row[w0 + 1..w1].iter().map(|w| w.count_ones() as u64).sum();
+    (row[w0] & lo).count_ones() as u64 + middle + (row[w1] & hi).count_ones() as u64
+}
+
+/// The words of row `(y, z)`.
+pub fn row(grid: &Grid, y: u32, z: u32) -> &[u64] {
+    let d = grid.dims();
+    let start = (z as usize * d.ny as usize + y as usize) * d.wpr;
+    &grid.words()[start..start + d.wpr]
+}
+
+/// Solid voxels in the region `x`, `y`, `z` (each a half-open range).
+pub fn count_region(grid: &Grid, x: [u32; 2], y: [u32; 2], z: [u32; 2]) -> u64 {
+    let mut n = 0;
+    for zz in z[0]..z[1] {
+        for yy in y[0]..y[1] {
+            n += count_row(row(grid, yy, zz), x[0], x[1]);
+        }
+    }
+    n
+}
+
+/// Solid voxels in layers `z0..z1`, whole rows.
+pub fn count_layers(grid: &Grid, z0: u32, z1: u32) -> u64 {
+    let d = grid.dims();
+    count_region(grid, [0, d.nx], [0, d.ny], [z0, z1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn count_row_masks_partial_words() {
+        let row = [!0u64, !0, !0];
+        assert_eq!(count_row(&row, 0, 192), 192);
+        assert_eq!(count_row(&row, 3, 5), 2);
+        assert_eq!(count_row(&row, 63, 65), 2);
+        assert_eq!(count_row(&row, 10, 140), 130);
+        assert_eq!(count_row(&row, 64, 128), 64);
+        assert_eq!(count_row(&row, 7, 7), 0);
+        assert_eq!(count_row(&[0b1010], 0, 4), 2);
+        assert_eq!(mask_below(0), 0);
+    }
+}

@@ -1,0 +1,192 @@
+//! What the measures read: the box, the particle table and each particle's
+//! sprite, bundled as a [`Packing`]; and the voxels of one placed particle
+//! as rows of up to 64 voxels in box coordinates ([`for_each_row`]), which
+//! per-species counts, label views and the settling test walk.
+
+use crate::catalog::Catalog;
+use crate::engine::Engine;
+use crate::grid::{Dims, Grid};
+use crate::particle::Particle;
+use crate::sprite::{SegList, Sprite};
+use std::ops::ControlFlow;
+
+/// The sprite of a particle (its species at its orientation).
+pub trait Sprites {
+    fn sprite(&self, p: &Particle) -> &Sprite;
+}
+
+impl Sprites for Catalog {
+    fn sprite(&self, p: &Particle) -> &Sprite {
+        self.get(p.species, p.orient)
+    }
+}
+
+/// One sprite per species, for species that do not turn (hand-built
+/// boxes in tests and tools).
+impl Sprites for [Sprite] {
+    fn sprite(&self, p: &Particle) -> &Sprite {
+        &self[p.species as usize]
+    }
+}
+
+impl Sprites for Vec<Sprite> {
+    fn sprite(&self, p: &Particle) -> &Sprite {
+        &self[p.species as usize]
+    }
+}
+
+/// A packed box to measure: the bit box, the particles in it (each drawn
+/// in it exactly once, as in a run) and their sprites.
+#[derive(Clone, Copy)]
+pub struct Packing<'a> {
+    pub grid: &'a Grid,
+    pub particles: &'a [Particle],
+    pub sprites: &'a dyn Sprites,
+    /// Number of species; every particle's species is below it.
+    pub species: usize,
+}
+
+impl<'a> Packing<'a> {
+    /// The packing of a run.
+    pub fn of_engine(engine: &'a Engine) -> Packing<'a> {
+        Packing {
+            grid: engine.grid(),
+            particles: engine.particles(),
+            sprites: engine.catalog(),
+            species: engine.scene().species.len(),
+        }
+    }
+
+    pub fn dims(&self) -> Dims {
+        self.grid.dims()
+    }
+
+    /// The sprite of `p`.
+    pub fn sprite(&self, p: &Particle) -> &'a Sprite {
+        self.sprites.sprite(p)
+    }
+}
+
+/// Calls `f(y, z, x0, bits)` for each run of up to 64 voxels of `segs`
+/// placed at `origin`, in box coordinates: bit `i` of `bits` is voxel
+/// `x0 + i`, and a run never passes `nx`. Periodic axes are wrapped; voxels
+/// outside the box on a wall axis, below the floor or above the top are
+/// left out. Stops early when `f` breaks, and says so.
+pub fn for_each_row(
+    d: Dims,
+    segs: &SegList,
+    origin: [i64; 3],
+    mut f: impl FnMut(u32, u32, u32, u64) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    let (nx, ny, nz) = (d.nx as i64, d.ny as i64, d.nz as i64);
+    for s in &segs.segs {
+        let z = origin[2] + s.dz as i64;
+        if !(0..nz).contains(&z) {
+            continue;
+        }
+        let mut y = origin[1] + s.dy as i64;
+        if d.periodic_y {
+            y = y.rem_euclid(ny);
+        } else if !(0..ny).contains(&y) {
+            continue;
+        }
+        let mut x = origin[0] + s.x as i64;
+        let mut bits = s.bits;
+        if d.periodic_x {
+            x = x.rem_euclid(nx);
+        } else if x < 0 {
+            let cut = -x;
+            if cut >= 64 {
+                continue;
+            }
+            bits >>= cut;
+            x = 0;
+        }
+        while bits != 0 {
+            let room = nx - x;
+            if room <= 0 {
+                break;
+            }
+            if room >= 64 {
+                f(y as u32, z as u32, x as u32, bits)?;
+                break;
+            }
+            let low = bits & ((1u64 << room) - 1);
+            if low != 0 {
+                f(y as u32, z as u32, x as u32, low)?;
+            }
+            if !d.periodic_x {
+                break;
+            }
+            bits >>= room;
+            x = 0;
+        }
+    }
+    ControlFlow::Continue(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::VoxelMap;
+
+    /// Every voxel `for_each_row` gives, as (x, y, z).
+    fn voxels(d: Dims, segs: &SegList, origin: [i64; 3]) -> Vec<[u32; 3]> {
+        let mut out = Vec::new();
+        let _ = for_each_row(d, segs, origin, |y, z, x0, mut bits| {
+            assert!(x0 + (64 - bits.leading_zeros()) <= d.nx);
+            while bits != 0 {
+                out.push([x0 + bits.trailing_zeros(), y, z]);
+                bits &= bits - 1;
+            }
+            ControlFlow::Continue(())
+        });
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn rows_wrap_on_periodic_axes_and_are_cut_at_walls() {
+        let mut map = VoxelMap::empty([5, 2, 1]);
+        for i in 0..5 {
+            for j in 0..2 {
+                map.set(i, j, 0);
+            }
+        }
+        // Periodic: a block at x = 8..13 in a box of nx = 10 wraps to 0..3.
+        let d = Dims::new(10, 4, 3, true, true);
+        let sprite = Sprite::new(&map, &d);
+        let got = voxels(d, &sprite.full, [8, 3, 1]);
+        let mut want = Vec::new();
+        for x in [8, 9, 0, 1, 2] {
+            for y in [3, 0] {
+                want.push([x, y, 1]);
+            }
+        }
+        want.sort();
+        assert_eq!(got, want);
+        // Walls: what lies outside is left out.
+        let d = Dims::new(10, 4, 3, false, false);
+        let got = voxels(d, &sprite.full, [-2, 3, 2]);
+        assert_eq!(got, vec![[0, 3, 2], [1, 3, 2], [2, 3, 2]]);
+        assert!(voxels(d, &sprite.full, [0, 0, 3]).is_empty());
+    }
+
+    #[test]
+    fn long_rows_wrap_in_a_narrow_periodic_box() {
+        // A row of 64 voxels in a periodic box of nx = 20 covers the row
+        // (several times over; each voxel is listed once per cover).
+        let mut map = VoxelMap::empty([64, 1, 1]);
+        for i in 0..64 {
+            map.set(i, 0, 0);
+        }
+        let d = Dims::new(20, 2, 2, true, true);
+        let sprite = Sprite::new(&map, &d);
+        let got = voxels(d, &sprite.full, [5, 0, 0]);
+        assert_eq!(got.len(), 64);
+        for x in 0..20 {
+            let n = got.iter().filter(|v| v[0] == x).count();
+            assert!(n == 3 || n == 4, "{x}: {n}");
+        }
+    }
+}
