@@ -6,13 +6,11 @@ use std::path::PathBuf;
 /// Errors returned by the voxpack library.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A file could not be read, written or created.
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// A file could not be read, written or created. The cause is part of
+    /// the message and deliberately not a `source`, so that a printed error
+    /// chain names it once.
+    #[error("{path}: {cause}")]
+    Io { path: PathBuf, cause: std::io::Error },
     /// The scene file is not valid TOML or has keys of the wrong type or name.
     #[error("{path}: {message}")]
     SceneSyntax { path: PathBuf, message: String },
@@ -22,6 +20,9 @@ pub enum Error {
     /// The box does not fit the memory or disk it would live on.
     #[error("box of {bytes} bytes does not fit: {message}")]
     TooLarge { bytes: u64, message: String },
+    /// A command-line option has a value outside what it allows.
+    #[error("option `{option}`: {message}")]
+    Option { option: String, message: String },
     /// The output folder cannot be used.
     #[error("output folder {path}: {message}")]
     Output { path: PathBuf, message: String },
@@ -36,11 +37,19 @@ impl Error {
         }
     }
 
+    /// An option error for `option` (e.g. `--threads`).
+    pub fn option(option: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Option {
+            option: option.into(),
+            message: message.into(),
+        }
+    }
+
     /// An I/O error on `path`.
-    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub fn io(path: impl Into<PathBuf>, cause: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            cause,
         }
     }
 }

@@ -26,10 +26,10 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
         scene.validate()?;
     }
     if args.threads.is_empty() || args.threads.contains(&0) {
-        return Err(Error::value("--threads", "a list of thread counts >= 1, e.g. 1,2,4").into());
+        return Err(Error::option("--threads", "a list of thread counts >= 1, e.g. 1,2,4").into());
     }
     if args.repeats == 0 {
-        return Err(Error::value("--repeats", "0; at least 1").into());
+        return Err(Error::option("--repeats", "0; at least 1").into());
     }
     let mut reference: Option<(Vec<u64>, Vec<Particle>)> = None;
     let mut rows = Vec::new();

@@ -66,7 +66,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
     scene.validate()?;
     let threads = threads_arg(args.threads)?;
     if args.slabs == Some(0) {
-        return Err(Error::value("--slabs", "0; at least 1").into());
+        return Err(Error::option("--slabs", "0; at least 1").into());
     }
     let plan = Plan::new(&scene)?;
     refuse_used_folder(&args.out)?;
@@ -148,7 +148,7 @@ pub fn checkpoint_spec(
 pub fn threads_arg(threads: Option<usize>) -> voxpack::Result<usize> {
     let threads = threads.unwrap_or_else(default_threads);
     if threads == 0 {
-        return Err(Error::value("--threads", "0; at least 1"));
+        return Err(Error::option("--threads", "0; at least 1"));
     }
     Ok(threads)
 }

@@ -174,7 +174,7 @@ impl Engine {
                 .num_threads(threads)
                 .build()
                 .map_err(|e| {
-                    Error::value("threads", format!("cannot start {threads} threads: {e}"))
+                    Error::option("--threads", format!("cannot start {threads} threads: {e}"))
                 })?;
             Some(pool)
         };
