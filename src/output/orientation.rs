@@ -271,10 +271,10 @@ pub fn chart(o: &Orientation) -> Chart {
     let counts = |h: &[u64; BINS]| h.map(|c| c as f64);
     let title = match (o.all.order_parameter_p2, o.all.mean_angle_deg) {
         (Some(s), Some(m)) => format!(
-            "Long axis to z: {} particles, S = {s:.3}, mean {m:.1}°",
+            "Shape axis to z: {} particles, S = {s:.3}, mean {m:.1}°",
             o.all.particles
         ),
-        _ => "Long axis to z: no particles".to_string(),
+        _ => "Shape axis to z: no particles with an axis".to_string(),
     };
     let present: Vec<&SpeciesOrientation> =
         o.species.iter().filter(|s| s.stats.particles > 0).collect();
