@@ -10,7 +10,10 @@ pub enum Error {
     /// the message and deliberately not a `source`, so that a printed error
     /// chain names it once.
     #[error("{path}: {cause}")]
-    Io { path: PathBuf, cause: std::io::Error },
+    Io {
+        path: PathBuf,
+        cause: std::io::Error,
+    },
     /// The scene file is not valid TOML or has keys of the wrong type or name.
     #[error("{path}: {message}")]
     SceneSyntax { path: PathBuf, message: String },
