@@ -50,7 +50,9 @@ fn main() {
     for threads in [1, 2] {
         let mut engine = bed(threads);
         group.throughput(Throughput::Elements(engine.particles().len() as u64));
-        group.bench_function(format!("threads_{threads}"), |b| b.iter(|| engine.step_once()));
+        group.bench_function(format!("threads_{threads}"), |b| {
+            b.iter(|| engine.step_once())
+        });
     }
     group.finish();
     c.final_summary();

@@ -158,7 +158,9 @@ impl Catalog {
             .iter()
             .map(|e| match e {
                 Entry::Fixed(s) => s.extent.into_iter().max().unwrap_or(0),
-                Entry::Turning { shape, .. } => shape.extent().into_iter().fold(0.0, f64::max).ceil() as u32,
+                Entry::Turning { shape, .. } => {
+                    shape.extent().into_iter().fold(0.0, f64::max).ceil() as u32
+                }
             })
             .max()
             .unwrap_or(0)
