@@ -44,31 +44,39 @@ fn run_with(text: &str, threads: usize, slabs: Option<usize>) -> Engine {
     engine
 }
 
+/// Runs `text` on 1 thread and asserts that 2, 3 and 4 threads give the
+/// same box, particles, counters and steps; returns the 1-thread run.
+fn assert_same_on_any_thread_count(text: &str) -> Engine {
+    let reference = run_with(text, 1, None);
+    let moves = reference.moves();
+    for threads in [2, 3, 4] {
+        let e = run_with(text, threads, None);
+        assert_eq!(e.threads(), threads);
+        assert!(
+            e.grid().words() == reference.grid().words(),
+            "{threads} threads: boxes differ"
+        );
+        assert_eq!(
+            e.particles(),
+            reference.particles(),
+            "{threads} threads: particles differ"
+        );
+        assert_eq!(e.moves(), moves);
+        assert_eq!(e.step(), reference.step());
+    }
+    reference
+}
+
 #[test]
 fn one_to_four_threads_give_bit_identical_results() {
     for text in [DEEP.to_string(), DEEP.replace("\"wall\"", "\"periodic\"")] {
-        let reference = run_with(&text, 1, None);
+        let reference = assert_same_on_any_thread_count(&text);
         assert!(reference.particles().len() == 600);
         let moves = reference.moves();
         assert!(
             moves.serial * 20 < moves.trials,
             "too many serial moves: {moves:?}"
         );
-        for threads in [2, 3, 4] {
-            let e = run_with(&text, threads, None);
-            assert_eq!(e.threads(), threads);
-            assert!(
-                e.grid().words() == reference.grid().words(),
-                "{threads} threads: boxes differ"
-            );
-            assert_eq!(
-                e.particles(),
-                reference.particles(),
-                "{threads} threads: particles differ"
-            );
-            assert_eq!(e.moves(), moves);
-            assert_eq!(e.step(), reference.step());
-        }
     }
 }
 
@@ -83,8 +91,7 @@ fn deep_turning() -> String {
 
 #[test]
 fn with_rotation_one_to_four_threads_give_bit_identical_results() {
-    let text = deep_turning();
-    let reference = run_with(&text, 1, None);
+    let reference = assert_same_on_any_thread_count(&deep_turning());
     assert!(reference.catalog().rule(1).is_some() && reference.catalog().rule(2).is_some());
     assert!(reference.particles().iter().any(|p| p.orient != 0));
     let moves = reference.moves();
@@ -92,19 +99,6 @@ fn with_rotation_one_to_four_threads_give_bit_identical_results() {
         moves.serial * 10 < moves.trials,
         "too many serial moves: {moves:?}"
     );
-    for threads in [2, 3, 4] {
-        let e = run_with(&text, threads, None);
-        assert!(
-            e.grid().words() == reference.grid().words(),
-            "{threads} threads: boxes differ"
-        );
-        assert_eq!(
-            e.particles(),
-            reference.particles(),
-            "{threads} threads: particles differ"
-        );
-        assert_eq!(e.moves(), moves);
-    }
     assert_redraw_invariant(&reference);
 }
 
