@@ -214,12 +214,12 @@ fn a_million_steps_of_a_small_scene_stay_in_the_box() {
 
 #[test]
 fn a_box_of_more_than_2_to_the_32_voxels_packs_correctly() {
-    // 2048 × 2048 × 1025 = 4.3 × 10^9 voxels in a sparse mapped file (537
+    // 2048 × 2048 × 1060 = 4.4 × 10^9 voxels in a sparse mapped file (556
     // MB of address space; only the pages touched take disk).
     // Rebound 1: no drift, so the spheres stay near the top, where voxel
     // indices pass 2^32 (layer 1024 starts at 1024 · 2048² = 2^32).
     let text = scene(
-        "nx = 2048\nny = 2048\nnz = 1025",
+        "nx = 2048\nny = 2048\nnz = 1060",
         "[insertion]\nper_event = 10\n[stop]\nmax_steps = 300",
         "[[species]]\nshape = \"sphere\"\ndiameter = 9\ncount = 40",
     )
