@@ -167,7 +167,7 @@ impl Sweeper {
                 self.step += 1;
             }
             if self.next == 0 {
-                self.particles.sort_unstable_by_key(Particle::sweep_key);
+                self.particles.sort_unstable_by(Particle::sweep_order);
             }
             let end = (self.next + n as usize).min(self.particles.len());
             let step = self.step;

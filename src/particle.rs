@@ -25,11 +25,12 @@ impl Particle {
         self.pos.map(|v| v as i64)
     }
 
-    /// Key of the sweep order: bottom to top, then y, x and id, so that a
-    /// sweep walks the box in memory order.
-    pub fn sweep_key(&self) -> u128 {
-        // Shifted to unsigned so that the order is the numeric order.
-        let key = |v: i32| (v as i64 - i32::MIN as i64) as u128;
-        key(self.pos[2]) << 96 | key(self.pos[1]) << 64 | key(self.pos[0]) << 32 | self.id as u128
+    /// The sweep order: bottom to top, then y, x and id, so that a sweep
+    /// walks the box in memory order. Ids are unique, so the order is total
+    /// and every sort gives the same result. Compared field by field, the
+    /// first (z) usually decides.
+    #[inline]
+    pub fn sweep_order(a: &Particle, b: &Particle) -> std::cmp::Ordering {
+        (a.pos[2], a.pos[1], a.pos[0], a.id).cmp(&(b.pos[2], b.pos[1], b.pos[0], b.id))
     }
 }

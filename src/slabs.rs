@@ -43,7 +43,7 @@ pub fn slab_holding(borders: &[u32], (lo, hi): (u32, u32)) -> Option<usize> {
     (hi <= borders[k + 1]).then_some(k)
 }
 
-/// Plans the slabs of a step for `particles` sorted by `sweep_key` (by z
+/// Plans the slabs of a step for `particles` sorted by `Particle::sweep_order` (by z
 /// first). `limit` caps the number of A slabs (1 = the serial reference).
 pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<usize>) -> SlabPlan {
     let max_reach = (0..catalog.species() as u16)
@@ -113,7 +113,7 @@ mod tests {
         let catalog = spheres();
         let zs: Vec<i32> = (0..2000).map(|i| i * 7919 % 300).collect();
         let mut ps = particles_at(&zs);
-        ps.sort_unstable_by_key(Particle::sweep_key);
+        ps.sort_unstable_by(Particle::sweep_order);
         let plan = plan(&ps, &catalog, 400, None);
         assert!(plan.a.len() > 3, "{plan:?}");
         for w in plan.a.windows(2) {

@@ -3,7 +3,7 @@
 //!
 //! The sweep's unit of work is a horizontal slab: a range of z layers with
 //! its own [`GridView`] and the particles whose reach lies inside it, taken
-//! in the fixed sweep order (bottom to top, see [`Particle::sweep_key`]).
+//! in the fixed sweep order (bottom to top, see [`Particle::sweep_order`]).
 //! A step sweeps the slabs of two phases (see [`crate::slabs`]) in parallel,
 //! then serially the particles that fit no slab. Every random number comes
 //! from a stream keyed by (seed, particle id, step) and the slabs from the
@@ -265,9 +265,9 @@ impl Engine {
         // Keys are unique, so every sort gives the same order.
         match &self.pool {
             Some(pool) => {
-                pool.install(|| self.particles.par_sort_unstable_by_key(Particle::sweep_key))
+                pool.install(|| self.particles.par_sort_unstable_by(Particle::sweep_order))
             }
-            None => self.particles.sort_unstable_by_key(Particle::sweep_key),
+            None => self.particles.sort_unstable_by(Particle::sweep_order),
         }
         self.sweep();
         self.step += 1;
