@@ -10,6 +10,7 @@ pub mod catalog;
 pub mod checkpoint;
 pub mod engine;
 pub mod error;
+pub mod export;
 pub mod grid;
 pub mod motion;
 pub mod orient;

@@ -2,8 +2,10 @@
 
 mod bench_scaling;
 mod check;
+mod export;
 mod resume;
 mod run;
+mod stats;
 mod verify;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -34,6 +36,37 @@ pub enum Command {
     /// speedup, efficiency, serialised moves, identical results and the
     /// Amdahl projection to more cores.
     BenchScaling(BenchScalingArgs),
+    /// Measures a run folder again and rewrites its results: packing
+    /// fraction and porosity, per species and in a bulk region, the profile
+    /// along z, the top surface and its roughness, contacts, settled
+    /// particles, orientation.
+    ///
+    /// DIR is the --out folder of a `voxpack run`, finished or stopped at a
+    /// checkpoint (it is read as `voxpack resume` reads it; refused while a
+    /// run writes it). Writes summary.json, particle_stats.csv,
+    /// coordination.csv, profile.csv, profile_species.csv, heightmap.csv,
+    /// particles.csv, orientation.csv and the pictures (slice_xz*.png,
+    /// slice_xy*.png, heightmap.png, profile.png, coordination.png,
+    /// orientation.png) into DIR, and prints a short report. The numbers
+    /// are the ones `voxpack run` writes at its end; the bulk region can be
+    /// chosen here (--bulk-margin, --bulk). Fractions count voxels.
+    /// Contacts: two particles touch when a voxel of one shares a face with
+    /// a voxel of the other. Settled: none of the particle's four downward
+    /// moves is free in the box.
+    Stats(stats::StatsArgs),
+    /// Exports the box of a run folder, or a region of it, for ParaView,
+    /// Fiji/ImageJ, 3D Slicer (raw + .nhdr + .mhd, legacy .vtk) and NumPy
+    /// (.npy).
+    ///
+    /// Values: occupancy (u8, 1 solid), labels (u32, particle id + 1) or
+    /// species (u8, species index + 1); 0 is void. x fastest, then y, then
+    /// z; little-endian (legacy VTK: big-endian, as it requires). In NumPy,
+    /// `np.load("DIR/occupancy.npy")` has the shape (nz, ny, nx): a[z, y, x].
+    /// In ParaView, open DIR/occupancy.nhdr, .mhd or .vtk. Streamed slab by
+    /// slab within --memory-mib, whatever the box's size; files appear only
+    /// when complete, and existing files are not replaced without
+    /// --overwrite. Legacy VTK is refused above 2^26 voxels.
+    Export(export::ExportArgs),
 }
 
 /// Where the box words live.
@@ -169,5 +202,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Resume(args) => resume::resume(args),
         Command::Verify(args) => verify::verify(args),
         Command::BenchScaling(args) => bench_scaling::bench_scaling(args),
+        Command::Stats(args) => stats::stats(args),
+        Command::Export(args) => export::export(args),
     }
 }

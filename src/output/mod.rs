@@ -1,7 +1,11 @@
-//! Writing a finished run's results into a folder: the particle table, the
-//! solid-fraction profile and the orientation histogram as CSV, a JSON
-//! summary, PNG pictures of a vertical slice and of the height map, and the
-//! orientation histogram as a PNG chart ([`plot`]).
+//! Writing a run's results into a folder: the particle table, the
+//! solid-fraction profiles, the per-particle measures, the coordination
+//! numbers, the height map and the orientation histogram as CSV, a JSON
+//! summary written last, PNG figures of slices and of the height map
+//! ([`picture`]), and PNG charts of the profile, the coordination numbers
+//! and the orientation histogram ([`plot`]). Every measure comes from
+//! [`crate::stats::measure`], the same for `voxpack run` and
+//! `voxpack stats`.
 //!
 //! Every file is written as `NAME.tmp` beside its final place and renamed
 //! into place only once complete and synced, so an interrupted write never
@@ -9,13 +13,14 @@
 
 mod csv;
 pub mod orientation;
-mod picture;
+pub mod picture;
 pub mod plot;
 mod summary;
 
 use crate::engine::{Engine, StopReason};
 use crate::error::{Error, Result};
-use crate::stats;
+use crate::stats::{self, Measures, Packing, ZIndex, tables};
+use picture::{ColourBy, Plane};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -35,6 +40,29 @@ pub struct RunInfo {
     pub threads: usize,
 }
 
+/// What the summary says of a run, finished or not: [`RunInfo`] where the
+/// run may still be going (`voxpack stats` of a checkpoint) and its thread
+/// count may not be known.
+#[derive(Debug, Clone)]
+pub struct RunFacts {
+    pub wall_seconds: f64,
+    /// Why the run ended; `None` while it goes on.
+    pub stop: Option<StopReason>,
+    pub backing: String,
+    pub threads: Option<usize>,
+}
+
+impl From<&RunInfo> for RunFacts {
+    fn from(i: &RunInfo) -> RunFacts {
+        RunFacts {
+            wall_seconds: i.wall_seconds,
+            stop: Some(i.stop),
+            backing: i.backing.clone(),
+            threads: Some(i.threads),
+        }
+    }
+}
+
 /// The files a call of [`write_results`] wrote, in the order written.
 #[derive(Debug, Clone, Default)]
 pub struct Written {
@@ -44,19 +72,56 @@ pub struct Written {
 /// File names of the results.
 pub const PARTICLES_CSV: &str = "particles.csv";
 pub const PROFILE_CSV: &str = "profile.csv";
+pub const PROFILE_SPECIES_CSV: &str = "profile_species.csv";
+pub const PARTICLE_STATS_CSV: &str = "particle_stats.csv";
+pub const COORDINATION_CSV: &str = "coordination.csv";
+pub const HEIGHTMAP_CSV: &str = "heightmap.csv";
 pub const SUMMARY_JSON: &str = "summary.json";
 pub const SLICE_PNG: &str = "slice_xz.png";
+pub const SLICE_SPECIES_PNG: &str = "slice_xz_species.png";
+pub const SLICE_XY_PNG: &str = "slice_xy.png";
+pub const SLICE_XY_SPECIES_PNG: &str = "slice_xy_species.png";
 pub const HEIGHTMAP_PNG: &str = "heightmap.png";
+pub const PROFILE_PNG: &str = "profile.png";
+pub const COORDINATION_PNG: &str = "coordination.png";
 pub const ORIENTATION_CSV: &str = "orientation.csv";
 pub const ORIENTATION_PNG: &str = "orientation.png";
 
-/// Writes every result of `engine`'s run into `dir` (created if missing).
+/// Writes every result of `engine`'s finished run into `dir` (created if
+/// missing), measured with the scene's bulk margin.
 pub fn write_results(dir: &Path, engine: &Engine, info: &RunInfo) -> Result<Written> {
+    let m = stats::measure(
+        &Packing::of_engine(engine),
+        &stats::Options::for_engine(engine),
+    )?;
+    write_measured(dir, engine, &RunFacts::from(info), &m)
+}
+
+/// The layer of the horizontal slice: the middle of the bulk region, or of
+/// the bed below the mean surface without one.
+pub fn slice_layer(m: &Measures, nz: u32) -> u32 {
+    let z = match &m.bed.bulk {
+        Some(b) => (b.z[0] + b.z[1]) / 2,
+        None => (m.surface.mean / 2.0).floor().max(0.0) as u32,
+    };
+    z.min(nz.saturating_sub(1))
+}
+
+/// Writes the results of `engine`'s run, measured as `m`, into `dir`
+/// (created if missing); `summary.json` comes last, so that its presence
+/// means the others are complete.
+pub fn write_measured(
+    dir: &Path,
+    engine: &Engine,
+    info: &RunFacts,
+    m: &Measures,
+) -> Result<Written> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let grid = engine.grid();
-    let heights = stats::height_map(grid);
-    let margin = stats::bulk_margin(engine.scene(), engine.catalog().largest_extent());
-    let bed = stats::bed_stats_from(grid, &heights, margin);
+    let packing = Packing::of_engine(engine);
+    let d = packing.dims();
+    let names: Vec<String> = (0..engine.scene().species.len())
+        .map(|i| engine.scene().species_name(i))
+        .collect();
     let mut written = Written::default();
     let mut put = |name: &str,
                    body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>|
@@ -65,23 +130,58 @@ pub fn write_results(dir: &Path, engine: &Engine, info: &RunInfo) -> Result<Writ
         Ok(())
     };
     put(PARTICLES_CSV, &mut |w| csv::write_particles(w, engine))?;
-    put(PROFILE_CSV, &mut |w| {
-        csv::write_profile(w, &stats::profile(grid))
+    put(PROFILE_CSV, &mut |w| csv::write_profile(w, &m.profile))?;
+    put(PROFILE_SPECIES_CSV, &mut |w| {
+        tables::write_species_profile(w, m, &names, d.nx as u64 * d.ny as u64)
     })?;
-    let summary = Summary::new(engine, info, bed);
-    put(SUMMARY_JSON, &mut |w| {
-        serde_json::to_writer_pretty(&mut *w, &summary)?;
-        w.write_all(b"\n")
+    put(PARTICLE_STATS_CSV, &mut |w| {
+        tables::write_particle_stats(w, &packing, m)
     })?;
-    put(SLICE_PNG, &mut |w| picture::write_slice_xz(w, engine))?;
-    put(HEIGHTMAP_PNG, &mut |w| {
-        picture::write_height_map(w, grid.dims(), &heights)
+    put(COORDINATION_CSV, &mut |w| {
+        tables::write_coordination(w, &packing, m, &names)
     })?;
+    put(HEIGHTMAP_CSV, &mut |w| {
+        tables::write_height_map(w, &m.heights, d.nx)
+    })?;
+    let index = ZIndex::new(&packing);
+    for (plane, by_id, by_species) in [
+        (Plane::Xz { y: d.ny / 2 }, SLICE_PNG, SLICE_SPECIES_PNG),
+        (
+            Plane::Xy {
+                z: slice_layer(m, d.nz),
+            },
+            SLICE_XY_PNG,
+            SLICE_XY_SPECIES_PNG,
+        ),
+    ] {
+        let (w, h) = match plane {
+            Plane::Xz { .. } => (d.nx, d.nz),
+            Plane::Xy { .. } => (d.nx, d.ny),
+        };
+        let sampled = picture::sample(&packing, &index, plane, picture::fit(w, h).1);
+        for (name, by) in [(by_id, ColourBy::Id), (by_species, ColourBy::Species)] {
+            let figure = picture::slice_figure(&packing, &sampled, by, &names);
+            put(name, &mut |w| figure.write_png(w))?;
+        }
+    }
+    drop(index);
+    let figure = picture::height_figure(d, &m.heights, &m.surface);
+    put(HEIGHTMAP_PNG, &mut |w| figure.write_png(w))?;
+    let chart = picture::profile_chart(m, &names, d);
+    put(PROFILE_PNG, &mut |w| chart.write(w))?;
+    let (_, bulk) = tables::coordination_counts(&packing, m);
+    let chart = picture::coordination_chart(m, &bulk);
+    put(COORDINATION_PNG, &mut |w| chart.write(w))?;
+    let summary = Summary::new(engine, info, m);
     put(ORIENTATION_CSV, &mut |w| {
         orientation::write_csv(w, &summary.orientation)
     })?;
     let chart = orientation::chart(&summary.orientation);
     put(ORIENTATION_PNG, &mut |w| chart.write(w))?;
+    put(SUMMARY_JSON, &mut |w| {
+        serde_json::to_writer_pretty(&mut *w, &summary)?;
+        w.write_all(b"\n")
+    })?;
     sync_dir(dir)?;
     Ok(written)
 }
@@ -179,10 +279,12 @@ count = 20
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("results");
         let written = write_results(&out, &engine, &info).unwrap();
-        assert_eq!(written.files.len(), 7);
+        assert_eq!(written.files.len(), 16);
         for f in &written.files {
             assert!(f.is_file(), "{f:?}");
         }
+        // The summary is written last: its presence means the rest is there.
+        assert_eq!(written.files.last().unwrap(), &out.join(SUMMARY_JSON));
 
         // particles.csv: one row per particle, ids 0..n in order.
         let mut rdr = ::csv::Reader::from_path(out.join(PARTICLES_CSV)).unwrap();
@@ -244,15 +346,47 @@ count = 20
         assert_eq!(rdr.headers().unwrap(), vec!["z", "solid_fraction"]);
         assert_eq!(rdr.records().count(), 40);
 
-        // The pictures: 40 voxels scaled by 10 to 400 px.
+        // The measures of the stats module: per particle, per coordination
+        // number, per layer and per column.
+        assert!(v["contacts"]["mean"].as_f64().unwrap() > 0.0);
+        assert_eq!(v["contacts"]["particles"].as_u64().unwrap(), n as u64);
+        let settled = v["particles"]["settled"].as_u64().unwrap();
+        let moving = v["particles"]["still_moving"].as_u64().unwrap();
+        assert_eq!(settled + moving, n as u64);
+        assert_eq!(v["species"][0]["solid_voxels"].as_u64().unwrap(), voxel_sum);
+        let rdr = ::csv::Reader::from_path(out.join(PARTICLE_STATS_CSV)).unwrap();
+        assert_eq!(rdr.into_records().count(), n);
+        let mut rdr = ::csv::Reader::from_path(out.join(COORDINATION_CSV)).unwrap();
         assert_eq!(
-            png_size(&out.join(SLICE_PNG)),
-            (400, 400, png::ColorType::Rgb)
+            rdr.headers().unwrap(),
+            vec!["coordination", "latex", "total", "bulk"]
         );
-        assert_eq!(
-            png_size(&out.join(HEIGHTMAP_PNG)),
-            (400, 400, png::ColorType::Grayscale)
-        );
+        let total: u64 = rdr
+            .records()
+            .map(|r| r.unwrap()[2].parse::<u64>().unwrap())
+            .sum();
+        assert_eq!(total, n as u64);
+        let heights = std::fs::read_to_string(out.join(HEIGHTMAP_CSV)).unwrap();
+        assert_eq!(heights.lines().count(), 40);
+        assert!(heights.lines().all(|l| l.split(',').count() == 40));
+
+        // The pictures: 40 voxels scaled by 15 to 600 px, inside axes.
+        for f in [
+            SLICE_PNG,
+            SLICE_SPECIES_PNG,
+            SLICE_XY_PNG,
+            SLICE_XY_SPECIES_PNG,
+            HEIGHTMAP_PNG,
+        ] {
+            let (w, h, c) = png_size(&out.join(f));
+            assert!(
+                w > 600 && h > 600 && c == png::ColorType::Rgb,
+                "{f}: {w} x {h}"
+            );
+        }
+        for f in [PROFILE_PNG, COORDINATION_PNG] {
+            assert_eq!(png_size(&out.join(f)), (640, 400, png::ColorType::Rgb));
+        }
         assert_eq!(
             png_size(&out.join(ORIENTATION_PNG)),
             (640, 400, png::ColorType::Rgb)

@@ -1,11 +1,13 @@
 //! The JSON summary of a run: the scene's key facts, what the run did and
-//! the bed's measures.
+//! the bed's measures (see [`crate::stats`]).
 
-use super::RunInfo;
+use super::RunFacts;
 use super::orientation::{self, Orientation};
 use crate::engine::Engine;
 use crate::scene::Boundary;
-use crate::stats::BedStats;
+use crate::stats::{
+    BedStats, BulkCoordination, Contacts, Measures, Surface, contacts, nominal_volume,
+};
 use serde::Serialize;
 
 /// Everything `summary.json` holds.
@@ -24,10 +26,16 @@ pub struct Summary {
     pub trial_moves_per_second: Option<f64>,
     pub stop: StopSummary,
     pub backing: String,
-    pub threads: usize,
+    /// Threads of the run; `null` when not known (`voxpack stats` of a run
+    /// whose earlier summary is missing).
+    pub threads: Option<usize>,
     /// The rotated-sprite cache (all zero when no species turns).
     pub sprite_cache: crate::catalog::CacheStats,
     pub bed: BedStats,
+    /// The top surface: height map statistics and roughness.
+    pub surface: Surface,
+    /// Contacts and coordination numbers.
+    pub contacts: ContactSummary,
     /// The angle of each particle's shape axis to z: per species and over
     /// all particles (see [`super::orientation`]).
     pub orientation: Orientation,
@@ -51,6 +59,22 @@ pub struct ParticleCounts {
     pub inserted: u64,
     /// Particles the scene asks for.
     pub total: u64,
+    /// Particles not yet in the box.
+    pub waiting: u64,
+    /// Particles in the box that cannot sink (see `settled_definition`).
+    pub settled: u64,
+    /// Particles in the box with a free downward move.
+    pub still_moving: u64,
+    pub settled_definition: &'static str,
+}
+
+/// Contacts over all particles, and over those in the bulk region.
+#[derive(Debug, Clone, Serialize)]
+pub struct ContactSummary {
+    #[serde(flatten)]
+    pub all: Contacts,
+    /// Particles whose centroid lies in the bulk region.
+    pub bulk: BulkCoordination,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -61,7 +85,26 @@ pub struct SpeciesSummary {
     pub count: u32,
     /// Particles of this species in the box.
     pub inserted: u64,
+    /// Voxels of a particle in the reference orientation.
     pub voxels_per_particle: u64,
+    /// Volume of the analytic shape, in cubic voxels.
+    pub nominal_volume: f64,
+    /// `voxels_per_particle / nominal_volume`: how much more (or less) the
+    /// digitised shape holds than the ideal one.
+    pub voxels_over_nominal: f64,
+    /// Solid voxels of the species' particles in the box.
+    pub solid_voxels: u64,
+    /// Those over the voxels of the box.
+    pub box_fraction: f64,
+    /// The species' solid voxels in the bulk region over its voxels; `null`
+    /// without a bulk region.
+    pub bulk_fraction: Option<f64>,
+    /// Mean coordination number of the species' particles; `null` without
+    /// particles.
+    pub mean_coordination: Option<f64>,
+    /// Particles of the species that are settled and that can still sink.
+    pub settled: u64,
+    pub still_moving: u64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -80,29 +123,55 @@ pub struct MoveSummary {
 pub struct StopSummary {
     /// The reason in words.
     pub reason: String,
-    /// `settled`, `max_steps` or `box_full`.
+    /// `settled`, `max_steps` or `box_full`; `running` for a run measured at
+    /// a checkpoint before it ended.
     pub kind: &'static str,
 }
 
 impl Summary {
-    /// The summary of `engine`'s run, with its bed measures `bed`.
-    pub fn new(engine: &Engine, info: &RunInfo, bed: BedStats) -> Summary {
+    /// The summary of `engine`'s run, with its measures `m` (see
+    /// [`crate::stats::measure`]).
+    pub fn new(engine: &Engine, info: &RunFacts, m: &Measures) -> Summary {
         let scene = engine.scene();
         let dims = engine.grid().dims();
-        let mut inserted = vec![0u64; scene.species.len()];
-        for p in engine.particles() {
-            inserted[p.species as usize] += 1;
+        let n = scene.species.len();
+        let (mut settled, mut moving) = (vec![0u64; n], vec![0u64; n]);
+        for (i, p) in engine.particles().iter().enumerate() {
+            let s = p.species as usize;
+            if m.settling.can_sink[i] {
+                moving[s] += 1;
+            } else {
+                settled[s] += 1;
+            }
         }
         let species = scene
             .species
             .iter()
             .enumerate()
-            .map(|(i, s)| SpeciesSummary {
-                name: scene.species_name(i),
-                shape: s.shape.clone(),
-                count: s.count,
-                inserted: inserted[i],
-                voxels_per_particle: engine.catalog().get(i as u16, 0).voxels,
+            .map(|(i, s)| {
+                let voxels = engine.catalog().get(i as u16, 0).voxels;
+                let nominal = scene
+                    .shape_spec(i)
+                    .map_or(f64::NAN, |sh| nominal_volume(&sh));
+                let f = &m.species[i];
+                SpeciesSummary {
+                    name: scene.species_name(i),
+                    shape: s.shape.clone(),
+                    count: s.count,
+                    inserted: f.particles,
+                    voxels_per_particle: voxels,
+                    nominal_volume: nominal,
+                    voxels_over_nominal: voxels as f64 / nominal,
+                    solid_voxels: f.solid_voxels,
+                    box_fraction: f.box_fraction,
+                    bulk_fraction: f.bulk_fraction,
+                    mean_coordination: contacts::mean_of(&m.contacts, |k| {
+                        engine.particles()[k].species as usize == i
+                    })
+                    .1,
+                    settled: settled[i],
+                    still_moving: moving[i],
+                }
             })
             .collect();
         let moves = engine.moves();
@@ -121,6 +190,10 @@ impl Summary {
             particles: ParticleCounts {
                 inserted: engine.particles().len() as u64,
                 total: scene.total_particles(),
+                waiting: engine.waiting(),
+                settled: m.settling.settled,
+                still_moving: m.settling.still_moving,
+                settled_definition: m.settling.definition,
             },
             species,
             moves: MoveSummary {
@@ -141,14 +214,28 @@ impl Summary {
             wall_seconds: info.wall_seconds,
             trial_moves_per_second: (info.wall_seconds > 0.0)
                 .then(|| moves.trials as f64 / info.wall_seconds),
-            stop: StopSummary {
-                reason: info.stop.to_string(),
-                kind: info.stop.kind(),
+            stop: match info.stop {
+                Some(stop) => StopSummary {
+                    reason: stop.to_string(),
+                    kind: stop.kind(),
+                },
+                None => StopSummary {
+                    reason: format!(
+                        "not finished: measured at the checkpoint of step {}",
+                        engine.step()
+                    ),
+                    kind: "running",
+                },
             },
             backing: info.backing.clone(),
             threads: info.threads,
             sprite_cache: engine.catalog().stats(),
-            bed,
+            bed: m.bed.clone(),
+            surface: m.surface.clone(),
+            contacts: ContactSummary {
+                all: m.contacts.clone(),
+                bulk: m.bulk_coordination.clone(),
+            },
             orientation: orientation::of_engine(engine),
         }
     }

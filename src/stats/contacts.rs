@@ -80,7 +80,7 @@ pub fn contacts(
     let layer_bytes = layer as u64 * 4;
     let fit = budget_bytes / layer_bytes;
     if fit < 2 {
-        return Err(Error::value(
+        return Err(Error::option(
             flag,
             format!(
                 "{:.1} MiB is too small: counting contacts needs two layers of u32 labels, {:.1} MiB for a box of {} x {} voxels per layer",

@@ -20,7 +20,8 @@ use std::f64::consts::PI;
 use std::ops::ControlFlow;
 
 /// What the fractions count.
-pub const BASIS: &str = "voxels: solid voxels over voxels of the region (not nominal particle volumes)";
+pub const BASIS: &str =
+    "voxels: solid voxels over voxels of the region (not nominal particle volumes)";
 
 /// The bulk region: away from the floor, the walls and the loose top. Each
 /// range is half-open, `[lo, hi)`.
@@ -99,14 +100,13 @@ fn side_range(n: u32, periodic: bool, margin: u32) -> [u32; 2] {
     }
 }
 
+/// The bulk region's ranges on x, y, z and where each came from.
+pub type BulkBounds = ([[u32; 2]; 3], [&'static str; 3]);
+
 /// The bulk region's bounds in a box of `d` with a bed surface at
 /// `surface_mean`, or `None` when it holds no voxel. Given bounds must lie
 /// inside the box and hold a voxel; the error names [`BULK_FLAG`].
-pub fn bulk_bounds(
-    d: Dims,
-    surface_mean: f64,
-    choice: &BulkChoice,
-) -> Result<Option<([[u32; 2]; 3], [&'static str; 3])>> {
+pub fn bulk_bounds(d: Dims, surface_mean: f64, choice: &BulkChoice) -> Result<Option<BulkBounds>> {
     let m = choice.margin;
     let top = (surface_mean - m as f64).floor().clamp(0.0, d.nz as f64) as u32;
     let default = [
@@ -131,7 +131,7 @@ pub fn bulk_bounds(
         let hi = b[1].unwrap_or(default[a][1]);
         let name = ["x", "y", "z"][a];
         if hi > n[a] {
-            return Err(Error::value(
+            return Err(Error::option(
                 BULK_FLAG,
                 format!(
                     "{name} range {lo}:{hi} ends past the box (n{name} = {}; ranges are half-open, lo:hi with hi <= n{name})",
@@ -140,7 +140,7 @@ pub fn bulk_bounds(
             ));
         }
         if lo >= hi {
-            return Err(Error::value(
+            return Err(Error::option(
                 BULK_FLAG,
                 format!(
                     "{name} range {lo}:{hi} is empty (it needs lo < hi; a bound left out is the margin rule's: {}:{})",
@@ -204,8 +204,12 @@ pub fn bed_stats_with(
 /// floor, the walls and the mean surface.
 pub fn bed_stats_from(grid: &Grid, heights: &[u32], margin: u32) -> BedStats {
     let s = super::surface::surface(heights, grid.dims().nx);
-    bed_stats_with(grid, (s.mean, s.sq, s.sq_plane), &BulkChoice::margin(margin))
-        .expect("the margin rule alone always gives a valid region")
+    bed_stats_with(
+        grid,
+        (s.mean, s.sq, s.sq_plane),
+        &BulkChoice::margin(margin),
+    )
+    .expect("the margin rule alone always gives a valid region")
 }
 
 /// Bed measures of `grid` with a bulk region `margin` voxels away from the
@@ -446,7 +450,10 @@ mod tests {
         let e = bed_stats_with(&g, (m, sq, sqp), &bad)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("--bulk") && e.contains("z range 12:7 is empty"), "{e}");
+        assert!(
+            e.contains("--bulk") && e.contains("z range 12:7 is empty"),
+            "{e}"
+        );
         let bad = BulkChoice {
             margin: 3,
             given: RegionSpec::parse(BULK_FLAG, ":,0:21,:").unwrap(),
@@ -512,7 +519,13 @@ mod tests {
 
     #[test]
     fn nominal_volumes_and_the_voxel_excess_of_small_spheres() {
-        assert!((nominal_volume(&ShapeSpec::Cuboid { size: [2.0, 3.0, 4.0] }) - 24.0).abs() < 1e-12);
+        assert!(
+            (nominal_volume(&ShapeSpec::Cuboid {
+                size: [2.0, 3.0, 4.0]
+            }) - 24.0)
+                .abs()
+                < 1e-12
+        );
         let sphere = ShapeSpec::Sphere { diameter: 12.0 };
         let v = sphere.voxelise().count() as f64;
         assert_eq!(v, 912.0);

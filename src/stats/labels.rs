@@ -13,18 +13,22 @@ use super::region::Region;
 use crate::particle::Particle;
 use std::ops::ControlFlow;
 
-/// The particles ordered by the lowest layer they cover.
+/// The particles ordered by the lowest layer they cover: 8 bytes a
+/// particle.
 #[derive(Debug, Clone)]
 pub struct ZIndex {
-    /// Indices into the particle table, by lowest layer.
-    order: Vec<u32>,
-    /// Lowest layer covered, for each entry of `order`.
-    lo: Vec<i32>,
+    /// (lowest layer covered, index into the particle table), sorted.
+    keyed: Vec<(i32, u32)>,
     /// The most layers any particle covers.
     tallest: i64,
 }
 
 impl ZIndex {
+    /// Bytes an index of `particles` particles holds.
+    pub fn bytes_for(particles: usize) -> u64 {
+        particles as u64 * std::mem::size_of::<(i32, u32)>() as u64
+    }
+
     /// The index of `packing`'s particles.
     pub fn new(packing: &Packing) -> ZIndex {
         let mut keyed: Vec<(i32, u32)> = Vec::with_capacity(packing.particles.len());
@@ -36,28 +40,23 @@ impl ZIndex {
             keyed.push((lo.clamp(i32::MIN as i64, i32::MAX as i64) as i32, i as u32));
         }
         keyed.sort_unstable();
-        ZIndex {
-            lo: keyed.iter().map(|k| k.0).collect(),
-            order: keyed.iter().map(|k| k.1).collect(),
-            tallest,
-        }
+        ZIndex { keyed, tallest }
     }
 
     /// Bytes the index holds (it lives as long as a whole pass).
     pub fn bytes(&self) -> usize {
-        (self.order.capacity() + self.lo.capacity()) * 4
+        self.keyed.capacity() * std::mem::size_of::<(i32, u32)>()
     }
 
     /// Indices (into the table) of the particles that may cover a layer of
     /// `z0..z1`: those whose lowest layer lies within `tallest` below.
     pub fn near(&self, z0: u32, z1: u32) -> impl Iterator<Item = usize> + '_ {
         let from = z0 as i64 - self.tallest;
-        let start = self.lo.partition_point(|&lo| (lo as i64) < from);
-        self.lo[start..]
+        let start = self.keyed.partition_point(|&(lo, _)| (lo as i64) < from);
+        self.keyed[start..]
             .iter()
-            .zip(&self.order[start..])
-            .take_while(move |(lo, _)| (**lo as i64) < z1 as i64)
-            .map(|(_, &i)| i as usize)
+            .take_while(move |(lo, _)| (*lo as i64) < z1 as i64)
+            .map(|&(_, i)| i as usize)
     }
 }
 
@@ -85,10 +84,7 @@ pub fn draw<T: Copy>(
     for i in index.near(block.z[0], block.z[1]) {
         let p = &packing.particles[i];
         let segs = &packing.sprite(p).full;
-        let (zlo, zhi) = (
-            p.pos[2] as i64 + segs.lo[2],
-            p.pos[2] as i64 + segs.hi[2],
-        );
+        let (zlo, zhi) = (p.pos[2] as i64 + segs.lo[2], p.pos[2] as i64 + segs.hi[2]);
         if zhi <= block.z[0] as i64 || zlo >= block.z[1] as i64 {
             continue;
         }

@@ -76,9 +76,11 @@ impl RegionSpec {
     /// Parses `X0:X1,Y0:Y1,Z0:Z1`; `flag` names the option in errors.
     pub fn parse(flag: &str, text: &str) -> Result<RegionSpec> {
         let bad = |why: String| {
-            Error::value(
+            Error::option(
                 flag,
-                format!("`{text}`: {why}; write X0:X1,Y0:Y1,Z0:Z1 in voxels, e.g. 0:100,0:100,20:80 (a bound left out keeps its default, e.g. :,:,20:80)"),
+                format!(
+                    "`{text}`: {why}; write X0:X1,Y0:Y1,Z0:Z1 in voxels, e.g. 0:100,0:100,20:80 (a bound left out keeps its default, e.g. :,:,20:80)"
+                ),
             )
         };
         let parts: Vec<&str> = text.split(',').collect();
@@ -130,7 +132,7 @@ impl RegionSpec {
             let lo = self.bounds[a][0].unwrap_or(def[0]);
             let hi = self.bounds[a][1].unwrap_or(def[1]);
             if hi > n[a] {
-                return Err(Error::value(
+                return Err(Error::option(
                     flag,
                     format!(
                         "{} range {lo}:{hi} ends past the box (n{} = {}; ranges are half-open, lo:hi with hi <= n{})",
@@ -139,12 +141,9 @@ impl RegionSpec {
                 ));
             }
             if lo >= hi {
-                return Err(Error::value(
+                return Err(Error::option(
                     flag,
-                    format!(
-                        "{} range {lo}:{hi} is empty (it needs lo < hi)",
-                        AXES[a]
-                    ),
+                    format!("{} range {lo}:{hi} is empty (it needs lo < hi)", AXES[a]),
                 ));
             }
             match a {
@@ -200,7 +199,10 @@ mod tests {
             .resolve("--bulk", d, whole)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("--bulk") && e.contains("x range 0:101 ends past the box (nx = 100"), "{e}");
+        assert!(
+            e.contains("--bulk") && e.contains("x range 0:101 ends past the box (nx = 100"),
+            "{e}"
+        );
         let e = RegionSpec::parse("--bulk", ":,:,30:30")
             .unwrap()
             .resolve("--bulk", d, whole)

@@ -143,3 +143,90 @@ pub fn surface(heights: &[u32], nx: u32) -> Surface {
         },
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Dims;
+
+    /// A box whose column (x, y) is solid up to height `h(x, y)`.
+    fn with_heights(d: Dims, h: impl Fn(u32, u32) -> u32) -> Grid {
+        let mut g = Grid::in_memory(d);
+        for y in 0..d.ny {
+            for x in 0..d.nx {
+                for z in 0..h(x, y) {
+                    g.put(x, y, z, true);
+                }
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn a_tilted_plane_is_smooth_once_the_plane_is_fitted() {
+        // h = 3 + x + 2y: Sq about the mean is the spread of the plane
+        // itself; about the fitted plane it is 0, with slopes 1 and 2.
+        let d = Dims::new(12, 8, 40, false, false);
+        let g = with_heights(d, |x, y| 3 + x + 2 * y);
+        let h = height_map(&g);
+        let s = surface(&h, d.nx);
+        // Var(x) over 0..12 = (12² − 1)/12; Var(2y) over 0..8 = 4 (8² − 1)/12.
+        let want_sq = ((143.0 + 4.0 * 63.0) / 12.0f64).sqrt();
+        assert!((s.sq - want_sq).abs() < 1e-12, "{s:?}");
+        assert!(s.sq_plane.abs() < 1e-9, "{s:?}");
+        assert!((s.plane.slope_x - 1.0).abs() < 1e-12);
+        assert!((s.plane.slope_y - 2.0).abs() < 1e-12);
+        assert!((s.plane.tilt_deg - 5f64.sqrt().atan().to_degrees()).abs() < 1e-9);
+        assert_eq!(s.mean, 3.0 + 5.5 + 7.0);
+        assert_eq!((s.min, s.max), (3, 3 + 11 + 14));
+        assert_eq!(s.empty_columns, 0);
+    }
+
+    #[test]
+    fn roughness_on_a_tilted_plane_is_the_roughness_of_the_bumps() {
+        // h = 10 + x/2 (whole voxels: a staircase) plus a checkerboard of
+        // ±1: the fitted plane takes out the tilt, not the bumps.
+        let d = Dims::new(16, 16, 40, true, true);
+        let g = with_heights(d, |x, y| 10 + x / 2 + if (x + y) % 2 == 0 { 1 } else { 0 });
+        let s = surface(&height_map(&g), d.nx);
+        assert!(s.sq > s.sq_plane);
+        // Residual of the staircase about its line, and of the ±½ bumps.
+        let h: Vec<f64> = (0..16)
+            .flat_map(|y| {
+                (0..16).map(move |x| (10 + x / 2) as f64 + if (x + y) % 2 == 0 { 1.0 } else { 0.0 })
+            })
+            .collect();
+        let (n, xs) = (256.0, (0..256).map(|i| (i % 16) as f64).collect::<Vec<_>>());
+        let mx = xs.iter().sum::<f64>() / n;
+        let mh = h.iter().sum::<f64>() / n;
+        let b = xs
+            .iter()
+            .zip(&h)
+            .map(|(x, h)| (x - mx) * (h - mh))
+            .sum::<f64>()
+            / xs.iter().map(|x| (x - mx).powi(2)).sum::<f64>();
+        let res = (xs
+            .iter()
+            .zip(&h)
+            .map(|(x, h)| (h - mh - b * (x - mx)).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        assert!((s.sq_plane - res).abs() < 1e-9, "{} vs {res}", s.sq_plane);
+        assert!((s.plane.slope_x - b).abs() < 1e-12);
+        assert!(s.plane.slope_y.abs() < 1e-12);
+    }
+
+    #[test]
+    fn an_empty_map_and_empty_columns() {
+        let s = surface(&[], 4);
+        assert_eq!((s.columns, s.mean, s.sq, s.sq_plane), (0, 0.0, 0.0, 0.0));
+        let s = surface(&[0, 0, 4, 4], 2);
+        assert_eq!(s.empty_columns, 2);
+        assert_eq!(s.mean, 2.0);
+        assert_eq!(s.sq, 2.0);
+        // A step along y is a plane in a 2 x 2 map.
+        assert!(s.sq_plane.abs() < 1e-12);
+        assert_eq!(s.plane.slope_y, 4.0);
+    }
+}

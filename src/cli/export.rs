@@ -1,0 +1,179 @@
+//! `voxpack export DIR`: writes the box of a run folder, or a region of
+//! it, as raw + `.nhdr` + `.mhd`, `.npy` or legacy `.vtk`, as occupancy,
+//! particle labels or species, streamed slab by slab within a memory
+//! budget.
+
+use super::run::one_line;
+use clap::ValueEnum;
+use std::path::PathBuf;
+use voxpack::Error;
+use voxpack::checkpoint::{self, DirLock};
+use voxpack::export::{self, Data, Format, Request};
+use voxpack::plan::human_bytes;
+use voxpack::stats::{Packing, Region, RegionSpec};
+
+/// A file format.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// STEM.raw with the headers STEM.nhdr (NRRD) and STEM.mhd (MetaImage).
+    Raw,
+    /// STEM.npy (NumPy).
+    Npy,
+    /// STEM.vtk, legacy VTK structured points (at most 2^26 voxels).
+    Vtk,
+}
+
+/// What each voxel holds.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DataArg {
+    /// u8: 1 solid, 0 void.
+    Occupancy,
+    /// u32: particle id + 1 (the id of particles.csv), 0 void.
+    Labels,
+    /// u8: species index + 1 (scene order), 0 void.
+    Species,
+}
+
+#[derive(clap::Args)]
+pub struct ExportArgs {
+    /// The run folder (the --out of `voxpack run`), finished or stopped at
+    /// a checkpoint.
+    pub dir: PathBuf,
+    /// Formats, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "raw")]
+    pub format: Vec<FormatArg>,
+    /// What each voxel holds.
+    #[arg(long, value_enum, default_value_t = DataArg::Occupancy)]
+    pub data: DataArg,
+    /// Export only this block, half-open, in voxels; an axis or a bound
+    /// left out spans the box (e.g. `:,:,0:100`). Default: the whole box.
+    #[arg(long, value_name = "X0:X1,Y0:Y1,Z0:Z1")]
+    pub region: Option<String>,
+    /// Path of the files without extension (STEM.raw, STEM.npy, …).
+    /// Default: DIR/DATA (e.g. DIR/occupancy), with the region appended
+    /// when one is given.
+    #[arg(long, short, value_name = "STEM")]
+    pub out: Option<PathBuf>,
+    /// Most memory the export allocates, in MiB: the slab of values, the
+    /// write buffers and, for labels and species, an index of 8 bytes per
+    /// particle. At least one layer of the region must fit.
+    #[arg(long, value_name = "MIB", default_value_t = 256)]
+    pub memory_mib: u64,
+    /// Replace files that exist already (otherwise they are refused and
+    /// nothing is written).
+    #[arg(long)]
+    pub overwrite: bool,
+}
+
+pub fn export(args: ExportArgs) -> anyhow::Result<()> {
+    export_folder(args).map_err(one_line)
+}
+
+fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
+    let dir = &args.dir;
+    if !dir.is_dir() {
+        return Err(Error::Output {
+            path: dir.clone(),
+            message: "is not a folder (give the --out folder of a `voxpack run`)".into(),
+        }
+        .into());
+    }
+    let spec = match &args.region {
+        Some(text) => Some(RegionSpec::parse("--region", text)?),
+        None => None,
+    };
+    let _lock = DirLock::exclusive(dir)?;
+    let resumed = checkpoint::open_run(dir)?;
+    for note in &resumed.notes {
+        eprintln!("note: {note}");
+    }
+    let engine = resumed.engine;
+    let packing = Packing::of_engine(&engine);
+    let d = packing.dims();
+    let whole = Region::whole(d);
+    let region = match &spec {
+        Some(s) => s.resolve("--region", d, whole)?,
+        None => whole,
+    };
+    let data = match args.data {
+        DataArg::Occupancy => Data::Occupancy,
+        DataArg::Labels => Data::Labels,
+        DataArg::Species => Data::Species,
+    };
+    let stem = args.out.clone().unwrap_or_else(|| {
+        let name = if region == whole {
+            data.name().to_string()
+        } else {
+            format!(
+                "{}_x{}-{}_y{}-{}_z{}-{}",
+                data.name(),
+                region.x[0],
+                region.x[1],
+                region.y[0],
+                region.y[1],
+                region.z[0],
+                region.z[1]
+            )
+        };
+        dir.join(name)
+    });
+    let formats = args
+        .format
+        .iter()
+        .map(|f| match f {
+            FormatArg::Raw => Format::Raw,
+            FormatArg::Npy => Format::Npy,
+            FormatArg::Vtk => Format::Vtk,
+        })
+        .collect();
+    let req = Request {
+        stem,
+        formats,
+        data,
+        region,
+        memory_bytes: args.memory_mib.saturating_mul(1 << 20),
+        overwrite: args.overwrite,
+        source: format!(
+            "from {} at step {}, region x {}:{}, y {}:{}, z {}:{} of a box of {} x {} x {}",
+            dir.display(),
+            engine.step(),
+            region.x[0],
+            region.x[1],
+            region.y[0],
+            region.y[1],
+            region.z[0],
+            region.z[1],
+            d.nx,
+            d.ny,
+            d.nz
+        ),
+    };
+    let start = std::time::Instant::now();
+    let report = export::export(&packing, &req)?;
+    let [sx, sy, sz] = region.size();
+    println!(
+        "exported {} of {} (x {}:{}, y {}:{}, z {}:{}: {sx} x {sy} x {sz} = {} voxels, {} nonzero) as {}, {} per file, \
+         in {} slab(s) of {} layer(s), at most {} of the {} MiB budget, in {:.2} s:",
+        data.name(),
+        dir.display(),
+        region.x[0],
+        region.x[1],
+        region.y[0],
+        region.y[1],
+        region.z[0],
+        region.z[1],
+        report.voxels,
+        report.nonzero,
+        data.element().nrrd_type(),
+        human_bytes(report.data_bytes),
+        report.slabs,
+        report.slab_layers,
+        human_bytes(report.planned_bytes),
+        args.memory_mib,
+        start.elapsed().as_secs_f64()
+    );
+    for f in &report.files {
+        println!("  {}", f.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,153 @@
+//! `voxpack stats DIR`: measures a finished or checkpointed run folder
+//! again (packing fractions, the bulk region, the profile, the surface,
+//! contacts, settled particles, orientation), rewrites its results
+//! (`summary.json`, the CSV tables, the pictures) and prints a short
+//! report.
+
+use super::run::one_line;
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+use voxpack::Error;
+use voxpack::checkpoint::{self, DirLock};
+use voxpack::output::{self, RunFacts, SUMMARY_JSON};
+use voxpack::stats::{self, BulkChoice, Options, Packing, RegionSpec};
+
+#[derive(clap::Args)]
+pub struct StatsArgs {
+    /// The run folder (the --out of `voxpack run`), finished or stopped at
+    /// a checkpoint.
+    pub dir: PathBuf,
+    /// Distance of the bulk region from the floor, a wall and the mean
+    /// surface height, in voxels. Default: the scene's
+    /// `[output] bulk_margin`, else twice the largest particle extent.
+    #[arg(long, value_name = "VOXELS")]
+    pub bulk_margin: Option<u32>,
+    /// Bounds of the bulk region, half-open, in voxels; an axis or a bound
+    /// left out follows the margin rule (e.g. `:,:,20:120` fixes z only).
+    #[arg(long, value_name = "X0:X1,Y0:Y1,Z0:Z1")]
+    pub bulk: Option<String>,
+    /// Memory for the label slabs of the contact count, in MiB; at least
+    /// two layers of 4-byte labels must fit. Default: 64, or those two
+    /// layers when they need more (as `voxpack run` does).
+    #[arg(long, value_name = "MIB")]
+    pub memory_mib: Option<u64>,
+    /// Measure and print the report, but write no file.
+    #[arg(long)]
+    pub no_write: bool,
+}
+
+pub fn stats(args: StatsArgs) -> anyhow::Result<()> {
+    measure_folder(args).map_err(one_line)
+}
+
+/// What the summary already in the folder says that the folder does not
+/// keep elsewhere: the run's thread count, and its wall time when it
+/// measured the same step (the checkpoint's wall time ends before the
+/// results were written).
+fn earlier_summary(dir: &Path, step: u64) -> (Option<usize>, Option<f64>) {
+    let Some(v) = std::fs::read_to_string(dir.join(SUMMARY_JSON))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+    else {
+        return (None, None);
+    };
+    let threads = v["threads"].as_u64().map(|t| t as usize);
+    let wall = (v["steps"].as_u64() == Some(step))
+        .then(|| v["wall_seconds"].as_f64())
+        .flatten();
+    (threads, wall)
+}
+
+fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
+    let dir = &args.dir;
+    if !dir.is_dir() {
+        return Err(Error::Output {
+            path: dir.clone(),
+            message: "is not a folder (give the --out folder of a `voxpack run`)".into(),
+        }
+        .into());
+    }
+    // Parse the options before anything is read.
+    let given = match &args.bulk {
+        Some(text) => RegionSpec::parse("--bulk", text)?,
+        None => RegionSpec::default(),
+    };
+    let _lock = DirLock::exclusive(dir)?;
+    let resumed = checkpoint::open_run(dir)?;
+    for note in &resumed.notes {
+        eprintln!("note: {note}");
+    }
+    let engine = resumed.engine;
+    let state = resumed.state;
+    let mut opts = Options::for_engine(&engine);
+    if let Some(m) = args.bulk_margin {
+        opts.bulk.margin = m;
+    }
+    opts.bulk = BulkChoice {
+        margin: opts.bulk.margin,
+        given,
+    };
+    if let Some(mib) = args.memory_mib {
+        opts.memory_bytes = mib.saturating_mul(1 << 20);
+    }
+    let packing = Packing::of_engine(&engine);
+    let m = stats::measure(&packing, &opts)?;
+    let dims = engine.grid().dims();
+    let names: Vec<String> = (0..engine.scene().species.len())
+        .map(|i| engine.scene().species_name(i))
+        .collect();
+    let status = match engine.stop_reason() {
+        Some(stop) => format!("finished: {stop}"),
+        None => "not finished: measured at its last checkpoint".to_string(),
+    };
+    println!(
+        "{}: step {} ({status}), {} of {} particles in, box {} x {} x {} ({}, {})",
+        dir.display(),
+        engine.step(),
+        engine.particles().len(),
+        engine.scene().total_particles(),
+        dims.nx,
+        dims.ny,
+        dims.nz,
+        if dims.periodic_x {
+            "x periodic"
+        } else {
+            "x walls"
+        },
+        if dims.periodic_y {
+            "y periodic"
+        } else {
+            "y walls"
+        },
+    );
+    for line in stats::report::lines(&m, &names, dims) {
+        println!("{line}");
+    }
+    let o = output::orientation::of_engine(&engine).all;
+    match (o.order_parameter_p2, o.mean_angle_deg) {
+        (Some(s), Some(a)) => println!(
+            "orientation (shape axis to z): {} particles, order parameter S = {s:.3}, mean angle {a:.1}°",
+            o.particles
+        ),
+        _ => println!("orientation: no particle has a shape axis (spheres and cubes are left out)"),
+    }
+    if args.no_write {
+        println!("--no-write: nothing written");
+        return Ok(());
+    }
+    let (threads, wall) = earlier_summary(dir, engine.step());
+    let facts = RunFacts {
+        wall_seconds: wall.unwrap_or(state.wall_seconds),
+        stop: engine.stop_reason(),
+        backing: state.backing.name().to_string(),
+        threads,
+    };
+    let written = output::write_measured(dir, &engine, &facts, &m)
+        .with_context(|| format!("writing the results into {}", dir.display()))?;
+    println!(
+        "wrote {} files into {} (summary.json, CSV tables, pictures)",
+        written.files.len(),
+        dir.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,79 @@
+//! The values of a slab of the exported region, filled layer block by
+//! layer block: occupancy unpacked from the box words, or particle ids or
+//! species re-drawn from the particle table into the slab (a label view of
+//! the slab only, see [`crate::stats::labels`]).
+
+use super::Data;
+use crate::stats::labels::{self, ZIndex};
+use crate::stats::{Packing, Region};
+
+/// A value type of an export: `u8` or `u32`, written little-endian.
+pub trait Value: Copy + Default + bytemuck::Pod + Send {
+    /// The value with its bytes in big-endian order (for legacy VTK).
+    fn to_be(self) -> Self;
+    /// `v`, which fits.
+    fn from_u32(v: u32) -> Self;
+}
+
+impl Value for u8 {
+    fn to_be(self) -> u8 {
+        self
+    }
+    fn from_u32(v: u32) -> u8 {
+        v as u8
+    }
+}
+
+impl Value for u32 {
+    fn to_be(self) -> u32 {
+        u32::to_be(self)
+    }
+    fn from_u32(v: u32) -> u32 {
+        v
+    }
+}
+
+/// Fills `slab` with the values of the layers `block.z` of the region
+/// (x and y of `block` are the region's): x fastest, then y, then z.
+pub fn fill<T: Value>(
+    packing: &Packing,
+    index: Option<&ZIndex>,
+    data: Data,
+    block: &Region,
+    slab: &mut [T],
+) {
+    let cells = block.voxels() as usize;
+    let slab = &mut slab[..cells];
+    match data {
+        Data::Occupancy => {
+            let d = packing.dims();
+            let words = packing.grid.words();
+            let rx = (block.x[1] - block.x[0]) as usize;
+            let mut i = 0;
+            for z in block.z[0]..block.z[1] {
+                for y in block.y[0]..block.y[1] {
+                    let row = (z as usize * d.ny as usize + y as usize) * d.wpr;
+                    let out = &mut slab[i..i + rx];
+                    for (k, v) in out.iter_mut().enumerate() {
+                        let x = block.x[0] as usize + k;
+                        *v = T::from_u32((words[row + x / 64] >> (x % 64) & 1) as u32);
+                    }
+                    i += rx;
+                }
+            }
+        }
+        Data::Labels | Data::Species => {
+            slab.fill(T::default());
+            let index = index.expect("labels are drawn through a z index");
+            if data == Data::Labels {
+                labels::draw(packing, index, block, slab, |_, p| {
+                    T::from_u32(p.id.saturating_add(1))
+                });
+            } else {
+                labels::draw(packing, index, block, slab, |_, p| {
+                    T::from_u32(p.species as u32 + 1)
+                });
+            }
+        }
+    }
+}
