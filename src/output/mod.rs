@@ -182,7 +182,7 @@ pub fn write_measured(
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         w.write_all(b"\n")
     })?;
-    sync_dir(dir)?;
+    crate::checkpoint::sync_dir(dir)?;
     Ok(written)
 }
 
@@ -219,16 +219,6 @@ fn write_atomic_to(
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
     })
-}
-
-/// Makes the renames durable (on Unix, where a folder can be synced).
-fn sync_dir(dir: &Path) -> Result<()> {
-    #[cfg(unix)]
-    File::open(dir)
-        .and_then(|d| d.sync_all())
-        .map_err(|e| Error::io(dir, e))?;
-    let _ = dir;
-    Ok(())
 }
 
 #[cfg(test)]
