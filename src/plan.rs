@@ -23,6 +23,9 @@ pub struct SpeciesPlan {
     pub voxels: u64,
     pub extent: [u32; 3],
     pub sprite_bytes: usize,
+    /// For a turning species: the lattice step in degrees and its number of
+    /// orientations.
+    pub turning: Option<(u32, u64)>,
 }
 
 /// The resources and contents of a scene.
@@ -40,15 +43,28 @@ impl Plan {
         let dims = scene_dims(scene);
         let mut species = Vec::new();
         for (i, s) in scene.species.iter().enumerate() {
-            let map = scene.shape_spec(i)?.voxelise();
-            let sprite = Sprite::new(&map, &dims);
+            let shape = scene.shape_spec(i)?;
+            let rule = scene.rotation_rule(i)?;
+            let reference = shape.voxelise();
+            // A turning species keeps no shells: one turned sprite per
+            // orientation it visits, each about the size of this one at an
+            // oblique orientation (45°, 35°, 20°).
+            let sprite = match rule {
+                None => Sprite::new(&reference, &dims),
+                Some(_) => {
+                    let lattice = crate::orient::Lattice::new(5).expect("5 divides 360");
+                    let oblique = lattice.matrix(lattice.index([9, 7, 4]));
+                    Sprite::from_runs(&shape.runs_rotated(&oblique), &dims)
+                }
+            };
             species.push(SpeciesPlan {
                 name: scene.species_name(i),
                 shape: s.shape.clone(),
                 count: s.count,
-                voxels: sprite.voxels,
-                extent: sprite.extent,
+                voxels: reference.count(),
+                extent: reference.extent(),
                 sprite_bytes: sprite.bytes(),
+                turning: rule.map(|r| (r.lattice.step_deg, (r.lattice.n as u64).pow(3))),
             });
         }
         let particles = scene.total_particles();
@@ -146,7 +162,7 @@ impl Plan {
             human_bytes(self.particle_bytes)
         );
         for sp in &self.species {
-            let _ = writeln!(
+            let _ = write!(
                 s,
                 "  {:<12} {:<9} x{:<7} {} voxels each, extent {} x {} x {}, sprite {}",
                 sp.name,
@@ -158,6 +174,16 @@ impl Plan {
                 sp.extent[2],
                 human_bytes(sp.sprite_bytes as u64)
             );
+            match sp.turning {
+                Some((step, n)) => {
+                    let _ = writeln!(
+                        s,
+                        "; turns on a {step} degree lattice of {n} orientations (all of them cached: about {})",
+                        human_bytes(n * sp.sprite_bytes as u64)
+                    );
+                }
+                None => s.push('\n'),
+            }
         }
         let solid = self.solid_voxels();
         let _ = writeln!(
