@@ -62,6 +62,7 @@ fn trials(c: &mut Criterion) {
     let moves = MoveRule {
         seed: 16,
         rebound: 0.1,
+        kick: 0.0,
     };
     let shells = fixed.catalog().get(0, 0);
     let mut group = c.benchmark_group("ellipsoid_d16");

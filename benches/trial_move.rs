@@ -85,6 +85,7 @@ impl Bed {
         let rule = MoveRule {
             seed: scene.seed,
             rebound: scene.rebound,
+            kick: 0.0,
         };
         let t = Instant::now();
         let mut engine = Engine::in_memory(scene).expect("bench scene fits in memory");
@@ -212,6 +213,7 @@ impl Free {
         let rule = MoveRule {
             seed: 1,
             rebound: 1.0,
+            kick: 0.0,
         };
         Free {
             grid,

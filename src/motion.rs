@@ -16,6 +16,9 @@ use rand_xoshiro::rand_core::Rng;
 pub struct MoveRule {
     pub seed: u64,
     pub rebound: f64,
+    /// Probability of an upward kick (z part +1 whatever the rebound);
+    /// 0 outside shaking, and then no number is drawn for it.
+    pub kick: f64,
 }
 
 impl MoveRule {
@@ -32,7 +35,9 @@ impl MoveRule {
         let r = rng.next_u64();
         let sign = |bit: u32| if r >> bit & 1 == 1 { 1 } else { -1 };
         let mut d = [sign(0), sign(1), sign(2)];
-        if d[2] == 1 && unit_f64(rng) >= self.rebound {
+        if self.kick > 0.0 && unit_f64(rng) < self.kick {
+            d[2] = 1;
+        } else if d[2] == 1 && unit_f64(rng) >= self.rebound {
             d[2] = 0;
         }
         d
@@ -142,14 +147,17 @@ mod tests {
         let never = MoveRule {
             seed: 3,
             rebound: 0.0,
+            kick: 0.0,
         };
         let always = MoveRule {
             seed: 3,
             rebound: 1.0,
+            kick: 0.0,
         };
         let half = MoveRule {
             seed: 3,
             rebound: 0.5,
+            kick: 0.0,
         };
         let (mut up_half, mut down, n) = (0, 0, 20_000);
         for step in 0..n {
@@ -167,6 +175,19 @@ mod tests {
         let (n, up_half, down) = (n as f64, up_half as f64, down as f64);
         assert!((down / n - 0.5).abs() < 0.02, "{down}");
         assert!((up_half / n - 0.25).abs() < 0.02, "{up_half}");
+    }
+
+    #[test]
+    fn kicks_send_moves_up_with_their_probability() {
+        let kicked = MoveRule {
+            seed: 3,
+            rebound: 0.0,
+            kick: 0.3,
+        };
+        let n = 20_000;
+        let up = (0..n).filter(|&step| kicked.draw(5, step)[2] == 1).count() as f64;
+        // Only kicks go up when rebound is 0.
+        assert!((up / n as f64 - 0.3).abs() < 0.02, "{up}");
     }
 
     #[test]

@@ -36,7 +36,39 @@ pub struct Scene {
     pub output: OutputSpec,
     #[serde(default)]
     pub checkpoint: CheckpointSpec,
+    /// Periods of shaking; omitted: none.
+    #[serde(default)]
+    pub vibration: Option<Vibration>,
     pub species: Vec<Species>,
+}
+
+/// Periods of shaking, as in DigiPac: from step `start`, every `every`
+/// steps the box shakes for `duration` steps, with its own rebound
+/// probability and upward kicks.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vibration {
+    /// Steps between the starts of two shaking periods.
+    pub every: u64,
+    /// Steps a shaking period lasts (at most `every`).
+    pub duration: u64,
+    /// First step of the first period.
+    #[serde(default)]
+    pub start: u64,
+    /// Rebound probability while shaking (default: the scene's `rebound`).
+    #[serde(default)]
+    pub rebound: Option<f64>,
+    /// Probability that a particle's trial move is an upward kick (z part
+    /// +1, whatever the rebound rule) while shaking.
+    #[serde(default)]
+    pub kick: f64,
+}
+
+impl Vibration {
+    /// Whether the box shakes at `step`.
+    pub fn shaking(&self, step: u64) -> bool {
+        step >= self.start && (step - self.start) % self.every < self.duration
+    }
 }
 
 fn default_seed() -> u64 {
@@ -302,6 +334,34 @@ impl Scene {
             ));
         }
         self.checkpoint.validate("checkpoint.every_seconds")?;
+        if let Some(v) = &self.vibration {
+            if v.every == 0 {
+                return Err(Error::value("vibration.every", "0; at least 1"));
+            }
+            if v.duration == 0 || v.duration > v.every {
+                return Err(Error::value(
+                    "vibration.duration",
+                    format!(
+                        "{}; between 1 and vibration.every ({})",
+                        v.duration, v.every
+                    ),
+                ));
+            }
+            if let Some(r) = v.rebound
+                && !(0.0..=1.0).contains(&r)
+            {
+                return Err(Error::value(
+                    "vibration.rebound",
+                    format!("{r} is outside 0..=1 (a probability)"),
+                ));
+            }
+            if !(0.0..=1.0).contains(&v.kick) {
+                return Err(Error::value(
+                    "vibration.kick",
+                    format!("{} is outside 0..=1 (a probability)", v.kick),
+                ));
+            }
+        }
         if self.species.is_empty() {
             return Err(Error::value("species", "no species; at least one"));
         }

@@ -146,6 +146,7 @@ impl Engine {
             rule: MoveRule {
                 seed: scene.seed,
                 rebound: scene.rebound,
+                kick: 0.0,
             },
             scene,
             grid,
@@ -330,6 +331,19 @@ impl Engine {
         } else {
             0
         };
+    }
+
+    /// The movement rule at `step`: the scene's, or while the box shakes
+    /// the vibration's rebound and kicks.
+    pub fn rule_at(&self, step: u64) -> MoveRule {
+        match &self.scene.vibration {
+            Some(v) if v.shaking(step) => MoveRule {
+                rebound: v.rebound.unwrap_or(self.rule.rebound),
+                kick: v.kick,
+                ..self.rule
+            },
+            _ => self.rule,
+        }
     }
 
     /// Mean height of the particles' centroids.

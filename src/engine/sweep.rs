@@ -25,13 +25,14 @@ impl Engine {
             let counts = self.parallel_phase(borders, &z0, &mut moved);
             self.moves += counts;
         }
+        let rule = self.rule_at(self.step);
         let mut view = GridView::new(dims, 0, self.grid.words_mut());
         let mut counts = sweep_slab(
             &mut view,
             &mut self.particles,
             &mut moved,
             &self.catalog,
-            self.rule,
+            rule,
             self.step,
         );
         counts.serial = counts.trials;
@@ -44,6 +45,7 @@ impl Engine {
     /// step-start heights `z0` fall in it.
     fn parallel_phase(&mut self, borders: &[u32], z0: &[i32], moved: &mut [bool]) -> MoveCounts {
         let dims = self.grid.dims();
+        let rule = self.rule_at(self.step);
         let slab_count = borders.len() - 1;
         let mut jobs = Vec::with_capacity(slab_count);
         let (mut words, mut particles, mut flags) =
@@ -58,7 +60,7 @@ impl Engine {
             (words, particles, flags, first) = (w_rest, p_rest, f_rest, end);
             jobs.push((GridView::new(dims, borders[k], w), p, f));
         }
-        let (catalog, rule, step) = (&self.catalog, self.rule, self.step);
+        let (catalog, step) = (&self.catalog, self.step);
         let run = |(mut view, ps, flags): (GridView, &mut [Particle], &mut [bool])| {
             sweep_slab(&mut view, ps, flags, catalog, rule, step)
         };
