@@ -223,6 +223,12 @@ pub enum Initial {
 }
 
 impl RotationRule {
+    /// Whether some active angle has a finite limit, so that a trial needs
+    /// the particle's initial orientation.
+    pub fn is_limited(&self) -> bool {
+        (0..3).any(|i| self.active[i] && self.max_deviation[i] < self.lattice.n / 2)
+    }
+
     /// Whether any angle can change at all.
     pub fn rotates(&self) -> bool {
         (0..3).any(|i| self.active[i] && self.max_change[i] > 0 && self.max_deviation[i] > 0)

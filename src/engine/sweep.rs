@@ -114,7 +114,12 @@ pub fn sweep_slab(
         let accepted = match catalog.rule(p.species) {
             None => try_shell_move(view, sprite, p, d),
             Some(turn) => {
-                let initial = turn.initial_orientation(&mut entry_stream(rule.seed, p.id));
+                // Only limits need the entry orientation (and its trigonometry).
+                let initial = if turn.is_limited() {
+                    turn.initial_orientation(&mut entry_stream(rule.seed, p.id))
+                } else {
+                    p.orient
+                };
                 match turn.draw(p.orient, initial, &mut rng) {
                     Some(o) => {
                         let turned = catalog.get(p.species, o);
