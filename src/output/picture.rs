@@ -225,12 +225,7 @@ impl Figure<'_> {
             None,
             false,
         );
-        let y_tick_w = y_ticks
-            .values()
-            .iter()
-            .map(|&v| text_width(&y_ticks.label(v), &TICK_FONT))
-            .max()
-            .unwrap_or(0) as i64;
+        let y_tick_w = y_ticks.widest_label(&TICK_FONT);
         let left = PAD + font_h(&LABEL_FONT) + GAP + y_tick_w + GAP / 2 + TICK_LEN + 1;
         let top = PAD + font_h(&TITLE_FONT) + GAP;
         let bottom = 1 + TICK_LEN + GAP / 2 + font_h(&TICK_FONT) + GAP + font_h(&LABEL_FONT) + PAD;
@@ -239,12 +234,7 @@ impl Figure<'_> {
             .as_ref()
             .map(|b| Ticks::new(b.lo, b.hi, (img_h / 60).clamp(2, 8) as usize, None, false));
         let right_extra = if let (Some(_), Some(t)) = (&self.bar, &bar_ticks) {
-            let w = t
-                .values()
-                .iter()
-                .map(|&v| text_width(&t.label(v), &TICK_FONT))
-                .max()
-                .unwrap_or(0) as i64;
+            let w = t.widest_label(&TICK_FONT);
             2 * GAP + BAR_W + TICK_LEN + GAP / 2 + w + GAP + font_h(&LABEL_FONT)
         } else if !self.legend.is_empty() {
             let w = self
@@ -353,12 +343,7 @@ impl Figure<'_> {
                     INK,
                 );
             }
-            let w = t
-                .values()
-                .iter()
-                .map(|&v| text_width(&t.label(v), &TICK_FONT))
-                .max()
-                .unwrap_or(0) as i64;
+            let w = t.widest_label(&TICK_FONT);
             c.text_vertical(
                 &bar.label,
                 &LABEL_FONT,

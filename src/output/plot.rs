@@ -291,6 +291,15 @@ impl Ticks {
         (first..=last).map(|k| k as f64 * self.step).collect()
     }
 
+    /// Width in pixels of the widest tick label in `font`.
+    pub fn widest_label(&self, font: &MonoFont<'_>) -> i64 {
+        self.values()
+            .iter()
+            .map(|&v| text_width(&self.label(v), font))
+            .max()
+            .unwrap_or(0) as i64
+    }
+
     /// The label of tick value `v`: as many decimals as the step needs.
     pub fn label(&self, v: f64) -> String {
         let decimals = (0..=9)
@@ -574,12 +583,7 @@ impl Chart {
             yw,
         );
         let font_h = |f: &MonoFont<'_>| f.character_size.height as i64;
-        let y_tick_w = y
-            .values()
-            .iter()
-            .map(|&v| text_width(&y.label(v), &TICK_FONT))
-            .max()
-            .unwrap_or(0) as i64;
+        let y_tick_w = y.widest_label(&TICK_FONT);
         let x_last_w = x
             .values()
             .last()
