@@ -25,12 +25,23 @@ impl Particle {
         self.pos.map(|v| v as i64)
     }
 
-    /// The sweep order: bottom to top, then y, x and id, so that a sweep
-    /// walks the box in memory order. Ids are unique, so the order is total
-    /// and every sort gives the same result. Compared field by field, the
-    /// first (z) usually decides.
+    /// The sweep order: bottom to top, then by bands of [`SWEEP_BAND`] rows
+    /// in y, then by id. Ids are unique, so the order is total and depends
+    /// on the positions alone (a checkpoint keeps the table by id). Within
+    /// a layer the bands walk the box in memory order, so neighbours in the
+    /// sweep touch neighbouring rows; ids decide within a band, which lets
+    /// [`crate::engine`] sort by counting instead of comparing.
+    #[inline]
+    pub fn sweep_key(&self) -> (i32, i32, u32) {
+        (self.pos[2], self.pos[1].div_euclid(SWEEP_BAND), self.id)
+    }
+
+    /// Compares by [`Particle::sweep_key`].
     #[inline]
     pub fn sweep_order(a: &Particle, b: &Particle) -> std::cmp::Ordering {
-        (a.pos[2], a.pos[1], a.pos[0], a.id).cmp(&(b.pos[2], b.pos[1], b.pos[0], b.id))
+        a.sweep_key().cmp(&b.sweep_key())
     }
 }
+
+/// Rows of y per band of the sweep order.
+pub const SWEEP_BAND: i32 = 16;

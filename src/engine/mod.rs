@@ -3,7 +3,7 @@
 //!
 //! The sweep's unit of work is a horizontal slab: a range of z layers with
 //! its own [`GridView`] and the particles whose reach lies inside it, taken
-//! in the fixed sweep order (bottom to top, see [`Particle::sweep_order`]).
+//! in the fixed sweep order (bottom to top, see [`Particle::sweep_key`]).
 //! A step sweeps the slabs of two phases (see [`crate::slabs`]) in parallel,
 //! then serially the particles that fit no slab. Every random number comes
 //! from a stream keyed by (seed, particle id, step) and the slabs from the
@@ -17,8 +17,8 @@ use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
 use crate::scene::{Boundary, Scene};
 use crate::sprite::Sprite;
-use rayon::prelude::*;
 
+mod order;
 mod state;
 mod sweep;
 
@@ -99,6 +99,7 @@ pub struct Engine {
     timing: Timing,
     /// Set by [`Engine::extend_to`]: the settled rule does not stop the run.
     ignore_settled: bool,
+    sorter: order::SweepSorter,
 }
 
 /// Where a run's time went, for the scaling report.
@@ -162,6 +163,7 @@ impl Engine {
             pool: None,
             timing: Timing::default(),
             ignore_settled: false,
+            sorter: order::SweepSorter::default(),
         })
     }
 
@@ -254,27 +256,34 @@ impl Engine {
     }
 
     /// One time step: an insertion event when due, then every particle
-    /// tries one move; then the stop rule is evaluated.
+    /// tries one move; then the stop rule is evaluated. With worker threads
+    /// the whole step runs inside the pool, so its workers stay awake from
+    /// one phase to the next instead of being woken for each.
     pub fn step_once(&mut self) {
         if self.stop.is_some() {
             return;
         }
         let start = std::time::Instant::now();
+        match self.pool.take() {
+            Some(pool) => {
+                pool.install(|| self.step_inner(true));
+                self.pool = Some(pool);
+            }
+            None => self.step_inner(false),
+        }
+        self.timing.total += start.elapsed().as_secs_f64();
+    }
+
+    /// The step itself; `parallel` when it runs inside the worker pool.
+    fn step_inner(&mut self, parallel: bool) {
         if self.step.is_multiple_of(self.scene.insertion.every) && self.waiting() > 0 {
             self.insert();
         }
-        // Keys are unique, so every sort gives the same order.
-        match &self.pool {
-            Some(pool) => {
-                pool.install(|| self.particles.par_sort_unstable_by(Particle::sweep_order))
-            }
-            None => self.particles.sort_unstable_by(Particle::sweep_order),
-        }
-        self.sweep();
+        self.sorter.sort(&mut self.particles);
+        self.sweep(parallel);
         self.step += 1;
         self.catalog.enforce_budget();
         self.update_stop();
-        self.timing.total += start.elapsed().as_secs_f64();
     }
 
     /// Places up to `per_event` waiting particles at random (x, y) at the

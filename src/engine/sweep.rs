@@ -14,7 +14,7 @@ use rayon::prelude::*;
 impl Engine {
     /// Every particle tries one move: phase A's slabs, phase B's slabs, then
     /// serially those that fit neither.
-    pub(super) fn sweep(&mut self) {
+    pub(super) fn sweep(&mut self, parallel: bool) {
         let dims = self.grid.dims();
         let plan: SlabPlan = slabs::plan(&self.particles, &self.catalog, dims.nz, self.slab_limit);
         // Heights at the start of the step, sorted: they cut the particle
@@ -22,7 +22,7 @@ impl Engine {
         let z0: Vec<i32> = self.particles.iter().map(|p| p.pos[2]).collect();
         let mut moved = vec![false; self.particles.len()];
         for borders in [&plan.a, &plan.b] {
-            let counts = self.parallel_phase(borders, &z0, &mut moved);
+            let counts = self.parallel_phase(borders, &z0, &mut moved, parallel);
             self.moves += counts;
         }
         let rule = self.rule_at(self.step);
@@ -43,7 +43,13 @@ impl Engine {
     /// reach lies inside one slab of `borders`; marks them moved. Each slab
     /// owns its layers' words and the range of the particle table whose
     /// step-start heights `z0` fall in it.
-    fn parallel_phase(&mut self, borders: &[u32], z0: &[i32], moved: &mut [bool]) -> MoveCounts {
+    fn parallel_phase(
+        &mut self,
+        borders: &[u32],
+        z0: &[i32],
+        moved: &mut [bool],
+        parallel: bool,
+    ) -> MoveCounts {
         let dims = self.grid.dims();
         let rule = self.rule_at(self.step);
         let slab_count = borders.len() - 1;
@@ -65,11 +71,12 @@ impl Engine {
             sweep_slab(&mut view, ps, flags, catalog, rule, step)
         };
         let start = std::time::Instant::now();
-        let counts: Vec<MoveCounts> = match &self.pool {
-            Some(pool) if slab_count > 1 => {
-                pool.install(|| jobs.into_par_iter().map(run).collect())
-            }
-            _ => jobs.into_iter().map(run).collect(),
+        // Inside the pool (see `Engine::step_once`) rayon runs the jobs on
+        // its workers.
+        let counts: Vec<MoveCounts> = if parallel && slab_count > 1 {
+            jobs.into_par_iter().map(run).collect()
+        } else {
+            jobs.into_iter().map(run).collect()
         };
         let mut total = MoveCounts::default();
         for c in counts {

@@ -1,0 +1,109 @@
+//! Sorting the particle table into sweep order each step, in linear time.
+//!
+//! The order is [`Particle::sweep_key`]: (z, y band, id). Ids run 0..n
+//! without gaps, so placing each particle at its id sorts by id; a stable
+//! counting sort by (z, band) then gives the whole key. Both passes are
+//! O(n) plus the number of (z, band) buckets, where a comparison sort costs
+//! O(n log n) every step (7 % of a one-thread run of 20,000 particles, and
+//! more as n grows). When the buckets would outnumber the particles by far
+//! (a few particles spread over a tall, wide box), a comparison sort by the
+//! same key is cheaper and gives the same order.
+
+use crate::particle::Particle;
+
+/// Reusable buffers of the sort, so that a step allocates nothing.
+#[derive(Debug, Default)]
+pub struct SweepSorter {
+    by_id: Vec<Particle>,
+    starts: Vec<u32>,
+}
+
+impl SweepSorter {
+    /// Sorts `particles` (ids exactly 0..len in any order) by sweep key.
+    pub fn sort(&mut self, particles: &mut [Particle]) {
+        let n = particles.len();
+        if n < 2 {
+            return;
+        }
+        let (mut z_lo, mut z_hi, mut b_lo, mut b_hi) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
+        for p in particles.iter() {
+            let (z, b, _) = p.sweep_key();
+            (z_lo, z_hi) = (z_lo.min(z), z_hi.max(z));
+            (b_lo, b_hi) = (b_lo.min(b), b_hi.max(b));
+        }
+        let bands = (b_hi as i64 - b_lo as i64 + 1) as usize;
+        let buckets = (z_hi as i64 - z_lo as i64 + 1) as usize * bands;
+        if buckets > 4 * n + 4096 {
+            particles.sort_unstable_by_key(Particle::sweep_key);
+            return;
+        }
+        // Pass 1: by id.
+        self.by_id.clear();
+        self.by_id.extend_from_slice(particles);
+        for p in particles.iter() {
+            self.by_id[p.id as usize] = *p;
+        }
+        // Pass 2: stable counting sort by (z, band).
+        let bucket = |p: &Particle| {
+            let (z, b, _) = p.sweep_key();
+            (z - z_lo) as usize * bands + (b - b_lo) as usize
+        };
+        self.starts.clear();
+        self.starts.resize(buckets + 1, 0);
+        for p in &self.by_id {
+            self.starts[bucket(p) + 1] += 1;
+        }
+        for k in 1..=buckets {
+            self.starts[k] += self.starts[k - 1];
+        }
+        for p in &self.by_id {
+            let slot = &mut self.starts[bucket(p)];
+            particles[*slot as usize] = *p;
+            *slot += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scattered(n: u32, spread: i32) -> Vec<Particle> {
+        // A fixed pseudo-random permutation of ids and positions.
+        let mut ps: Vec<Particle> = (0..n)
+            .map(|i| {
+                let h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 20;
+                Particle {
+                    id: i,
+                    species: 0,
+                    orient: 0,
+                    pos: [
+                        (h % 97) as i32,
+                        (h / 97 % spread as u64) as i32 - 3,
+                        (h / 9973 % spread as u64) as i32 - 2,
+                    ],
+                }
+            })
+            .collect();
+        ps.reverse();
+        if n > 0 {
+            ps.swap(0, n as usize / 2);
+        }
+        ps
+    }
+
+    #[test]
+    fn counting_sort_equals_the_comparison_sort() {
+        for (n, spread) in [(0, 10), (1, 10), (2, 10), (5000, 40), (300, 100_000)] {
+            let mut expected = scattered(n, spread);
+            expected.sort_unstable_by(Particle::sweep_order);
+            let mut got = scattered(n, spread);
+            let mut sorter = SweepSorter::default();
+            sorter.sort(&mut got);
+            assert_eq!(got, expected, "n = {n}, spread = {spread}");
+            // Sorting again (reused buffers, sorted input) changes nothing.
+            sorter.sort(&mut got);
+            assert_eq!(got, expected);
+        }
+    }
+}
