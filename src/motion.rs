@@ -32,10 +32,17 @@ impl MoveRule {
     /// rotation, if any, is drawn from the same stream after it).
     #[inline]
     pub fn draw_from(&self, rng: &mut impl Rng) -> [i64; 3] {
+        self.draw_with::<true>(rng)
+    }
+
+    /// [`MoveRule::draw_from`] compiled with (`KICK`) or without the test
+    /// for kicks; without, `kick` must be 0. Both draw the same numbers.
+    #[inline]
+    pub fn draw_with<const KICK: bool>(&self, rng: &mut impl Rng) -> [i64; 3] {
         let r = rng.next_u64();
         let sign = |bit: u32| if r >> bit & 1 == 1 { 1 } else { -1 };
         let mut d = [sign(0), sign(1), sign(2)];
-        if self.kick > 0.0 && unit_f64(rng) < self.kick {
+        if KICK && self.kick > 0.0 && unit_f64(rng) < self.kick {
             d[2] = 1;
         } else if d[2] == 1 && unit_f64(rng) >= self.rebound {
             d[2] = 0;

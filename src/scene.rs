@@ -39,7 +39,32 @@ pub struct Scene {
     /// Periods of shaking; omitted: none.
     #[serde(default)]
     pub vibration: Option<Vibration>,
+    /// Skipping particles that nothing near has moved for a while; omitted:
+    /// every particle tries a move every step.
+    #[serde(default)]
+    pub sleeping: Option<Sleeping>,
     pub species: Vec<Species>,
+}
+
+/// Sleeping: a particle whose surroundings (the cells of a coarse grid that
+/// its reach overlaps) saw no accepted move, its own included, for `after`
+/// steps is skipped until a move touches one of those cells again.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sleeping {
+    /// Quiet steps after which a particle sleeps.
+    #[serde(default = "default_sleep_after")]
+    pub after: u64,
+    /// Side of a cell of the change-stamp grid, in voxels.
+    #[serde(default = "default_sleep_cell")]
+    pub cell: u32,
+}
+
+fn default_sleep_after() -> u64 {
+    100
+}
+fn default_sleep_cell() -> u32 {
+    16
 }
 
 /// Periods of shaking, as in DigiPac: from step `start`, every `every`
@@ -359,6 +384,20 @@ impl Scene {
                 return Err(Error::value(
                     "vibration.kick",
                     format!("{} is outside 0..=1 (a probability)", v.kick),
+                ));
+            }
+        }
+        if let Some(s) = &self.sleeping {
+            if s.after == 0 || s.after > u32::MAX as u64 / 2 {
+                return Err(Error::value(
+                    "sleeping.after",
+                    format!("{}; between 1 and {}", s.after, u32::MAX / 2),
+                ));
+            }
+            if !(4..=1024).contains(&s.cell) {
+                return Err(Error::value(
+                    "sleeping.cell",
+                    format!("{}; between 4 and 1024 voxels", s.cell),
                 ));
             }
         }

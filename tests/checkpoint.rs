@@ -499,14 +499,14 @@ fn verify_passes_good_runs_and_names_what_is_wrong_in_bad_ones() {
 
     let new_version = |dir: &Path| {
         let mut t = std::fs::read(dir.join("particles.bin")).unwrap();
-        t[8] = 2;
+        t[8] = 3;
         std::fs::write(dir.join("particles.bin"), &t).unwrap();
     };
     assert_refused(
         &good,
         "version",
         new_version,
-        &["particles.bin: particle table format version 2; this voxpack reads version 1"],
+        &["particles.bin: particle table format version 3; this voxpack reads versions 1 and 2"],
     );
 
     let edited_scene = |dir: &Path| {

@@ -90,6 +90,11 @@ pub enum TableSource {
 /// The particle table the state names, from `particles.bin` or else from a
 /// pending `particles.bin.next`.
 pub fn read_table(dir: &Path, state: &RunState) -> Result<(Vec<Particle>, TableSource)> {
+    read_full_table(dir, state).map(|(t, source)| (t.particles, source))
+}
+
+/// [`read_table`] with the change stamps of a run with sleeping.
+pub fn read_full_table(dir: &Path, state: &RunState) -> Result<(table::Table, TableSource)> {
     let path = dir.join(TABLE_FILE);
     let matches = |bytes: &[u8]| {
         bytes.len() as u64 == state.table_file.bytes && crc32(bytes) == state.table_file.crc32
@@ -98,13 +103,16 @@ pub fn read_table(dir: &Path, state: &RunState) -> Result<(Vec<Particle>, TableS
     if let Ok(bytes) = &current
         && matches(bytes)
     {
-        return Ok((table::decode(&path, bytes)?, TableSource::Current));
+        return Ok((table::decode_table(&path, bytes)?, TableSource::Current));
     }
     let next_path = dir.join(TABLE_NEXT);
     if let Ok(bytes) = std::fs::read(&next_path)
         && matches(&bytes)
     {
-        return Ok((table::decode(&next_path, &bytes)?, TableSource::Pending));
+        return Ok((
+            table::decode_table(&next_path, &bytes)?,
+            TableSource::Pending,
+        ));
     }
     let bytes = current.map_err(|e| Error::io(&path, e))?;
     // Say what is wrong with the file itself first (truncated, foreign, ...).
@@ -186,7 +194,8 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
             format!("seed {}, but {SCENE_FILE} says {}", state.seed, scene.seed),
         ));
     }
-    let (particles, source) = read_table(dir, &state)?;
+    let (table, source) = read_full_table(dir, &state)?;
+    let (particles, stamps) = (table.particles, table.stamps);
     let dims = scene_dims(&scene);
     let box_path = dir.join(BOX_FILE);
     if state.box_file.bytes != dims.bytes() {
@@ -212,9 +221,25 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
     let grid = open_box()?;
     let box_crc = crc32_words(grid.words());
     scene.stop.max_steps = state.max_steps;
+    // The stamps of a run with sleeping go back with the table they came in.
     let resume = |grid: Grid, particles: Vec<Particle>| {
-        Engine::resume(scene.clone(), grid, particles, state.engine.clone())
-            .map_err(|e| name_the_file(dir, e))
+        let mut engine = Engine::resume(scene.clone(), grid, particles, state.engine.clone())?;
+        match (&stamps, engine.stamps()) {
+            (Some(st), Some(live)) if st.cell == live.cell() && st.cells == live.cells() => {
+                engine.restore_stamps(&st.values)?
+            }
+            (None, None) => {}
+            (Some(_), _) | (None, Some(_)) => {
+                return Err(Error::value(
+                    "particles.sleep",
+                    "the table's change stamps do not match the scene's [sleeping] section",
+                ));
+            }
+        }
+        Ok(engine)
+    };
+    let resume = |grid: Grid, particles: Vec<Particle>| {
+        resume(grid, particles).map_err(|e| name_the_file(dir, e))
     };
     let mut engine = resume(grid, particles)?;
     let mut notes = Vec::new();

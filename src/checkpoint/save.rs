@@ -68,7 +68,12 @@ pub fn save(dir: &Path, engine: &Engine, meta: &RunMeta) -> Result<Saved> {
         BackingKind::Memory
     };
 
-    let table = table::encode(engine.particles());
+    let stamps = engine.stamps().map(|s| table::StampSection {
+        cell: s.cell(),
+        cells: s.cells(),
+        values: s.values(),
+    });
+    let table = table::encode_with(engine.particles(), stamps.as_ref());
     let next = dir.join(TABLE_NEXT);
     write_synced(&next, &table)?;
 

@@ -165,6 +165,7 @@ mod tests {
                 trials: 1 << 50,
                 accepted: 77,
                 serial: 3,
+                slept: 5,
                 failed_events: 0,
                 last_sample,
                 stop: None,

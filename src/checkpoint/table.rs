@@ -2,20 +2,25 @@
 //! re-draw the box (DESIGN §1: identities live outside the bit box).
 //!
 //! Little-endian throughout. A 32-byte header, then one 24-byte record per
-//! particle, by id:
+//! particle, by id, then (version 2, runs with sleeping) the change stamps:
 //!
 //! | offset | bytes | field |
 //! |---|---|---|
 //! | 0 | 8 | magic `VOXPTBL\0` |
-//! | 8 | 4 | format version, `u32` (1) |
+//! | 8 | 4 | format version, `u32` (2; version 1 files are read too) |
 //! | 12 | 4 | record size in bytes, `u32` (24) |
 //! | 16 | 8 | particle count, `u64` |
-//! | 24 | 4 | CRC-32 of the records, `u32` |
-//! | 28 | 4 | reserved, 0 |
+//! | 24 | 4 | CRC-32 of everything after the header, `u32` |
+//! | 28 | 4 | bytes of the stamp section after the records, `u32` (0: none; always 0 in version 1) |
 //!
 //! A record: `id: u32`, `species: u16`, 2 reserved bytes (0), `orient: u32`,
 //! `x, y, z: i32` (the anchor, see [`Particle`]; negative where a turned
 //! sprite's voxels lie above its anchor near the floor or a wall).
+//!
+//! The stamp section: `cell: u32` (side in voxels), `cells: u32 × 3` (per
+//! axis), then one `u32` per cell, x fastest: the sleeping grid of the
+//! engine (see `engine::Stamps`), which a resumed run needs to sleep and
+//! wake exactly as the uninterrupted one.
 
 use super::atomic::bad_file;
 use super::checksum::crc32;
@@ -25,15 +30,35 @@ use std::path::Path;
 
 /// First bytes of every particle table.
 pub const MAGIC: [u8; 8] = *b"VOXPTBL\0";
-/// The table format this build writes and reads.
-pub const VERSION: u32 = 1;
+/// The table format this build writes (it reads 1 too).
+pub const VERSION: u32 = 2;
 /// Bytes before the first record.
 pub const HEADER_BYTES: usize = 32;
 /// Bytes of one record.
 pub const RECORD_BYTES: usize = 24;
 
+/// The change stamps saved with a table.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StampSection {
+    pub cell: u32,
+    pub cells: [u32; 3],
+    pub values: Vec<u32>,
+}
+
+/// A decoded table.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Table {
+    pub particles: Vec<Particle>,
+    pub stamps: Option<StampSection>,
+}
+
 /// The table of `particles` (in any order; written by id).
 pub fn encode(particles: &[Particle]) -> Vec<u8> {
+    encode_with(particles, None)
+}
+
+/// The table of `particles` and, for a run with sleeping, its stamps.
+pub fn encode_with(particles: &[Particle], stamps: Option<&StampSection>) -> Vec<u8> {
     let mut sorted = particles.to_vec();
     sorted.sort_unstable_by_key(|p| p.id);
     let mut records = Vec::with_capacity(sorted.len() * RECORD_BYTES);
@@ -46,21 +71,38 @@ pub fn encode(particles: &[Particle]) -> Vec<u8> {
             records.extend_from_slice(&v.to_le_bytes());
         }
     }
+    let section_start = records.len();
+    if let Some(st) = stamps {
+        for v in [st.cell, st.cells[0], st.cells[1], st.cells[2]] {
+            records.extend_from_slice(&v.to_le_bytes());
+        }
+        records.extend_from_slice(bytemuck::cast_slice(&to_le(&st.values)));
+    }
+    let section = (records.len() - section_start) as u32;
     let mut out = Vec::with_capacity(HEADER_BYTES + records.len());
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
     out.extend_from_slice(&(RECORD_BYTES as u32).to_le_bytes());
     out.extend_from_slice(&(sorted.len() as u64).to_le_bytes());
     out.extend_from_slice(&crc32(&records).to_le_bytes());
-    out.extend_from_slice(&0u32.to_le_bytes());
+    out.extend_from_slice(&section.to_le_bytes());
     out.extend_from_slice(&records);
     out
 }
 
-/// The particles of the table `bytes`, read from `path` (named in every
-/// error): a short, foreign, wrong-version or corrupted table is an error
-/// that says which.
+/// `values` as little-endian words.
+fn to_le(values: &[u32]) -> Vec<u32> {
+    values.iter().map(|v| v.to_le()).collect()
+}
+
+/// The particles of the table `bytes` (see [`decode_table`]).
 pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Particle>> {
+    Ok(decode_table(path, bytes)?.particles)
+}
+
+/// The table `bytes`, read from `path` (named in every error): a short,
+/// foreign, wrong-version or corrupted table is an error that says which.
+pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
     if bytes.len() < HEADER_BYTES {
         if !bytes.starts_with(&MAGIC[..bytes.len().min(8)]) {
             return Err(bad_file(
@@ -84,11 +126,11 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Particle>> {
     }
     let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().expect("4 bytes"));
     let version = u32_at(8);
-    if version != VERSION {
+    if version != VERSION && version != 1 {
         return Err(bad_file(
             path,
             format!(
-                "particle table format version {version}; this voxpack reads version {VERSION}"
+                "particle table format version {version}; this voxpack reads versions 1 and {VERSION}"
             ),
         ));
     }
@@ -100,9 +142,10 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Particle>> {
         ));
     }
     let count = u64::from_le_bytes(bytes[16..24].try_into().expect("8 bytes"));
+    let section = if version == 1 { 0 } else { u32_at(28) as u64 };
     let expected = count
         .checked_mul(RECORD_BYTES as u64)
-        .and_then(|b| b.checked_add(HEADER_BYTES as u64))
+        .and_then(|b| b.checked_add(HEADER_BYTES as u64 + section))
         .ok_or_else(|| {
             bad_file(
                 path,
@@ -114,7 +157,12 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Particle>> {
         return Err(bad_file(
             path,
             format!(
-                "truncated: {len} bytes, but its header promises {count} particles ({expected} bytes)"
+                "truncated: {len} bytes, but its header promises {count} particles{} ({expected} bytes)",
+                if section > 0 {
+                    format!(" and {section} bytes of change stamps")
+                } else {
+                    String::new()
+                }
             ),
         ));
     }
@@ -135,6 +183,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Particle>> {
             format!("corrupt: the records' CRC-32 is {actual:08x}, its header says {stored:08x}"),
         ));
     }
+    let (records, section) = records.split_at(count as usize * RECORD_BYTES);
     let particles = records
         .chunks_exact(RECORD_BYTES)
         .map(|r| {
@@ -149,7 +198,40 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Particle>> {
             }
         })
         .collect();
-    Ok(particles)
+    let stamps = match section.len() {
+        0 => None,
+        n if n < 16 || n % 4 != 0 => {
+            return Err(bad_file(
+                path,
+                format!(
+                    "a stamp section of {n} bytes; it needs a 16-byte head and whole u32 words"
+                ),
+            ));
+        }
+        _ => {
+            let words: Vec<u32> = section
+                .chunks_exact(4)
+                .map(|w| u32::from_le_bytes(w.try_into().expect("4 bytes")))
+                .collect();
+            let (cell, cells) = (words[0], [words[1], words[2], words[3]]);
+            let values = words[4..].to_vec();
+            if cells.iter().map(|&c| c as u64).product::<u64>() != values.len() as u64 {
+                return Err(bad_file(
+                    path,
+                    format!(
+                        "a stamp grid of {cells:?} cells holding {} values",
+                        values.len()
+                    ),
+                ));
+            }
+            Some(StampSection {
+                cell,
+                cells,
+                values,
+            })
+        }
+    };
+    Ok(Table { particles, stamps })
 }
 
 #[cfg(test)]
@@ -186,6 +268,30 @@ mod tests {
     }
 
     #[test]
+    fn stamps_round_trip_and_version_1_still_reads() {
+        let st = StampSection {
+            cell: 16,
+            cells: [2, 3, 1],
+            values: vec![0, 1, 2, 3, 4, u32::MAX],
+        };
+        let bytes = encode_with(&sample(), Some(&st));
+        let back = decode_table(Path::new("t"), &bytes).unwrap();
+        assert_eq!(back.stamps.as_ref(), Some(&st));
+        assert_eq!(back.particles.len(), 5);
+        // A version 1 table: no stamps, reserved field 0.
+        let mut v1 = encode(&sample());
+        v1[8..12].copy_from_slice(&1u32.to_le_bytes());
+        assert_eq!(decode_table(Path::new("t"), &v1).unwrap().stamps, None);
+        // A stamp grid that does not match its values.
+        let mut bad = bytes.clone();
+        let at = HEADER_BYTES + 5 * RECORD_BYTES + 4;
+        bad[at] = 9;
+        let crc = crc32(&bad[HEADER_BYTES..]);
+        bad[24..28].copy_from_slice(&crc.to_le_bytes());
+        assert!(message(&bad).contains("a stamp grid of [9, 3, 1] cells holding 6 values"));
+    }
+
+    #[test]
     fn bad_tables_say_what_is_wrong() {
         let good = encode(&sample());
         let m = message(&good[..good.len() - 7]);
@@ -200,7 +306,7 @@ mod tests {
         );
         let mut v = good.clone();
         v[8] = 9;
-        assert!(message(&v).contains("format version 9; this voxpack reads version 1"));
+        assert!(message(&v).contains("format version 9; this voxpack reads versions 1 and 2"));
         let mut v = good.clone();
         v[HEADER_BYTES + 3] ^= 0x10;
         assert!(message(&v).contains("corrupt: the records' CRC-32"));

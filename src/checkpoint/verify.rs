@@ -178,6 +178,7 @@ fn blank_state() -> EngineState {
         trials: 0,
         accepted: 0,
         serial: 0,
+        slept: 0,
         failed_events: 0,
         last_sample: None,
         stop: None,

@@ -19,11 +19,13 @@ use crate::scene::{Boundary, Scene};
 use crate::sprite::Sprite;
 
 mod order;
+mod sleep;
 mod state;
 mod sweep;
 
+pub use sleep::Stamps;
 pub use state::EngineState;
-pub use sweep::sweep_slab;
+pub use sweep::{Kernel, SweepContext, sweep_slab};
 
 /// Why a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,6 +68,8 @@ pub struct MoveCounts {
     pub accepted: u64,
     /// Trials made outside a parallel phase of two or more slabs.
     pub serial: u64,
+    /// Particle-steps skipped asleep (no trial made).
+    pub slept: u64,
 }
 
 impl std::ops::AddAssign for MoveCounts {
@@ -73,6 +77,7 @@ impl std::ops::AddAssign for MoveCounts {
         self.trials += o.trials;
         self.accepted += o.accepted;
         self.serial += o.serial;
+        self.slept += o.slept;
     }
 }
 
@@ -100,6 +105,8 @@ pub struct Engine {
     /// Set by [`Engine::extend_to`]: the settled rule does not stop the run.
     ignore_settled: bool,
     sorter: order::SweepSorter,
+    /// The change stamps, when the scene asks for sleeping.
+    stamps: Option<Stamps>,
 }
 
 /// Where a run's time went, for the scaling report.
@@ -143,6 +150,7 @@ impl Engine {
         for i in (1..schedule.len()).rev() {
             schedule.swap(i, below(&mut rng, i as u64 + 1) as usize);
         }
+        let stamps = scene.sleeping.as_ref().map(|s| Stamps::new(dims, s));
         Ok(Engine {
             rule: MoveRule {
                 seed: scene.seed,
@@ -164,6 +172,7 @@ impl Engine {
             timing: Timing::default(),
             ignore_settled: false,
             sorter: order::SweepSorter::default(),
+            stamps,
         })
     }
 
@@ -327,12 +336,16 @@ impl Engine {
             }
             let Some(origin) = spot else { break };
             view.draw(&sprite.full, origin);
-            self.particles.push(Particle {
+            let p = Particle {
                 id,
                 species,
                 orient,
                 pos: origin.map(|v| v as i32),
-            });
+            };
+            if let Some(stamps) = &self.stamps {
+                stamps.mark_particle(&p, &self.catalog, self.step);
+            }
+            self.particles.push(p);
             placed += 1;
         }
         self.failed_events = if placed == 0 {
@@ -340,6 +353,60 @@ impl Engine {
         } else {
             0
         };
+    }
+
+    /// Whether the box shakes at the current step.
+    pub fn shaking(&self) -> bool {
+        self.scene
+            .vibration
+            .as_ref()
+            .is_some_and(|v| v.shaking(self.step))
+    }
+
+    /// The effects the sweep kernel needs this step.
+    pub fn kernel(&self) -> Kernel {
+        Kernel {
+            turn: (0..self.catalog.species()).any(|s| self.catalog.rule(s as u16).is_some()),
+            kick: self.rule_at(self.step).kick > 0.0,
+            sleep: self.stamps.is_some(),
+        }
+    }
+
+    /// Whether `p` would sleep through the next step (false without
+    /// `[sleeping]`, or while the box shakes).
+    pub fn asleep(&self, p: &Particle) -> bool {
+        self.stamps
+            .as_ref()
+            .is_some_and(|s| !self.shaking() && s.asleep(p, &self.catalog, self.step))
+    }
+
+    /// The change stamps of a run with sleeping on.
+    pub fn stamps(&self) -> Option<&Stamps> {
+        self.stamps.as_ref()
+    }
+
+    /// Restores the change stamps saved with a checkpoint; an error if the
+    /// scene has no sleeping or the grid's size differs.
+    pub fn restore_stamps(&mut self, values: &[u32]) -> Result<()> {
+        match &mut self.stamps {
+            Some(s) => {
+                if s.restore(values) {
+                    return Ok(());
+                }
+                Err(Error::value(
+                    "particles.sleep",
+                    format!(
+                        "{} change stamps; the scene's sleeping grid has {}",
+                        values.len(),
+                        s.cells().iter().map(|&c| c as u64).product::<u64>()
+                    ),
+                ))
+            }
+            None => Err(Error::value(
+                "particles.sleep",
+                "change stamps saved, but the scene has no [sleeping]",
+            )),
+        }
     }
 
     /// The movement rule at `step`: the scene's, or while the box shakes

@@ -17,6 +17,9 @@ pub struct EngineState {
     pub trials: u64,
     pub accepted: u64,
     pub serial: u64,
+    /// Particle-steps skipped asleep (absent before sleeping existed).
+    #[serde(default)]
+    pub slept: u64,
     /// Consecutive insertion events that placed nothing.
     pub failed_events: u64,
     /// Mean centroid height at the last settle sample.
@@ -33,6 +36,7 @@ impl Engine {
             trials: self.moves.trials,
             accepted: self.moves.accepted,
             serial: self.moves.serial,
+            slept: self.moves.slept,
             failed_events: self.failed_events,
             last_sample: self.last_sample,
             stop: self.stop.map(|s| s.kind().to_string()),
@@ -118,6 +122,7 @@ impl Engine {
             trials: state.trials,
             accepted: state.accepted,
             serial: state.serial,
+            slept: state.slept,
         };
         engine.failed_events = state.failed_events;
         engine.last_sample = state.last_sample;

@@ -1,7 +1,13 @@
 //! The sweep of one time step: every particle tries one move, slab by slab
 //! in two parallel phases (see [`crate::slabs`]), then serially those that
 //! fit no slab.
+//!
+//! The per-particle kernel is compiled once for each combination of the
+//! effects a scene can switch on ([`Kernel`]): turning, vibration kicks and
+//! sleeping. A scene without them runs the reference rule and nothing else,
+//! not a general kernel that tests each effect and finds it off.
 
+use super::sleep::Stamps;
 use super::{Engine, MoveCounts};
 use crate::catalog::Catalog;
 use crate::grid::GridView;
@@ -10,6 +16,27 @@ use crate::particle::Particle;
 use crate::rng::{entry_stream, stream};
 use crate::slabs::{self, SlabPlan};
 use rayon::prelude::*;
+
+/// The effects the sweep kernel is compiled for.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Kernel {
+    /// Some species turns.
+    pub turn: bool,
+    /// Upward kicks may be drawn (the box shakes with `kick > 0`).
+    pub kick: bool,
+    /// Accepted moves stamp the sleeping grid.
+    pub sleep: bool,
+}
+
+/// What one slab's sweep works on, besides its view and particles.
+#[derive(Clone, Copy)]
+pub struct SweepContext<'a> {
+    pub catalog: &'a Catalog,
+    pub rule: MoveRule,
+    pub step: u64,
+    /// The stamp grid, when sleeping is on.
+    pub stamps: Option<&'a Stamps>,
+}
 
 impl Engine {
     /// Every particle tries one move: phase A's slabs, phase B's slabs, then
@@ -21,20 +48,32 @@ impl Engine {
         // table into the slabs' ranges in both phases.
         let z0: Vec<i32> = self.particles.iter().map(|p| p.pos[2]).collect();
         let mut moved = vec![false; self.particles.len()];
+        // Sleepers are marked as done before the sweep: they make no trial.
+        // A shaking box wakes everyone.
+        if let Some(stamps) = &self.stamps
+            && !self.shaking()
+        {
+            self.moves.slept += stamps.mark_sleepers(
+                &self.particles,
+                &self.catalog,
+                self.step,
+                &mut moved,
+                parallel,
+            );
+        }
         for borders in [&plan.a, &plan.b] {
             let counts = self.parallel_phase(borders, &z0, &mut moved, parallel);
             self.moves += counts;
         }
-        let rule = self.rule_at(self.step);
+        let kernel = self.kernel();
+        let cx = SweepContext {
+            catalog: &self.catalog,
+            rule: self.rule_at(self.step),
+            step: self.step,
+            stamps: self.stamps.as_ref(),
+        };
         let mut view = GridView::new(dims, 0, self.grid.words_mut());
-        let mut counts = sweep_slab(
-            &mut view,
-            &mut self.particles,
-            &mut moved,
-            &self.catalog,
-            rule,
-            self.step,
-        );
+        let mut counts = sweep_slab(kernel, &mut view, &mut self.particles, &mut moved, cx);
         counts.serial = counts.trials;
         self.moves += counts;
     }
@@ -51,7 +90,7 @@ impl Engine {
         parallel: bool,
     ) -> MoveCounts {
         let dims = self.grid.dims();
-        let rule = self.rule_at(self.step);
+        let (kernel, rule) = (self.kernel(), self.rule_at(self.step));
         let slab_count = borders.len() - 1;
         let mut jobs = Vec::with_capacity(slab_count);
         let (mut words, mut particles, mut flags) =
@@ -66,9 +105,14 @@ impl Engine {
             (words, particles, flags, first) = (w_rest, p_rest, f_rest, end);
             jobs.push((GridView::new(dims, borders[k], w), p, f));
         }
-        let (catalog, step) = (&self.catalog, self.step);
+        let cx = SweepContext {
+            catalog: &self.catalog,
+            rule,
+            step: self.step,
+            stamps: self.stamps.as_ref(),
+        };
         let run = |(mut view, ps, flags): (GridView, &mut [Particle], &mut [bool])| {
-            sweep_slab(&mut view, ps, flags, catalog, rule, step)
+            sweep_slab(kernel, &mut view, ps, flags, cx)
         };
         let start = std::time::Instant::now();
         // Inside the pool (see `Engine::step_once`) rayon runs the jobs on
@@ -96,13 +140,39 @@ impl Engine {
 /// draws its move from its own stream and tries it; it is marked moved. A
 /// turning particle draws its turn from the same stream after the move.
 pub fn sweep_slab(
+    kernel: Kernel,
     view: &mut GridView,
     particles: &mut [Particle],
     moved: &mut [bool],
-    catalog: &Catalog,
-    rule: MoveRule,
-    step: u64,
+    cx: SweepContext,
 ) -> MoveCounts {
+    let Kernel { turn, kick, sleep } = kernel;
+    match (turn, kick, sleep) {
+        (false, false, false) => sweep_with::<false, false, false>(view, particles, moved, cx),
+        (false, false, true) => sweep_with::<false, false, true>(view, particles, moved, cx),
+        (false, true, false) => sweep_with::<false, true, false>(view, particles, moved, cx),
+        (false, true, true) => sweep_with::<false, true, true>(view, particles, moved, cx),
+        (true, false, false) => sweep_with::<true, false, false>(view, particles, moved, cx),
+        (true, false, true) => sweep_with::<true, false, true>(view, particles, moved, cx),
+        (true, true, false) => sweep_with::<true, true, false>(view, particles, moved, cx),
+        (true, true, true) => sweep_with::<true, true, true>(view, particles, moved, cx),
+    }
+}
+
+/// [`sweep_slab`] compiled for one set of effects.
+#[inline(never)]
+fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
+    view: &mut GridView,
+    particles: &mut [Particle],
+    moved: &mut [bool],
+    cx: SweepContext,
+) -> MoveCounts {
+    let SweepContext {
+        catalog,
+        rule,
+        step,
+        stamps,
+    } = cx;
     let (z0, z1, nz) = (view.z0(), view.z1(), view.dims().nz);
     let mut counts = MoveCounts::default();
     for (p, done) in particles.iter_mut().zip(moved.iter_mut()) {
@@ -115,10 +185,12 @@ pub fn sweep_slab(
         }
         *done = true;
         let mut rng = stream(rule.seed, p.id as u64, step);
-        let d = rule.draw_from(&mut rng);
+        let d = rule.draw_with::<KICK>(&mut rng);
         counts.trials += 1;
+        let before = *p;
         let sprite = catalog.get(p.species, p.orient);
-        let accepted = match catalog.rule(p.species) {
+        let turning = if TURN { catalog.rule(p.species) } else { None };
+        let accepted = match turning {
             None => try_shell_move(view, sprite, p, d),
             Some(turn) => {
                 // Only limits need the entry orientation (and its trigonometry).
@@ -139,6 +211,13 @@ pub fn sweep_slab(
             }
         };
         counts.accepted += accepted as u64;
+        if SLEEP
+            && accepted
+            && let Some(stamps) = stamps
+        {
+            stamps.mark_particle(&before, catalog, step);
+            stamps.mark_particle(p, catalog, step);
+        }
     }
     counts
 }

@@ -117,6 +117,8 @@ pub struct MoveSummary {
     pub serialised: u64,
     /// `serialised / trials`; 0 when there were no trials.
     pub serialised_fraction: f64,
+    /// Particle-steps skipped asleep, with no trial (`[sleeping]`).
+    pub slept: u64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -210,6 +212,7 @@ impl Summary {
                 } else {
                     moves.serial as f64 / moves.trials as f64
                 },
+                slept: moves.slept,
             },
             wall_seconds: info.wall_seconds,
             trial_moves_per_second: (info.wall_seconds > 0.0)

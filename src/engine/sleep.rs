@@ -1,0 +1,237 @@
+//! Sleeping particles (issue #7): a coarse grid of change stamps, and who
+//! may skip a step.
+//!
+//! The box is cut into cubic cells; a cell's stamp is 1 + the last step in
+//! which an accepted move (or an insertion) changed voxels inside the
+//! cell's bounds, 0 if none did. A particle sleeps at step `s` when every
+//! cell its reach (bounding box and one voxel around it) overlaps has a
+//! stamp of at most `s - after`: nothing near it, itself included, has moved
+//! for `after` steps, so its own trials have failed all that time. The first
+//! move that touches one of those cells wakes it at the next step.
+//!
+//! Determinism: who sleeps is decided for all particles before the sweep,
+//! reading stamps only; the sweep then writes stamps, and every write of
+//! step `s` stores the same value, so the grid after a step is the same
+//! whichever thread wrote first. The stamps are part of a checkpoint.
+
+use crate::catalog::Catalog;
+use crate::grid::Dims;
+use crate::particle::Particle;
+use crate::scene::Sleeping;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// The change-stamp grid of a run with sleeping on.
+#[derive(Debug)]
+pub struct Stamps {
+    after: u64,
+    cell: i64,
+    /// Cells per axis.
+    cells: [i64; 3],
+    periodic: [bool; 2],
+    stamps: Vec<AtomicU32>,
+}
+
+impl Stamps {
+    /// An empty grid (no cell ever changed) for a box of `dims`.
+    pub fn new(dims: Dims, rule: &Sleeping) -> Stamps {
+        let cell = rule.cell as i64;
+        let cells = [dims.nx, dims.ny, dims.nz].map(|n| (n as u64).div_ceil(cell as u64) as i64);
+        let count = (cells[0] * cells[1] * cells[2]) as usize;
+        Stamps {
+            after: rule.after,
+            cell,
+            cells,
+            periodic: [dims.periodic_x, dims.periodic_y],
+            stamps: (0..count).map(|_| AtomicU32::new(0)).collect(),
+        }
+    }
+
+    /// The cell side in voxels.
+    pub fn cell(&self) -> u32 {
+        self.cell as u32
+    }
+
+    /// Cells per axis.
+    pub fn cells(&self) -> [u32; 3] {
+        self.cells.map(|c| c as u32)
+    }
+
+    /// The stamps, x fastest, then y, then z.
+    pub fn values(&self) -> Vec<u32> {
+        self.stamps
+            .iter()
+            .map(|s| s.load(Ordering::Relaxed))
+            .collect()
+    }
+
+    /// Replaces the stamps with `values` (from a checkpoint); false if the
+    /// count does not match this grid's.
+    pub fn restore(&mut self, values: &[u32]) -> bool {
+        if values.len() != self.stamps.len() {
+            return false;
+        }
+        for (s, &v) in self.stamps.iter_mut().zip(values) {
+            *s.get_mut() = v;
+        }
+        true
+    }
+
+    /// The cell index ranges covering voxels `lo..hi` (exclusive) on each
+    /// axis: wrapped on a periodic axis, clipped to the box on the others.
+    #[inline]
+    fn ranges(&self, lo: [i64; 3], hi: [i64; 3]) -> [(i64, i64); 3] {
+        std::array::from_fn(|a| {
+            let (c0, c1) = (
+                lo[a].div_euclid(self.cell),
+                (hi[a] - 1).div_euclid(self.cell),
+            );
+            if a < 2 && self.periodic[a] {
+                // At most every cell once.
+                (c0, c1.min(c0 + self.cells[a] - 1))
+            } else {
+                (c0.max(0), c1.min(self.cells[a] - 1))
+            }
+        })
+    }
+
+    /// Calls `f` with the index of every cell covering voxels `lo..hi`.
+    #[inline]
+    fn for_cells(&self, lo: [i64; 3], hi: [i64; 3], mut f: impl FnMut(usize)) {
+        let [(x0, x1), (y0, y1), (z0, z1)] = self.ranges(lo, hi);
+        for z in z0..=z1 {
+            for y in y0..=y1 {
+                let y = y.rem_euclid(self.cells[1]);
+                let row = (z * self.cells[1] + y) * self.cells[0];
+                for x in x0..=x1 {
+                    f((row + x.rem_euclid(self.cells[0])) as usize);
+                }
+            }
+        }
+    }
+
+    /// Records that voxels inside `lo..hi` changed at `step`.
+    #[inline]
+    pub fn mark(&self, lo: [i64; 3], hi: [i64; 3], step: u64) {
+        let value = stamp_of(step);
+        self.for_cells(lo, hi, |i| self.stamps[i].store(value, Ordering::Relaxed));
+    }
+
+    /// Records the voxels of `p` (at its anchor) as changed at `step`.
+    #[inline]
+    pub fn mark_particle(&self, p: &Particle, catalog: &Catalog, step: u64) {
+        let (lo, hi) = bounds(p, catalog);
+        self.mark(lo, hi, step);
+    }
+
+    /// Whether `p` sleeps at `step`: no cell its reach overlaps changed in
+    /// the last `after` steps.
+    #[inline]
+    pub fn asleep(&self, p: &Particle, catalog: &Catalog, step: u64) -> bool {
+        if step < self.after || step >= u32::MAX as u64 {
+            return false;
+        }
+        let (lo, hi) = bounds(p, catalog);
+        let limit = (step - self.after + 1) as u32;
+        let mut quiet = true;
+        self.for_cells(lo.map(|v| v - 1), hi.map(|v| v + 1), |i| {
+            quiet &= self.stamps[i].load(Ordering::Relaxed) < limit;
+        });
+        quiet
+    }
+
+    /// Marks in `skip` the particles that sleep at `step` (in parallel when
+    /// called inside the worker pool); returns how many.
+    pub fn mark_sleepers(
+        &self,
+        particles: &[Particle],
+        catalog: &Catalog,
+        step: u64,
+        skip: &mut [bool],
+        parallel: bool,
+    ) -> u64 {
+        const CHUNK: usize = 4096;
+        let mark = |(ps, flags): (&[Particle], &mut [bool])| {
+            let mut n = 0;
+            for (p, f) in ps.iter().zip(flags.iter_mut()) {
+                *f = self.asleep(p, catalog, step);
+                n += *f as u64;
+            }
+            n
+        };
+        if parallel {
+            particles
+                .par_chunks(CHUNK)
+                .zip(skip.par_chunks_mut(CHUNK))
+                .map(mark)
+                .sum()
+        } else {
+            particles
+                .chunks(CHUNK)
+                .zip(skip.chunks_mut(CHUNK))
+                .map(mark)
+                .sum()
+        }
+    }
+}
+
+/// The stamp a change at `step` leaves (saturating far beyond any run).
+#[inline]
+fn stamp_of(step: u64) -> u32 {
+    (step + 1).min(u32::MAX as u64) as u32
+}
+
+/// The voxel bounds `lo..hi` of `p`'s current sprite.
+#[inline]
+fn bounds(p: &Particle, catalog: &Catalog) -> ([i64; 3], [i64; 3]) {
+    let segs = &catalog.get(p.species, p.orient).full;
+    let o = p.origin();
+    (
+        std::array::from_fn(|a| o[a] + segs.lo[a]),
+        std::array::from_fn(|a| o[a] + segs.hi[a]),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(periodic: bool) -> Stamps {
+        let dims = Dims::new(64, 48, 40, periodic, periodic);
+        Stamps::new(
+            dims,
+            &Sleeping {
+                after: 10,
+                cell: 16,
+            },
+        )
+    }
+
+    #[test]
+    fn a_change_wakes_only_the_cells_it_touches() {
+        let s = grid(false);
+        assert_eq!(s.cells(), [4, 3, 3]);
+        s.mark([17, 0, 0], [20, 3, 3], 5);
+        let v = s.values();
+        assert_eq!(v.iter().filter(|&&x| x != 0).count(), 1);
+        assert_eq!(v[1], 6);
+        // A box straddling cells touches each of them once.
+        s.mark([15, 15, 15], [17, 17, 17], 7);
+        assert_eq!(s.values().iter().filter(|&&x| x == 8).count(), 8);
+    }
+
+    #[test]
+    fn periodic_axes_wrap_and_walls_clip() {
+        let s = grid(true);
+        s.mark([-2, 0, 0], [1, 1, 1], 0);
+        let v = s.values();
+        assert_eq!((v[0], v[3]), (1, 1), "x wraps to the last cell");
+        let w = grid(false);
+        w.mark([-2, 0, -5], [1, 1, 1], 0);
+        let v = w.values();
+        assert_eq!((v[0], v[3]), (1, 0), "a wall clips");
+        // Wider than the box: every cell once, no index out of range.
+        s.mark([-100, -100, 0], [200, 200, 1], 3);
+        assert_eq!(s.values()[..12].iter().filter(|&&x| x == 4).count(), 12);
+    }
+}
