@@ -107,6 +107,9 @@ pub struct Engine {
     sorter: order::SweepSorter,
     /// The change stamps, when the scene asks for sleeping.
     stamps: Option<Stamps>,
+    /// Seconds each slab job of phases A and B took in the last step: a
+    /// scheduling hint only, never part of the result.
+    job_seconds: [Vec<f64>; 2],
 }
 
 /// Where a run's time went, for the scaling report.
@@ -173,6 +176,7 @@ impl Engine {
             ignore_settled: false,
             sorter: order::SweepSorter::default(),
             stamps,
+            job_seconds: [Vec::new(), Vec::new()],
         })
     }
 

@@ -15,7 +15,6 @@ use crate::motion::{MoveRule, try_naive_move, try_shell_move, try_turn_move};
 use crate::particle::Particle;
 use crate::rng::{entry_stream, stream};
 use crate::slabs::{self, SlabPlan};
-use rayon::prelude::*;
 
 /// The effects the sweep kernel is compiled for.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -61,8 +60,8 @@ impl Engine {
                 parallel,
             );
         }
-        for borders in [&plan.a, &plan.b] {
-            let counts = self.parallel_phase(borders, &z0, &mut moved, parallel);
+        for (phase, borders) in [&plan.a, &plan.b].into_iter().enumerate() {
+            let counts = self.parallel_phase(phase, borders, &z0, &mut moved, parallel);
             self.moves += counts;
         }
         let kernel = self.kernel();
@@ -84,6 +83,7 @@ impl Engine {
     /// step-start heights `z0` fall in it.
     fn parallel_phase(
         &mut self,
+        phase: usize,
         borders: &[u32],
         z0: &[i32],
         moved: &mut [bool],
@@ -115,10 +115,25 @@ impl Engine {
             sweep_slab(kernel, &mut view, ps, flags, cx)
         };
         let start = std::time::Instant::now();
-        // Inside the pool (see `Engine::step_once`) rayon runs the jobs on
-        // its workers.
         let counts: Vec<MoveCounts> = if parallel && slab_count > 1 {
-            jobs.into_par_iter().map(run).collect()
+            let order = longest_first(&self.job_seconds[phase], &jobs);
+            let mut done = vec![(MoveCounts::default(), 0.0); slab_count];
+            let mut work: Vec<_> = jobs.into_iter().zip(done.iter_mut()).map(Some).collect();
+            // Inside the pool (see `Engine::step_once`) the workers take the
+            // jobs first come, first served, the longest first, so that the
+            // phase ends with short jobs on both. The order of the jobs does
+            // not change the result: their slabs are disjoint.
+            rayon::scope_fifo(|s| {
+                for &k in &order {
+                    let (job, slot) = work[k].take().expect("each job once");
+                    s.spawn_fifo(move |_| {
+                        let t = std::time::Instant::now();
+                        *slot = (run(job), t.elapsed().as_secs_f64());
+                    });
+                }
+            });
+            self.job_seconds[phase] = done.iter().map(|d| d.1).collect();
+            done.into_iter().map(|d| d.0).collect()
         } else {
             jobs.into_iter().map(run).collect()
         };
@@ -133,6 +148,21 @@ impl Engine {
         }
         total
     }
+}
+
+/// The jobs' indices, longest expected first: by the time each took in the
+/// phase's last step if the slab count is the same, else by particle count.
+fn longest_first(last: &[f64], jobs: &[(GridView, &mut [Particle], &mut [bool])]) -> Vec<usize> {
+    let cost = |k: usize| {
+        if last.len() == jobs.len() {
+            last[k]
+        } else {
+            jobs[k].1.len() as f64
+        }
+    };
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by(|&a, &b| cost(b).total_cmp(&cost(a)));
+    order
 }
 
 /// One slab's share of a phase: each particle of `particles` (in order)
