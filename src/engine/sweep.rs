@@ -16,7 +16,9 @@ use crate::particle::Particle;
 use crate::rng::{entry_stream, stream};
 use crate::slabs::{self, SlabPlan};
 
-/// The effects the sweep kernel is compiled for.
+/// The effects the sweep kernel is compiled for ([`Engine::kernel`] gives
+/// a scene's). `turn` must be set when any species turns: turned sprites
+/// have no shells, and only the turning kernel knows it.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Kernel {
     /// Some species turns.
