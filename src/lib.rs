@@ -11,6 +11,7 @@ pub mod checkpoint;
 pub mod engine;
 pub mod error;
 pub mod export;
+pub mod fixed;
 pub mod grid;
 pub mod motion;
 pub mod orient;

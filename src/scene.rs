@@ -39,6 +39,12 @@ pub struct Scene {
     /// Periods of shaking; omitted: none.
     #[serde(default)]
     pub vibration: Option<Vibration>,
+    /// A cylindrical container (fixed voxels outside it); omitted: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub container: Option<crate::fixed::ContainerSpec>,
+    /// A base surface (fixed voxels below it); omitted: the flat floor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<crate::fixed::BaseSpec>,
     pub species: Vec<Species>,
 }
 
@@ -268,7 +274,8 @@ impl Scene {
     /// Reads and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let scene = Scene::parse(&text).map_err(|e| match e {
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let scene = Scene::parse_in(&text, dir).map_err(|e| match e {
             Error::SceneSyntax { message, .. } => Error::SceneSyntax {
                 path: path.to_path_buf(),
                 message,
@@ -280,10 +287,19 @@ impl Scene {
 
     /// Parses and validates scene text.
     pub fn parse(text: &str) -> Result<Scene> {
-        let scene: Scene = toml::from_str(text).map_err(|e| Error::SceneSyntax {
+        Scene::parse_in(text, Path::new(""))
+    }
+
+    /// Parses and validates scene text whose file paths (a base map, an
+    /// earlier run) are relative to the folder `dir`.
+    pub fn parse_in(text: &str, dir: &Path) -> Result<Scene> {
+        let mut scene: Scene = toml::from_str(text).map_err(|e| Error::SceneSyntax {
             path: "<scene>".into(),
             message: e.to_string(),
         })?;
+        if let Some(base) = &mut scene.base {
+            base.resolve(dir, &scene.box_)?;
+        }
         scene.validate()?;
         Ok(scene)
     }
@@ -416,6 +432,8 @@ impl Scene {
                 }
             }
         }
+        // The container and the base: inside the box, room for every species.
+        crate::fixed::Fixed::of_scene(self)?;
         Ok(())
     }
 

@@ -13,7 +13,7 @@ use super::atomic::{bad_file, rename, sync_dir};
 use super::checksum::{crc32, crc32_words};
 use super::state::{self, BackingKind, FileSum, RunState};
 use super::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
-use crate::engine::{self, Engine, scene_dims};
+use crate::engine::{Engine, scene_dims};
 use crate::error::{Error, Result};
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
@@ -68,7 +68,7 @@ pub fn check_scene_sum(dir: &Path, actual: &FileSum, state: &RunState) -> Result
 /// The scene in the folder's scene text; errors name the file.
 pub fn parse_scene(dir: &Path, text: &str) -> Result<Scene> {
     let path = dir.join(SCENE_FILE);
-    Scene::parse(text).map_err(|e| match e {
+    Scene::parse_in(text, dir).map_err(|e| match e {
         Error::SceneSyntax { message, .. } => Error::SceneSyntax { path, message },
         Error::SceneValue { key, message } => {
             bad_file(&path, format!("scene key `{key}`: {message}"))
@@ -220,7 +220,7 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
     let mut notes = Vec::new();
     if box_crc != state.box_file.crc32 {
         let particles = engine.particles().to_vec();
-        let redrawn = engine::redraw(dims, engine.catalog(), &particles);
+        let redrawn = engine.redrawn();
         let redrawn_crc = crc32_words(redrawn.words());
         if redrawn_crc != state.box_file.crc32 {
             return Err(bad_file(

@@ -10,7 +10,7 @@ use super::load::{self, TableSource};
 use super::lock::DirLock;
 use super::state::RunState;
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
-use crate::engine::{self, Engine, EngineState, scene_dims};
+use crate::engine::{Engine, EngineState, scene_dims};
 use crate::error::Result;
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
@@ -140,23 +140,32 @@ pub fn verify(dir: &Path) -> Result<Report> {
             return Ok(report);
         }
     };
-    let redrawn = engine::redraw(dims, engine.catalog(), engine.particles());
+    let redrawn = engine.redrawn();
     let solid = redrawn.count_solid();
     let claimed: u64 = engine
         .particles()
         .iter()
         .map(|p| engine.sprite(p).voxels)
         .sum();
-    if solid == claimed {
+    // Fixed voxels (container, base) count once, owned by no particle.
+    let fixed = engine.fixed().map_or(0, |f| f.voxels());
+    let with_fixed = if fixed > 0 {
+        format!(" and the {fixed} fixed voxels of the container and base")
+    } else {
+        String::new()
+    };
+    if solid == claimed + fixed {
         report.ok(format!(
-            "no two particles overlap: the {} particles re-drawn hold {solid} solid voxels, their sum",
+            "no two particles overlap{}: the {} particles re-drawn{with_fixed} hold {solid} solid voxels, their sum",
+            if fixed > 0 { ", nor a particle a fixed voxel" } else { "" },
             engine.particles().len()
         ));
     } else {
         report.fail(format!(
-            "particles overlap: re-drawn they hold {solid} solid voxels, but {claimed} together \
+            "particles overlap: re-drawn they{with_fixed} hold {solid} solid voxels, but {} together \
              ({} voxels claimed twice or more)",
-            claimed.saturating_sub(solid)
+            claimed + fixed,
+            (claimed + fixed).saturating_sub(solid)
         ));
     }
     if have_box {

@@ -87,6 +87,8 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
     check_disk_for_checkpoints(&plan, &backing, disk)?;
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     let _lock = DirLock::exclusive(&args.out)?;
+    // The base surface goes into the folder too, so it resumes on its own.
+    voxpack::fixed::store_base(&mut scene, &args.out)?;
     let scene_copy = args.out.join(checkpoint::SCENE_FILE);
     let text = toml::to_string_pretty(&scene).context("serialising the scene")?;
     let scene_tmp = args.out.join(format!("{}.tmp", checkpoint::SCENE_FILE));

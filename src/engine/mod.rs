@@ -11,6 +11,7 @@
 
 use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
 use crate::error::{Error, Result};
+use crate::fixed::Fixed;
 use crate::grid::{Dims, Grid, GridView};
 use crate::motion::MoveRule;
 use crate::particle::Particle;
@@ -99,6 +100,8 @@ pub struct Engine {
     timing: Timing,
     /// Set by [`Engine::extend_to`]: the settled rule does not stop the run.
     ignore_settled: bool,
+    /// The container's and the base's voxels; `None` without either.
+    fixed: Option<Fixed>,
 }
 
 /// Where a run's time went, for the scaling report.
@@ -123,8 +126,19 @@ pub fn scene_dims(scene: &Scene) -> Dims {
 }
 
 impl Engine {
-    /// A new run of a validated `scene` in the empty box `grid`.
+    /// A new run of a validated `scene` in the empty box `grid`; the fixed
+    /// voxels of its container and base are set in it first.
     pub fn new(scene: Scene, grid: Grid) -> Result<Engine> {
+        let mut engine = Engine::assemble(scene, grid)?;
+        if let Some(fixed) = &engine.fixed {
+            fixed.draw(&mut engine.grid);
+        }
+        Ok(engine)
+    }
+
+    /// An engine of `scene` over `grid` as it is (a resumed box already
+    /// holds the fixed voxels).
+    fn assemble(scene: Scene, grid: Grid) -> Result<Engine> {
         let dims = grid.dims();
         if dims != scene_dims(&scene) {
             return Err(Error::value(
@@ -142,7 +156,9 @@ impl Engine {
         for i in (1..schedule.len()).rev() {
             schedule.swap(i, below(&mut rng, i as u64 + 1) as usize);
         }
+        let fixed = Fixed::of_scene(&scene)?;
         Ok(Engine {
+            fixed,
             rule: MoveRule {
                 seed: scene.seed,
                 rebound: scene.rebound,
@@ -208,6 +224,10 @@ impl Engine {
     /// The sprites of every species and orientation.
     pub fn catalog(&self) -> &Catalog {
         &self.catalog
+    }
+    /// The fixed voxels of the container and the base, if any.
+    pub fn fixed(&self) -> Option<&Fixed> {
+        self.fixed.as_ref()
     }
     /// The sprite of particle `p`.
     pub fn sprite(&self, p: &Particle) -> &Sprite {
@@ -293,9 +313,14 @@ impl Engine {
             });
             let sprite = self.catalog.get(species, orient);
             let (lo, hi) = (sprite.full.lo, sprite.full.hi);
-            // Anchors that keep the sprite inside on a wall axis.
+            // Anchors that keep the sprite inside on a wall axis, or inside
+            // the container's bounding square.
+            let window = self.fixed.as_ref().and_then(Fixed::entry_window);
             let span = |a: usize, n: u32, periodic: bool| {
-                if periodic {
+                if let Some(w) = window {
+                    let room = (w[a][1] - w[a][0]) as i64 - (hi[a] - lo[a]) + 1;
+                    (w[a][0] as i64 - lo[a], room.max(1) as u64)
+                } else if periodic {
                     (0, n as u64)
                 } else {
                     (-lo[a], (n as i64 - (hi[a] - lo[a]) + 1) as u64)
@@ -346,6 +371,17 @@ impl Engine {
         }
     }
 
+    /// The box re-drawn from scratch: the fixed voxels and every particle
+    /// of the table (see [`redraw_with`]).
+    pub fn redrawn(&self) -> Grid {
+        redraw_with(
+            self.fixed.as_ref(),
+            self.grid.dims(),
+            &self.catalog,
+            &self.particles,
+        )
+    }
+
     /// Mean height of the particles' centroids.
     pub fn mean_height(&self) -> f64 {
         if self.particles.is_empty() {
@@ -386,9 +422,25 @@ impl Engine {
 
 /// A box holding only `particles`, each drawn from its metadata (species,
 /// orientation, anchor) into an empty box: equal to the live box exactly
-/// when no particle overlaps another and nothing was lost or left behind.
+/// when no particle overlaps another and nothing was lost or left behind,
+/// in a scene without fixed voxels (else see [`redraw_with`]).
 pub fn redraw(dims: Dims, catalog: &Catalog, particles: &[Particle]) -> Grid {
+    redraw_with(None, dims, catalog, particles)
+}
+
+/// The box of `fixed` voxels (if any) and `particles` drawn into it: equal
+/// to the live box exactly when no particle overlaps another or a fixed
+/// voxel and nothing was lost or left behind.
+pub fn redraw_with(
+    fixed: Option<&Fixed>,
+    dims: Dims,
+    catalog: &Catalog,
+    particles: &[Particle],
+) -> Grid {
     let mut grid = Grid::in_memory(dims);
+    if let Some(f) = fixed {
+        f.draw(&mut grid);
+    }
     let mut view = grid.view();
     for p in particles {
         view.draw(&catalog.get(p.species, p.orient).full, p.origin());

@@ -40,7 +40,8 @@ impl Engine {
     }
 
     /// A run continued from a saved state. `grid` must already hold exactly
-    /// the `particles` (the caller checks it, or re-draws it); the particle
+    /// the fixed voxels and the `particles` (the caller checks it, or
+    /// re-draws it); the particle
     /// table is checked against the scene here.
     pub fn resume(
         scene: Scene,
@@ -48,7 +49,7 @@ impl Engine {
         mut particles: Vec<Particle>,
         state: EngineState,
     ) -> Result<Engine> {
-        let mut engine = Engine::new(scene, grid)?;
+        let mut engine = Engine::assemble(scene, grid)?;
         let dims = engine.grid.dims();
         let limits = [
             (dims.nx, dims.periodic_x),

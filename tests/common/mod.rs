@@ -18,23 +18,29 @@ pub fn run_scene(text: &str) -> Engine {
 }
 
 /// Asserts the re-draw invariant: the box re-drawn from the particle table
-/// equals the live box bit for bit, and holds exactly the particles' voxels.
+/// (over the fixed voxels of a container or base, if any) equals the live
+/// box bit for bit, and holds exactly the particles' and fixed voxels.
 pub fn assert_redraw_invariant(engine: &Engine) {
     let grid = engine.grid();
-    let again = redraw(grid.dims(), engine.catalog(), engine.particles());
+    let again = engine.redrawn();
     assert!(
         again.words() == grid.words(),
         "re-drawn box differs from the live box"
     );
+    if engine.fixed().is_none() {
+        let plain = redraw(grid.dims(), engine.catalog(), engine.particles());
+        assert!(plain.words() == grid.words(), "redraw differs from redrawn");
+    }
     let expected: u64 = engine
         .particles()
         .iter()
         .map(|p| engine.sprite(p).voxels)
-        .sum();
+        .sum::<u64>()
+        + engine.fixed().map_or(0, |f| f.voxels());
     assert_eq!(
         grid.count_solid(),
         expected,
-        "solid voxels != sum of particle voxels"
+        "solid voxels != sum of particle and fixed voxels"
     );
 }
 

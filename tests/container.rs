@@ -1,0 +1,310 @@
+//! The container and the base (issue #7): fixed voxels set before the first
+//! particle. A cylinder keeps every particle inside it; a base from a height
+//! map or an earlier run's top keeps every particle above it; both survive
+//! a resume bit for bit and keep the re-draw invariant; a run folder holds
+//! its base itself; bad inputs are one-line errors; and a scene without
+//! either section packs exactly as before.
+
+mod common;
+
+use common::*;
+use std::ops::ControlFlow;
+use std::path::Path;
+use std::process::{Command, Output};
+use voxpack::checkpoint::crc32_words;
+use voxpack::fixed::{BASE_FILE, Fixed};
+use voxpack::stats::packing::for_each_row;
+use voxpack::{Engine, Scene};
+
+fn voxpack(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_voxpack"))
+        .args(args)
+        .output()
+        .expect("run voxpack")
+}
+
+fn ok(o: Output) -> Output {
+    assert!(
+        o.status.success(),
+        "voxpack failed:\n{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// 90 spheres of d = 5 in a walled 40 × 40 box: the plain scene.
+const PLAIN: &str = r#"
+seed = 5
+rebound = 0.2
+[box]
+nx = 40
+ny = 40
+nz = 44
+x = "wall"
+y = "wall"
+[insertion]
+per_event = 2
+every = 3
+[stop]
+max_steps = 500
+[[species]]
+shape = "sphere"
+diameter = 5
+count = 90
+"#;
+
+/// `PLAIN` with `section` before its species.
+fn with(section: &str) -> String {
+    PLAIN.replace("[[species]]", &format!("{section}\n[[species]]"))
+}
+
+const CYLINDER: &str = "[container]\nshape = \"cylinder\"\ndiameter = 26\n";
+
+/// Calls `f(x, y, z)` for every voxel of every particle of `engine`.
+fn each_voxel(engine: &Engine, mut f: impl FnMut(u32, u32, u32)) {
+    let d = engine.grid().dims();
+    for p in engine.particles() {
+        let _ = for_each_row(
+            d,
+            &engine.sprite(p).full,
+            p.origin(),
+            |y, z, x0, mut bits| {
+                while bits != 0 {
+                    f(x0 + bits.trailing_zeros(), y, z);
+                    bits &= bits - 1;
+                }
+                ControlFlow::Continue(())
+            },
+        );
+    }
+}
+
+/// A hilly height map of `nx` × `ny` columns, 0 to 12, as CSV.
+fn hills(nx: u32, ny: u32) -> String {
+    let mut text = String::new();
+    for y in 0..ny {
+        let row: Vec<String> = (0..nx)
+            .map(|x| {
+                let h = 6.0 + 3.0 * (x as f64 / 5.0).sin() + 3.0 * (y as f64 / 7.0).cos();
+                format!("{h:.2}")
+            })
+            .collect();
+        text.push_str(&row.join(","));
+        text.push('\n');
+    }
+    text
+}
+
+#[test]
+fn a_cylinder_keeps_every_particle_inside_it() {
+    let engine = run_scene(&with(CYLINDER));
+    assert_eq!(engine.particles().len(), 90, "all enter the cylinder");
+    let fixed = engine.fixed().unwrap();
+    let c = fixed.cylinder().unwrap();
+    let mut voxels = 0;
+    each_voxel(&engine, |x, y, _| {
+        assert!(c.holds(x, y), "a particle voxel at ({x}, {y}) outside");
+        voxels += 1;
+    });
+    assert!(voxels > 90 * 60);
+    assert_redraw_invariant(&engine);
+    assert_inside_walls(&engine);
+    // Every column outside is solid from the floor to the top.
+    let g = engine.grid();
+    for (x, y) in [(0, 0), (39, 39), (6, 20), (20, 33)] {
+        assert!(!c.holds(x, y));
+        assert!((0..44).all(|z| g.get(x, y, z)), "({x}, {y})");
+    }
+}
+
+#[test]
+fn a_base_from_a_height_map_lies_below_every_particle() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("hills.csv"), hills(40, 40)).unwrap();
+    let text = with("[base]\nheight_map = \"hills.csv\"\nscale = 1.5\n");
+    let scene_path = dir.path().join("scene.toml");
+    std::fs::write(&scene_path, &text).unwrap();
+    let mut engine = Engine::in_memory(Scene::load(&scene_path).unwrap()).unwrap();
+    engine.run(|_| {});
+    let fixed = engine.fixed().unwrap();
+    assert_eq!(fixed.top(0, 0), (1.5f64 * 9.0).round() as u32);
+    assert!(fixed.base_max() >= 15 && fixed.tops().iter().any(|&t| t < 4));
+    let mut lowest = u32::MAX;
+    each_voxel(&engine, |x, y, z| {
+        assert!(z >= fixed.top(x, y), "voxel ({x}, {y}, {z}) below the base");
+        lowest = lowest.min(z - fixed.top(x, y));
+    });
+    assert_eq!(lowest, 0, "the particles rest on the base");
+    assert_redraw_invariant(&engine);
+}
+
+#[test]
+fn a_resumed_run_rebuilds_the_same_fixed_voxels() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("hills.csv"), hills(40, 40)).unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        with(&format!("{CYLINDER}[base]\nheight_map = \"hills.csv\"\n")),
+    )
+    .unwrap();
+    let (whole, part) = (dir.path().join("whole"), dir.path().join("part"));
+    ok(voxpack(&["run", s(&scene), "--out", s(&whole), "--quiet"]));
+    ok(voxpack(&[
+        "run",
+        s(&scene),
+        "--out",
+        s(&part),
+        "--quiet",
+        "--max-steps",
+        "210",
+    ]));
+    // The folder holds its own base; the original map may go.
+    std::fs::remove_file(dir.path().join("hills.csv")).unwrap();
+    ok(voxpack(&["resume", s(&part), "--until", "500", "--quiet"]));
+    for f in ["box.bits", "particles.bin", BASE_FILE] {
+        assert!(
+            std::fs::read(whole.join(f)).unwrap() == std::fs::read(part.join(f)).unwrap(),
+            "{f} differs after the resume"
+        );
+    }
+    let out = ok(voxpack(&["verify", s(&part)]));
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert!(report.contains("fixed voxels"), "{report}");
+    // The folder's scene rebuilds exactly the fixed voxels of the original.
+    let copy = Scene::load(&part.join("scene.toml")).unwrap();
+    let original = Engine::in_memory(copy.clone()).unwrap();
+    let fixed = Fixed::of_scene(&copy).unwrap().unwrap();
+    assert_eq!(original.fixed(), Some(&fixed));
+    let bits = std::fs::read(part.join("box.bits")).unwrap();
+    let mut g = voxpack::Grid::in_memory(original.grid().dims());
+    fixed.draw(&mut g);
+    for (i, w) in g.words().iter().enumerate() {
+        let file = u64::from_le_bytes(bits[8 * i..8 * i + 8].try_into().unwrap());
+        assert_eq!(file & w, *w, "a fixed voxel is missing from box.bits");
+    }
+}
+
+#[test]
+fn a_coating_packs_onto_an_earlier_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = dir.path().join("bed");
+    let plain = dir.path().join("plain.toml");
+    std::fs::write(&plain, PLAIN).unwrap();
+    ok(voxpack(&["run", s(&plain), "--out", s(&first), "--quiet"]));
+    let coating = with("[base]\nfrom_run = \"bed\"\n")
+        .replace("diameter = 5", "diameter = 3")
+        .replace("count = 90", "count = 120")
+        .replace("nz = 44", "nz = 50");
+    let scene = dir.path().join("coating.toml");
+    std::fs::write(&scene, coating).unwrap();
+    let out = dir.path().join("coat");
+    ok(voxpack(&["run", s(&scene), "--out", s(&out), "--quiet"]));
+    // The base is the bed's top surface: per column its highest voxel + 1.
+    let bed = Scene::load(&first.join("scene.toml")).unwrap();
+    let dims = voxpack::engine::scene_dims(&bed);
+    let mut g = voxpack::Grid::in_memory(dims);
+    let bits = std::fs::read(first.join("box.bits")).unwrap();
+    for (w, c) in g.words_mut().iter_mut().zip(bits.chunks_exact(8)) {
+        *w = u64::from_le_bytes(c.try_into().unwrap());
+    }
+    let top = voxpack::stats::height_map(&g);
+    std::fs::remove_dir_all(&first).unwrap();
+    let copy = std::fs::read_to_string(out.join("scene.toml")).unwrap();
+    assert!(copy.contains("height_map = \"base.csv\""), "{copy}");
+    let scene = Scene::load(&out.join("scene.toml")).unwrap();
+    let mut engine = Engine::in_memory(scene).unwrap();
+    assert_eq!(engine.fixed().unwrap().tops(), &top[..]);
+    engine.run(|_| {});
+    each_voxel(&engine, |x, y, z| {
+        assert!(z >= top[(40 * y + x) as usize]);
+    });
+    assert_redraw_invariant(&engine);
+    ok(voxpack(&["verify", s(&out)]));
+}
+
+/// The error of loading `scene` (with `files` beside it), as one line.
+fn load_error(scene: &str, files: &[(&str, &[u8])]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, bytes) in files {
+        std::fs::write(dir.path().join(name), bytes).unwrap();
+    }
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, scene).unwrap();
+    let e = Scene::load(&path).unwrap_err().to_string();
+    assert!(!e.contains('\n'), "{e}");
+    e
+}
+
+#[test]
+fn bad_containers_and_bases_are_one_line_errors() {
+    let map = "[base]\nheight_map = \"m.csv\"\n";
+    let e = load_error(&with(map), &[]);
+    assert!(e.contains("m.csv") && e.contains("No such file"), "{e}");
+    let e = load_error(&with(map), &[("m.csv", hills(30, 40).as_bytes())]);
+    assert!(
+        e.contains("m.csv") && e.contains("30 x 40") && e.contains("40 x 40"),
+        "{e}"
+    );
+    let bad = hills(40, 40).replacen("9.00", "nine", 1);
+    let e = load_error(&with(map), &[("m.csv", bad.as_bytes())]);
+    assert!(e.contains("line 1, value 1: `nine` is not a number"), "{e}");
+    let bad = hills(40, 40).replacen("9.00", "-2", 1);
+    let e = load_error(&with(map), &[("m.csv", bad.as_bytes())]);
+    assert!(e.contains("-2; heights must be finite and >= 0"), "{e}");
+    // A base that leaves no room above it.
+    let tall = "[base]\nheight_map = \"m.csv\"\nscale = 4\n";
+    let e = load_error(&with(tall), &[("m.csv", hills(40, 40).as_bytes())]);
+    assert!(
+        e.contains("`base`") && e.contains("box.nz must be at least"),
+        "{e}"
+    );
+    let e = load_error(&with("[base]\nfrom_run = \"nowhere\"\n"), &[]);
+    assert!(e.contains("nowhere") && e.contains("scene.toml"), "{e}");
+    let e = load_error(&with(&CYLINDER.replace("26", "41")), &[]);
+    assert!(
+        e.contains("container.diameter") && e.contains("41") && e.contains("at most 40"),
+        "{e}"
+    );
+    let e = load_error(
+        &with("[container]\nshape = \"cylinder\"\ndiameter = 6\n"),
+        &[],
+    );
+    assert!(e.contains("at least 7"), "{e}");
+    // The command line says it in one line, with exit code 1.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, with(map)).unwrap();
+    let o = voxpack(&["run", s(&path), "--out", s(&dir.path().join("out"))]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!dir.path().join("out").exists(), "nothing written");
+}
+
+#[test]
+fn without_either_section_the_run_is_exactly_the_reference() {
+    // CRC-32 of the box of PLAIN, recorded with the build before fixed
+    // voxels existed (commit 19cd53b, `voxpack run`, one thread).
+    const PLAIN_BOX_CRC: u32 = 2_998_553_471;
+    let plain = run_scene(PLAIN);
+    assert!(plain.fixed().is_none());
+    assert_eq!(crc32_words(plain.grid().words()), PLAIN_BOX_CRC);
+    // A base of height 0 everywhere fixes nothing and changes nothing.
+    let dir = tempfile::tempdir().unwrap();
+    let zeros = vec!["0"; 40].join(",") + "\n";
+    std::fs::write(dir.path().join("flat.csv"), zeros.repeat(40)).unwrap();
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, with("[base]\nheight_map = \"flat.csv\"\n")).unwrap();
+    let mut flat = Engine::in_memory(Scene::load(&path).unwrap()).unwrap();
+    flat.run(|_| {});
+    assert_eq!(flat.fixed().unwrap().voxels(), 0);
+    assert!(flat.grid().words() == plain.grid().words());
+    assert_eq!(flat.particles(), plain.particles());
+    assert_eq!(flat.moves(), plain.moves());
+}
