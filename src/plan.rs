@@ -147,6 +147,12 @@ impl Plan {
             b(d.periodic_x),
             b(d.periodic_y)
         );
+        // The container and the base (fixed voxels), when the scene has them.
+        if let Ok(Some(fixed)) = crate::fixed::Fixed::of_scene(scene) {
+            for line in fixed.describe(scene) {
+                let _ = writeln!(s, "{line}");
+            }
+        }
         let _ = writeln!(
             s,
             "box memory {} (1 bit per voxel, rows padded to {} words of 64 bits)",

@@ -308,3 +308,82 @@ fn without_either_section_the_run_is_exactly_the_reference() {
     assert_eq!(flat.particles(), plain.particles());
     assert_eq!(flat.moves(), plain.moves());
 }
+
+#[test]
+fn statistics_count_the_free_volume_and_pictures_show_the_fixed_voxels() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        with(&format!("{CYLINDER}[output]\nbulk_margin = 4\n")),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    ok(voxpack(&["run", s(&scene), "--out", s(&out), "--quiet"]));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let bed = &v["bed"];
+    let fixed = &bed["fixed"];
+    let bits = std::fs::read(out.join("box.bits")).unwrap();
+    let ones: u64 = bits.iter().map(|b| b.count_ones() as u64).sum();
+    let (solid, fx, free) = (
+        bed["solid_voxels"].as_u64().unwrap(),
+        fixed["voxels"].as_u64().unwrap(),
+        fixed["free_voxels"].as_u64().unwrap(),
+    );
+    assert_eq!(
+        solid + fx,
+        ones,
+        "particle voxels are the box's less the fixed"
+    );
+    assert_eq!(free + fx, 40 * 40 * 44);
+    assert_eq!(
+        bed["box_fraction"].as_f64().unwrap(),
+        solid as f64 / free as f64
+    );
+    assert_eq!(fixed["container"]["diameter"], 26.0);
+    let columns = fixed["container"]["columns"].as_u64().unwrap();
+    assert_eq!(v["surface"]["columns"].as_u64().unwrap(), columns);
+    assert!(fixed["particles_touching"].as_u64().unwrap() > 0);
+    // The bulk region keeps the margin off the wall: a disc of radius 13 - 4.
+    let bulk = &bed["bulk"];
+    assert_eq!(bulk["radius"], 9.0);
+    let f = bulk["fraction"].as_f64().unwrap();
+    assert!((0.3..0.8).contains(&f), "{f}");
+    assert!(bulk["voxels"].as_u64().unwrap() < 19 * 19 * 44);
+    for png in ["slice_xz.png", "slice_xy_species.png", "heightmap.png"] {
+        assert!(out.join(png).is_file(), "{png}");
+    }
+    // `voxpack check` describes the container.
+    let o = ok(voxpack(&["check", s(&scene)]));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("container  a cylinder of diameter 26"),
+        "{text}"
+    );
+    assert!(text.contains("fixed      "), "{text}");
+    // Exports mark the fixed voxels: 255 in occupancy (1 = particle).
+    let vol = dir.path().join("vol");
+    ok(voxpack(&[
+        "export",
+        s(&out),
+        "--out",
+        s(&vol),
+        "--format",
+        "raw",
+    ]));
+    let raw = std::fs::read(dir.path().join("vol.raw")).unwrap();
+    assert_eq!(raw.len(), 40 * 40 * 44);
+    assert_eq!(raw.iter().filter(|&&b| b == 255).count() as u64, fx);
+    assert_eq!(raw.iter().filter(|&&b| b == 1).count() as u64, solid);
+    // A plain run says nothing of fixed voxels.
+    let plain = dir.path().join("plain.toml");
+    std::fs::write(&plain, PLAIN).unwrap();
+    let out = dir.path().join("plain");
+    ok(voxpack(&["run", s(&plain), "--out", s(&out), "--quiet"]));
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        !text.contains("fixed") && !text.contains("radius"),
+        "{text}"
+    );
+}

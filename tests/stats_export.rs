@@ -128,6 +128,7 @@ fn packing<'a>(grid: &'a Grid, particles: &'a [Particle], sprites: &'a Vec<Sprit
         particles,
         sprites,
         species: sprites.len(),
+        fixed: None,
     }
 }
 

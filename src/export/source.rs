@@ -61,15 +61,19 @@ pub fn fill<T: Value>(
                     i += rx;
                 }
             }
+            // Fixed voxels (container, base) are 255, not 1.
+            labels::draw_fixed(packing, block, slab, T::from_u32(labels::FIXED_U8));
         }
         Data::Labels | Data::Species => {
             slab.fill(T::default());
             let index = index.expect("labels are drawn through a z index");
             if data == Data::Labels {
+                labels::draw_fixed(packing, block, slab, T::from_u32(labels::FIXED_LABEL));
                 labels::draw(packing, index, block, slab, |_, p| {
                     T::from_u32(p.id.saturating_add(1))
                 });
             } else {
+                labels::draw_fixed(packing, block, slab, T::from_u32(labels::FIXED_U8));
                 labels::draw(packing, index, block, slab, |_, p| {
                     T::from_u32(p.species as u32 + 1)
                 });

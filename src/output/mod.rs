@@ -165,7 +165,8 @@ pub fn write_measured(
         }
     }
     drop(index);
-    let figure = picture::height_figure(d, &m.heights, &m.surface);
+    let open = |x, y| packing.fixed.is_none_or(|f| f.open(x, y));
+    let figure = picture::height_figure_over(d, &m.heights, &m.surface, &open);
     put(HEIGHTMAP_PNG, &mut |w| figure.write_png(w))?;
     let chart = picture::profile_chart(m, &names, d);
     put(PROFILE_PNG, &mut |w| chart.write(w))?;

@@ -35,6 +35,9 @@ const TICK_LEN: i64 = 5;
 const BAR_W: i64 = 16;
 /// Colour of void voxels in a slice.
 const VOID: Rgb = [0, 0, 0];
+/// Colour of fixed voxels (container, base) in a slice, and of the columns
+/// outside a container in the height map.
+pub const FIXED: Rgb = [128, 128, 128];
 
 /// The whole-number zoom and the subsampling stride for an image of
 /// `w × h` voxels: (px per voxel, voxels per px).
@@ -395,7 +398,16 @@ pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[Strin
         ),
     };
     let particles = packing.particles;
+    // A void cell may be a fixed voxel: the container's or the base's.
+    let fixed_at = |i: u32, j: u32| {
+        let (a, b) = (i * s.stride, j * s.stride);
+        packing.fixed.is_some_and(|f| match s.plane {
+            Plane::Xz { y } => b < f.top(a, y),
+            Plane::Xy { z } => z < f.top(a, b),
+        })
+    };
     let pixel = |i: u32, j: u32| match s.cells[(j * s.cols + i) as usize] {
+        0 if fixed_at(i, j) => FIXED,
         0 => VOID,
         l => {
             let p = &particles[(l - 1) as usize];
@@ -414,6 +426,9 @@ pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[Strin
                 .map(|(k, n)| (species_colour(k as u16), n.clone()))
                 .collect();
             l.push((VOID, "void".into()));
+            if packing.fixed.is_some() {
+                l.push((FIXED, "fixed (container, base)".into()));
+            }
             l
         }
     };
@@ -443,6 +458,17 @@ pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[Strin
 /// The figure of the height map `heights` of a box of `d`, coloured from
 /// its lowest to its highest column.
 pub fn height_figure(d: Dims, heights: &[u32], surface: &Surface) -> Canvas {
+    height_figure_over(d, heights, surface, &|_, _| true)
+}
+
+/// [`height_figure`] with the columns that `open` refuses (outside a
+/// container) in grey.
+pub fn height_figure_over(
+    d: Dims,
+    heights: &[u32],
+    surface: &Surface,
+    open: &dyn Fn(u32, u32) -> bool,
+) -> Canvas {
     let (scale, stride) = fit(d.nx, d.ny);
     let (cols, rows) = (d.nx.div_ceil(stride), d.ny.div_ceil(stride));
     let (mut lo, mut hi) = (surface.min as f64, surface.max as f64);
@@ -451,6 +477,9 @@ pub fn height_figure(d: Dims, heights: &[u32], surface: &Surface) -> Canvas {
     }
     let pixel = |i: u32, j: u32| {
         let (x, y) = (i * stride, j * stride);
+        if !open(x, y) {
+            return FIXED;
+        }
         let h = heights[(y * d.nx + x) as usize] as f64;
         viridis((h - lo) / (hi - lo))
     };

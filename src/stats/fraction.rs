@@ -12,6 +12,7 @@ use super::count::{count_layers, count_region, mask_below, mask_from};
 use super::packing::{Packing, for_each_row};
 use super::region::RegionSpec;
 use crate::error::{Error, Result};
+use crate::fixed::Fixed;
 use crate::grid::{Dims, Grid};
 use crate::scene::Scene;
 use crate::shape::ShapeSpec;
@@ -22,6 +23,10 @@ use std::ops::ControlFlow;
 /// What the fractions count.
 pub const BASIS: &str =
     "voxels: solid voxels over voxels of the region (not nominal particle volumes)";
+
+/// What the fractions count in a box with fixed voxels.
+pub const BASIS_FREE: &str = "voxels: particle voxels over the voxels of the region that are not fixed \
+     (container, base; not nominal particle volumes)";
 
 /// The bulk region: away from the floor, the walls and the loose top. Each
 /// range is half-open, `[lo, hi)`.
@@ -41,6 +46,12 @@ pub struct Bulk {
     pub fraction: f64,
     /// 1 − fraction.
     pub porosity: f64,
+    /// With a container: only columns within `radius` of its axis at
+    /// `centre` (its radius less the margin) belong to the region.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub centre: Option<[f64; 2]>,
 }
 
 /// Packing measures of a bed.
@@ -67,6 +78,10 @@ pub struct BedStats {
     pub bulk_margin: u32,
     /// The bulk region, or `None` when the margin leaves nothing.
     pub bulk: Option<Bulk>,
+    /// The fixed voxels (container, base), when the scene has them; then
+    /// every fraction counts particle voxels over the voxels not fixed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fixed: Option<super::free::FixedStats>,
 }
 
 /// How the bulk region is chosen: `margin` voxels away from the floor, a
@@ -157,9 +172,25 @@ pub fn bulk_bounds(d: Dims, surface_mean: f64, choice: &BulkChoice) -> Result<Op
 /// roughness `sq`, `sq_plane`, and the bulk region of `choice`.
 pub fn bed_stats_with(
     grid: &Grid,
+    surface: (f64, f64, f64),
+    choice: &BulkChoice,
+) -> Result<BedStats> {
+    bed_stats_fixed(grid, None, surface, choice)
+}
+
+/// [`bed_stats_with`] in a box that holds the voxels `fixed` besides the
+/// particles: fractions over the free voxels, and a bulk region inside the
+/// container (its radius less the margin) and `margin` above the base's
+/// highest point, unless given.
+pub fn bed_stats_fixed(
+    grid: &Grid,
+    fixed: Option<&Fixed>,
     (mean, sq, sq_plane): (f64, f64, f64),
     choice: &BulkChoice,
 ) -> Result<BedStats> {
+    if let Some(f) = fixed {
+        return free_bed_stats(grid, f, (mean, sq, sq_plane), choice);
+    }
     let d = grid.dims();
     let solid_voxels = count_layers(grid, 0, d.nz);
     let bed_top = (mean.round().max(0.0) as u32).min(d.nz);
@@ -182,6 +213,8 @@ pub fn bed_stats_with(
             solid_voxels: solid,
             fraction,
             porosity: 1.0 - fraction,
+            radius: None,
+            centre: None,
         }
     });
     let box_fraction = solid_voxels as f64 / d.voxels() as f64;
@@ -196,6 +229,86 @@ pub fn bed_stats_with(
         bed_fraction,
         bulk_margin: choice.margin,
         bulk,
+        fixed: None,
+    })
+}
+
+/// Bed measures of a box with fixed voxels (see [`bed_stats_fixed`]).
+fn free_bed_stats(
+    grid: &Grid,
+    f: &Fixed,
+    (mean, sq, sq_plane): (f64, f64, f64),
+    choice: &BulkChoice,
+) -> Result<BedStats> {
+    use super::free::{Columns, free_counts};
+    let d = grid.dims();
+    let all = Columns::default();
+    let whole = |z: [u32; 2]| free_counts(grid, f, [0, d.nx], [0, d.ny], z, &all);
+    let (solid_voxels, free) = whole([0, d.nz]);
+    let bed_top = (mean.round().max(0.0) as u32).min(d.nz);
+    let (bed_solid, bed_free) = whole([0, bed_top]);
+    let ratio = |a: u64, b: u64| if b == 0 { 0.0 } else { a as f64 / b as f64 };
+    let m = choice.margin;
+    let bulk = match bulk_bounds(d, mean, choice)? {
+        None => None,
+        Some(([mut x, mut y, mut z], from)) => {
+            let mut cols = all;
+            if f.has_base() && !choice.given.given(2) {
+                z[0] = z[0].max(f.base_max().saturating_add(m).min(d.nz));
+            }
+            if let Some(c) = f.cylinder()
+                && !(choice.given.given(0) && choice.given.given(1))
+            {
+                let inner = crate::fixed::Cylinder {
+                    centre: c.centre,
+                    radius: c.radius - m as f64,
+                };
+                for (a, r) in [&mut x, &mut y].into_iter().enumerate() {
+                    if !choice.given.given(a) {
+                        let s = inner.span(a);
+                        *r = [r[0].max(s[0]), r[1].min(s[1])];
+                    }
+                }
+                cols.disc = (inner.radius > 0.0).then_some(inner);
+                if cols.disc.is_none() {
+                    x[1] = x[0];
+                }
+            }
+            let (solid, voxels) = if [x, y, z].iter().all(|r| r[0] < r[1]) {
+                free_counts(grid, f, x, y, z, &cols)
+            } else {
+                (0, 0)
+            };
+            (voxels > 0).then(|| {
+                let fraction = solid as f64 / voxels as f64;
+                Bulk {
+                    x,
+                    y,
+                    z,
+                    from,
+                    voxels,
+                    solid_voxels: solid,
+                    fraction,
+                    porosity: 1.0 - fraction,
+                    radius: cols.disc.map(|c| c.radius),
+                    centre: cols.disc.map(|c| c.centre),
+                }
+            })
+        }
+    };
+    let box_fraction = ratio(solid_voxels, free);
+    Ok(BedStats {
+        basis: BASIS_FREE,
+        solid_voxels,
+        box_fraction,
+        box_porosity: 1.0 - box_fraction,
+        surface_mean: mean,
+        surface_sq: sq,
+        surface_sq_plane: sq_plane,
+        bed_fraction: ratio(bed_solid, bed_free),
+        bulk_margin: m,
+        bulk,
+        fixed: None,
     })
 }
 
@@ -230,6 +343,30 @@ pub fn profile(grid: &Grid) -> Vec<f64> {
     let per_layer = d.nx as f64 * d.ny as f64;
     (0..d.nz)
         .map(|z| count_layers(grid, z, z + 1) as f64 / per_layer)
+        .collect()
+}
+
+/// Particle voxels over free voxels of each z layer, bottom first: the
+/// [`profile`] with the fixed voxels (if any) left out; a layer with no
+/// free voxel has 0.
+pub fn profile_free(grid: &Grid, fixed: Option<&Fixed>) -> Vec<f64> {
+    let Some(f) = fixed else {
+        return profile(grid);
+    };
+    let d = grid.dims();
+    let per_layer = d.nx as u64 * d.ny as u64;
+    f.layers()
+        .iter()
+        .enumerate()
+        .map(|(z, &fl)| {
+            let z = z as u32;
+            let free = per_layer - fl;
+            if free == 0 {
+                0.0
+            } else {
+                (count_layers(grid, z, z + 1) - fl) as f64 / free as f64
+            }
+        })
         .collect()
 }
 
@@ -297,13 +434,23 @@ pub fn species_fractions(packing: &Packing, bulk: Option<&Bulk>) -> Vec<SpeciesF
                 && (b.y[0]..b.y[1]).contains(&y)
                 && (b.z[0]..b.z[1]).contains(&z)
             {
-                s.bulk_solid_voxels += bits_within(x0, bits, b.x[0], b.x[1]).count_ones() as u64;
+                let inside = bits_within(x0, bits, b.x[0], b.x[1]);
+                let inside = match (b.radius, b.centre) {
+                    (Some(radius), Some(centre)) => super::free::Columns {
+                        disc: Some(crate::fixed::Cylinder { centre, radius }),
+                    }
+                    .mask(y, x0, inside),
+                    _ => inside,
+                };
+                s.bulk_solid_voxels += inside.count_ones() as u64;
             }
             ControlFlow::Continue(())
         });
     }
+    // Fractions of the free voxels: the box less the fixed ones.
+    let free = d.voxels() - packing.fixed.map_or(0, |f| f.voxels());
     for s in &mut out {
-        s.box_fraction = s.solid_voxels as f64 / d.voxels() as f64;
+        s.box_fraction = s.solid_voxels as f64 / free.max(1) as f64;
         s.bulk_fraction = bulk.map(|b| s.bulk_solid_voxels as f64 / b.voxels as f64);
     }
     out

@@ -109,6 +109,34 @@ pub fn draw<T: Copy>(
     drawn
 }
 
+/// Label of a fixed voxel (container, base) in a `u32` label export.
+pub const FIXED_LABEL: u32 = u32::MAX;
+/// Value of a fixed voxel in a `u8` species or occupancy export.
+pub const FIXED_U8: u32 = 255;
+
+/// Sets every fixed voxel of `packing` inside `block` to `value` in `buf`
+/// (laid out as for [`draw`]); returns how many. Nothing without fixed
+/// voxels.
+pub fn draw_fixed<T: Copy>(packing: &Packing, block: &Region, buf: &mut [T], value: T) -> u64 {
+    let Some(f) = packing.fixed else {
+        return 0;
+    };
+    let [sx, sy, _] = block.size().map(|n| n as usize);
+    let mut n = 0;
+    for y in block.y[0]..block.y[1] {
+        for x in block.x[0]..block.x[1] {
+            let top = f.top(x, y).min(block.z[1]);
+            for z in block.z[0]..top {
+                let i = ((z - block.z[0]) as usize * sy + (y - block.y[0]) as usize) * sx
+                    + (x - block.x[0]) as usize;
+                buf[i] = value;
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
 /// The label of a particle in a `u32` view: its id + 1 (0 is void).
 pub fn id_label(_: usize, p: &Particle) -> u32 {
     p.id.saturating_add(1)

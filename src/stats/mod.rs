@@ -9,6 +9,7 @@
 //! | [`labels`] | label views: the owner of each voxel of a slab, re-drawn from the table |
 //! | [`packing`] | what the measures read: the box, the particle table and the sprites |
 //! | [`region`] | box-aligned regions and their `X0:X1,Y0:Y1,Z0:Z1` form |
+//! | [`free`] | the free volume beside fixed voxels (container, base) and what touches them |
 //! | [`report`] | the short report on the terminal |
 //! | [`tables`] | the measures as CSV tables |
 //!
@@ -22,6 +23,7 @@
 pub mod contacts;
 mod count;
 pub mod fraction;
+pub mod free;
 pub mod labels;
 pub mod packing;
 pub mod region;
@@ -124,12 +126,23 @@ pub fn centroid(packing: &Packing, p: &crate::particle::Particle) -> [f64; 3] {
 pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
     let grid = packing.grid;
     let heights = height_map(grid);
-    let surface = surface::surface(&heights, grid.dims().nx);
-    let bed = fraction::bed_stats_with(
+    let d = grid.dims();
+    // Columns outside a container are no part of the bed's surface.
+    let surface = match packing.fixed.and_then(|f| f.cylinder()) {
+        Some(c) => surface::surface_over(&heights, d.nx, |i| {
+            c.holds(i as u32 % d.nx, i as u32 / d.nx)
+        }),
+        None => surface::surface(&heights, d.nx),
+    };
+    let mut bed = fraction::bed_stats_fixed(
         grid,
+        packing.fixed,
         (surface.mean, surface.sq, surface.sq_plane),
         &opts.bulk,
     )?;
+    if let Some(f) = packing.fixed {
+        bed.fixed = Some(free::fixed_stats(packing, f, &heights));
+    }
     let index = ZIndex::new(packing);
     let contacts = contacts::contacts(packing, &index, opts.memory_bytes, MEMORY_FLAG)?;
     drop(index);
@@ -149,7 +162,7 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
         .collect();
     let (n, mean) = contacts::mean_of(&contacts, |i| in_bulk[i]);
     Ok(Measures {
-        profile: profile(grid),
+        profile: fraction::profile_free(grid, packing.fixed),
         settling: settling::settling(packing),
         bed,
         surface,

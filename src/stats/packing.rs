@@ -5,6 +5,7 @@
 
 use crate::catalog::Catalog;
 use crate::engine::Engine;
+use crate::fixed::Fixed;
 use crate::grid::{Dims, Grid};
 use crate::particle::Particle;
 use crate::sprite::{SegList, Sprite};
@@ -44,6 +45,8 @@ pub struct Packing<'a> {
     pub sprites: &'a dyn Sprites,
     /// Number of species; every particle's species is below it.
     pub species: usize,
+    /// The fixed voxels (container, base) in the box, if any.
+    pub fixed: Option<&'a Fixed>,
 }
 
 impl<'a> Packing<'a> {
@@ -54,6 +57,7 @@ impl<'a> Packing<'a> {
             particles: engine.particles(),
             sprites: engine.catalog(),
             species: engine.scene().species.len(),
+            fixed: engine.fixed(),
         }
     }
 

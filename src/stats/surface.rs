@@ -144,6 +144,63 @@ pub fn surface(heights: &[u32], nx: u32) -> Surface {
     }
 }
 
+/// The [`surface`] of the columns `keep` accepts (by index `nx·y + x`),
+/// e.g. those inside a container, with a plane fitted to them alone.
+pub fn surface_over(heights: &[u32], nx: u32, keep: impl Fn(usize) -> bool) -> Surface {
+    let nx = nx.max(1) as usize;
+    let kept: Vec<(f64, f64, f64)> = heights
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| keep(i))
+        .map(|(i, &h)| ((i % nx) as f64, (i / nx) as f64, h as f64))
+        .collect();
+    let n = kept.len() as f64;
+    let base = surface(&[], 1);
+    if kept.is_empty() {
+        return base;
+    }
+    let mean3 = |f: &dyn Fn(&(f64, f64, f64)) -> f64| kept.iter().map(f).sum::<f64>() / n;
+    let (mx, my, mh) = (mean3(&|p| p.0), mean3(&|p| p.1), mean3(&|p| p.2));
+    // Normal equations of h - mh = b (x - mx) + c (y - my) over the kept
+    // columns (not a full rectangle, so x and y may correlate).
+    let (mut sxx, mut syy, mut sxy, mut sxh, mut syh, mut var) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, y, h) in &kept {
+        let (dx, dy, dh) = (x - mx, y - my, h - mh);
+        sxx += dx * dx;
+        syy += dy * dy;
+        sxy += dx * dy;
+        sxh += dx * dh;
+        syh += dy * dh;
+        var += dh * dh;
+    }
+    let det = sxx * syy - sxy * sxy;
+    let (b, c) = if det.abs() > 1e-12 {
+        ((sxh * syy - syh * sxy) / det, (syh * sxx - sxh * sxy) / det)
+    } else {
+        (0.0, 0.0)
+    };
+    let res: f64 = kept
+        .iter()
+        .map(|&(x, y, h)| (h - mh - b * (x - mx) - c * (y - my)).powi(2))
+        .sum();
+    let hs = kept.iter().map(|p| p.2 as u32);
+    Surface {
+        columns: kept.len() as u64,
+        empty_columns: kept.iter().filter(|p| p.2 == 0.0).count() as u64,
+        mean: mh,
+        min: hs.clone().min().unwrap_or(0),
+        max: hs.max().unwrap_or(0),
+        sq: (var / n).sqrt(),
+        sq_plane: (res / n).sqrt(),
+        plane: Plane {
+            height_at_centre: mh,
+            slope_x: b,
+            slope_y: c,
+            tilt_deg: (b * b + c * c).sqrt().atan().to_degrees(),
+        },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -215,6 +272,26 @@ mod tests {
         assert!((s.sq_plane - res).abs() < 1e-9, "{} vs {res}", s.sq_plane);
         assert!((s.plane.slope_x - b).abs() < 1e-12);
         assert!(s.plane.slope_y.abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_surface_over_all_columns_is_the_surface() {
+        let d = Dims::new(12, 8, 40, false, false);
+        let g = with_heights(d, |x, y| 3 + x + 2 * y + (x * y) % 3);
+        let h = height_map(&g);
+        let (a, b) = (surface(&h, d.nx), surface_over(&h, d.nx, |_| true));
+        assert_eq!(a.mean, b.mean);
+        assert!((a.sq - b.sq).abs() < 1e-9 && (a.sq_plane - b.sq_plane).abs() < 1e-9);
+        // A plane over a disc of columns fits exactly.
+        let disc =
+            |i: usize| ((i % 12) as f64 - 5.5).powi(2) + ((i / 12) as f64 - 3.5).powi(2) < 12.0;
+        let g = with_heights(d, |x, y| 3 + x + 2 * y);
+        let s = surface_over(&height_map(&g), d.nx, disc);
+        assert!(
+            s.sq_plane.abs() < 1e-9 && (s.plane.slope_y - 2.0).abs() < 1e-9,
+            "{s:?}"
+        );
+        assert!(s.columns < 96);
     }
 
     #[test]
