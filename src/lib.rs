@@ -21,6 +21,7 @@ pub mod plan;
 pub mod rng;
 pub mod scene;
 pub mod shape;
+pub mod sizes;
 pub mod slabs;
 pub mod sprite;
 pub mod stats;

@@ -45,7 +45,21 @@ pub struct Scene {
     /// A base surface (fixed voxels below it); omitted: the flat floor.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base: Option<crate::fixed::BaseSpec>,
+    /// A mixture of species by fractions of a total; omitted: each
+    /// species gives its `count`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mixture: Option<crate::sizes::Mixture>,
+    /// The species as the scene file gives them.
+    #[serde(rename = "species")]
+    pub requested: Vec<Species>,
+    /// The species the engine packs: the scene's species expanded into
+    /// size classes by [`Scene::validate`] (one class per species without
+    /// a size distribution); [`Species::class`] says which each comes from.
+    #[serde(skip)]
     pub species: Vec<Species>,
+    /// Warnings found by [`Scene::validate`] (e.g. a shape file in pieces).
+    #[serde(skip)]
+    pub warnings: Vec<String>,
 }
 
 /// Periods of shaking, as in DigiPac: from step `start`, every `every`
@@ -212,7 +226,7 @@ pub struct OutputSpec {
 pub struct Species {
     #[serde(default)]
     pub name: Option<String>,
-    /// `sphere`, `ellipsoid`, `cuboid` or `cylinder`.
+    /// One of [`crate::shape::keys::SHAPES`].
     pub shape: String,
     /// Diameter in voxels (sphere, cylinder).
     #[serde(default)]
@@ -223,11 +237,43 @@ pub struct Species {
     /// Length along z in voxels (cylinder).
     #[serde(default)]
     pub length: Option<f64>,
-    /// Number of particles of this species.
+    /// Number of particles of this species (0 with a `[mixture]`).
+    #[serde(default)]
     pub count: u32,
+    /// Share of the `[mixture]`'s particles, by its weight.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fraction: Option<f64>,
+    /// Shape file of an `stl` or `voxels` shape, relative to the scene file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<std::path::PathBuf>,
+    /// Voxels per mesh unit (stl) or per file voxel (voxels; default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<f64>,
+    /// Superellipsoid exponents `[e1, e2]` (z, and the x-y plane).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exponents: Option<[f64; 2]>,
+    /// Rhombohedron edge length in voxels.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub edge: Option<f64>,
+    /// Rhombohedron angle between edges in degrees (default 101.9, calcite).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle: Option<f64>,
+    /// Parts of a union.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parts: Option<Vec<crate::shape::keys::PartKeys>>,
+    /// A shape file whose voxels are not one piece: `"error"` (default) or
+    /// `"warn"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pieces: Option<String>,
+    /// A size distribution (equivalent-sphere diameters); omitted: one size.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sizes: Option<crate::sizes::SizeSpec>,
     /// How the particles turn; omitted: they keep the reference orientation.
     #[serde(default)]
     pub rotation: Option<RotationSpec>,
+    /// Set on the engine's species (size classes) by validation.
+    #[serde(skip)]
+    pub class: Option<crate::sizes::classes::Class>,
 }
 
 /// A species' rotation block: angles in whole degrees, measured as the
@@ -300,12 +346,21 @@ impl Scene {
         if let Some(base) = &mut scene.base {
             base.resolve(dir, &scene.box_)?;
         }
+        // Shape files become absolute, so the scene copy in a run folder
+        // names the same files.
+        for s in &mut scene.requested {
+            if let Some(f) = &s.file {
+                s.file = Some(crate::shape::keys::resolve(f, dir));
+            }
+        }
         scene.validate()?;
         Ok(scene)
     }
 
-    /// Checks every value against its limit.
-    pub fn validate(&self) -> Result<()> {
+    /// Checks every value against its limit, and draws the species' sizes
+    /// from the seed into the size classes the engine packs
+    /// ([`Scene::species`]).
+    pub fn validate(&mut self) -> Result<()> {
         if !(0.0..=1.0).contains(&self.rebound) {
             return Err(Error::value(
                 "rebound",
@@ -378,9 +433,11 @@ impl Scene {
                 ));
             }
         }
-        if self.species.is_empty() {
+        if self.requested.is_empty() {
             return Err(Error::value("species", "no species; at least one"));
         }
+        self.species = crate::sizes::classes::expand(self)?;
+        self.warnings = crate::shape::keys::check_pieces(self)?;
         if self.total_particles() == 0 {
             return Err(Error::value(
                 "species.count",
@@ -390,7 +447,7 @@ impl Scene {
         for i in 0..self.species.len() {
             self.rotation_rule(i)?;
             let map = self.shape_spec(i)?.voxelise();
-            let key = |k: &str| format!("species[{i}].{k}");
+            let key = |k: &str| format!("species[{}].{k}", self.owner(i));
             if map.count() == 0 {
                 return Err(Error::value(
                     key("shape"),
@@ -437,71 +494,17 @@ impl Scene {
         Ok(())
     }
 
-    /// The analytic shape of species `i`, checked for the keys it needs.
+    /// The scene species that engine species (size class) `i` comes from.
+    pub fn owner(&self, i: usize) -> usize {
+        self.species[i].class.as_ref().map_or(i, |c| c.owner)
+    }
+
+    /// The shape of engine species (size class) `i`, checked for the keys
+    /// it needs (see [`crate::shape::keys`]).
     pub fn shape_spec(&self, i: usize) -> Result<ShapeSpec> {
-        let s = &self.species[i];
-        let key = |k: &str| format!("species[{i}].{k}");
-        let positive = |k: &str, v: Option<f64>| -> Result<f64> {
-            match v {
-                None => Err(Error::value(
-                    key(k),
-                    format!("missing; a {} needs it", s.shape),
-                )),
-                Some(v) if !(v.is_finite() && v > 0.0) => Err(Error::value(
-                    key(k),
-                    format!("{v}; a size must be a finite number of voxels > 0"),
-                )),
-                Some(v) => Ok(v),
-            }
-        };
-        let unused = |k: &str, present: bool| -> Result<()> {
-            if present {
-                Err(Error::value(
-                    key(k),
-                    format!("does not apply to a {}", s.shape),
-                ))
-            } else {
-                Ok(())
-            }
-        };
-        let size3 = |k: &str| -> Result<[f64; 3]> {
-            let v = s.size.ok_or_else(|| {
-                Error::value(key(k), format!("missing; a {} needs [x, y, z]", s.shape))
-            })?;
-            for c in v {
-                positive(k, Some(c))?;
-            }
-            Ok(v)
-        };
-        match s.shape.as_str() {
-            "sphere" => {
-                unused("size", s.size.is_some())?;
-                unused("length", s.length.is_some())?;
-                Ok(ShapeSpec::Sphere {
-                    diameter: positive("diameter", s.diameter)?,
-                })
-            }
-            "ellipsoid" | "cuboid" => {
-                unused("diameter", s.diameter.is_some())?;
-                unused("length", s.length.is_some())?;
-                let size = size3("size")?;
-                Ok(if s.shape == "ellipsoid" {
-                    ShapeSpec::Ellipsoid { size }
-                } else {
-                    ShapeSpec::Cuboid { size }
-                })
-            }
-            "cylinder" => {
-                unused("size", s.size.is_some())?;
-                Ok(ShapeSpec::Cylinder {
-                    diameter: positive("diameter", s.diameter)?,
-                    length: positive("length", s.length)?,
-                })
-            }
-            other => Err(Error::value(
-                key("shape"),
-                format!("unknown shape `{other}`; one of sphere, ellipsoid, cuboid, cylinder"),
-            )),
+        match &self.species[i].class {
+            Some(c) => Ok(c.shape.clone()),
+            None => Ok(crate::sizes::classes::base(&self.species[i], i)?.0),
         }
     }
 
@@ -512,7 +515,8 @@ impl Scene {
         let Some(spec) = &self.species[i].rotation else {
             return Ok(None);
         };
-        let key = |k: &str| format!("species[{i}].rotation.{k}");
+        let owner = self.owner(i);
+        let key = |k: &str| format!("species[{owner}].rotation.{k}");
         let lattice = Lattice::new(spec.step).ok_or_else(|| {
             Error::value(
                 key("step"),
@@ -568,7 +572,7 @@ impl Scene {
         let thinnest = shape.extent().into_iter().fold(f64::INFINITY, f64::min);
         if thinnest < 2.0 {
             return Err(Error::value(
-                format!("species[{i}].rotation"),
+                format!("species[{owner}].rotation"),
                 format!(
                     "the shape is {thinnest} voxel(s) thin; digitised at turned orientations a shape under 2 voxels thick \
                      breaks apart, vanishes or doubles its volume, so it cannot turn: make its thinnest extent at least 2 \
@@ -580,6 +584,11 @@ impl Scene {
             ShapeSpec::Sphere { .. } => return Ok(None),
             ShapeSpec::Cylinder { .. } => [true, true, false],
             ShapeSpec::Ellipsoid { size } if size[0] == size[1] => [true, true, false],
+            ShapeSpec::Superellipsoid { size, exponents }
+                if size[0] == size[1] && exponents[1] == 1.0 =>
+            {
+                [true, true, false]
+            }
             _ => [true; 3],
         };
         let rule = RotationRule {
@@ -596,12 +605,18 @@ impl Scene {
         Ok((rule.rotates() || turned_at_entry).then_some(rule))
     }
 
-    /// The display name of species `i`.
+    /// The display name of engine species (size class) `i`: its scene
+    /// species' name, with the class size when that has a distribution.
     pub fn species_name(&self, i: usize) -> String {
-        self.species[i]
+        let owner = self.owner(i);
+        let name = self.species[i]
             .name
             .clone()
-            .unwrap_or_else(|| format!("{}{}", self.species[i].shape, i))
+            .unwrap_or_else(|| format!("{}{}", self.species[i].shape, owner));
+        match self.species[i].class.as_ref().and_then(|c| c.size) {
+            Some(d) => format!("{name} d={d:.2}"),
+            None => name,
+        }
     }
 
     /// Particles of all species together.

@@ -69,7 +69,7 @@ fn a_20_to_1_ellipsoid_two_voxels_thick_stays_in_one_piece() {
     let spec = ShapeSpec::Ellipsoid {
         size: [40.0, 2.0, 2.0],
     };
-    check_every_orientation(spec, 0.35, false);
+    check_every_orientation(spec.clone(), 0.35, false);
     let ideal = std::f64::consts::PI / 6.0 * 40.0 * 2.0 * 2.0;
     let lat = Lattice::new(30).unwrap();
     for index in lat.all() {

@@ -5,6 +5,7 @@ mod check;
 mod export;
 mod resume;
 mod run;
+mod shape;
 mod stats;
 mod verify;
 
@@ -67,6 +68,15 @@ pub enum Command {
     /// when complete, and existing files are not replaced without
     /// --overwrite. Legacy VTK is refused above 2^26 voxels.
     Export(export::ExportArgs),
+    /// Measures one shape and draws its three projections, to check it
+    /// before a long run: voxel count, equivalent-sphere diameter, bounding
+    /// box, principal lengths and aspect ratios, surface area, sphericity.
+    ///
+    /// SPEC is a scene file (pick the species with --species), a shape
+    /// file (.stl, .npy, .nhdr, .nrrd; --scale voxels per unit), or a
+    /// species' keys inline, e.g.
+    /// 'shape = "union", parts = [{shape = "sphere", diameter = 8, at = [0, 0, -5]}, {shape = "sphere", diameter = 8, at = [0, 0, 5]}]'.
+    Shape(shape::ShapeArgs),
 }
 
 /// Where the box words live.
@@ -204,5 +214,6 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::BenchScaling(args) => bench_scaling::bench_scaling(args),
         Command::Stats(args) => stats::stats(args),
         Command::Export(args) => export::export(args),
+        Command::Shape(args) => shape::shape(args),
     }
 }

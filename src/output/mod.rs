@@ -15,6 +15,8 @@ mod csv;
 pub mod orientation;
 pub mod picture;
 pub mod plot;
+pub mod projection;
+pub mod sizes;
 mod summary;
 
 use crate::engine::{Engine, StopReason};
@@ -173,6 +175,7 @@ pub fn write_measured(
     let (_, bulk) = tables::coordination_counts(&packing, m);
     let chart = picture::coordination_chart(m, &bulk);
     put(COORDINATION_PNG, &mut |w| chart.write(w))?;
+    sizes::write(engine, &mut put)?;
     let summary = Summary::new(engine, info, m);
     put(ORIENTATION_CSV, &mut |w| {
         orientation::write_csv(w, &summary.orientation)

@@ -17,7 +17,6 @@ use crate::grid::{Dims, Grid};
 use crate::scene::Scene;
 use crate::shape::ShapeSpec;
 use serde::Serialize;
-use std::f64::consts::PI;
 use std::ops::ControlFlow;
 
 /// What the fractions count.
@@ -372,12 +371,7 @@ pub fn profile_free(grid: &Grid, fixed: Option<&Fixed>) -> Vec<f64> {
 
 /// The volume of the analytic shape, in voxels (cubic voxel lengths).
 pub fn nominal_volume(shape: &ShapeSpec) -> f64 {
-    match *shape {
-        ShapeSpec::Sphere { diameter } => PI * diameter.powi(3) / 6.0,
-        ShapeSpec::Ellipsoid { size } => PI * size[0] * size[1] * size[2] / 6.0,
-        ShapeSpec::Cuboid { size } => size[0] * size[1] * size[2],
-        ShapeSpec::Cylinder { diameter, length } => PI * diameter * diameter / 4.0 * length,
-    }
+    shape.nominal_volume()
 }
 
 /// The voxels of one species.
@@ -461,6 +455,7 @@ mod tests {
     use super::*;
     use crate::sprite::Sprite;
     use crate::stats::height_map;
+    use std::f64::consts::PI;
 
     /// A box with the voxels `x0..x1 × y0..y1 × z0..z1` solid.
     fn with_block(dims: Dims, lo: [u32; 3], hi: [u32; 3]) -> Grid {

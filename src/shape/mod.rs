@@ -1,21 +1,35 @@
 //! Reference voxel maps of particle shapes.
 //!
-//! One rule decides which voxels belong to an analytic shape: the shape is
-//! centred in a bounding box of `ceil(extent)` voxels per axis, and voxel
-//! `(i, j, k)` belongs to it when its centre `(i + ½, j + ½, k + ½)` lies
-//! inside the shape or on its surface. Empty outer layers (possible for
-//! fractional sizes) are trimmed, so every face of the map holds a voxel.
+//! One rule decides which voxels belong to a shape: the shape is centred in
+//! a bounding box of `ceil(extent)` voxels per axis, and voxel `(i, j, k)`
+//! belongs to it when its centre `(i + ½, j + ½, k + ½)` lies inside the
+//! shape or on its surface. Empty outer layers (possible for fractional
+//! sizes) are trimmed, so every face of the map holds a voxel.
 //!
-//! A rotated shape is voxelised afresh by the same rule, always from the
-//! analytic reference, never from another voxel map: voxel centres are taken
-//! back through the inverse rotation and tested against the shape, which
-//! turns about the centre of its reference bounding box. So a shape neither
-//! erodes nor grows however often it turns.
+//! A rotated shape is voxelised afresh by the same rule, always from its
+//! reference (the analytic shape, the triangle mesh or the voxel file),
+//! never from another rotated map: voxel centres are taken back through the
+//! inverse rotation and tested against the shape, which turns about the
+//! centre of its reference bounding box. So a shape neither erodes nor grows
+//! however often it turns. A voxel file is sampled at the nearest voxel.
 
-use serde::{Deserialize, Serialize};
+mod analytic;
+mod chord;
+pub mod keys;
+pub mod measure;
+pub mod mesh;
+pub mod npy;
+pub mod nrrd;
+pub mod stl;
+mod voxel_map;
 
-/// An analytic shape with its size in voxels. Axes are those of the box.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub use mesh::Mesh;
+pub use voxel_map::VoxelMap;
+
+use std::sync::Arc;
+
+/// A shape with its size in voxels. Axes are those of the box.
+#[derive(Debug, Clone, PartialEq)]
 pub enum ShapeSpec {
     Sphere {
         diameter: f64,
@@ -33,23 +47,182 @@ pub enum ShapeSpec {
         diameter: f64,
         length: f64,
     },
+    /// Barr's superellipsoid of full axis lengths `size`:
+    /// `(|x/a|^(2/e2) + |y/b|^(2/e2))^(e2/e1) + |z/c|^(2/e1) <= 1` with
+    /// `exponents = [e1, e2]`; below 1 blocky (towards a cuboid), 1 an
+    /// ellipsoid, 2 an octahedron, above 2 spiky (concave).
+    Superellipsoid {
+        size: [f64; 3],
+        exponents: [f64; 2],
+    },
+    /// Three edges of length `edge` meeting at `angle` degrees each (calcite's
+    /// cleavage rhombohedron: 101.9°), the threefold axis along z.
+    Rhombohedron {
+        edge: f64,
+        angle: f64,
+    },
+    /// Every point inside any of the parts. Part centres are given relative
+    /// to the centre of the union's bounding box.
+    Union {
+        parts: Arc<[Part]>,
+    },
+    /// A closed triangle mesh, `scale` voxels per mesh unit, centred on its
+    /// bounding box.
+    Mesh {
+        mesh: Arc<Mesh>,
+        scale: f64,
+    },
+    /// A voxel map from a file, each of its voxels `scale` voxels wide.
+    Voxels {
+        map: Arc<VoxelMap>,
+        scale: f64,
+    },
+}
+
+/// One analytic shape of a union, its centre at `at`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Part {
+    pub shape: ShapeSpec,
+    pub at: [f64; 3],
+}
+
+/// Which voxels of a row (in body coordinates along `start + t·dir`) a
+/// shape can hold.
+enum Rows {
+    /// Intervals of `t` that bracket the solid voxels; the exact test decides.
+    Bracket(Vec<(f64, f64)>),
+    /// Any voxel of the row may be solid.
+    Whole,
 }
 
 impl ShapeSpec {
+    /// The union of `parts`, re-centred on its bounding box.
+    pub fn union(parts: Vec<Part>) -> ShapeSpec {
+        let (lo, hi) = parts_box(&parts);
+        let mid: [f64; 3] = std::array::from_fn(|a| (lo[a] + hi[a]) / 2.0);
+        let parts = parts
+            .into_iter()
+            .map(|p| Part {
+                at: std::array::from_fn(|a| p.at[a] - mid[a]),
+                shape: p.shape,
+            })
+            .collect();
+        ShapeSpec::Union { parts }
+    }
+
+    /// The short name of the shape's kind, as in the scene.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ShapeSpec::Sphere { .. } => "sphere",
+            ShapeSpec::Ellipsoid { .. } => "ellipsoid",
+            ShapeSpec::Cuboid { .. } => "cuboid",
+            ShapeSpec::Cylinder { .. } => "cylinder",
+            ShapeSpec::Superellipsoid { .. } => "superellipsoid",
+            ShapeSpec::Rhombohedron { .. } => "rhombohedron",
+            ShapeSpec::Union { .. } => "union",
+            ShapeSpec::Mesh { .. } => "stl",
+            ShapeSpec::Voxels { .. } => "voxels",
+        }
+    }
+
     /// The extent of the shape's bounding box along x, y, z.
     pub fn extent(&self) -> [f64; 3] {
-        match *self {
-            ShapeSpec::Sphere { diameter: d } => [d, d, d],
-            ShapeSpec::Ellipsoid { size } | ShapeSpec::Cuboid { size } => size,
-            ShapeSpec::Cylinder { diameter, length } => [diameter, diameter, length],
+        match self {
+            ShapeSpec::Sphere { diameter: d } => [*d, *d, *d],
+            ShapeSpec::Ellipsoid { size }
+            | ShapeSpec::Cuboid { size }
+            | ShapeSpec::Superellipsoid { size, .. } => *size,
+            ShapeSpec::Cylinder { diameter, length } => [*diameter, *diameter, *length],
+            ShapeSpec::Rhombohedron { edge, angle } => analytic::rhombohedron_extent(*edge, *angle),
+            ShapeSpec::Union { parts } => {
+                let (lo, hi) = parts_box(parts);
+                std::array::from_fn(|a| hi[a] - lo[a])
+            }
+            ShapeSpec::Mesh { mesh, scale } => mesh.extent().map(|e| e * scale),
+            ShapeSpec::Voxels { map, scale } => map.extent().map(|e| e as f64 * scale),
         }
+    }
+
+    /// The same shape `factor` times as large along every axis.
+    pub fn scaled(&self, factor: f64) -> ShapeSpec {
+        let f = factor;
+        match self {
+            ShapeSpec::Sphere { diameter } => ShapeSpec::Sphere {
+                diameter: diameter * f,
+            },
+            ShapeSpec::Ellipsoid { size } => ShapeSpec::Ellipsoid {
+                size: size.map(|s| s * f),
+            },
+            ShapeSpec::Cuboid { size } => ShapeSpec::Cuboid {
+                size: size.map(|s| s * f),
+            },
+            ShapeSpec::Cylinder { diameter, length } => ShapeSpec::Cylinder {
+                diameter: diameter * f,
+                length: length * f,
+            },
+            ShapeSpec::Superellipsoid { size, exponents } => ShapeSpec::Superellipsoid {
+                size: size.map(|s| s * f),
+                exponents: *exponents,
+            },
+            ShapeSpec::Rhombohedron { edge, angle } => ShapeSpec::Rhombohedron {
+                edge: edge * f,
+                angle: *angle,
+            },
+            ShapeSpec::Union { parts } => ShapeSpec::Union {
+                parts: parts
+                    .iter()
+                    .map(|p| Part {
+                        shape: p.shape.scaled(f),
+                        at: p.at.map(|v| v * f),
+                    })
+                    .collect(),
+            },
+            ShapeSpec::Mesh { mesh, scale } => ShapeSpec::Mesh {
+                mesh: mesh.clone(),
+                scale: scale * f,
+            },
+            ShapeSpec::Voxels { map, scale } => ShapeSpec::Voxels {
+                map: map.clone(),
+                scale: scale * f,
+            },
+        }
+    }
+
+    /// The volume of the ideal shape in cubic voxels: exact, except for a
+    /// union, whose overlaps are measured on a fine grid (about 10^6 points).
+    pub fn nominal_volume(&self) -> f64 {
+        use std::f64::consts::PI;
+        match self {
+            ShapeSpec::Sphere { diameter } => PI * diameter.powi(3) / 6.0,
+            ShapeSpec::Ellipsoid { size } => PI * size[0] * size[1] * size[2] / 6.0,
+            ShapeSpec::Cuboid { size } => size[0] * size[1] * size[2],
+            ShapeSpec::Cylinder { diameter, length } => PI * diameter * diameter / 4.0 * length,
+            ShapeSpec::Superellipsoid { size, exponents } => {
+                analytic::superellipsoid_volume(*size, *exponents)
+            }
+            ShapeSpec::Rhombohedron { edge, angle } => analytic::rhombohedron_volume(*edge, *angle),
+            ShapeSpec::Union { .. } => {
+                let e = self.extent();
+                let longest = e.iter().fold(0.0f64, |a, &b| a.max(b));
+                // A grid 100 points along the longest side.
+                let factor = 100.0 / longest;
+                self.scaled(factor).voxelise().count() as f64 / factor.powi(3)
+            }
+            ShapeSpec::Mesh { mesh, scale } => mesh.volume() * scale.powi(3),
+            ShapeSpec::Voxels { map, scale } => map.count() as f64 * scale.powi(3),
+        }
+    }
+
+    /// The diameter of the sphere of the shape's nominal volume.
+    pub fn equivalent_diameter(&self) -> f64 {
+        (6.0 * self.nominal_volume() / std::f64::consts::PI).cbrt()
     }
 
     /// Whether a point given relative to the shape's centre lies inside or
     /// on the surface.
     pub fn contains(&self, p: [f64; 3]) -> bool {
         let [x, y, z] = p;
-        match *self {
+        match self {
             ShapeSpec::Sphere { diameter } => {
                 let r = diameter / 2.0;
                 x * x + y * y + z * z <= r * r
@@ -65,6 +238,26 @@ impl ShapeSpec {
             ShapeSpec::Cylinder { diameter, length } => {
                 let r = diameter / 2.0;
                 x * x + y * y <= r * r && z.abs() <= length / 2.0
+            }
+            ShapeSpec::Superellipsoid { size, exponents } => {
+                analytic::superellipsoid_contains(*size, *exponents, p)
+            }
+            ShapeSpec::Rhombohedron { edge, angle } => {
+                let u = analytic::rhombohedron_inverse(*edge, *angle);
+                (0..3).all(|i| (u[i][0] * x + u[i][1] * y + u[i][2] * z).abs() <= 0.5)
+            }
+            ShapeSpec::Union { parts } => parts
+                .iter()
+                .any(|q| q.shape.contains(std::array::from_fn(|a| p[a] - q.at[a]))),
+            ShapeSpec::Mesh { mesh, scale } => {
+                let c = mesh.centre();
+                mesh.contains(std::array::from_fn(|a| p[a] / scale + c[a]))
+            }
+            ShapeSpec::Voxels { map, scale } => {
+                let e = map.extent();
+                let q: [i64; 3] =
+                    std::array::from_fn(|a| (p[a] / scale + e[a] as f64 / 2.0).floor() as i64);
+                map.get(q[0], q[1], q[2])
             }
         }
     }
@@ -108,7 +301,8 @@ impl ShapeSpec {
     /// The voxels of the shape turned by `r` as runs along x, rows in
     /// (z, y) order, in coordinates from the anchor: the voxel-centre rule
     /// without a dense map, so a sprite can be built in time proportional to
-    /// its rows.
+    /// its rows (or, for a non-convex analytic shape or a voxel file, to its
+    /// turned bounding box).
     pub fn runs_rotated(&self, r: &crate::orient::Matrix) -> Vec<Run> {
         let n = self.extent().map(|e| (e.ceil().max(1.0)) as u32);
         let centre = n.map(|v| v as f64 / 2.0);
@@ -123,6 +317,10 @@ impl ShapeSpec {
         });
         let lo: [i64; 3] = std::array::from_fn(|a| (centre[a] - reach[a]).floor() as i64 - 1);
         let hi: [i64; 3] = std::array::from_fn(|a| (centre[a] + reach[a]).ceil() as i64 + 1);
+        if let ShapeSpec::Mesh { mesh, scale } = self {
+            // Crossings of each row with the turned triangles decide exactly.
+            return mesh.runs(*scale, r, centre, [lo[1], lo[2]], [hi[1], hi[2]]);
+        }
         // Body coordinates (the transpose is the inverse) of a box point.
         let body = |p: [f64; 3]| -> [f64; 3] {
             std::array::from_fn(|a| r[0][a] * p[0] + r[1][a] * p[1] + r[2][a] * p[2])
@@ -135,28 +333,48 @@ impl ShapeSpec {
             ])
         };
         let step = body([1.0, 0.0, 0.0]);
+        let width = hi[0] - lo[0];
         let mut runs = Vec::new();
+        let mut spans: Vec<(i64, i64)> = Vec::new();
         for z in lo[2]..hi[2] {
             for y in lo[1]..hi[1] {
-                // The shape is convex, so a row meets it in one interval; the
-                // analytic interval, widened by a voxel, brackets the voxels
-                // that the exact test then decides.
-                let Some((t0, t1)) = self.chord(centre_of(lo[0], y, z), step) else {
-                    continue;
-                };
-                let first = lo[0] + (t0.floor() as i64 - 1).max(0);
-                let last = lo[0] + (t1.ceil() as i64 + 1).min(hi[0] - lo[0] - 1);
-                let mut open: Option<i64> = None;
-                for x in first..=last + 1 {
-                    // The same arithmetic for every voxel, whatever bracketed it.
-                    let inside = x <= last && self.contains(centre_of(x, y, z));
-                    match (open, inside) {
-                        (None, true) => open = Some(x),
-                        (Some(x0), false) => {
-                            runs.push(Run { y, z, x0, x1: x });
-                            open = None;
+                // The analytic intervals, widened by a voxel, bracket the
+                // voxels that the exact test then decides.
+                spans.clear();
+                match self.rows(centre_of(lo[0], y, z), step) {
+                    Rows::Whole => spans.push((0, width - 1)),
+                    Rows::Bracket(list) => {
+                        for (t0, t1) in list {
+                            let first = (t0.floor() as i64 - 1).max(0);
+                            let last = (t1.ceil() as i64 + 1).min(width - 1);
+                            if first <= last {
+                                spans.push((first, last));
+                            }
                         }
-                        _ => {}
+                    }
+                }
+                spans.sort_unstable();
+                let mut merged: Vec<(i64, i64)> = Vec::with_capacity(spans.len());
+                for &(a, b) in spans.iter() {
+                    match merged.last_mut() {
+                        Some(m) if a <= m.1 + 1 => m.1 = m.1.max(b),
+                        _ => merged.push((a, b)),
+                    }
+                }
+                for (first, last) in merged {
+                    let (first, last) = (lo[0] + first, lo[0] + last);
+                    let mut open: Option<i64> = None;
+                    for x in first..=last + 1 {
+                        // The same arithmetic for every voxel, whatever bracketed it.
+                        let inside = x <= last && self.contains(centre_of(x, y, z));
+                        match (open, inside) {
+                            (None, true) => open = Some(x),
+                            (Some(x0), false) => {
+                                runs.push(Run { y, z, x0, x1: x });
+                                open = None;
+                            }
+                            _ => {}
+                        }
                     }
                 }
             }
@@ -164,67 +382,25 @@ impl ShapeSpec {
         runs
     }
 
-    /// The parameters `t` for which `start + t·dir` (body coordinates)
-    /// lies inside, as an interval, or `None` when the line misses the
-    /// shape by more than rounding. Only brackets the exact answer.
-    fn chord(&self, start: [f64; 3], dir: [f64; 3]) -> Option<(f64, f64)> {
-        // t with a·t² + b·t + c <= 0, a > 0; a near-tangent line counts.
-        let quadratic = |a: f64, b: f64, c: f64| -> Option<(f64, f64)> {
-            let disc = b * b - 4.0 * a * c;
-            if disc < -1e-9 * (b * b + (4.0 * a * c).abs()).max(1e-300) {
-                return None;
+    /// What bounds the solid voxels of the row `start + t·dir` (body
+    /// coordinates relative to the centre).
+    fn rows(&self, start: [f64; 3], dir: [f64; 3]) -> Rows {
+        match self {
+            ShapeSpec::Union { parts } => {
+                let mut all = Vec::new();
+                for p in parts.iter() {
+                    let s = std::array::from_fn(|a| start[a] - p.at[a]);
+                    match p.shape.rows(s, dir) {
+                        Rows::Whole => return Rows::Whole,
+                        Rows::Bracket(list) => all.extend(list),
+                    }
+                }
+                Rows::Bracket(all)
             }
-            let root = disc.max(0.0).sqrt();
-            Some(((-b - root) / (2.0 * a), (-b + root) / (2.0 * a)))
-        };
-        // t with |start[axis] + t·dir[axis]| <= half.
-        let slab = |axis: usize, half: f64| -> Option<(f64, f64)> {
-            if dir[axis].abs() < 1e-12 {
-                return (start[axis].abs() <= half + 1e-9)
-                    .then_some((f64::NEG_INFINITY, f64::INFINITY));
-            }
-            let (u, v) = (
-                (-half - start[axis]) / dir[axis],
-                (half - start[axis]) / dir[axis],
-            );
-            Some((u.min(v), u.max(v)))
-        };
-        let meet = |a: (f64, f64), b: (f64, f64)| -> Option<(f64, f64)> {
-            let (lo, hi) = (a.0.max(b.0), a.1.min(b.1));
-            (lo <= hi + 1e-9).then_some((lo, hi.max(lo)))
-        };
-        match *self {
-            ShapeSpec::Sphere { diameter } => {
-                let size = [diameter; 3];
-                ShapeSpec::Ellipsoid { size }.chord(start, dir)
-            }
-            ShapeSpec::Ellipsoid { size } => {
-                let h = size.map(|s| s / 2.0);
-                let a: f64 = (0..3).map(|i| (dir[i] / h[i]).powi(2)).sum();
-                let b: f64 = (0..3)
-                    .map(|i| 2.0 * start[i] * dir[i] / (h[i] * h[i]))
-                    .sum();
-                let c: f64 = (0..3).map(|i| (start[i] / h[i]).powi(2)).sum::<f64>() - 1.0;
-                quadratic(a, b, c)
-            }
-            ShapeSpec::Cuboid { size } => {
-                let x = slab(0, size[0] / 2.0)?;
-                let y = meet(x, slab(1, size[1] / 2.0)?)?;
-                meet(y, slab(2, size[2] / 2.0)?)
-            }
-            ShapeSpec::Cylinder { diameter, length } => {
-                let r = diameter / 2.0;
-                let a = dir[0] * dir[0] + dir[1] * dir[1];
-                let radial = if a < 1e-12 {
-                    let inside = start[0] * start[0] + start[1] * start[1] <= r * r + 1e-9;
-                    inside.then_some((f64::NEG_INFINITY, f64::INFINITY))?
-                } else {
-                    let b = 2.0 * (start[0] * dir[0] + start[1] * dir[1]);
-                    let c = start[0] * start[0] + start[1] * start[1] - r * r;
-                    quadratic(a, b, c)?
-                };
-                meet(radial, slab(2, length / 2.0)?)
-            }
+            ShapeSpec::Superellipsoid { .. }
+            | ShapeSpec::Mesh { .. }
+            | ShapeSpec::Voxels { .. } => Rows::Whole,
+            convex => Rows::Bracket(chord::chord(convex, start, dir).into_iter().collect()),
         }
     }
 
@@ -232,6 +408,23 @@ impl ShapeSpec {
     pub fn voxelise(&self) -> VoxelMap {
         self.voxelise_rotated(&crate::orient::IDENTITY).map
     }
+}
+
+/// The bounding box of the parts of a union about their common origin.
+fn parts_box(parts: &[Part]) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in parts {
+        let e = p.shape.extent();
+        for a in 0..3 {
+            lo[a] = lo[a].min(p.at[a] - e[a] / 2.0);
+            hi[a] = hi[a].max(p.at[a] + e[a] / 2.0);
+        }
+    }
+    if parts.is_empty() {
+        return ([0.0; 3], [0.0; 3]);
+    }
+    (lo, hi)
 }
 
 /// Solid voxels `x0..x1` of the row `(y, z)`, relative to the anchor.
@@ -249,151 +442,6 @@ pub struct PlacedMap {
     pub map: VoxelMap,
     /// Position of the map's low corner relative to the anchor.
     pub offset: [i64; 3],
-}
-
-/// A dense voxel map: `extent[0] × extent[1] × extent[2]` voxels, x fastest.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct VoxelMap {
-    extent: [u32; 3],
-    voxels: Vec<bool>,
-}
-
-impl VoxelMap {
-    /// An empty map of the given extent.
-    pub fn empty(extent: [u32; 3]) -> VoxelMap {
-        let len = extent.iter().map(|&e| e as usize).product();
-        VoxelMap {
-            extent,
-            voxels: vec![false; len],
-        }
-    }
-
-    /// Size of the map along x, y, z.
-    pub fn extent(&self) -> [u32; 3] {
-        self.extent
-    }
-
-    fn index(&self, i: u32, j: u32, k: u32) -> usize {
-        (k as usize * self.extent[1] as usize + j as usize) * self.extent[0] as usize + i as usize
-    }
-
-    /// Whether voxel (i, j, k) is solid; false outside the map.
-    pub fn get(&self, i: i64, j: i64, k: i64) -> bool {
-        let e = self.extent.map(|v| v as i64);
-        if i < 0 || j < 0 || k < 0 || i >= e[0] || j >= e[1] || k >= e[2] {
-            return false;
-        }
-        self.voxels[self.index(i as u32, j as u32, k as u32)]
-    }
-
-    /// Marks voxel (i, j, k) solid.
-    pub fn set(&mut self, i: u32, j: u32, k: u32) {
-        let idx = self.index(i, j, k);
-        self.voxels[idx] = true;
-    }
-
-    /// Number of solid voxels.
-    pub fn count(&self) -> u64 {
-        self.voxels.iter().filter(|&&v| v).count() as u64
-    }
-
-    /// Mean position of the solid voxels' centres, in map coordinates.
-    pub fn centroid(&self) -> [f64; 3] {
-        let mut sum = [0.0f64; 3];
-        let mut n = 0u64;
-        for k in 0..self.extent[2] {
-            for j in 0..self.extent[1] {
-                for i in 0..self.extent[0] {
-                    if self.voxels[self.index(i, j, k)] {
-                        sum[0] += i as f64 + 0.5;
-                        sum[1] += j as f64 + 0.5;
-                        sum[2] += k as f64 + 0.5;
-                        n += 1;
-                    }
-                }
-            }
-        }
-        sum.map(|s| if n == 0 { 0.0 } else { s / n as f64 })
-    }
-
-    /// The map with empty outer layers removed (an empty map becomes the
-    /// map of extent 0).
-    pub fn trimmed(&self) -> VoxelMap {
-        self.trimmed_with_shift().0
-    }
-
-    /// The trimmed map and the position of its low corner in this map.
-    pub fn trimmed_with_shift(&self) -> (VoxelMap, [u32; 3]) {
-        let mut lo = self.extent;
-        let mut hi = [0u32; 3];
-        for k in 0..self.extent[2] {
-            for j in 0..self.extent[1] {
-                for i in 0..self.extent[0] {
-                    if self.voxels[self.index(i, j, k)] {
-                        for (a, v) in [i, j, k].into_iter().enumerate() {
-                            lo[a] = lo[a].min(v);
-                            hi[a] = hi[a].max(v + 1);
-                        }
-                    }
-                }
-            }
-        }
-        if hi[0] == 0 {
-            return (VoxelMap::empty([0; 3]), [0; 3]);
-        }
-        let mut out = VoxelMap::empty([hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]]);
-        for k in lo[2]..hi[2] {
-            for j in lo[1]..hi[1] {
-                for i in lo[0]..hi[0] {
-                    if self.voxels[self.index(i, j, k)] {
-                        out.set(i - lo[0], j - lo[1], k - lo[2]);
-                    }
-                }
-            }
-        }
-        (out, lo)
-    }
-
-    /// Whether the solid voxels form one piece, face-adjacent voxels
-    /// (6-neighbourhood) connected when `faces_only`, else any touching
-    /// voxels (26-neighbourhood).
-    pub fn is_connected(&self, faces_only: bool) -> bool {
-        let e = self.extent.map(|v| v as i64);
-        let Some(start) = self.voxels.iter().position(|&v| v) else {
-            return true;
-        };
-        let mut seen = vec![false; self.voxels.len()];
-        let mut stack = vec![start];
-        seen[start] = true;
-        let mut reached = 1u64;
-        while let Some(idx) = stack.pop() {
-            let (i, j, k) = (
-                idx as i64 % e[0],
-                idx as i64 / e[0] % e[1],
-                idx as i64 / (e[0] * e[1]),
-            );
-            for dz in -1..=1i64 {
-                for dy in -1..=1i64 {
-                    for dx in -1..=1i64 {
-                        let steps = dx.abs() + dy.abs() + dz.abs();
-                        if steps == 0 || (faces_only && steps > 1) {
-                            continue;
-                        }
-                        let (x, y, z) = (i + dx, j + dy, k + dz);
-                        if self.get(x, y, z) {
-                            let n = self.index(x as u32, y as u32, z as u32);
-                            if !seen[n] {
-                                seen[n] = true;
-                                reached += 1;
-                                stack.push(n);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        reached == self.count()
-    }
 }
 
 #[cfg(test)]
@@ -618,6 +666,28 @@ mod tests {
                 diameter: 10.0,
                 length: 2.0,
             },
+            ShapeSpec::Superellipsoid {
+                size: [10.0, 8.0, 6.0],
+                exponents: [0.3, 0.5],
+            },
+            ShapeSpec::Superellipsoid {
+                size: [12.0, 12.0, 12.0],
+                exponents: [3.0, 3.0],
+            },
+            ShapeSpec::Rhombohedron {
+                edge: 8.0,
+                angle: 101.9,
+            },
+            dumbbell(),
+            ShapeSpec::Voxels {
+                map: std::sync::Arc::new(
+                    ShapeSpec::Cuboid {
+                        size: [7.0, 3.0, 2.0],
+                    }
+                    .voxelise(),
+                ),
+                scale: 1.5,
+            },
         ] {
             for index in lat.all().step_by(97) {
                 let r = lat.matrix(index);
@@ -629,6 +699,44 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Two spheres on a rod along z.
+    fn dumbbell() -> ShapeSpec {
+        ShapeSpec::union(vec![
+            Part {
+                shape: ShapeSpec::Sphere { diameter: 6.0 },
+                at: [0.0, 0.0, -5.0],
+            },
+            Part {
+                shape: ShapeSpec::Sphere { diameter: 6.0 },
+                at: [0.0, 0.0, 5.0],
+            },
+            Part {
+                shape: ShapeSpec::Cylinder {
+                    diameter: 2.5,
+                    length: 10.0,
+                },
+                at: [0.0, 0.0, 0.0],
+            },
+        ])
+    }
+
+    #[test]
+    fn a_dumbbell_has_its_waist_and_a_voxel_file_reads_back_at_scale_one() {
+        let map = dumbbell().voxelise();
+        assert_eq!(map.extent(), [6, 6, 16]);
+        // The waist at mid height holds only the rod.
+        let waist = (0..6)
+            .flat_map(|j| (0..6).map(move |i| (i, j)))
+            .filter(|&(i, j)| map.get(i, j, 8))
+            .count();
+        assert!(waist > 0 && waist <= 8, "{waist}");
+        let file = ShapeSpec::Voxels {
+            map: std::sync::Arc::new(map.clone()),
+            scale: 1.0,
+        };
+        assert_eq!(file.voxelise(), map);
     }
 
     #[test]

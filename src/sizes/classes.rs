@@ -1,0 +1,195 @@
+//! Size classes: every species of the scene becomes one or more species of
+//! fixed shape and size for the engine. A species without a `sizes` block
+//! is one class, unchanged; one with a distribution is one class per size
+//! class its drawn particles fall in. The engine, the sprites and the
+//! particle table see classes; reports group them back by the scene's
+//! species through [`Class::owner`].
+
+use super::{Distribution, SIZE_STREAM, Sizes, Weight, largest_remainder};
+use crate::error::{Error, Result};
+use crate::rng::stream;
+use crate::scene::{Scene, Species};
+use crate::shape::ShapeSpec;
+use crate::shape::keys::shape_of;
+use std::collections::BTreeMap;
+
+/// Most classes a scene may expand into (species indices are `u16`, and
+/// each class keeps its own sprites).
+pub const MAX_CLASSES: usize = 4096;
+
+/// What a class is of: set on every species the engine sees.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Class {
+    /// Index of the scene species it comes from.
+    pub owner: usize,
+    /// Its size (equivalent-sphere diameter, voxels) when the owner has a
+    /// size distribution.
+    pub size: Option<f64>,
+    /// Its shape at that size.
+    pub shape: ShapeSpec,
+}
+
+/// The particle count of every scene species: its `count`, or its share of
+/// the `[mixture]`'s particles.
+pub fn counts(scene: &Scene, bases: &[(ShapeSpec, Option<Sizes>)]) -> Result<Vec<u32>> {
+    let Some(mix) = &scene.mixture else {
+        for (i, s) in scene.requested.iter().enumerate() {
+            if s.fraction.is_some() {
+                return Err(Error::value(
+                    format!("species[{i}].fraction"),
+                    "a fraction needs a [mixture] block naming the total number of particles",
+                ));
+            }
+        }
+        return Ok(scene.requested.iter().map(|s| s.count).collect());
+    };
+    let mut weights = Vec::new();
+    for (i, s) in scene.requested.iter().enumerate() {
+        let key = format!("species[{i}].fraction");
+        if s.count != 0 {
+            return Err(Error::value(
+                format!("species[{i}].count"),
+                "with a [mixture] block a species gives its `fraction`, not a count",
+            ));
+        }
+        let f = s.fraction.ok_or_else(|| {
+            Error::value(
+                &key,
+                "missing; with a [mixture] block every species gives its fraction",
+            )
+        })?;
+        if !(f.is_finite() && (0.0..=1.0).contains(&f)) {
+            return Err(Error::value(&key, format!("{f}; a fraction in 0..=1")));
+        }
+        let (shape, sizes) = &bases[i];
+        // The mean nominal volume of one particle of the species.
+        let mean_volume = match sizes {
+            None => shape.nominal_volume(),
+            Some(z) => std::f64::consts::PI / 6.0 * z.distribution.mean_cube(),
+        };
+        weights.push(match mix.by {
+            Weight::Number => f,
+            Weight::Volume => f / mean_volume,
+        });
+    }
+    let given: f64 = scene.requested.iter().filter_map(|s| s.fraction).sum();
+    if (given - 1.0).abs() > 1e-3 {
+        return Err(Error::value(
+            "species.fraction",
+            format!("the species' fractions sum to {given}; they must sum to 1"),
+        ));
+    }
+    Ok(largest_remainder(&weights, mix.particles))
+}
+
+/// The shape and checked size distribution of scene species `i`.
+pub fn base(s: &Species, i: usize) -> Result<(ShapeSpec, Option<Sizes>)> {
+    let prefix = format!("species[{i}]");
+    // With a distribution the sizes come from it: a sphere needs no
+    // diameter, a mesh no scale (the shape is only scaled to each size).
+    let mut keys = s.keys();
+    if s.sizes.is_some() {
+        if s.shape == "sphere" && keys.diameter.is_none() {
+            keys.diameter = Some(1.0);
+        }
+        if s.shape == "stl" && keys.scale.is_none() {
+            keys.scale = Some(1.0);
+        }
+    }
+    let shape = shape_of(&keys, &prefix)?;
+    let sizes = match &s.sizes {
+        None => None,
+        Some(spec) => Some(spec.check(&format!("{prefix}.sizes"))?),
+    };
+    Ok((shape, sizes))
+}
+
+/// The classes of `scene`: its species expanded by their drawn sizes.
+pub fn expand(scene: &Scene) -> Result<Vec<Species>> {
+    let bases: Vec<_> = scene
+        .requested
+        .iter()
+        .enumerate()
+        .map(|(i, s)| base(s, i))
+        .collect::<Result<_>>()?;
+    let counts = counts(scene, &bases)?;
+    let mut out = Vec::new();
+    for (i, ((shape, sizes), &n)) in bases.into_iter().zip(&counts).enumerate() {
+        let s = &scene.requested[i];
+        let class = |shape: ShapeSpec, size: Option<f64>, count: u32| {
+            let mut c = s.clone();
+            c.count = count;
+            c.class = Some(Class {
+                owner: i,
+                size,
+                shape,
+            });
+            c
+        };
+        let Some(sizes) = sizes else {
+            out.push(class(shape, None, n));
+            continue;
+        };
+        let d0 = shape.equivalent_diameter();
+        for (size, count) in drawn_classes(&sizes, n, scene.seed, i) {
+            out.push(class(shape.scaled(size / d0), Some(size), count));
+        }
+        if out.len() > MAX_CLASSES {
+            return Err(Error::value(
+                format!("species[{i}].sizes.resolution"),
+                format!(
+                    "the sizes fall in more than {MAX_CLASSES} size classes; make the resolution coarser"
+                ),
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// The size classes (size, particles) of `n` particles of scene species
+/// `index` drawn with `seed`, smallest first; one empty class at the
+/// median when `n` is 0.
+pub fn drawn_classes(sizes: &Sizes, n: u32, seed: u64, index: usize) -> Vec<(f64, u32)> {
+    let mut rng = stream(seed, SIZE_STREAM, index as u64);
+    let drawn = sizes.distribution.draw(n, &mut rng);
+    if drawn.is_empty() {
+        let (lo, hi) = sizes.distribution.range();
+        return vec![((lo * hi).sqrt(), 0)];
+    }
+    match &sizes.distribution {
+        // A table's sizes are the classes themselves.
+        Distribution::Table { .. } => {
+            let mut out: Vec<(f64, u32)> = Vec::new();
+            for d in drawn {
+                match out.last_mut() {
+                    Some((s, c)) if *s == d => *c += 1,
+                    _ => out.push((d, 1)),
+                }
+            }
+            out
+        }
+        Distribution::LogNormal { .. } => {
+            let ratio = (1.0 + sizes.resolution).ln();
+            let mut classes: BTreeMap<i64, u32> = BTreeMap::new();
+            for d in drawn {
+                *classes.entry((d.ln() / ratio).round() as i64).or_insert(0) += 1;
+            }
+            classes
+                .into_iter()
+                .map(|(k, c)| ((k as f64 * ratio).exp(), c))
+                .collect()
+        }
+    }
+}
+
+/// The edges `[lo, hi)` of the size class around `size`: half a class
+/// either side on the geometric grid (a table's sizes: the size itself).
+pub fn class_edges(sizes: &Sizes, size: f64) -> (f64, f64) {
+    match sizes.distribution {
+        Distribution::Table { .. } => (size, size),
+        Distribution::LogNormal { .. } => {
+            let half = (1.0 + sizes.resolution).sqrt();
+            (size / half, size * half)
+        }
+    }
+}

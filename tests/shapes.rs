@@ -1,0 +1,335 @@
+//! Shapes from files and size distributions (issue #8): STL meshes
+//! voxelise to the right counts, voxel files read back identical, drawn
+//! sizes follow the requested distribution, and broken files give errors
+//! that name the file and the problem.
+
+use std::f64::consts::PI;
+use std::path::Path;
+use voxpack::Scene;
+use voxpack::shape::{ShapeSpec, npy, nrrd, stl};
+use voxpack::sizes::report;
+
+type Tri = [[f64; 3]; 3];
+
+/// A closed surface `f(u, v)` over a `nu × nv` grid, u and v both periodic
+/// (torus) or v running pole to pole (sphere, with collapsed pole rows).
+fn grid_mesh(nu: usize, nv: usize, f: impl Fn(f64, f64) -> [f64; 3], poles: bool) -> Vec<Tri> {
+    let mut out = Vec::new();
+    let p = |i: usize, j: usize| {
+        let u = 2.0 * PI * (i % nu) as f64 / nu as f64;
+        let v = if poles {
+            PI * j as f64 / nv as f64
+        } else {
+            2.0 * PI * (j % nv) as f64 / nv as f64
+        };
+        f(u, v)
+    };
+    for i in 0..nu {
+        for j in 0..nv {
+            let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+            out.push([a, b, c]);
+            out.push([a, c, d]);
+        }
+    }
+    // Collapsed pole triangles repeat a corner; keep only proper ones.
+    out.retain(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
+    out
+}
+
+fn sphere_mesh(r: f64) -> Vec<Tri> {
+    grid_mesh(
+        96,
+        48,
+        |u, v| {
+            // Exactly 0 at both poles, so each pole is one vertex.
+            let s = if v > PI - 1e-9 { 0.0 } else { v.sin() };
+            [r * s * u.cos(), r * s * u.sin(), r * v.cos()]
+        },
+        true,
+    )
+}
+
+fn torus_mesh(big: f64, small: f64) -> Vec<Tri> {
+    grid_mesh(
+        96,
+        48,
+        |u, v| {
+            let w = big + small * v.cos();
+            [w * u.cos(), w * u.sin(), small * v.sin()]
+        },
+        false,
+    )
+}
+
+fn cube_mesh(side: f64) -> Vec<Tri> {
+    let c = |i: u32| {
+        [
+            (i & 1) as f64 * side,
+            (i >> 1 & 1) as f64 * side,
+            (i >> 2 & 1) as f64 * side,
+        ]
+    };
+    [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ]
+    .iter()
+    .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
+    .collect()
+}
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+fn mesh_shape(path: &Path, scale: f64) -> ShapeSpec {
+    ShapeSpec::Mesh {
+        mesh: std::sync::Arc::new(stl::read(path).unwrap()),
+        scale,
+    }
+}
+
+/// Voxel centres of the box of `n` voxels a side centred on 0 inside `f`.
+fn count_centres(n: i64, f: impl Fn(f64, f64, f64) -> bool) -> u64 {
+    let h = n as f64 / 2.0;
+    let mut c = 0;
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                if f(i as f64 + 0.5 - h, j as f64 + 0.5 - h, k as f64 + 0.5 - h) {
+                    c += 1;
+                }
+            }
+        }
+    }
+    c
+}
+
+#[test]
+fn stl_cube_sphere_and_torus_voxelise_to_their_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    // Cube: exact, from binary and ASCII files alike.
+    let bin = write(dir.path(), "cube.stl", &stl::to_binary(&cube_mesh(10.0)));
+    let txt = write(
+        dir.path(),
+        "cube_ascii.stl",
+        stl::to_ascii(&cube_mesh(10.0)).as_bytes(),
+    );
+    assert_eq!(mesh_shape(&bin, 1.0).voxelise().count(), 1000);
+    assert_eq!(mesh_shape(&txt, 1.0).voxelise().count(), 1000);
+    assert_eq!(mesh_shape(&bin, 1.7).voxelise().count(), 17 * 17 * 17);
+
+    // Sphere of radius 12 (96 x 48 facets, 0.2 % under the ideal volume):
+    // within 1 % of the ideal sphere's voxel count.
+    let p = write(dir.path(), "sphere.stl", &stl::to_binary(&sphere_mesh(6.0)));
+    let got = mesh_shape(&p, 2.0).voxelise().count() as f64;
+    let want = ShapeSpec::Sphere { diameter: 24.0 }.voxelise().count() as f64;
+    assert!((got / want - 1.0).abs() < 0.01, "sphere {got} vs {want}");
+
+    // Torus R = 10, r = 4: within 1.5 % of the ideal torus's count, with
+    // its hole empty, at the reference and at a turned orientation.
+    let p = write(
+        dir.path(),
+        "torus.stl",
+        &stl::to_binary(&torus_mesh(10.0, 4.0)),
+    );
+    let torus = mesh_shape(&p, 1.0);
+    let map = torus.voxelise();
+    let want = count_centres(28, |x, y, z| {
+        ((x * x + y * y).sqrt() - 10.0).powi(2) + z * z <= 16.0
+    }) as f64;
+    let got = map.count() as f64;
+    assert!((got / want - 1.0).abs() < 0.015, "torus {got} vs {want}");
+    assert_eq!(map.extent(), [28, 28, 8]);
+    for z in 0..8 {
+        for y in 10..18 {
+            for x in 10..18 {
+                assert!(!map.get(x, y, z), "the hole holds ({x}, {y}, {z})");
+            }
+        }
+    }
+    let lattice = voxpack::orient::Lattice::new(10).unwrap();
+    let turned = torus.voxelise_rotated(&lattice.matrix(lattice.index([3, 5, 1])));
+    let got = turned.map.count() as f64;
+    assert!(
+        (got / want - 1.0).abs() < 0.02,
+        "turned torus {got} vs {want}"
+    );
+    // The turned torus's axis passes through the middle of its map: empty.
+    let e = turned.map.extent().map(|v| v as i64);
+    assert!(!turned.map.get(e[0] / 2, e[1] / 2, e[2] / 2));
+}
+
+#[test]
+fn voxel_maps_written_and_read_back_are_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = ShapeSpec::Superellipsoid {
+        size: [9.0, 7.0, 5.0],
+        exponents: [0.5, 2.5],
+    }
+    .voxelise();
+    let a = dir.path().join("grain.npy");
+    npy::write(&map, &a).unwrap();
+    assert_eq!(npy::read(&a).unwrap(), map);
+    let b = dir.path().join("grain.nhdr");
+    nrrd::write(&map, &b).unwrap();
+    assert_eq!(nrrd::read(&b).unwrap(), map);
+    // Through a scene, the file named relative to the scene file.
+    let scene_path = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene_path,
+        "[box]\nnx = 20\nny = 20\nnz = 20\n[[species]]\nshape = \"voxels\"\nfile = \"grain.npy\"\ncount = 1\n",
+    )
+    .unwrap();
+    let scene = Scene::load(&scene_path).unwrap();
+    assert_eq!(scene.shape_spec(0).unwrap().voxelise(), map);
+}
+
+fn scene_with(species: &str) -> Result<Scene, voxpack::Error> {
+    Scene::parse(&format!(
+        "seed = 3\n[box]\nnx = 80\nny = 80\nnz = 80\n{species}"
+    ))
+}
+
+#[test]
+fn ten_thousand_lognormal_sizes_pass_a_kolmogorov_smirnov_test() {
+    let scene = scene_with(
+        "[[species]]\nshape = \"sphere\"\ncount = 10000\n[species.sizes]\nlognormal = { median = 8.0, gsd = 1.3 }\n",
+    )
+    .unwrap();
+    assert_eq!(scene.total_particles(), 10_000);
+    let rep = report::sizes(&scene, &[], &[]);
+    // The drawn sizes fall in their classes exactly at the class edges, so
+    // this gap is a Kolmogorov-Smirnov distance taken at some of its points:
+    // at most 1.63 / sqrt(n) = 0.0163 for a sample of the distribution at
+    // the 1 % level.
+    let d = rep[0].ks_drawn;
+    assert!(d < 1.63 / 100.0, "KS distance {d}");
+    // Each class size is within half a class (0.5 %) of the sizes in it,
+    // and the spheres have the size of their class.
+    for (i, s) in scene.species.iter().enumerate() {
+        let size = s.class.as_ref().unwrap().size.unwrap();
+        assert_eq!(
+            scene.shape_spec(i).unwrap(),
+            ShapeSpec::Sphere { diameter: size }
+        );
+    }
+    // By volume: the volume median is what the scene gives.
+    let scene = scene_with(
+        "[[species]]\nshape = \"sphere\"\ncount = 10000\n[species.sizes]\nlognormal = { median = 8.0, gsd = 1.3 }\nby = \"volume\"\n",
+    )
+    .unwrap();
+    let rows = &report::sizes(&scene, &[], &[])[0].rows;
+    let total: f64 = rows.iter().map(|r| r.drawn as f64 * r.size.powi(3)).sum();
+    let mut acc = 0.0;
+    let median = rows
+        .iter()
+        .find(|r| {
+            acc += r.drawn as f64 * r.size.powi(3);
+            acc >= total / 2.0
+        })
+        .unwrap()
+        .size;
+    assert!((median / 8.0 - 1.0).abs() < 0.02, "volume median {median}");
+}
+
+#[test]
+fn tables_and_mixtures_get_their_shares() {
+    let scene = scene_with(
+        "[[species]]\nshape = \"cuboid\"\nsize = [2, 1, 1]\ncount = 1000\n[species.sizes]\n\
+         table = [[6.0, 0.5], [9.0, 0.5]]\nby = \"volume\"\n",
+    )
+    .unwrap();
+    // Equal volumes: (9/6)^3 = 3.375 times as many small ones.
+    let counts: Vec<u32> = scene.species.iter().map(|s| s.count).collect();
+    assert_eq!(counts, vec![771, 229]);
+    let e = scene.shape_spec(1).unwrap().equivalent_diameter();
+    assert!((e - 9.0).abs() < 1e-9);
+    // A mixture by volume of two sphere sizes: 30 % by volume of d = 10
+    // among d = 5 spheres.
+    let scene = Scene::parse(
+        "[box]\nnx = 40\nny = 40\nnz = 40\n[mixture]\nparticles = 1000\nby = \"volume\"\n\
+         [[species]]\nshape = \"sphere\"\ndiameter = 10\nfraction = 0.3\n\
+         [[species]]\nshape = \"sphere\"\ndiameter = 5\nfraction = 0.7\n",
+    )
+    .unwrap();
+    let rows = report::mixture(&scene, &[0, 0]).unwrap();
+    assert_eq!(rows[0].drawn + rows[1].drawn, 1000);
+    assert!(
+        (rows[0].drawn_volume_fraction - 0.3).abs() < 0.01,
+        "{rows:?}"
+    );
+}
+
+fn error_of(r: Result<impl std::fmt::Debug, voxpack::Error>) -> String {
+    r.unwrap_err().to_string()
+}
+
+#[test]
+fn broken_files_name_the_file_and_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut bin = stl::to_binary(&cube_mesh(4.0));
+    bin.truncate(bin.len() - 7);
+    let e = error_of(stl::read(&write(d, "cut.stl", &bin)));
+    assert!(e.contains("cut.stl") && e.contains("truncated"), "{e}");
+    let e = error_of(stl::read(&write(
+        d,
+        "bad.stl",
+        b"solid x\nfacet normal 0 0 0\nouter loop\nvertex 1 2 zz\n",
+    )));
+    assert!(
+        e.contains("bad.stl") && e.contains("line 4") && e.contains("`zz`"),
+        "{e}"
+    );
+    let mut open = cube_mesh(4.0);
+    open.pop();
+    let e = error_of(stl::read(&write(d, "open.stl", &stl::to_binary(&open))));
+    assert!(e.contains("open.stl") && e.contains("not closed"), "{e}");
+    let e = error_of(npy::read(&write(d, "bad.npy", b"PK\x03\x04 not numpy")));
+    assert!(e.contains("bad.npy") && e.contains("magic"), "{e}");
+    let mut f = npy::to_bytes(&ShapeSpec::Cuboid { size: [2.0; 3] }.voxelise());
+    let at = f.windows(3).position(|w| w == b"|u1").unwrap();
+    f[at..at + 3].copy_from_slice(b"<f8");
+    let e = error_of(npy::read(&write(d, "float.npy", &f)));
+    assert!(e.contains("float.npy") && e.contains("<f8"), "{e}");
+    let e = error_of(nrrd::read(&write(
+        d,
+        "lost.nhdr",
+        b"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: lost.raw\n",
+    )));
+    assert!(e.contains("lost.raw"), "{e}");
+    let e = error_of(nrrd::read(&write(
+        d,
+        "wide.nhdr",
+        b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: x.raw\n",
+    )));
+    assert!(e.contains("wide.nhdr") && e.contains("float"), "{e}");
+    // A scene naming a missing file, and a voxel map in two pieces.
+    let e = error_of(scene_with(
+        "[[species]]\nshape = \"stl\"\nfile = \"/nonexistent/grain.stl\"\nscale = 2\ncount = 1\n",
+    ));
+    assert!(e.contains("/nonexistent/grain.stl"), "{e}");
+    let mut apart = voxpack::VoxelMap::empty([5, 1, 1]);
+    apart.set(0, 0, 0);
+    apart.set(4, 0, 0);
+    let p = d.join("apart.npy");
+    npy::write(&apart, &p).unwrap();
+    let species = format!(
+        "[[species]]\nshape = \"voxels\"\nfile = \"{}\"\ncount = 1\n",
+        p.display()
+    );
+    let e = error_of(scene_with(&species));
+    assert!(
+        e.contains("apart.npy") && e.contains("not one connected piece"),
+        "{e}"
+    );
+    let warned = scene_with(&format!("{species}pieces = \"warn\"\n")).unwrap();
+    assert_eq!(warned.warnings.len(), 1);
+}
