@@ -191,6 +191,12 @@ impl Plan {
                 None => s.push('\n'),
             }
         }
+        for line in distributions(scene) {
+            let _ = writeln!(s, "{line}");
+        }
+        for w in &scene.warnings {
+            let _ = writeln!(s, "warning    {w}");
+        }
         let solid = self.solid_voxels();
         let _ = writeln!(
             s,
@@ -249,4 +255,54 @@ pub fn human_bytes(bytes: u64) -> String {
     } else {
         format!("{v:.1} {}", units[u])
     }
+}
+/// One line per scene species with a size distribution or a mixture
+/// share: what was asked and how many size classes the drawn sizes fill.
+fn distributions(scene: &Scene) -> Vec<String> {
+    use crate::sizes::Distribution;
+    let mut out = Vec::new();
+    if let Some(m) = &scene.mixture {
+        out.push(format!(
+            "mixture    {} particles, species fractions by {}",
+            m.particles,
+            m.by.name()
+        ));
+    }
+    for (j, s) in scene.requested.iter().enumerate() {
+        let Some(Ok(z)) = s.sizes.as_ref().map(|z| z.check("sizes")) else {
+            continue;
+        };
+        let classes: Vec<(f64, u32)> = scene
+            .species
+            .iter()
+            .filter_map(|c| {
+                c.class
+                    .as_ref()
+                    .filter(|k| k.owner == j)
+                    .map(|k| (k.size.unwrap_or(0.0), c.count))
+            })
+            .collect();
+        let n: u32 = classes.iter().map(|c| c.1).sum();
+        let what = match &z.distribution {
+            Distribution::LogNormal {
+                median,
+                sigma,
+                lo,
+                hi,
+            } => format!(
+                "log-normal, number median {median:.3}, gsd {:.3}, cut to {lo:.2}..{hi:.2}",
+                sigma.exp()
+            ),
+            Distribution::Table { sizes, .. } => format!("table of {} sizes", sizes.len()),
+        };
+        let name = s.name.clone().unwrap_or_else(|| format!("{}{j}", s.shape));
+        out.push(format!(
+            "sizes      {name}: {what} (equivalent-sphere diameters); {n} particles in {} size classes of {:.1} % from {:.2} to {:.2} voxels",
+            classes.len(),
+            100.0 * z.resolution,
+            classes.first().map_or(0.0, |c| c.0),
+            classes.last().map_or(0.0, |c| c.0),
+        ));
+    }
+    out
 }

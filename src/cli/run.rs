@@ -69,6 +69,9 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         return Err(Error::option("--slabs", "0; at least 1").into());
     }
     let plan = Plan::new(&scene)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
     refuse_used_folder(&args.out)?;
     let choice = match args.backing {
         BackingArg::Auto => BackingChoice::Auto,
