@@ -1,6 +1,7 @@
 //! The sprites of a run. A species that never turns has one sprite, with
 //! its translation shells. A turning species has one sprite per orientation
-//! it visits, re-voxelised from its analytic reference at that orientation
+//! it visits, re-voxelised from its reference (analytic shape, mesh or
+//! voxel file; see [`crate::shape`]) at that orientation
 //! (never from another map) when first needed, and kept in a cache that all
 //! threads share. Sprites are pure functions of (species, orientation), so
 //! what the cache holds never changes a result.
@@ -36,9 +37,15 @@ struct Table {
 }
 
 impl Table {
-    fn new() -> Table {
+    /// A table for the orientations of `lattice`: only as many chunks as
+    /// its largest index needs, so the many size classes of a turning
+    /// species with a size distribution each keep a small table.
+    fn new(lattice: &crate::orient::Lattice) -> Table {
+        let top = lattice.n.saturating_sub(1);
+        let largest = lattice.index([top, top, top]);
+        let chunks = ((largest >> CHUNK_BITS) as usize + 1).min(CHUNKS);
         Table {
-            chunks: (0..CHUNKS).map(|_| OnceLock::new()).collect(),
+            chunks: (0..chunks).map(|_| OnceLock::new()).collect(),
         }
     }
 
@@ -131,8 +138,8 @@ impl Catalog {
                     ));
                     entries.push(Entry::Turning {
                         shape,
+                        table: Table::new(&rule.lattice),
                         rule,
-                        table: Table::new(),
                     });
                 }
             }
@@ -219,8 +226,8 @@ impl Catalog {
             return;
         }
         for entry in &mut self.entries {
-            if let Entry::Turning { table, .. } = entry {
-                *table = Table::new();
+            if let Entry::Turning { table, rule, .. } = entry {
+                *table = Table::new(&rule.lattice);
             }
         }
         self.evictions += *self.count.get_mut() as u64;

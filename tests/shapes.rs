@@ -333,3 +333,47 @@ fn broken_files_name_the_file_and_the_problem() {
     let warned = scene_with(&format!("{species}pieces = \"warn\"\n")).unwrap();
     assert_eq!(warned.warnings.len(), 1);
 }
+
+#[test]
+fn a_mixture_of_an_stl_shape_and_sized_spheres_packs_and_survives_its_scene_copy() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "ring.stl",
+        &stl::to_binary(&torus_mesh(3.0, 1.2)),
+    );
+    let scene_path = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene_path,
+        "seed = 5\n[box]\nnx = 40\nny = 40\nnz = 48\n[stop]\nmax_steps = 1500\n\
+         [mixture]\nparticles = 120\nby = \"volume\"\n\
+         [[species]]\nname = \"rings\"\nshape = \"stl\"\nfile = \"ring.stl\"\nscale = 2.0\nfraction = 0.5\n\
+         [species.rotation]\nstep = 30\ninitial = \"random\"\n\
+         [[species]]\nname = \"beads\"\nshape = \"sphere\"\nfraction = 0.5\n\
+         [species.sizes]\nlognormal = { median = 5.0, gsd = 1.2 }\nresolution = 0.05\n",
+    )
+    .unwrap();
+    let scene = Scene::load(&scene_path).unwrap();
+    // The copy a run folder keeps names the mesh by its absolute path and
+    // expands into the same classes, so a resumed run packs the same.
+    let copy = Scene::parse(&toml::to_string_pretty(&scene).unwrap()).unwrap();
+    assert!(copy.requested[0].file.as_ref().unwrap().is_absolute());
+    assert_eq!(copy.species.len(), scene.species.len());
+    for i in 0..scene.species.len() {
+        assert_eq!(copy.species[i].count, scene.species[i].count);
+        assert_eq!(copy.shape_spec(i).unwrap(), scene.shape_spec(i).unwrap());
+    }
+    let mut engine = voxpack::Engine::in_memory(scene).unwrap();
+    engine.run(|_| {});
+    assert_eq!(engine.particles().len(), 120);
+    let (sizes, mixture) = voxpack::output::sizes::reports(&engine);
+    let in_box: u64 = sizes[0].rows.iter().map(|r| r.in_box).sum();
+    assert_eq!(in_box, mixture.as_ref().unwrap()[1].in_box);
+    let rings = &mixture.unwrap()[0];
+    assert!(
+        (rings.drawn_volume_fraction - 0.5).abs() < 0.05,
+        "{rings:?}"
+    );
+    // Nothing overlaps: the box re-drawn from the table is the live box.
+    assert!(engine.redrawn().words() == engine.grid().words());
+}

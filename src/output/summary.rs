@@ -19,7 +19,18 @@ pub struct Summary {
     /// Time steps done.
     pub steps: u64,
     pub particles: ParticleCounts,
+    /// Per species the engine packs: the scene's species, or their size
+    /// classes when they have a size distribution.
     pub species: Vec<SpeciesSummary>,
+    /// Per species of the scene file (its size classes together).
+    pub scene_species: Vec<SceneSpeciesSummary>,
+    /// Requested against drawn and packed sizes, per species with a size
+    /// distribution (see `sizes.csv`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub size_distributions: Vec<crate::sizes::report::SpeciesSizes>,
+    /// Requested against achieved fractions of a `[mixture]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mixture: Option<Vec<crate::sizes::report::MixtureRow>>,
     pub moves: MoveSummary,
     pub wall_seconds: f64,
     /// Trial moves per wall-clock second; `null` when no time was measured.
@@ -107,6 +118,21 @@ pub struct SpeciesSummary {
     pub still_moving: u64,
 }
 
+/// One species of the scene file, its size classes added up.
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneSpeciesSummary {
+    pub name: String,
+    pub shape: String,
+    /// Size classes it was drawn into (1 without a distribution).
+    pub size_classes: usize,
+    /// Particles the scene asks for (its count, or its mixture share).
+    pub count: u64,
+    pub inserted: u64,
+    pub solid_voxels: u64,
+    pub box_fraction: f64,
+    pub bulk_fraction: Option<f64>,
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct MoveSummary {
     pub trials: u64,
@@ -174,6 +200,33 @@ impl Summary {
                 }
             })
             .collect();
+        let mut scene_species: Vec<SceneSpeciesSummary> = scene
+            .requested
+            .iter()
+            .enumerate()
+            .map(|(j, s)| SceneSpeciesSummary {
+                name: s.name.clone().unwrap_or_else(|| format!("{}{j}", s.shape)),
+                shape: s.shape.clone(),
+                size_classes: 0,
+                count: 0,
+                inserted: 0,
+                solid_voxels: 0,
+                box_fraction: 0.0,
+                bulk_fraction: None,
+            })
+            .collect();
+        for (i, c) in scene.species.iter().enumerate() {
+            let (f, t) = (&m.species[i], &mut scene_species[scene.owner(i)]);
+            t.size_classes += 1;
+            t.count += c.count as u64;
+            t.inserted += f.particles;
+            t.solid_voxels += f.solid_voxels;
+            t.box_fraction += f.box_fraction;
+            if let Some(b) = f.bulk_fraction {
+                t.bulk_fraction = Some(t.bulk_fraction.unwrap_or(0.0) + b);
+            }
+        }
+        let (size_distributions, mixture) = super::sizes::reports(engine);
         let moves = engine.moves();
         Summary {
             seed: scene.seed,
@@ -196,6 +249,9 @@ impl Summary {
                 settled_definition: m.settling.definition,
             },
             species,
+            scene_species,
+            size_distributions,
+            mixture,
             moves: MoveSummary {
                 trials: moves.trials,
                 accepted: moves.accepted,
