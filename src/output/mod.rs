@@ -15,6 +15,8 @@ mod csv;
 pub mod orientation;
 pub mod picture;
 pub mod plot;
+pub mod projection;
+pub mod sizes;
 mod summary;
 
 use crate::engine::{Engine, StopReason};
@@ -165,13 +167,15 @@ pub fn write_measured(
         }
     }
     drop(index);
-    let figure = picture::height_figure(d, &m.heights, &m.surface);
+    let open = |x, y| packing.fixed.is_none_or(|f| f.open(x, y));
+    let figure = picture::height_figure_over(d, &m.heights, &m.surface, &open);
     put(HEIGHTMAP_PNG, &mut |w| figure.write_png(w))?;
     let chart = picture::profile_chart(m, &names, d);
     put(PROFILE_PNG, &mut |w| chart.write(w))?;
     let (_, bulk) = tables::coordination_counts(&packing, m);
     let chart = picture::coordination_chart(m, &bulk);
     put(COORDINATION_PNG, &mut |w| chart.write(w))?;
+    sizes::write(engine, &mut put)?;
     let summary = Summary::new(engine, info, m);
     put(ORIENTATION_CSV, &mut |w| {
         orientation::write_csv(w, &summary.orientation)
