@@ -14,6 +14,7 @@ use std::process::{Command, Output};
 use voxpack::checkpoint::crc32_words;
 use voxpack::fixed::{BASE_FILE, Fixed};
 use voxpack::stats::packing::for_each_row;
+use voxpack::stats::{BulkChoice, Options, Packing};
 use voxpack::{Engine, Scene};
 
 fn voxpack(args: &[&str]) -> Output {
@@ -141,6 +142,23 @@ fn a_base_from_a_height_map_lies_below_every_particle() {
     });
     assert_eq!(lowest, 0, "the particles rest on the base");
     assert_redraw_invariant(&engine);
+    // The bulk keeps the margin above the base in each column.
+    let packing = Packing::of_engine(&engine);
+    let mut opts = Options::for_engine(&engine);
+    opts.bulk = BulkChoice::margin(2);
+    let m = voxpack::stats::measure(&packing, &opts).unwrap();
+    let b = m.bed.bulk.as_ref().unwrap();
+    assert_eq!(b.above_base, Some(2));
+    let mut want = 0u64;
+    for y in b.y[0]..b.y[1] {
+        for x in b.x[0]..b.x[1] {
+            want += b.z[1].saturating_sub(b.z[0].max(fixed.top(x, y) + 2)) as u64;
+        }
+    }
+    assert_eq!(b.voxels, want);
+    let base = m.bed.fixed.as_ref().unwrap().base.as_ref().unwrap();
+    assert_eq!(base.max, fixed.base_max());
+    assert!(base.coating_mean_thickness > 0.0);
 }
 
 #[test]
@@ -343,7 +361,12 @@ fn statistics_count_the_free_volume_and_pictures_show_the_fixed_voxels() {
     );
     assert_eq!(fixed["container"]["diameter"], 26.0);
     let columns = fixed["container"]["columns"].as_u64().unwrap();
-    assert_eq!(v["surface"]["columns"].as_u64().unwrap(), columns);
+    // The surface leaves out the ring along the wall (half a particle).
+    let surface = v["surface"]["columns"].as_u64().unwrap();
+    assert!(
+        surface < columns && surface > columns / 2,
+        "{surface} of {columns}"
+    );
     assert!(fixed["particles_touching"].as_u64().unwrap() > 0);
     // The bulk region keeps the margin off the wall: a disc of radius 13 - 4.
     let bulk = &bed["bulk"];

@@ -51,6 +51,27 @@ pub struct Bulk {
     pub radius: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub centre: Option<[f64; 2]>,
+    /// With a base: in each column only the voxels at least this many
+    /// voxels above the base belong to the region.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub above_base: Option<u32>,
+}
+
+impl Bulk {
+    /// Whether the point `p` (in voxels) lies in the region; `fixed` are
+    /// the fixed voxels of the box, if any.
+    pub fn holds(&self, p: [f64; 3], fixed: Option<&Fixed>) -> bool {
+        let inside = (0..3).all(|a| {
+            let r = [self.x, self.y, self.z][a];
+            p[a] >= r[0] as f64 && p[a] < r[1] as f64
+        });
+        inside
+            && super::free::Columns::of_bulk(self, fixed).holds(
+                p[0] as u32,
+                p[1] as u32,
+                p[2] as u32,
+            )
+    }
 }
 
 /// Packing measures of a bed.
@@ -179,8 +200,8 @@ pub fn bed_stats_with(
 
 /// [`bed_stats_with`] in a box that holds the voxels `fixed` besides the
 /// particles: fractions over the free voxels, and a bulk region inside the
-/// container (its radius less the margin) and `margin` above the base's
-/// highest point, unless given.
+/// container (its radius less the margin) and, in each column, `margin`
+/// above the base, unless given.
 pub fn bed_stats_fixed(
     grid: &Grid,
     fixed: Option<&Fixed>,
@@ -214,6 +235,7 @@ pub fn bed_stats_fixed(
             porosity: 1.0 - fraction,
             radius: None,
             centre: None,
+            above_base: None,
         }
     });
     let box_fraction = solid_voxels as f64 / d.voxels() as f64;
@@ -250,10 +272,10 @@ fn free_bed_stats(
     let m = choice.margin;
     let bulk = match bulk_bounds(d, mean, choice)? {
         None => None,
-        Some(([mut x, mut y, mut z], from)) => {
+        Some(([mut x, mut y, z], from)) => {
             let mut cols = all;
             if f.has_base() && !choice.given.given(2) {
-                z[0] = z[0].max(f.base_max().saturating_add(m).min(d.nz));
+                cols.above = Some((f, m));
             }
             if let Some(c) = f.cylinder()
                 && !(choice.given.given(0) && choice.given.given(1))
@@ -291,6 +313,7 @@ fn free_bed_stats(
                     porosity: 1.0 - fraction,
                     radius: cols.disc.map(|c| c.radius),
                     centre: cols.disc.map(|c| c.centre),
+                    above_base: cols.above.map(|(_, m)| m),
                 }
             })
         }
@@ -429,13 +452,7 @@ pub fn species_fractions(packing: &Packing, bulk: Option<&Bulk>) -> Vec<SpeciesF
                 && (b.z[0]..b.z[1]).contains(&z)
             {
                 let inside = bits_within(x0, bits, b.x[0], b.x[1]);
-                let inside = match (b.radius, b.centre) {
-                    (Some(radius), Some(centre)) => super::free::Columns {
-                        disc: Some(crate::fixed::Cylinder { centre, radius }),
-                    }
-                    .mask(y, x0, inside),
-                    _ => inside,
-                };
+                let inside = super::free::Columns::of_bulk(b, packing.fixed).mask(y, z, x0, inside);
                 s.bulk_solid_voxels += inside.count_ones() as u64;
             }
             ControlFlow::Continue(())

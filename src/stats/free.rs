@@ -11,20 +11,47 @@ use crate::grid::Grid;
 use serde::Serialize;
 use std::ops::ControlFlow;
 
-/// The columns a measure keeps: those within a disc, or all.
+/// The voxels a measure keeps beside a box-aligned region: the columns
+/// within a disc (or all), and in each column only those at least a margin
+/// above the base (or all).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Columns {
+pub struct Columns<'a> {
     pub disc: Option<Cylinder>,
+    /// The fixed voxels whose column tops the region keeps above, and by
+    /// how many voxels.
+    pub above: Option<(&'a Fixed, u32)>,
 }
 
-impl Columns {
+impl Columns<'_> {
+    /// The columns of a bulk region: its disc and its margin above the base.
+    pub fn of_bulk<'a>(b: &super::Bulk, fixed: Option<&'a Fixed>) -> Columns<'a> {
+        Columns {
+            disc: b
+                .radius
+                .zip(b.centre)
+                .map(|(radius, centre)| Cylinder { centre, radius }),
+            above: fixed.zip(b.above_base),
+        }
+    }
+
     pub fn keeps(&self, x: u32, y: u32) -> bool {
         self.disc.is_none_or(|c| c.holds(x, y))
     }
 
-    /// The bits of `bits` (bit `i` is column `x0 + i` of row `y`) it keeps.
-    pub fn mask(&self, y: u32, x0: u32, bits: u64) -> u64 {
-        if self.disc.is_none() {
+    /// The lowest layer kept in column (x, y).
+    pub fn lowest(&self, x: u32, y: u32) -> u32 {
+        self.above.map_or(0, |(f, m)| f.top(x, y).saturating_add(m))
+    }
+
+    /// Whether voxel (x, y, z) is kept (the region's bounds apart).
+    pub fn holds(&self, x: u32, y: u32, z: u32) -> bool {
+        self.keeps(x, y) && z >= self.lowest(x, y)
+    }
+
+    /// The bits of `bits` (bit `i` is voxel `x0 + i` of row `y`, layer
+    /// `z`) it keeps.
+    pub fn mask(&self, y: u32, z: u32, x0: u32, bits: u64) -> u64 {
+        if self.disc.is_none() && self.above.is_none() {
             return bits;
         }
         let mut out = 0;
@@ -32,7 +59,7 @@ impl Columns {
         while rest != 0 {
             let b = rest.trailing_zeros();
             rest &= rest - 1;
-            if self.keeps(x0 + b, y) {
+            if self.holds(x0 + b, y, z) {
                 out |= 1 << b;
             }
         }
@@ -40,51 +67,55 @@ impl Columns {
     }
 }
 
-/// Solid voxels (fixed ones included) of the region in the kept columns.
+/// Solid voxels (fixed ones included) of the region that `cols` keeps.
 pub fn solid_in(grid: &Grid, x: [u32; 2], y: [u32; 2], z: [u32; 2], cols: &Columns) -> u64 {
-    if cols.disc.is_none() {
+    if cols.disc.is_none() && cols.above.is_none() {
         return count_region(grid, x, y, z);
     }
     let wpr = grid.dims().wpr;
-    // One mask per row of the region, reused on every layer.
-    let masks: Vec<Vec<u64>> = (y[0]..y[1])
+    // Per row of the region, each column's lowest kept layer (MAX: none).
+    let lows: Vec<Vec<u32>> = (y[0]..y[1])
         .map(|yy| {
-            let mut m = vec![0u64; wpr];
+            let mut l = vec![u32::MAX; wpr * 64];
             for xx in x[0]..x[1] {
                 if cols.keeps(xx, yy) {
-                    m[xx as usize / 64] |= 1 << (xx % 64);
+                    l[xx as usize] = cols.lowest(xx, yy);
                 }
             }
-            m
+            l
         })
         .collect();
     let mut n = 0;
     for zz in z[0]..z[1] {
-        for (yy, m) in (y[0]..y[1]).zip(&masks) {
+        for (yy, l) in (y[0]..y[1]).zip(&lows) {
             let r = row(grid, yy, zz);
-            n += r
-                .iter()
-                .zip(m)
-                .map(|(w, m)| (w & m).count_ones() as u64)
-                .sum::<u64>();
+            for (w, chunk) in r.iter().zip(l.chunks(64)) {
+                let mut m = 0u64;
+                for (b, &lo) in chunk.iter().enumerate() {
+                    m |= ((lo <= zz) as u64) << b;
+                }
+                n += (w & m).count_ones() as u64;
+            }
         }
     }
     n
 }
 
-/// Voxels of the region in the kept columns.
+/// Voxels of the region that `cols` keeps.
 pub fn cells_in(x: [u32; 2], y: [u32; 2], z: [u32; 2], cols: &Columns) -> u64 {
-    let mut columns = 0u64;
+    let mut n = 0u64;
     for yy in y[0]..y[1] {
         for xx in x[0]..x[1] {
-            columns += cols.keeps(xx, yy) as u64;
+            if cols.keeps(xx, yy) {
+                n += z[1].saturating_sub(z[0].max(cols.lowest(xx, yy))) as u64;
+            }
         }
     }
-    columns * z[1].saturating_sub(z[0]) as u64
+    n
 }
 
-/// Particle voxels and free voxels of the region in the kept columns:
-/// the fixed ones taken out of both.
+/// Particle voxels and free voxels of the region that `cols` keeps: the
+/// fixed ones taken out of both.
 pub fn free_counts(
     grid: &Grid,
     fixed: &Fixed,
@@ -93,7 +124,15 @@ pub fn free_counts(
     z: [u32; 2],
     cols: &Columns,
 ) -> (u64, u64) {
-    let f = fixed.count_in(x, y, z, |a, b| cols.keeps(a, b));
+    let mut f = 0u64;
+    for yy in y[0]..y[1] {
+        for xx in x[0]..x[1] {
+            if cols.keeps(xx, yy) {
+                let lo = z[0].max(cols.lowest(xx, yy));
+                f += fixed.top(xx, yy).min(z[1]).saturating_sub(lo) as u64;
+            }
+        }
+    }
     (
         solid_in(grid, x, y, z, cols) - f,
         cells_in(x, y, z, cols) - f,
@@ -246,7 +285,10 @@ mod tests {
         assert_eq!(solid, particles);
         assert_eq!(free, 20 * 20 * 12 - f.voxels());
         // Inside the disc nothing is fixed: the same counts with the mask.
-        let disc = Columns { disc: f.cylinder() };
+        let disc = Columns {
+            disc: f.cylinder(),
+            above: None,
+        };
         assert_eq!(
             free_counts(e.grid(), f, [0, 20], [0, 20], [0, 12], &disc),
             (solid, free)
@@ -258,6 +300,14 @@ mod tests {
         // Every particle rests on the floor or against others; some touch
         // the cylinder's wall.
         assert!(s.particles_touching > 0 && s.particles_touching <= 12);
-        assert_eq!(disc.mask(10, 0, 1 << 10 | 1), 1 << 10);
+        assert_eq!(disc.mask(10, 0, 0, 1 << 10 | 1), 1 << 10);
+        // Kept above the floor by 3 voxels (no base: the tops are 0 inside).
+        let above = Columns {
+            disc: f.cylinder(),
+            above: Some((f, 3)),
+        };
+        assert_eq!(cells_in([0, 20], [0, 20], [0, 12], &above), free / 12 * 9);
+        assert_eq!(above.mask(10, 2, 10, 1), 0);
+        assert_eq!(above.mask(10, 3, 10, 1), 1);
     }
 }

@@ -121,17 +121,40 @@ pub fn centroid(packing: &Packing, p: &crate::particle::Particle) -> [f64; 3] {
     ]
 }
 
+/// Half the largest horizontal extent of a particle of `packing`: the ring
+/// along a container's wall that its surface leaves out.
+pub fn surface_ring(packing: &Packing) -> f64 {
+    let widest = packing
+        .particles
+        .iter()
+        .map(|p| {
+            let e = packing.sprite(p).extent;
+            e[0].max(e[1])
+        })
+        .max()
+        .unwrap_or(0);
+    widest as f64 / 2.0
+}
+
 /// Measures `packing`. Errors only on options that do not fit the box (a
 /// bulk region outside it, a memory budget below two layers of labels).
 pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
     let grid = packing.grid;
     let heights = height_map(grid);
     let d = grid.dims();
-    // Columns outside a container are no part of the bed's surface.
+    // Columns outside a container are no part of the bed's surface, nor
+    // are those within half a particle of its wall, which particles reach
+    // only in part (a voxel wall is not round).
     let surface = match packing.fixed.and_then(|f| f.cylinder()) {
-        Some(c) => surface::surface_over(&heights, d.nx, |i| {
-            c.holds(i as u32 % d.nx, i as u32 / d.nx)
-        }),
+        Some(c) => {
+            let inner = crate::fixed::Cylinder {
+                centre: c.centre,
+                radius: c.radius - surface_ring(packing),
+            };
+            surface::surface_over(&heights, d.nx, |i| {
+                inner.holds(i as u32 % d.nx, i as u32 / d.nx)
+            })
+        }
         None => surface::surface(&heights, d.nx),
     };
     let mut bed = fraction::bed_stats_fixed(
@@ -152,12 +175,7 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
         .iter()
         .map(|p| {
             let c = centroid(packing, p);
-            bed.bulk.as_ref().is_some_and(|b| {
-                (0..3).all(|a| {
-                    let r = [b.x, b.y, b.z][a];
-                    c[a] >= r[0] as f64 && c[a] < r[1] as f64
-                })
-            })
+            bed.bulk.as_ref().is_some_and(|b| b.holds(c, packing.fixed))
         })
         .collect();
     let (n, mean) = contacts::mean_of(&contacts, |i| in_bulk[i]);

@@ -8,13 +8,40 @@ use crate::grid::Dims;
 /// The report, one line per entry; `names` are the species' names.
 pub fn lines(m: &Measures, names: &[String], d: Dims) -> Vec<String> {
     let b = &m.bed;
+    let basis = if b.fixed.is_some() {
+        "particle voxels / voxels not fixed"
+    } else {
+        "solid voxels / voxels"
+    };
     let mut out = vec![format!(
-        "packing fraction (solid voxels / voxels): box {:.4} (porosity {:.4}), bed below the mean surface {:.4}",
+        "packing fraction ({basis}): box {:.4} (porosity {:.4}), bed below the mean surface {:.4}",
         b.box_fraction, b.box_porosity, b.bed_fraction
     )];
+    if let Some(f) = &b.fixed {
+        let mut what = Vec::new();
+        if let Some(c) = &f.container {
+            what.push(format!(
+                "a {} of diameter {} ({} columns)",
+                c.shape, c.diameter, c.columns
+            ));
+        }
+        if let Some(base) = &f.base {
+            what.push(format!(
+                "a base at heights {}..{} (mean {:.2}, Sq {:.3}) under a coating {:.2} voxels thick on average \
+                 ({} bare columns)",
+                base.min, base.max, base.mean, base.sq, base.coating_mean_thickness, base.bare_columns
+            ));
+        }
+        out.push(format!(
+            "fixed voxels: {} ({}); {} particle(s) touch them (not counted as contacts)",
+            f.voxels,
+            what.join(", "),
+            f.particles_touching
+        ));
+    }
     match &b.bulk {
         Some(r) => {
-            let from: Vec<String> = ["x", "y", "z"]
+            let mut from: Vec<String> = ["x", "y", "z"]
                 .iter()
                 .zip(r.from)
                 .map(|(a, f)| match f {
@@ -22,6 +49,12 @@ pub fn lines(m: &Measures, names: &[String], d: Dims) -> Vec<String> {
                     other => format!("{a} {other}"),
                 })
                 .collect();
+            if let Some(radius) = r.radius {
+                from.push(format!("within {radius} of the container's axis"));
+            }
+            if let Some(m) = r.above_base {
+                from.push(format!("at least {m} above the base"));
+            }
             out.push(format!(
                 "bulk region x {}:{}, y {}:{}, z {}:{} ({}; {} voxels): packing fraction {:.4} (porosity {:.4})",
                 r.x[0],
