@@ -124,6 +124,12 @@ pub fn write_measured(
     let names: Vec<String> = (0..engine.scene().species.len())
         .map(|i| engine.scene().species_name(i))
         .collect();
+    // Size classes drawn together as their scene species, when there are any.
+    let grouped = sizes::by_scene_species(engine, m);
+    let (gm, gnames, groups) = match &grouped {
+        Some((gm, gnames, groups)) => (gm, gnames, Some(groups.as_slice())),
+        None => (m, &names, None),
+    };
     let mut written = Written::default();
     let mut put = |name: &str,
                    body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>|
@@ -134,7 +140,7 @@ pub fn write_measured(
     put(PARTICLES_CSV, &mut |w| csv::write_particles(w, engine))?;
     put(PROFILE_CSV, &mut |w| csv::write_profile(w, &m.profile))?;
     put(PROFILE_SPECIES_CSV, &mut |w| {
-        tables::write_species_profile(w, m, &names, d.nx as u64 * d.ny as u64)
+        tables::write_species_profile(w, gm, gnames, d.nx as u64 * d.ny as u64)
     })?;
     put(PARTICLE_STATS_CSV, &mut |w| {
         tables::write_particle_stats(w, &packing, m)
@@ -162,7 +168,7 @@ pub fn write_measured(
         };
         let sampled = picture::sample(&packing, &index, plane, picture::fit(w, h).1);
         for (name, by) in [(by_id, ColourBy::Id), (by_species, ColourBy::Species)] {
-            let figure = picture::slice_figure(&packing, &sampled, by, &names);
+            let figure = picture::slice_figure_grouped(&packing, &sampled, by, gnames, groups);
             put(name, &mut |w| figure.write_png(w))?;
         }
     }
@@ -170,7 +176,7 @@ pub fn write_measured(
     let open = |x, y| packing.fixed.is_none_or(|f| f.open(x, y));
     let figure = picture::height_figure_over(d, &m.heights, &m.surface, &open);
     put(HEIGHTMAP_PNG, &mut |w| figure.write_png(w))?;
-    let chart = picture::profile_chart(m, &names, d);
+    let chart = picture::profile_chart(gm, gnames, d);
     put(PROFILE_PNG, &mut |w| chart.write(w))?;
     let (_, bulk) = tables::coordination_counts(&packing, m);
     let chart = picture::coordination_chart(m, &bulk);

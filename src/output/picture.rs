@@ -384,6 +384,18 @@ pub enum ColourBy {
 /// The figure of the slice `s` of `packing`; `names` are the species'
 /// names.
 pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[String]) -> Canvas {
+    slice_figure_grouped(packing, s, by, names, None)
+}
+
+/// [`slice_figure`] with the species coloured by group: `group[species]`
+/// indexes `names` (the size classes of one scene species share its colour).
+pub fn slice_figure_grouped(
+    packing: &Packing,
+    s: &Sampled,
+    by: ColourBy,
+    names: &[String],
+    group: Option<&[u16]>,
+) -> Canvas {
     let (scale, _) = fit(s.cols, s.rows);
     let (what, x_label, y_label) = match s.plane {
         Plane::Xz { y } => (
@@ -413,7 +425,9 @@ pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[Strin
             let p = &particles[(l - 1) as usize];
             match by {
                 ColourBy::Id => colour(p.id),
-                ColourBy::Species => species_colour(p.species),
+                ColourBy::Species => {
+                    species_colour(group.map_or(p.species, |g| g[p.species as usize]))
+                }
             }
         }
     };

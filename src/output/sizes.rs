@@ -192,3 +192,53 @@ pub fn write(engine: &Engine, put: &mut Put<'_>) -> crate::error::Result<()> {
     }
     Ok(())
 }
+
+/// The measures with the size classes of each scene species added up,
+/// the scene species' names and the class → scene species map; `None`
+/// when every scene species is one class (nothing to group).
+pub fn by_scene_species(
+    engine: &Engine,
+    m: &crate::stats::Measures,
+) -> Option<(crate::stats::Measures, Vec<String>, Vec<u16>)> {
+    let scene = engine.scene();
+    if scene.species.len() == scene.requested.len() {
+        return None;
+    }
+    let groups: Vec<u16> = (0..scene.species.len())
+        .map(|i| scene.owner(i) as u16)
+        .collect();
+    let names = scene
+        .requested
+        .iter()
+        .enumerate()
+        .map(|(j, s)| s.name.clone().unwrap_or_else(|| format!("{}{j}", s.shape)))
+        .collect();
+    let mut grouped = m.clone();
+    let mut species: Vec<crate::stats::SpeciesFraction> = Vec::new();
+    for (i, f) in m.species.iter().enumerate() {
+        let j = groups[i] as usize;
+        if species.len() <= j {
+            species.resize_with(j + 1, || crate::stats::SpeciesFraction {
+                particles: 0,
+                solid_voxels: 0,
+                box_fraction: 0.0,
+                bulk_solid_voxels: 0,
+                bulk_fraction: None,
+                layers: vec![0; f.layers.len()],
+            });
+        }
+        let t = &mut species[j];
+        t.particles += f.particles;
+        t.solid_voxels += f.solid_voxels;
+        t.box_fraction += f.box_fraction;
+        t.bulk_solid_voxels += f.bulk_solid_voxels;
+        if let Some(b) = f.bulk_fraction {
+            t.bulk_fraction = Some(t.bulk_fraction.unwrap_or(0.0) + b);
+        }
+        for (a, b) in t.layers.iter_mut().zip(&f.layers) {
+            *a += b;
+        }
+    }
+    grouped.species = species;
+    Some((grouped, names, groups))
+}
