@@ -198,12 +198,20 @@ impl Plan {
             let _ = writeln!(s, "warning    {w}");
         }
         let solid = self.solid_voxels();
+        // A bed fills the container's columns only, above the base.
+        let floor = match crate::fixed::Fixed::of_scene(scene) {
+            Ok(Some(f)) => (0..d.ny)
+                .flat_map(|y| (0..d.nx).map(move |x| (x, y)))
+                .filter(|&(x, y)| f.open(x, y))
+                .count() as f64,
+            _ => d.nx as f64 * d.ny as f64,
+        };
         let _ = writeln!(
             s,
             "solid      {} voxels = {:.3} of the box; a bed at 0.60 would be {:.0} layers deep",
             solid,
             solid as f64 / d.voxels() as f64,
-            solid as f64 / 0.6 / (d.nx as f64 * d.ny as f64)
+            solid as f64 / 0.6 / floor.max(1.0)
         );
         let ins = &scene.insertion;
         let _ = writeln!(

@@ -1,9 +1,10 @@
 //! `verify`: checks a run folder without changing it. It reads the state,
-//! the scene copy, the particle table and the box; re-draws every particle
-//! from the table into an empty box and compares it with `box.bits` bit for
-//! bit; checks that no two particles overlap (the re-drawn box holds as many
-//! solid voxels as the particles together); and checks every file against
-//! the checksums of the state.
+//! the scene copy, the particle table and the box; re-draws the fixed voxels
+//! of the container and base (if any) and every particle from the table
+//! into an empty box and compares it with `box.bits` bit for bit; checks
+//! that no two particles overlap, nor a particle a fixed voxel (the re-drawn
+//! box holds as many solid voxels as they together); and checks every file
+//! against the checksums of the state.
 
 use super::checksum::crc32_words;
 use super::load::{self, TableSource};
