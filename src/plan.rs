@@ -161,13 +161,57 @@ impl Plan {
         );
         let _ = writeln!(
             s,
-            "particles  {} in {} species; metadata {} bytes each, {} in all",
+            "particles  {} in {} species{}; metadata {} bytes each, {} in all",
             self.particles,
-            self.species.len(),
+            scene.requested.len(),
+            if self.species.len() > scene.requested.len() {
+                format!(" ({} size classes)", self.species.len())
+            } else {
+                String::new()
+            },
             std::mem::size_of::<Particle>(),
             human_bytes(self.particle_bytes)
         );
-        for sp in &self.species {
+        // The size classes of one scene species make one line.
+        let mut shown = vec![false; scene.requested.len()];
+        for (i, sp) in self.species.iter().enumerate() {
+            let owner = scene.owner(i);
+            let classes: Vec<&SpeciesPlan> = (0..self.species.len())
+                .filter(|&k| scene.owner(k) == owner)
+                .map(|k| &self.species[k])
+                .collect();
+            if classes.len() > 1 {
+                if !shown[owner] {
+                    shown[owner] = true;
+                    let count: u64 = classes.iter().map(|c| c.count as u64).sum();
+                    let vmin = classes.iter().map(|c| c.voxels).min().unwrap_or(0);
+                    let vmax = classes.iter().map(|c| c.voxels).max().unwrap_or(0);
+                    let ext =
+                        (0..3).map(|a| classes.iter().map(|c| c.extent[a]).max().unwrap_or(0));
+                    let ext: Vec<String> = ext.map(|e| e.to_string()).collect();
+                    let bytes: u64 = classes.iter().map(|c| c.sprite_bytes as u64).sum();
+                    let name = scene.requested[owner]
+                        .name
+                        .clone()
+                        .unwrap_or_else(|| format!("{}{owner}", sp.shape));
+                    let _ = writeln!(
+                        s,
+                        "  {:<12} {:<9} x{:<7} in {} size classes, {vmin}..{vmax} voxels each, extent up to {}, sprites {}{}",
+                        name,
+                        sp.shape,
+                        count,
+                        classes.len(),
+                        ext.join(" x "),
+                        human_bytes(bytes),
+                        match sp.turning {
+                            Some((step, _)) =>
+                                format!("; each class turns on a {step} degree lattice"),
+                            None => String::new(),
+                        }
+                    );
+                }
+                continue;
+            }
             let _ = write!(
                 s,
                 "  {:<12} {:<9} x{:<7} {} voxels each, extent {} x {} x {}, sprite {}",

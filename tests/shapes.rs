@@ -377,3 +377,78 @@ fn a_mixture_of_an_stl_shape_and_sized_spheres_packs_and_survives_its_scene_copy
     // Nothing overlaps: the box re-drawn from the table is the live box.
     assert!(engine.redrawn().words() == engine.grid().words());
 }
+
+#[test]
+fn analytic_shapes_check_their_keys() {
+    let e = error_of(scene_with(
+        "[[species]]\nshape = \"rhombohedron\"\nedge = 8\nangle = 130\ncount = 1\n",
+    ));
+    assert!(e.contains("species[0].angle") && e.contains("130"), "{e}");
+    let e = error_of(scene_with(
+        "[[species]]\nshape = \"superellipsoid\"\nsize = [8, 8, 8]\ncount = 1\n",
+    ));
+    assert!(
+        e.contains("species[0].exponents") && e.contains("missing"),
+        "{e}"
+    );
+    let e = error_of(scene_with(
+        "[[species]]\nshape = \"union\"\nparts = [{ shape = \"stl\" }]\ncount = 1\n",
+    ));
+    assert!(e.contains("species[0].parts[0].shape"), "{e}");
+    let e = error_of(scene_with(
+        "[[species]]\nshape = \"sphere\"\ndiameter = 6\ncount = 10\n[species.sizes]\nlognormal = { median = 8.0, gsd = 1.3 }\n",
+    ));
+    assert!(
+        e.contains("species[0].diameter") && e.contains("sizes"),
+        "{e}"
+    );
+    // A calcite rhombohedron and a blocky superellipsoid hold close to
+    // their nominal volumes: within 1.5 % at these sizes (spikes lose
+    // their thin tips: 1.1 % at this size; a small
+    // rhombohedron's flat faces gain or lose whole layers: ±4 % at edge 14).
+    for keys in [
+        "shape = \"rhombohedron\"\nedge = 56\n",
+        "shape = \"superellipsoid\"\nsize = [40, 40, 24]\nexponents = [0.3, 0.3]\n",
+        "shape = \"superellipsoid\"\nsize = [40, 40, 40]\nexponents = [3.0, 3.0]\n",
+    ] {
+        let scene = Scene::parse(&format!(
+            "[box]\nnx = 128\nny = 128\nnz = 128\n[[species]]\n{keys}count = 1\n"
+        ))
+        .unwrap();
+        let shape = scene.shape_spec(0).unwrap();
+        let ratio = shape.voxelise().count() as f64 / shape.nominal_volume();
+        assert!((ratio - 1.0).abs() < 0.015, "{keys}: {ratio}");
+    }
+}
+
+#[test]
+fn the_shape_command_prints_measures_and_draws_projections() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("dumbbell.png");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voxpack"))
+        .args([
+            "shape",
+            "shape = \"union\", parts = [{shape = \"sphere\", diameter = 8, at = [0, 0, -5]}, \
+             {shape = \"sphere\", diameter = 8, at = [0, 0, 5]}, {shape = \"cylinder\", diameter = 3, length = 10}]",
+            "--png",
+        ])
+        .arg(&png)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for line in [
+        "voxels: ",
+        "equivalent-sphere diameter",
+        "bounding box: 8 x 8 x 18",
+        "aspect ratios",
+        "sphericity",
+    ] {
+        assert!(text.contains(line), "{line} in {text}");
+    }
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+}

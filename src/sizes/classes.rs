@@ -89,10 +89,23 @@ pub fn base(s: &Species, i: usize) -> Result<(ShapeSpec, Option<Sizes>)> {
     // diameter, a mesh no scale (the shape is only scaled to each size).
     let mut keys = s.keys();
     if s.sizes.is_some() {
-        if s.shape == "sphere" && keys.diameter.is_none() {
+        for (name, given, shape) in [
+            ("diameter", keys.diameter.is_some(), "sphere"),
+            ("scale", keys.scale.is_some(), "stl"),
+        ] {
+            if s.shape == shape && given {
+                return Err(Error::value(
+                    format!("{prefix}.{name}"),
+                    format!(
+                        "does not apply to a {shape} with `sizes`: the distribution gives its size"
+                    ),
+                ));
+            }
+        }
+        if s.shape == "sphere" {
             keys.diameter = Some(1.0);
         }
-        if s.shape == "stl" && keys.scale.is_none() {
+        if s.shape == "stl" {
             keys.scale = Some(1.0);
         }
     }
