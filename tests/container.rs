@@ -194,6 +194,45 @@ fn a_resumed_run_rebuilds_the_same_fixed_voxels() {
     let out = ok(voxpack(&["verify", s(&part)]));
     let report = String::from_utf8_lossy(&out.stdout);
     assert!(report.contains("fixed voxels"), "{report}");
+    // The same with the box memory-mapped.
+    let mapped = dir.path().join("mapped");
+    let scene_copy = part.join("scene.toml");
+    ok(voxpack(&[
+        "run",
+        s(&scene_copy),
+        "--out",
+        s(&mapped),
+        "--quiet",
+        "--backing",
+        "mmap",
+        "--max-steps",
+        "120",
+    ]));
+    ok(voxpack(&[
+        "resume",
+        s(&mapped),
+        "--until",
+        "500",
+        "--quiet",
+    ]));
+    assert!(
+        std::fs::read(whole.join("box.bits")).unwrap()
+            == std::fs::read(mapped.join("box.bits")).unwrap()
+    );
+    // A fixed voxel lost from the box is found by verify.
+    let mut bits = std::fs::read(part.join("box.bits")).unwrap();
+    assert_eq!(bits[0] & 1, 1, "voxel (0, 0, 0) lies outside the cylinder");
+    bits[0] &= !1;
+    std::fs::write(part.join("box.bits"), &bits).unwrap();
+    let o = voxpack(&["verify", s(&part)]);
+    assert_eq!(o.status.code(), Some(1));
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        report.contains("the first at (x, y, z) = (0, 0, 0)"),
+        "{report}"
+    );
+    bits[0] |= 1;
+    std::fs::write(part.join("box.bits"), &bits).unwrap();
     // The folder's scene rebuilds exactly the fixed voxels of the original.
     let copy = Scene::load(&part.join("scene.toml")).unwrap();
     let original = Engine::in_memory(copy.clone()).unwrap();
