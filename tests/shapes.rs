@@ -452,3 +452,28 @@ fn the_shape_command_prints_measures_and_draws_projections() {
     }
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
 }
+
+#[test]
+fn a_turned_box_mesh_is_the_turned_cuboid() {
+    // The mesh of a 10.3 x 6.2 x 3.1 box against the analytic cuboid,
+    // turned the same way: the same voxel-centre rule from two references.
+    // They could differ only for a centre within rounding of a face (the
+    // cuboid counts one on a face inside; the mesh's tie rule keeps a
+    // face's centres on one side only), which these sides avoid: the maps
+    // are identical.
+    let [a, b, c] = [10.3, 6.2, 3.1];
+    let tris: Vec<Tri> = cube_mesh(1.0)
+        .into_iter()
+        .map(|t| t.map(|v| [v[0] * a, v[1] * b, v[2] * c]))
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "box.stl", &stl::to_binary(&tris));
+    let mesh = mesh_shape(&p, 1.0);
+    let cuboid = ShapeSpec::Cuboid { size: [a, b, c] };
+    let lattice = voxpack::orient::Lattice::new(15).unwrap();
+    for index in lattice.all().step_by(61) {
+        let r = lattice.matrix(index);
+        let (m, q) = (mesh.voxelise_rotated(&r), cuboid.voxelise_rotated(&r));
+        assert_eq!(m, q, "at {:?}", lattice.degrees(index));
+    }
+}
