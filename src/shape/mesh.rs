@@ -9,7 +9,11 @@
 //! row that passes exactly through an edge or a vertex is decided as if it
 //! were moved by an infinitesimal (ε, ε²) in (y, z). So a row never slips
 //! between two triangles or hits the seam twice, and the parity is exact
-//! for every closed mesh, whatever its orientation or winding.
+//! for every closed mesh, whatever its orientation or winding. A voxel
+//! centre exactly on a face is decided by that same shift, so of a face
+//! lying in a plane of voxel centres one side's centres count and the
+//! other's do not (the analytic shapes count every centre on the surface);
+//! a generic scale or orientation never meets this.
 //!
 //! Closed means every edge belongs to an even number of triangles once
 //! equal vertices are merged; a mesh with holes is refused (no repair is
