@@ -140,12 +140,15 @@ pub fn expand(scene: &Scene) -> Result<Vec<Species>> {
             c
         };
         let Some(sizes) = sizes else {
+            fits(scene, i, &shape, None)?;
             out.push(class(shape, None, n));
             continue;
         };
         let d0 = shape.equivalent_diameter();
         for (size, count) in drawn_classes(&sizes, n, scene.seed, i) {
-            out.push(class(shape.scaled(size / d0), Some(size), count));
+            let shape = shape.scaled(size / d0);
+            fits(scene, i, &shape, Some(size))?;
+            out.push(class(shape, Some(size), count));
         }
         if out.len() > MAX_CLASSES {
             return Err(Error::value(
@@ -157,6 +160,36 @@ pub fn expand(scene: &Scene) -> Result<Vec<Species>> {
         }
     }
     Ok(out)
+}
+
+/// An error unless `shape` (of scene species `i`, at `size`) fits the box
+/// with a voxel to move, checked before anything is voxelised, so a
+/// mistyped scale cannot ask for a map larger than memory.
+fn fits(scene: &Scene, i: usize, shape: &ShapeSpec, size: Option<f64>) -> Result<()> {
+    let s = &scene.requested[i];
+    let key = match (size, s.shape.as_str()) {
+        (Some(_), _) => "sizes",
+        (None, "stl" | "voxels") => "scale",
+        // The key the checks after voxelising name too.
+        _ => "size",
+    };
+    let b = &scene.box_;
+    for (axis, e) in shape.extent().into_iter().enumerate() {
+        let (n, name) = [(b.nx, "nx"), (b.ny, "ny"), (b.nz, "nz")][axis];
+        let e = e.ceil();
+        if !(e + 1.0 <= n as f64 && e <= crate::scene::MAX_PARTICLE_EXTENT as f64) {
+            let at = size.map_or(String::new(), |d| format!(" at size {d:.2}"));
+            return Err(Error::value(
+                format!("species[{i}].{key}"),
+                format!(
+                    "the particle{at} is {e} voxels along {}, so box.{name} must be at least {} (it is {n})",
+                    ["x", "y", "z"][axis],
+                    e + 1.0
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The size classes (size, particles) of `n` particles of scene species
