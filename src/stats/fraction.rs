@@ -9,6 +9,7 @@
 //! per-species counts walk each particle's rows of voxels.
 
 use super::count::{count_layers, count_region, mask_below, mask_from};
+use super::free::Columns;
 use super::packing::{Packing, for_each_row};
 use super::region::RegionSpec;
 use crate::error::{Error, Result};
@@ -58,6 +59,30 @@ pub struct Bulk {
 }
 
 impl Bulk {
+    /// The region of `bounds` whose kept voxels (`cols`) number `voxels`,
+    /// `solid` of them solid.
+    fn new(
+        [x, y, z]: [[u32; 2]; 3],
+        from: [&'static str; 3],
+        (solid, voxels): (u64, u64),
+        cols: &Columns,
+    ) -> Bulk {
+        let fraction = solid as f64 / voxels as f64;
+        Bulk {
+            x,
+            y,
+            z,
+            from,
+            voxels,
+            solid_voxels: solid,
+            fraction,
+            porosity: 1.0 - fraction,
+            radius: cols.disc.map(|c| c.radius),
+            centre: cols.disc.map(|c| c.centre),
+            above_base: cols.above.map(|(_, m)| m),
+        }
+    }
+
     /// Whether the point `p` (in voxels) lies in the region; `fixed` are
     /// the fixed voxels of the box, if any.
     pub fn holds(&self, p: [f64; 3], fixed: Option<&Fixed>) -> bool {
@@ -65,12 +90,7 @@ impl Bulk {
             let r = [self.x, self.y, self.z][a];
             p[a] >= r[0] as f64 && p[a] < r[1] as f64
         });
-        inside
-            && super::free::Columns::of_bulk(self, fixed).holds(
-                p[0] as u32,
-                p[1] as u32,
-                p[2] as u32,
-            )
+        inside && Columns::of_bulk(self, fixed).holds(p[0] as u32, p[1] as u32, p[2] as u32)
     }
 }
 
@@ -223,20 +243,7 @@ pub fn bed_stats_fixed(
     let bulk = bulk_bounds(d, mean, choice)?.map(|([x, y, z], from)| {
         let voxels = (x[1] - x[0]) as u64 * (y[1] - y[0]) as u64 * (z[1] - z[0]) as u64;
         let solid = count_region(grid, x, y, z);
-        let fraction = solid as f64 / voxels as f64;
-        Bulk {
-            x,
-            y,
-            z,
-            from,
-            voxels,
-            solid_voxels: solid,
-            fraction,
-            porosity: 1.0 - fraction,
-            radius: None,
-            centre: None,
-            above_base: None,
-        }
+        Bulk::new([x, y, z], from, (solid, voxels), &Columns::default())
     });
     let box_fraction = solid_voxels as f64 / d.voxels() as f64;
     Ok(BedStats {
@@ -261,7 +268,7 @@ fn free_bed_stats(
     (mean, sq, sq_plane): (f64, f64, f64),
     choice: &BulkChoice,
 ) -> Result<BedStats> {
-    use super::free::{Columns, free_counts};
+    use super::free::free_counts;
     let d = grid.dims();
     let all = Columns::default();
     let whole = |z: [u32; 2]| free_counts(grid, f, [0, d.nx], [0, d.ny], z, &all);
@@ -300,22 +307,7 @@ fn free_bed_stats(
             } else {
                 (0, 0)
             };
-            (voxels > 0).then(|| {
-                let fraction = solid as f64 / voxels as f64;
-                Bulk {
-                    x,
-                    y,
-                    z,
-                    from,
-                    voxels,
-                    solid_voxels: solid,
-                    fraction,
-                    porosity: 1.0 - fraction,
-                    radius: cols.disc.map(|c| c.radius),
-                    centre: cols.disc.map(|c| c.centre),
-                    above_base: cols.above.map(|(_, m)| m),
-                }
-            })
+            (voxels > 0).then(|| Bulk::new([x, y, z], from, (solid, voxels), &cols))
         }
     };
     let box_fraction = ratio(solid_voxels, free);
@@ -452,7 +444,7 @@ pub fn species_fractions(packing: &Packing, bulk: Option<&Bulk>) -> Vec<SpeciesF
                 && (b.z[0]..b.z[1]).contains(&z)
             {
                 let inside = bits_within(x0, bits, b.x[0], b.x[1]);
-                let inside = super::free::Columns::of_bulk(b, packing.fixed).mask(y, z, x0, inside);
+                let inside = Columns::of_bulk(b, packing.fixed).mask(y, z, x0, inside);
                 s.bulk_solid_voxels += inside.count_ones() as u64;
             }
             ControlFlow::Continue(())

@@ -127,12 +127,21 @@ pub fn surface(heights: &[u32], nx: u32) -> Surface {
         let fit = mean + b * ((i % nx) as f64 - cx) + c * ((i / nx) as f64 - cy);
         res += (h as f64 - fit).powi(2);
     }
+    finish(heights, mean, var, res, [b, c])
+}
+
+/// The [`Surface`] of the heights `hs` (not empty) with mean `mean`, sums
+/// of squared deviations `var` about the mean and `res` about the plane of
+/// slopes `slope`.
+fn finish(hs: &[u32], mean: f64, var: f64, res: f64, slope: [f64; 2]) -> Surface {
+    let count = hs.len() as f64;
+    let [b, c] = slope;
     Surface {
-        columns: n as u64,
-        empty_columns: heights.iter().filter(|&&h| h == 0).count() as u64,
+        columns: hs.len() as u64,
+        empty_columns: hs.iter().filter(|&&h| h == 0).count() as u64,
         mean,
-        min: heights.iter().copied().min().unwrap_or(0),
-        max: heights.iter().copied().max().unwrap_or(0),
+        min: hs.iter().copied().min().unwrap_or(0),
+        max: hs.iter().copied().max().unwrap_or(0),
         sq: (var / count).sqrt(),
         sq_plane: (res / count).sqrt(),
         plane: Plane {
@@ -183,22 +192,8 @@ pub fn surface_over(heights: &[u32], nx: u32, keep: impl Fn(usize) -> bool) -> S
         .iter()
         .map(|&(x, y, h)| (h - mh - b * (x - mx) - c * (y - my)).powi(2))
         .sum();
-    let hs = kept.iter().map(|p| p.2 as u32);
-    Surface {
-        columns: kept.len() as u64,
-        empty_columns: kept.iter().filter(|p| p.2 == 0.0).count() as u64,
-        mean: mh,
-        min: hs.clone().min().unwrap_or(0),
-        max: hs.max().unwrap_or(0),
-        sq: (var / n).sqrt(),
-        sq_plane: (res / n).sqrt(),
-        plane: Plane {
-            height_at_centre: mh,
-            slope_x: b,
-            slope_y: c,
-            tilt_deg: (b * b + c * c).sqrt().atan().to_degrees(),
-        },
-    }
+    let hs: Vec<u32> = kept.iter().map(|p| p.2 as u32).collect();
+    finish(&hs, mh, var, res, [b, c])
 }
 
 #[cfg(test)]
