@@ -477,3 +477,56 @@ fn a_turned_box_mesh_is_the_turned_cuboid() {
         assert_eq!(m, q, "at {:?}", lattice.degrees(index));
     }
 }
+
+#[test]
+fn a_run_with_a_size_distribution_writes_its_reports_and_verifies() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "ring.stl",
+        &stl::to_binary(&torus_mesh(3.0, 1.2)),
+    );
+    let scene = write(
+        dir.path(),
+        "scene.toml",
+        b"seed = 2\n[box]\nnx = 32\nny = 32\nnz = 40\n[stop]\nmax_steps = 800\n\
+          [mixture]\nparticles = 60\nby = \"number\"\n\
+          [[species]]\nshape = \"stl\"\nfile = \"ring.stl\"\nscale = 1.5\nfraction = 0.2\n\
+          [[species]]\nshape = \"sphere\"\nfraction = 0.8\n\
+          [species.sizes]\ntable = [[4.0, 0.5], [6.0, 0.5]]\n",
+    );
+    let out = dir.path().join("run");
+    let bin = env!("CARGO_BIN_EXE_voxpack");
+    let run = std::process::Command::new(bin)
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .args(["-q", "-j", "1"])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for f in ["sizes.csv", "sizes_1.png", "mixture.csv", "summary.json"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let mixture = std::fs::read_to_string(out.join("mixture.csv")).unwrap();
+    assert!(mixture.contains("0,stl0,number,0.200000,12,"), "{mixture}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scene_species"][1]["size_classes"], 2);
+    // The run folder's scene copy reads back to the same size classes.
+    let verify = std::process::Command::new(bin)
+        .arg("verify")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        verify.status.success(),
+        "{}",
+        String::from_utf8_lossy(&verify.stdout)
+    );
+}
