@@ -382,6 +382,9 @@ pub fn drive(mut s: Session, interrupt: &Interrupt) -> anyhow::Result<()> {
         s.dir.display()
     );
     println!("{}", s.cost_line());
+    for line in voxpack::output::sizes::report_lines(&s.engine) {
+        println!("{line}");
+    }
     Ok(())
 }
 

@@ -120,7 +120,16 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
             "y walls"
         },
     );
-    for line in stats::report::lines(&m, &names, dims) {
+    // Size classes are reported as their scene species.
+    let grouped = output::sizes::by_scene_species(&engine, &m);
+    let (gm, gnames) = match &grouped {
+        Some((gm, gnames, _)) => (gm, gnames),
+        None => (&m, &names),
+    };
+    for line in stats::report::lines(gm, gnames, dims) {
+        println!("{line}");
+    }
+    for line in output::sizes::report_lines(&engine) {
         println!("{line}");
     }
     let o = output::orientation::of_engine(&engine).all;

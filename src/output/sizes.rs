@@ -242,3 +242,39 @@ pub fn by_scene_species(
     grouped.species = species;
     Some((grouped, names, groups))
 }
+
+/// Short lines on the size distributions and the mixture, for the
+/// terminal report of `voxpack stats`.
+pub fn report_lines(engine: &Engine) -> Vec<String> {
+    let (sizes, mixture) = reports(engine);
+    let mut out: Vec<String> = sizes
+        .iter()
+        .map(|s| {
+            format!(
+                "sizes of {}: {} size classes; largest gap to the requested cumulative fraction by number {:.4} drawn, {} in the box",
+                s.name,
+                s.rows.len(),
+                s.ks_drawn,
+                s.ks_in_box.map_or("-".into(), |d| format!("{d:.4}"))
+            )
+        })
+        .collect();
+    if let Some(rows) = mixture {
+        let parts: Vec<String> = rows
+            .iter()
+            .map(|r| {
+                let (got, boxed) = match r.by {
+                    Weight::Number => (r.drawn_number_fraction, r.in_box_number_fraction),
+                    Weight::Volume => (r.drawn_volume_fraction, r.in_box_volume_fraction),
+                };
+                format!(
+                    "{} {:.3} asked, {got:.3} drawn, {boxed:.3} in the box",
+                    r.name, r.requested_fraction
+                )
+            })
+            .collect();
+        let by = rows.first().map_or("number", |r| r.by.name());
+        out.push(format!("mixture by {by}: {}", parts.join("; ")));
+    }
+    out
+}
