@@ -413,6 +413,25 @@ fn statistics_count_the_free_volume_and_pictures_show_the_fixed_voxels() {
     let f = bulk["fraction"].as_f64().unwrap();
     assert!((0.3..0.8).contains(&f), "{f}");
     assert!(bulk["voxels"].as_u64().unwrap() < 19 * 19 * 44);
+    // The profiles count the free voxels of each layer: with one species,
+    // its profile is the whole one; layers are mostly filled near the floor.
+    let column = |file: &str| -> Vec<f64> {
+        std::fs::read_to_string(out.join(file))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (all, species) = (column("profile.csv"), column("profile_species.csv"));
+    assert_eq!(all.len(), 44);
+    for (a, b) in all.iter().zip(&species) {
+        assert!((a - b).abs() < 1e-12, "{a} {b}");
+    }
+    assert!(
+        all[2] > 0.4 && all.iter().all(|&f| (0.0..=1.0).contains(&f)),
+        "{all:?}"
+    );
     for png in ["slice_xz.png", "slice_xy_species.png", "heightmap.png"] {
         assert!(out.join(png).is_file(), "{png}");
     }

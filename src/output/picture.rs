@@ -525,7 +525,6 @@ pub fn height_figure_over(
 pub fn profile_chart(m: &Measures, names: &[String], d: Dims) -> Chart {
     let nz = m.profile.len();
     let edges: Vec<f64> = (0..=nz).map(|z| z as f64).collect();
-    let layer = d.nx as f64 * d.ny as f64;
     let mut chart = Chart::new(
         format!(
             "Solid fraction along z: box {:.3}, bulk {}",
@@ -546,7 +545,12 @@ pub fn profile_chart(m: &Measures, names: &[String], d: Dims) -> Chart {
     .colour(INK);
     if m.species.len() > 1 {
         for (k, s) in m.species.iter().enumerate() {
-            let values: Vec<f64> = s.layers.iter().map(|&v| v as f64 / layer).collect();
+            let values: Vec<f64> = s
+                .layers
+                .iter()
+                .enumerate()
+                .map(|(z, &v)| m.layer_fraction(v, z, d))
+                .collect();
             chart = chart
                 .steps(&edges, &values)
                 .name(names.get(k).cloned().unwrap_or_default())

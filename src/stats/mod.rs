@@ -106,6 +106,27 @@ pub struct Measures {
     /// Whether each particle's centroid lies in the bulk region, by index
     /// in the table.
     pub in_bulk: Vec<bool>,
+    /// Voxels of each layer that are not fixed (container, base), bottom
+    /// first; `None` without fixed voxels (every layer has nx·ny).
+    pub free_layers: Option<Vec<u64>>,
+}
+
+impl Measures {
+    /// Voxels of layer `z` of the box `d` that fractions count: those not
+    /// fixed.
+    pub fn layer_voxels(&self, z: usize, d: crate::grid::Dims) -> u64 {
+        self.free_layers
+            .as_ref()
+            .map_or(d.nx as u64 * d.ny as u64, |f| f[z])
+    }
+
+    /// `voxels` of layer `z` over the voxels it counts (0 when none).
+    pub fn layer_fraction(&self, voxels: u64, z: usize, d: crate::grid::Dims) -> f64 {
+        match self.layer_voxels(z, d) {
+            0 => 0.0,
+            n => voxels as f64 / n as f64,
+        }
+    }
 }
 
 /// The centroid of particle `p` of `packing`, wrapped into the box on
@@ -189,5 +210,9 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
         contacts,
         bulk_coordination: BulkCoordination { particles: n, mean },
         in_bulk,
+        free_layers: packing.fixed.map(|f| {
+            let per_layer = d.nx as u64 * d.ny as u64;
+            f.layers().iter().map(|&fl| per_layer - fl).collect()
+        }),
     })
 }

@@ -80,7 +80,8 @@ pub fn write_coordination(
     out.flush()
 }
 
-/// Writes `profile_species.csv`; `layer_voxels` is nx·ny.
+/// Writes `profile_species.csv`; `layer_voxels` is nx·ny (the voxels of a
+/// layer that are not fixed, when the box has fixed voxels).
 pub fn write_species_profile(
     w: &mut impl Write,
     m: &Measures,
@@ -93,11 +94,15 @@ pub fn write_species_profile(
     out.write_record(&header)?;
     for z in 0..m.profile.len() {
         let mut row = vec![z.to_string()];
-        row.extend(
-            m.species
-                .iter()
-                .map(|s| (s.layers[z] as f64 / layer_voxels as f64).to_string()),
-        );
+        row.extend(m.species.iter().map(|s| {
+            let n = m.free_layers.as_ref().map_or(layer_voxels, |f| f[z]);
+            let f = if n == 0 {
+                0.0
+            } else {
+                s.layers[z] as f64 / n as f64
+            };
+            f.to_string()
+        }));
         out.write_record(&row)?;
     }
     out.flush()
