@@ -161,35 +161,45 @@ pub fn shape(args: ShapeArgs) -> anyhow::Result<()> {
     }
     let voxelised = started.elapsed().as_secs_f64();
     let m = measure(&map);
-    println!("shape: {name} ({})", shape.kind());
-    println!("voxels: {}", m.voxels);
-    println!(
+    // Printed at the end in one write, so a closed pipe (`| head`) is no error.
+    let mut out = String::new();
+    macro_rules! say {
+        ($($t:tt)*) => {{
+            use std::fmt::Write as _;
+            let _ = writeln!(out, $($t)*);
+        }};
+    }
+    say!("shape: {name} ({})", shape.kind());
+    say!("voxels: {}", m.voxels);
+    say!(
         "nominal volume: {:.1} voxels (voxels / nominal = {:.4})",
         shape.nominal_volume(),
         m.voxels as f64 / shape.nominal_volume()
     );
-    println!(
+    say!(
         "equivalent-sphere diameter: {:.3} voxels (of the voxels)",
         m.equivalent_diameter
     );
-    println!(
+    say!(
         "bounding box: {} x {} x {} voxels",
-        m.extent[0], m.extent[1], m.extent[2]
+        m.extent[0],
+        m.extent[1],
+        m.extent[2]
     );
     let [l, i, s] = m.principal_lengths;
-    println!("principal lengths: {l:.2}, {i:.2}, {s:.2} voxels");
-    println!(
+    say!("principal lengths: {l:.2}, {i:.2}, {s:.2} voxels");
+    say!(
         "aspect ratios: intermediate/long {:.3}, short/intermediate {:.3}, short/long {:.3}",
         m.elongation,
         m.flatness,
         if l > 0.0 { s / l } else { 0.0 }
     );
-    println!(
+    say!(
         "surface area: {:.1} voxel faces (Crofton estimate)",
         m.surface_area
     );
-    println!("sphericity: {:.3}", m.sphericity);
-    println!(
+    say!("sphericity: {:.3}", m.sphericity);
+    say!(
         "one piece: {}",
         if map.is_connected(false) { "yes" } else { "no" }
     );
@@ -198,18 +208,20 @@ pub fn shape(args: ShapeArgs) -> anyhow::Result<()> {
         m.voxels, m.equivalent_diameter
     );
     voxpack::output::projection::write_png(&map, &title, &args.png)?;
-    println!("projections: {}", args.png.display());
-    if let Some(out) = &args.save {
-        match out.extension().and_then(|e| e.to_str()) {
-            Some("nhdr") => voxpack::shape::nrrd::write(&map, out)?,
-            _ => voxpack::shape::npy::write(&map, out)?,
+    say!("projections: {}", args.png.display());
+    if let Some(path) = &args.save {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("nhdr") => voxpack::shape::nrrd::write(&map, path)?,
+            _ => voxpack::shape::npy::write(&map, path)?,
         }
-        println!("voxel map: {}", out.display());
+        say!("voxel map: {}", path.display());
     }
-    println!(
+    say!(
         "time: {:.3} s to voxelise, {:.3} s in all",
         voxelised,
         started.elapsed().as_secs_f64()
     );
+    use std::io::Write as _;
+    let _ = std::io::stdout().write_all(out.as_bytes());
     Ok(())
 }
