@@ -14,6 +14,7 @@ use std::process::{Command, Output};
 use voxpack::checkpoint::crc32_words;
 use voxpack::fixed::{BASE_FILE, Fixed};
 use voxpack::stats::packing::for_each_row;
+use voxpack::stats::{BulkChoice, Options, Packing};
 use voxpack::{Engine, Scene};
 
 fn voxpack(args: &[&str]) -> Output {
@@ -141,6 +142,23 @@ fn a_base_from_a_height_map_lies_below_every_particle() {
     });
     assert_eq!(lowest, 0, "the particles rest on the base");
     assert_redraw_invariant(&engine);
+    // The bulk keeps the margin above the base in each column.
+    let packing = Packing::of_engine(&engine);
+    let mut opts = Options::for_engine(&engine);
+    opts.bulk = BulkChoice::margin(2);
+    let m = voxpack::stats::measure(&packing, &opts).unwrap();
+    let b = m.bed.bulk.as_ref().unwrap();
+    assert_eq!(b.above_base, Some(2));
+    let mut want = 0u64;
+    for y in b.y[0]..b.y[1] {
+        for x in b.x[0]..b.x[1] {
+            want += b.z[1].saturating_sub(b.z[0].max(fixed.top(x, y) + 2)) as u64;
+        }
+    }
+    assert_eq!(b.voxels, want);
+    let base = m.bed.fixed.as_ref().unwrap().base.as_ref().unwrap();
+    assert_eq!(base.max, fixed.base_max());
+    assert!(base.coating_mean_thickness > 0.0);
 }
 
 #[test]
@@ -176,6 +194,45 @@ fn a_resumed_run_rebuilds_the_same_fixed_voxels() {
     let out = ok(voxpack(&["verify", s(&part)]));
     let report = String::from_utf8_lossy(&out.stdout);
     assert!(report.contains("fixed voxels"), "{report}");
+    // The same with the box memory-mapped.
+    let mapped = dir.path().join("mapped");
+    let scene_copy = part.join("scene.toml");
+    ok(voxpack(&[
+        "run",
+        s(&scene_copy),
+        "--out",
+        s(&mapped),
+        "--quiet",
+        "--backing",
+        "mmap",
+        "--max-steps",
+        "120",
+    ]));
+    ok(voxpack(&[
+        "resume",
+        s(&mapped),
+        "--until",
+        "500",
+        "--quiet",
+    ]));
+    assert!(
+        std::fs::read(whole.join("box.bits")).unwrap()
+            == std::fs::read(mapped.join("box.bits")).unwrap()
+    );
+    // A fixed voxel lost from the box is found by verify.
+    let mut bits = std::fs::read(part.join("box.bits")).unwrap();
+    assert_eq!(bits[0] & 1, 1, "voxel (0, 0, 0) lies outside the cylinder");
+    bits[0] &= !1;
+    std::fs::write(part.join("box.bits"), &bits).unwrap();
+    let o = voxpack(&["verify", s(&part)]);
+    assert_eq!(o.status.code(), Some(1));
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        report.contains("the first at (x, y, z) = (0, 0, 0)"),
+        "{report}"
+    );
+    bits[0] |= 1;
+    std::fs::write(part.join("box.bits"), &bits).unwrap();
     // The folder's scene rebuilds exactly the fixed voxels of the original.
     let copy = Scene::load(&part.join("scene.toml")).unwrap();
     let original = Engine::in_memory(copy.clone()).unwrap();
@@ -345,7 +402,12 @@ fn statistics_count_the_free_volume_and_pictures_show_the_fixed_voxels() {
     );
     assert_eq!(fixed["container"]["diameter"], 26.0);
     let columns = fixed["container"]["columns"].as_u64().unwrap();
-    assert_eq!(v["surface"]["columns"].as_u64().unwrap(), columns);
+    // The surface leaves out the ring along the wall (half a particle).
+    let surface = v["surface"]["columns"].as_u64().unwrap();
+    assert!(
+        surface < columns && surface > columns / 2,
+        "{surface} of {columns}"
+    );
     assert!(fixed["particles_touching"].as_u64().unwrap() > 0);
     // The bulk region keeps the margin off the wall: a disc of radius 13 - 4.
     let bulk = &bed["bulk"];
@@ -353,6 +415,25 @@ fn statistics_count_the_free_volume_and_pictures_show_the_fixed_voxels() {
     let f = bulk["fraction"].as_f64().unwrap();
     assert!((0.3..0.8).contains(&f), "{f}");
     assert!(bulk["voxels"].as_u64().unwrap() < 19 * 19 * 44);
+    // The profiles count the free voxels of each layer: with one species,
+    // its profile is the whole one; layers are mostly filled near the floor.
+    let column = |file: &str| -> Vec<f64> {
+        std::fs::read_to_string(out.join(file))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (all, species) = (column("profile.csv"), column("profile_species.csv"));
+    assert_eq!(all.len(), 44);
+    for (a, b) in all.iter().zip(&species) {
+        assert!((a - b).abs() < 1e-12, "{a} {b}");
+    }
+    assert!(
+        all[2] > 0.4 && all.iter().all(|&f| (0.0..=1.0).contains(&f)),
+        "{all:?}"
+    );
     for png in ["slice_xz.png", "slice_xy_species.png", "heightmap.png"] {
         assert!(out.join(png).is_file(), "{png}");
     }

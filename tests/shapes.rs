@@ -377,3 +377,156 @@ fn a_mixture_of_an_stl_shape_and_sized_spheres_packs_and_survives_its_scene_copy
     // Nothing overlaps: the box re-drawn from the table is the live box.
     assert!(engine.redrawn().words() == engine.grid().words());
 }
+
+#[test]
+fn analytic_shapes_check_their_keys() {
+    let e = error_of(scene_with(
+        "[[species]]\nshape = \"rhombohedron\"\nedge = 8\nangle = 130\ncount = 1\n",
+    ));
+    assert!(e.contains("species[0].angle") && e.contains("130"), "{e}");
+    let e = error_of(scene_with(
+        "[[species]]\nshape = \"superellipsoid\"\nsize = [8, 8, 8]\ncount = 1\n",
+    ));
+    assert!(
+        e.contains("species[0].exponents") && e.contains("missing"),
+        "{e}"
+    );
+    let e = error_of(scene_with(
+        "[[species]]\nshape = \"union\"\nparts = [{ shape = \"stl\" }]\ncount = 1\n",
+    ));
+    assert!(e.contains("species[0].parts[0].shape"), "{e}");
+    let e = error_of(scene_with(
+        "[[species]]\nshape = \"sphere\"\ndiameter = 6\ncount = 10\n[species.sizes]\nlognormal = { median = 8.0, gsd = 1.3 }\n",
+    ));
+    assert!(
+        e.contains("species[0].diameter") && e.contains("sizes"),
+        "{e}"
+    );
+    // A calcite rhombohedron and a blocky superellipsoid hold close to
+    // their nominal volumes: within 1.5 % at these sizes (spikes lose
+    // their thin tips: 1.1 % at this size; a small
+    // rhombohedron's flat faces gain or lose whole layers: ±4 % at edge 14).
+    for keys in [
+        "shape = \"rhombohedron\"\nedge = 56\n",
+        "shape = \"superellipsoid\"\nsize = [40, 40, 24]\nexponents = [0.3, 0.3]\n",
+        "shape = \"superellipsoid\"\nsize = [40, 40, 40]\nexponents = [3.0, 3.0]\n",
+    ] {
+        let scene = Scene::parse(&format!(
+            "[box]\nnx = 128\nny = 128\nnz = 128\n[[species]]\n{keys}count = 1\n"
+        ))
+        .unwrap();
+        let shape = scene.shape_spec(0).unwrap();
+        let ratio = shape.voxelise().count() as f64 / shape.nominal_volume();
+        assert!((ratio - 1.0).abs() < 0.015, "{keys}: {ratio}");
+    }
+}
+
+#[test]
+fn the_shape_command_prints_measures_and_draws_projections() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("dumbbell.png");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voxpack"))
+        .args([
+            "shape",
+            "shape = \"union\", parts = [{shape = \"sphere\", diameter = 8, at = [0, 0, -5]}, \
+             {shape = \"sphere\", diameter = 8, at = [0, 0, 5]}, {shape = \"cylinder\", diameter = 3, length = 10}]",
+            "--png",
+        ])
+        .arg(&png)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for line in [
+        "voxels: ",
+        "equivalent-sphere diameter",
+        "bounding box: 8 x 8 x 18",
+        "aspect ratios",
+        "sphericity",
+    ] {
+        assert!(text.contains(line), "{line} in {text}");
+    }
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+}
+
+#[test]
+fn a_turned_box_mesh_is_the_turned_cuboid() {
+    // The mesh of a 10.3 x 6.2 x 3.1 box against the analytic cuboid,
+    // turned the same way: the same voxel-centre rule from two references.
+    // They could differ only for a centre within rounding of a face (the
+    // cuboid counts one on a face inside; the mesh's tie rule keeps a
+    // face's centres on one side only), which these sides avoid: the maps
+    // are identical.
+    let [a, b, c] = [10.3, 6.2, 3.1];
+    let tris: Vec<Tri> = cube_mesh(1.0)
+        .into_iter()
+        .map(|t| t.map(|v| [v[0] * a, v[1] * b, v[2] * c]))
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "box.stl", &stl::to_binary(&tris));
+    let mesh = mesh_shape(&p, 1.0);
+    let cuboid = ShapeSpec::Cuboid { size: [a, b, c] };
+    let lattice = voxpack::orient::Lattice::new(15).unwrap();
+    for index in lattice.all().step_by(61) {
+        let r = lattice.matrix(index);
+        let (m, q) = (mesh.voxelise_rotated(&r), cuboid.voxelise_rotated(&r));
+        assert_eq!(m, q, "at {:?}", lattice.degrees(index));
+    }
+}
+
+#[test]
+fn a_run_with_a_size_distribution_writes_its_reports_and_verifies() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "ring.stl",
+        &stl::to_binary(&torus_mesh(3.0, 1.2)),
+    );
+    let scene = write(
+        dir.path(),
+        "scene.toml",
+        b"seed = 2\n[box]\nnx = 32\nny = 32\nnz = 40\n[stop]\nmax_steps = 800\n\
+          [mixture]\nparticles = 60\nby = \"number\"\n\
+          [[species]]\nshape = \"stl\"\nfile = \"ring.stl\"\nscale = 1.5\nfraction = 0.2\n\
+          [[species]]\nshape = \"sphere\"\nfraction = 0.8\n\
+          [species.sizes]\ntable = [[4.0, 0.5], [6.0, 0.5]]\n",
+    );
+    let out = dir.path().join("run");
+    let bin = env!("CARGO_BIN_EXE_voxpack");
+    let run = std::process::Command::new(bin)
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .args(["-q", "-j", "1"])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for f in ["sizes.csv", "sizes_1.png", "mixture.csv", "summary.json"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let mixture = std::fs::read_to_string(out.join("mixture.csv")).unwrap();
+    assert!(mixture.contains("0,stl0,number,0.200000,12,"), "{mixture}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scene_species"][1]["size_classes"], 2);
+    // The run folder's scene copy reads back to the same size classes.
+    let verify = std::process::Command::new(bin)
+        .arg("verify")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        verify.status.success(),
+        "{}",
+        String::from_utf8_lossy(&verify.stdout)
+    );
+}

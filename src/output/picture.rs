@@ -384,6 +384,18 @@ pub enum ColourBy {
 /// The figure of the slice `s` of `packing`; `names` are the species'
 /// names.
 pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[String]) -> Canvas {
+    slice_figure_grouped(packing, s, by, names, None)
+}
+
+/// [`slice_figure`] with the species coloured by group: `group[species]`
+/// indexes `names` (the size classes of one scene species share its colour).
+pub fn slice_figure_grouped(
+    packing: &Packing,
+    s: &Sampled,
+    by: ColourBy,
+    names: &[String],
+    group: Option<&[u16]>,
+) -> Canvas {
     let (scale, _) = fit(s.cols, s.rows);
     let (what, x_label, y_label) = match s.plane {
         Plane::Xz { y } => (
@@ -413,7 +425,9 @@ pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[Strin
             let p = &particles[(l - 1) as usize];
             match by {
                 ColourBy::Id => colour(p.id),
-                ColourBy::Species => species_colour(p.species),
+                ColourBy::Species => {
+                    species_colour(group.map_or(p.species, |g| g[p.species as usize]))
+                }
             }
         }
     };
@@ -511,7 +525,6 @@ pub fn height_figure_over(
 pub fn profile_chart(m: &Measures, names: &[String], d: Dims) -> Chart {
     let nz = m.profile.len();
     let edges: Vec<f64> = (0..=nz).map(|z| z as f64).collect();
-    let layer = d.nx as f64 * d.ny as f64;
     let mut chart = Chart::new(
         format!(
             "Solid fraction along z: box {:.3}, bulk {}",
@@ -532,7 +545,12 @@ pub fn profile_chart(m: &Measures, names: &[String], d: Dims) -> Chart {
     .colour(INK);
     if m.species.len() > 1 {
         for (k, s) in m.species.iter().enumerate() {
-            let values: Vec<f64> = s.layers.iter().map(|&v| v as f64 / layer).collect();
+            let values: Vec<f64> = s
+                .layers
+                .iter()
+                .enumerate()
+                .map(|(z, &v)| m.layer_fraction(v, z, d))
+                .collect();
             chart = chart
                 .steps(&edges, &values)
                 .name(names.get(k).cloned().unwrap_or_default())

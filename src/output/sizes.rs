@@ -192,3 +192,89 @@ pub fn write(engine: &Engine, put: &mut Put<'_>) -> crate::error::Result<()> {
     }
     Ok(())
 }
+
+/// The measures with the size classes of each scene species added up,
+/// the scene species' names and the class → scene species map; `None`
+/// when every scene species is one class (nothing to group).
+pub fn by_scene_species(
+    engine: &Engine,
+    m: &crate::stats::Measures,
+) -> Option<(crate::stats::Measures, Vec<String>, Vec<u16>)> {
+    let scene = engine.scene();
+    if scene.species.len() == scene.requested.len() {
+        return None;
+    }
+    let groups: Vec<u16> = (0..scene.species.len())
+        .map(|i| scene.owner(i) as u16)
+        .collect();
+    let names = scene
+        .requested
+        .iter()
+        .enumerate()
+        .map(|(j, s)| s.name.clone().unwrap_or_else(|| format!("{}{j}", s.shape)))
+        .collect();
+    let mut grouped = m.clone();
+    let mut species: Vec<crate::stats::SpeciesFraction> = Vec::new();
+    for (i, f) in m.species.iter().enumerate() {
+        let j = groups[i] as usize;
+        if species.len() <= j {
+            species.resize_with(j + 1, || crate::stats::SpeciesFraction {
+                particles: 0,
+                solid_voxels: 0,
+                box_fraction: 0.0,
+                bulk_solid_voxels: 0,
+                bulk_fraction: None,
+                layers: vec![0; f.layers.len()],
+            });
+        }
+        let t = &mut species[j];
+        t.particles += f.particles;
+        t.solid_voxels += f.solid_voxels;
+        t.box_fraction += f.box_fraction;
+        t.bulk_solid_voxels += f.bulk_solid_voxels;
+        if let Some(b) = f.bulk_fraction {
+            t.bulk_fraction = Some(t.bulk_fraction.unwrap_or(0.0) + b);
+        }
+        for (a, b) in t.layers.iter_mut().zip(&f.layers) {
+            *a += b;
+        }
+    }
+    grouped.species = species;
+    Some((grouped, names, groups))
+}
+
+/// Short lines on the size distributions and the mixture, for the
+/// terminal report of `voxpack stats`.
+pub fn report_lines(engine: &Engine) -> Vec<String> {
+    let (sizes, mixture) = reports(engine);
+    let mut out: Vec<String> = sizes
+        .iter()
+        .map(|s| {
+            format!(
+                "sizes of {}: {} size classes; largest gap to the requested cumulative fraction by number {:.4} drawn, {} in the box",
+                s.name,
+                s.rows.len(),
+                s.ks_drawn,
+                s.ks_in_box.map_or("-".into(), |d| format!("{d:.4}"))
+            )
+        })
+        .collect();
+    if let Some(rows) = mixture {
+        let parts: Vec<String> = rows
+            .iter()
+            .map(|r| {
+                let (got, boxed) = match r.by {
+                    Weight::Number => (r.drawn_number_fraction, r.in_box_number_fraction),
+                    Weight::Volume => (r.drawn_volume_fraction, r.in_box_volume_fraction),
+                };
+                format!(
+                    "{} {:.3} asked, {got:.3} drawn, {boxed:.3} in the box",
+                    r.name, r.requested_fraction
+                )
+            })
+            .collect();
+        let by = rows.first().map_or("number", |r| r.by.name());
+        out.push(format!("mixture by {by}: {}", parts.join("; ")));
+    }
+    out
+}

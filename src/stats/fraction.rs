@@ -9,6 +9,7 @@
 //! per-species counts walk each particle's rows of voxels.
 
 use super::count::{count_layers, count_region, mask_below, mask_from};
+use super::free::Columns;
 use super::packing::{Packing, for_each_row};
 use super::region::RegionSpec;
 use crate::error::{Error, Result};
@@ -51,6 +52,46 @@ pub struct Bulk {
     pub radius: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub centre: Option<[f64; 2]>,
+    /// With a base: in each column only the voxels at least this many
+    /// voxels above the base belong to the region.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub above_base: Option<u32>,
+}
+
+impl Bulk {
+    /// The region of `bounds` whose kept voxels (`cols`) number `voxels`,
+    /// `solid` of them solid.
+    fn new(
+        [x, y, z]: [[u32; 2]; 3],
+        from: [&'static str; 3],
+        (solid, voxels): (u64, u64),
+        cols: &Columns,
+    ) -> Bulk {
+        let fraction = solid as f64 / voxels as f64;
+        Bulk {
+            x,
+            y,
+            z,
+            from,
+            voxels,
+            solid_voxels: solid,
+            fraction,
+            porosity: 1.0 - fraction,
+            radius: cols.disc.map(|c| c.radius),
+            centre: cols.disc.map(|c| c.centre),
+            above_base: cols.above.map(|(_, m)| m),
+        }
+    }
+
+    /// Whether the point `p` (in voxels) lies in the region; `fixed` are
+    /// the fixed voxels of the box, if any.
+    pub fn holds(&self, p: [f64; 3], fixed: Option<&Fixed>) -> bool {
+        let inside = (0..3).all(|a| {
+            let r = [self.x, self.y, self.z][a];
+            p[a] >= r[0] as f64 && p[a] < r[1] as f64
+        });
+        inside && Columns::of_bulk(self, fixed).holds(p[0] as u32, p[1] as u32, p[2] as u32)
+    }
 }
 
 /// Packing measures of a bed.
@@ -179,8 +220,8 @@ pub fn bed_stats_with(
 
 /// [`bed_stats_with`] in a box that holds the voxels `fixed` besides the
 /// particles: fractions over the free voxels, and a bulk region inside the
-/// container (its radius less the margin) and `margin` above the base's
-/// highest point, unless given.
+/// container (its radius less the margin) and, in each column, `margin`
+/// above the base, unless given.
 pub fn bed_stats_fixed(
     grid: &Grid,
     fixed: Option<&Fixed>,
@@ -202,19 +243,7 @@ pub fn bed_stats_fixed(
     let bulk = bulk_bounds(d, mean, choice)?.map(|([x, y, z], from)| {
         let voxels = (x[1] - x[0]) as u64 * (y[1] - y[0]) as u64 * (z[1] - z[0]) as u64;
         let solid = count_region(grid, x, y, z);
-        let fraction = solid as f64 / voxels as f64;
-        Bulk {
-            x,
-            y,
-            z,
-            from,
-            voxels,
-            solid_voxels: solid,
-            fraction,
-            porosity: 1.0 - fraction,
-            radius: None,
-            centre: None,
-        }
+        Bulk::new([x, y, z], from, (solid, voxels), &Columns::default())
     });
     let box_fraction = solid_voxels as f64 / d.voxels() as f64;
     Ok(BedStats {
@@ -239,7 +268,7 @@ fn free_bed_stats(
     (mean, sq, sq_plane): (f64, f64, f64),
     choice: &BulkChoice,
 ) -> Result<BedStats> {
-    use super::free::{Columns, free_counts};
+    use super::free::free_counts;
     let d = grid.dims();
     let all = Columns::default();
     let whole = |z: [u32; 2]| free_counts(grid, f, [0, d.nx], [0, d.ny], z, &all);
@@ -250,10 +279,10 @@ fn free_bed_stats(
     let m = choice.margin;
     let bulk = match bulk_bounds(d, mean, choice)? {
         None => None,
-        Some(([mut x, mut y, mut z], from)) => {
+        Some(([mut x, mut y, z], from)) => {
             let mut cols = all;
             if f.has_base() && !choice.given.given(2) {
-                z[0] = z[0].max(f.base_max().saturating_add(m).min(d.nz));
+                cols.above = Some((f, m));
             }
             if let Some(c) = f.cylinder()
                 && !(choice.given.given(0) && choice.given.given(1))
@@ -278,21 +307,7 @@ fn free_bed_stats(
             } else {
                 (0, 0)
             };
-            (voxels > 0).then(|| {
-                let fraction = solid as f64 / voxels as f64;
-                Bulk {
-                    x,
-                    y,
-                    z,
-                    from,
-                    voxels,
-                    solid_voxels: solid,
-                    fraction,
-                    porosity: 1.0 - fraction,
-                    radius: cols.disc.map(|c| c.radius),
-                    centre: cols.disc.map(|c| c.centre),
-                }
-            })
+            (voxels > 0).then(|| Bulk::new([x, y, z], from, (solid, voxels), &cols))
         }
     };
     let box_fraction = ratio(solid_voxels, free);
@@ -429,13 +444,7 @@ pub fn species_fractions(packing: &Packing, bulk: Option<&Bulk>) -> Vec<SpeciesF
                 && (b.z[0]..b.z[1]).contains(&z)
             {
                 let inside = bits_within(x0, bits, b.x[0], b.x[1]);
-                let inside = match (b.radius, b.centre) {
-                    (Some(radius), Some(centre)) => super::free::Columns {
-                        disc: Some(crate::fixed::Cylinder { centre, radius }),
-                    }
-                    .mask(y, x0, inside),
-                    _ => inside,
-                };
+                let inside = Columns::of_bulk(b, packing.fixed).mask(y, z, x0, inside);
                 s.bulk_solid_voxels += inside.count_ones() as u64;
             }
             ControlFlow::Continue(())

@@ -106,6 +106,27 @@ pub struct Measures {
     /// Whether each particle's centroid lies in the bulk region, by index
     /// in the table.
     pub in_bulk: Vec<bool>,
+    /// Voxels of each layer that are not fixed (container, base), bottom
+    /// first; `None` without fixed voxels (every layer has nx·ny).
+    pub free_layers: Option<Vec<u64>>,
+}
+
+impl Measures {
+    /// Voxels of layer `z` of the box `d` that fractions count: those not
+    /// fixed.
+    pub fn layer_voxels(&self, z: usize, d: crate::grid::Dims) -> u64 {
+        self.free_layers
+            .as_ref()
+            .map_or(d.nx as u64 * d.ny as u64, |f| f[z])
+    }
+
+    /// `voxels` of layer `z` over the voxels it counts (0 when none).
+    pub fn layer_fraction(&self, voxels: u64, z: usize, d: crate::grid::Dims) -> f64 {
+        match self.layer_voxels(z, d) {
+            0 => 0.0,
+            n => voxels as f64 / n as f64,
+        }
+    }
 }
 
 /// The centroid of particle `p` of `packing`, wrapped into the box on
@@ -121,17 +142,40 @@ pub fn centroid(packing: &Packing, p: &crate::particle::Particle) -> [f64; 3] {
     ]
 }
 
+/// Half the largest horizontal extent of a particle of `packing`: the ring
+/// along a container's wall that its surface leaves out.
+pub fn surface_ring(packing: &Packing) -> f64 {
+    let widest = packing
+        .particles
+        .iter()
+        .map(|p| {
+            let e = packing.sprite(p).extent;
+            e[0].max(e[1])
+        })
+        .max()
+        .unwrap_or(0);
+    widest as f64 / 2.0
+}
+
 /// Measures `packing`. Errors only on options that do not fit the box (a
 /// bulk region outside it, a memory budget below two layers of labels).
 pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
     let grid = packing.grid;
     let heights = height_map(grid);
     let d = grid.dims();
-    // Columns outside a container are no part of the bed's surface.
+    // Columns outside a container are no part of the bed's surface, nor
+    // are those within half a particle of its wall, which particles reach
+    // only in part (a voxel wall is not round).
     let surface = match packing.fixed.and_then(|f| f.cylinder()) {
-        Some(c) => surface::surface_over(&heights, d.nx, |i| {
-            c.holds(i as u32 % d.nx, i as u32 / d.nx)
-        }),
+        Some(c) => {
+            let inner = crate::fixed::Cylinder {
+                centre: c.centre,
+                radius: c.radius - surface_ring(packing),
+            };
+            surface::surface_over(&heights, d.nx, |i| {
+                inner.holds(i as u32 % d.nx, i as u32 / d.nx)
+            })
+        }
         None => surface::surface(&heights, d.nx),
     };
     let mut bed = fraction::bed_stats_fixed(
@@ -152,12 +196,7 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
         .iter()
         .map(|p| {
             let c = centroid(packing, p);
-            bed.bulk.as_ref().is_some_and(|b| {
-                (0..3).all(|a| {
-                    let r = [b.x, b.y, b.z][a];
-                    c[a] >= r[0] as f64 && c[a] < r[1] as f64
-                })
-            })
+            bed.bulk.as_ref().is_some_and(|b| b.holds(c, packing.fixed))
         })
         .collect();
     let (n, mean) = contacts::mean_of(&contacts, |i| in_bulk[i]);
@@ -171,5 +210,9 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
         contacts,
         bulk_coordination: BulkCoordination { particles: n, mean },
         in_bulk,
+        free_layers: packing.fixed.map(|f| {
+            let per_layer = d.nx as u64 * d.ny as u64;
+            f.layers().iter().map(|&fl| per_layer - fl).collect()
+        }),
     })
 }
