@@ -54,11 +54,19 @@ pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<us
         .max()
         .unwrap_or(2);
     let min_thickness = 2 * max_reach;
-    let top = particles
-        .iter()
-        .map(|p| reach(p, catalog, nz).1)
+    // The highest reach: sorted by z, only the particles within the largest
+    // upward reach of the top one can hold it, so the scan stops early.
+    let max_hi = (0..catalog.species() as u16)
+        .map(|s| catalog.reach(s).1)
         .max()
         .unwrap_or(0);
+    let mut top = 0;
+    for p in particles.iter().rev() {
+        if (p.pos[2] as i64 + max_hi).min(nz as i64) <= top as i64 {
+            break;
+        }
+        top = top.max(reach(p, catalog, nz).1);
+    }
     let by_height = (top / min_thickness) as usize;
     let by_count = particles.len() / MIN_PARTICLES_PER_SLAB;
     let slabs = by_height

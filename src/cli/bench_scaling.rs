@@ -13,6 +13,8 @@ struct Row {
     wall: f64,
     serialised: f64,
     serial_time: f64,
+    /// Busy share of the threads inside the parallel phases.
+    balance: Option<f64>,
     identical: bool,
     /// Speedup of `threads` independent one-thread copies run at once: the
     /// most any decomposition can gain on this machine.
@@ -79,6 +81,8 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
             wall: walls[walls.len() / 2],
             serialised: moves.serial as f64 / moves.trials.max(1) as f64,
             serial_time: 1.0 - timing.parallel / timing.total.max(1e-12),
+            balance: (threads > 1 && timing.parallel > 0.0)
+                .then(|| timing.jobs / (threads as f64 * timing.parallel)),
             identical,
             ceiling,
         };
@@ -132,21 +136,23 @@ fn render(args: &BenchScalingArgs, rows: &[Row]) -> String {
     );
     let _ = writeln!(
         s,
-        "| threads | wall s | speedup | efficiency | moves serialised | serial time | identical | machine ceiling |"
+        "| threads | wall s | speedup | efficiency | moves serialised | serial time | phase balance | identical | machine ceiling |"
     );
-    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|:---:|---:|");
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|:---:|---:|");
     for r in rows {
         // Speedup against the first row scaled to one thread.
         let speedup = base / r.wall;
         let _ = writeln!(
             s,
-            "| {} | {:.3} | {:.2} | {:.2} | {:.3} % | {:.2} % | {} | {} |",
+            "| {} | {:.3} | {:.2} | {:.2} | {:.3} % | {:.2} % | {} | {} | {} |",
             r.threads,
             r.wall,
             speedup,
             speedup / r.threads as f64,
             100.0 * r.serialised,
             100.0 * r.serial_time,
+            r.balance
+                .map_or("-".to_string(), |b| format!("{:.0} %", 100.0 * b)),
             if r.identical { "yes" } else { "NO" },
             r.ceiling.map_or("-".to_string(), |c| format!("{c:.2}"))
         );
@@ -154,7 +160,7 @@ fn render(args: &BenchScalingArgs, rows: &[Row]) -> String {
     if rows.iter().any(|r| r.ceiling.is_some()) {
         let _ = writeln!(
             s,
-            "\nmachine ceiling: the speedup of N independent one-thread packings run at once over one alone (N x t1 / t); no decomposition can beat it on this machine."
+            "\nmachine ceiling: the speedup of N independent one-thread packings run at once over one alone (N x t1 / t); no decomposition can beat it on this machine. Phase balance: the slab jobs' summed time over threads x the parallel phases' wall time (100 % = no thread ever waited inside a phase)."
         );
     }
     let first = &rows[0];
@@ -182,19 +188,20 @@ fn render(args: &BenchScalingArgs, rows: &[Row]) -> String {
 fn render_csv(rows: &[Row]) -> String {
     let base = rows[0].wall * rows[0].threads as f64;
     let mut s = String::from(
-        "threads,wall_seconds,speedup,efficiency,serialised_fraction,serial_time_fraction,identical,machine_ceiling\n",
+        "threads,wall_seconds,speedup,efficiency,serialised_fraction,serial_time_fraction,phase_balance,identical,machine_ceiling\n",
     );
     for r in rows {
         let speedup = base / r.wall;
         let _ = writeln!(
             s,
-            "{},{:.6},{:.4},{:.4},{:.6},{:.6},{},{}",
+            "{},{:.6},{:.4},{:.4},{:.6},{:.6},{},{},{}",
             r.threads,
             r.wall,
             speedup,
             speedup / r.threads as f64,
             r.serialised,
             r.serial_time,
+            r.balance.map_or(String::new(), |b| format!("{b:.4}")),
             r.identical,
             r.ceiling.map_or(String::new(), |c| format!("{c:.4}"))
         );

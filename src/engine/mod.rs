@@ -20,6 +20,7 @@ use crate::scene::{Boundary, Scene};
 use crate::sprite::Sprite;
 
 mod order;
+mod pipeline;
 mod sleep;
 mod state;
 mod sweep;
@@ -122,6 +123,10 @@ pub struct Timing {
     pub total: f64,
     /// Seconds inside the parallel phases' slab sweeps.
     pub parallel: f64,
+    /// Seconds the slab jobs of the parallel phases took, summed over jobs
+    /// (on two or more threads): `jobs / (threads × parallel)` is how well
+    /// the phases kept the threads busy.
+    pub jobs: f64,
 }
 
 /// The box dimensions a scene asks for.

@@ -62,9 +62,14 @@ impl Engine {
                 parallel,
             );
         }
-        for (phase, borders) in [&plan.a, &plan.b].into_iter().enumerate() {
-            let counts = self.parallel_phase(phase, borders, &z0, &mut moved, parallel);
+        if parallel && plan.a.len() > 2 {
+            let counts = self.pipelined_phases(&plan.a, &z0, &mut moved);
             self.moves += counts;
+        } else {
+            for (phase, borders) in [&plan.a, &plan.b].into_iter().enumerate() {
+                let counts = self.parallel_phase(phase, borders, &z0, &mut moved, parallel);
+                self.moves += counts;
+            }
         }
         let kernel = self.kernel();
         let cx = SweepContext {
@@ -77,6 +82,45 @@ impl Engine {
         let mut counts = sweep_slab(kernel, &mut view, &mut self.particles, &mut moved, cx);
         counts.serial = counts.trials;
         self.moves += counts;
+    }
+
+    /// Phases A (slabs between `borders`) and B (between their midpoints)
+    /// with B slabs starting as their A neighbours finish (see
+    /// [`super::pipeline`]); the same moves as [`Engine::parallel_phase`]
+    /// for A, then for B.
+    fn pipelined_phases(&mut self, borders: &[u32], z0: &[i32], moved: &mut [bool]) -> MoveCounts {
+        let dims = self.grid.dims();
+        let (kernel, rule) = (self.kernel(), self.rule_at(self.step));
+        let sizes: Vec<usize> = borders
+            .windows(2)
+            .map(|w| {
+                let at = |b: u32| z0.partition_point(|&z| (z as i64) < b as i64);
+                at(w[1]) - at(w[0])
+            })
+            .collect();
+        let order = longest_first(&self.job_seconds[0], &sizes);
+        let cx = SweepContext {
+            catalog: &self.catalog,
+            rule,
+            step: self.step,
+            stamps: self.stamps.as_ref(),
+        };
+        let start = std::time::Instant::now();
+        let (counts, seconds) = super::pipeline::sweep_pipelined(
+            dims,
+            kernel,
+            cx,
+            self.grid.words_mut(),
+            &mut self.particles,
+            moved,
+            borders,
+            z0,
+            &order,
+        );
+        self.timing.parallel += start.elapsed().as_secs_f64();
+        self.timing.jobs += seconds.iter().flatten().sum::<f64>();
+        self.job_seconds = seconds;
+        counts
     }
 
     /// Moves, slab by slab in parallel, the particles not yet `moved` whose
@@ -118,7 +162,8 @@ impl Engine {
         };
         let start = std::time::Instant::now();
         let counts: Vec<MoveCounts> = if parallel && slab_count > 1 {
-            let order = longest_first(&self.job_seconds[phase], &jobs);
+            let sizes: Vec<usize> = jobs.iter().map(|j| j.1.len()).collect();
+            let order = longest_first(&self.job_seconds[phase], &sizes);
             let mut done = vec![(MoveCounts::default(), 0.0); slab_count];
             let mut work: Vec<_> = jobs.into_iter().zip(done.iter_mut()).map(Some).collect();
             // Inside the pool (see `Engine::step_once`) the workers take the
@@ -135,6 +180,7 @@ impl Engine {
                 }
             });
             self.job_seconds[phase] = done.iter().map(|d| d.1).collect();
+            self.timing.jobs += self.job_seconds[phase].iter().sum::<f64>();
             done.into_iter().map(|d| d.0).collect()
         } else {
             jobs.into_iter().map(run).collect()
@@ -153,16 +199,17 @@ impl Engine {
 }
 
 /// The jobs' indices, longest expected first: by the time each took in the
-/// phase's last step if the slab count is the same, else by particle count.
-fn longest_first(last: &[f64], jobs: &[(GridView, &mut [Particle], &mut [bool])]) -> Vec<usize> {
+/// phase's last step if the slab count is the same, else by particle count
+/// (`sizes`).
+fn longest_first(last: &[f64], sizes: &[usize]) -> Vec<usize> {
     let cost = |k: usize| {
-        if last.len() == jobs.len() {
+        if last.len() == sizes.len() {
             last[k]
         } else {
-            jobs[k].1.len() as f64
+            sizes[k] as f64
         }
     };
-    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    let mut order: Vec<usize> = (0..sizes.len()).collect();
     order.sort_by(|&a, &b| cost(b).total_cmp(&cost(a)));
     order
 }

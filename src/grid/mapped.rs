@@ -1,4 +1,5 @@
-//! The one place with `unsafe`: mapping the box file into memory.
+//! The one place with `unsafe`: mapping the box file into memory, and
+//! joining two adjacent mutable slices back into one ([`join_adjacent`]).
 //!
 //! `MmapMut::map_mut` is unsafe because the mapping aliases a file that
 //! another process could truncate or change under us. The box file is created
@@ -96,5 +97,50 @@ impl MappedWords {
     /// Writes dirty pages back to the file and waits for it.
     pub fn flush(&self) -> io::Result<()> {
         self.map.flush()
+    }
+}
+
+/// The slice covering `a` and then `b`, which must lie next to each other
+/// in memory (`b` starting where `a` ends); `None` if they do not.
+///
+/// The parallel sweep splits the box words (and the particle table) into
+/// half slabs and hands each slab job the two halves it covers; a job of the
+/// second phase covers the upper half of one first-phase slab and the lower
+/// half of the next, which `split_at_mut` cannot give back as one slice.
+///
+/// Sound because both borrows are exclusive for `'a`, so nothing else can
+/// reach either part while the joined slice lives, and adjacency is checked
+/// first, so the joined slice covers exactly their memory, which comes from
+/// one allocation (the halves were split from one slice). Zero-sized types
+/// are refused, since any two of their slices "touch".
+pub fn join_adjacent<'a, T>(a: &'a mut [T], b: &'a mut [T]) -> Option<&'a mut [T]> {
+    if std::mem::size_of::<T>() == 0 {
+        return None;
+    }
+    // Comparing addresses is safe; only the rebuild below is not.
+    if a.as_ptr().wrapping_add(a.len()) != b.as_ptr() {
+        return None;
+    }
+    let len = a.len() + b.len();
+    // SAFETY: see above: `a` and `b` are exclusive, adjacent parts of one
+    // allocation, and the result borrows both for `'a`.
+    Some(unsafe { std::slice::from_raw_parts_mut(a.as_mut_ptr(), len) })
+}
+
+#[cfg(test)]
+mod join_tests {
+    use super::join_adjacent;
+
+    #[test]
+    fn joins_only_neighbours() {
+        let mut v: Vec<u64> = (0..10).collect();
+        let (a, rest) = v.split_at_mut(4);
+        let (b, c) = rest.split_at_mut(3);
+        assert!(join_adjacent(&mut *a, &mut *c).is_none());
+        assert!(join_adjacent(&mut *b, &mut *a).is_none());
+        let ab = join_adjacent(a, b).unwrap();
+        assert_eq!(ab, &[0, 1, 2, 3, 4, 5, 6]);
+        ab[6] = 60;
+        assert_eq!(v[6], 60);
     }
 }

@@ -12,6 +12,7 @@ mod mapped;
 use crate::error::{Error, Result};
 use crate::sprite::{Seg, SegList};
 use mapped::MappedWords;
+pub use mapped::join_adjacent;
 use std::path::{Path, PathBuf};
 
 /// Box size, row padding and boundaries: everything needed to address a

@@ -1,0 +1,185 @@
+//! The two parallel phases of a step without a barrier between them.
+//!
+//! Phase A's slab k and phase B's slab j (which spans the upper half of A
+//! slab j − 1 and the lower half of A slab j) touch only their own layers
+//! and particles, so B slab j can start as soon as A slabs j − 1 and j are
+//! done, while other A slabs still run: the threads that finish their A
+//! slabs early take B slabs instead of waiting at the end of phase A. Every
+//! slab sees exactly the box it would after a barrier, so the result is the
+//! same as the two phases one after the other (and the same on any number
+//! of threads).
+//!
+//! The box words, the particle table and the moved flags are split into
+//! half slabs; an A job joins the two halves of its slab, and when it ends
+//! hands each half on to the B job that needs it; the B job whose last half
+//! arrives is started by whoever brought it.
+
+use super::MoveCounts;
+use super::sweep::{Kernel, SweepContext, sweep_slab};
+use crate::grid::{Dims, GridView, join_adjacent};
+use crate::particle::Particle;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// One half slab: its first layer, words, particles and moved flags.
+struct Half<'a> {
+    z0: u32,
+    words: &'a mut [u64],
+    particles: &'a mut [Particle],
+    moved: &'a mut [bool],
+}
+
+/// Joins two adjacent halves into one slab's view and table range.
+fn join<'b>(
+    dims: Dims,
+    lo: &'b mut Half,
+    hi: Option<&'b mut Half>,
+) -> (GridView<'b>, &'b mut [Particle], &'b mut [bool]) {
+    let z0 = lo.z0;
+    match hi {
+        None => (GridView::new(dims, z0, lo.words), lo.particles, lo.moved),
+        Some(hi) => {
+            let joined = "half slabs are split from one slice, in order";
+            (
+                GridView::new(
+                    dims,
+                    z0,
+                    join_adjacent(&mut *lo.words, &mut *hi.words).expect(joined),
+                ),
+                join_adjacent(&mut *lo.particles, &mut *hi.particles).expect(joined),
+                join_adjacent(&mut *lo.moved, &mut *hi.moved).expect(joined),
+            )
+        }
+    }
+}
+
+/// The shared state of one step's pipelined phases.
+struct Pipeline<'a> {
+    dims: Dims,
+    kernel: Kernel,
+    cx: SweepContext<'a>,
+    /// Halves handed on by finished A jobs, waiting for their B job.
+    parked: Vec<Mutex<Option<Half<'a>>>>,
+    /// Halves each B job still waits for.
+    missing: Vec<AtomicUsize>,
+    counts: Mutex<MoveCounts>,
+    /// Seconds each A job and each B job took.
+    seconds: [Mutex<Vec<f64>>; 2],
+}
+
+impl<'a> Pipeline<'a> {
+    fn add(&self, c: MoveCounts, phase: usize, job: usize, t: Instant) {
+        *self.counts.lock().expect("no job panicked") += c;
+        self.seconds[phase].lock().expect("no job panicked")[job] = t.elapsed().as_secs_f64();
+    }
+
+    /// A slab k: sweeps its two halves, then hands them on.
+    fn run_a<'s>(&'s self, s: &rayon::ScopeFifo<'s>, k: usize, mut lo: Half<'a>, mut hi: Half<'a>)
+    where
+        'a: 's,
+    {
+        let t = Instant::now();
+        let (mut view, ps, flags) = join(self.dims, &mut lo, Some(&mut hi));
+        let c = sweep_slab(self.kernel, &mut view, ps, flags, self.cx);
+        self.add(c, 0, k, t);
+        self.hand_on(s, 2 * k, lo);
+        self.hand_on(s, 2 * k + 1, hi);
+    }
+
+    /// Parks half `h` for B job ⌈h / 2⌉ and starts that job if it was the
+    /// last half missing.
+    fn hand_on<'s>(&'s self, s: &rayon::ScopeFifo<'s>, h: usize, half: Half<'a>)
+    where
+        'a: 's,
+    {
+        *self.parked[h].lock().expect("no job panicked") = Some(half);
+        let j = h.div_ceil(2);
+        if self.missing[j].fetch_sub(1, Ordering::AcqRel) == 1 {
+            s.spawn_fifo(move |_| self.run_b(j));
+        }
+    }
+
+    /// B slab j: the upper half of A slab j − 1 and the lower half of A
+    /// slab j (one of them at the floor and at the top).
+    fn run_b(&self, j: usize) {
+        let t = Instant::now();
+        let take = |h: usize| self.parked.get(h)?.lock().expect("no job panicked").take();
+        let last = self.parked.len();
+        let (lo, hi) = match j {
+            0 => (take(0), None),
+            _ if 2 * j == last => (take(2 * j - 1), None),
+            _ => (take(2 * j - 1), take(2 * j)),
+        };
+        let mut lo = lo.expect("every half is parked before its job starts");
+        let mut hi = hi;
+        let (mut view, ps, flags) = join(self.dims, &mut lo, hi.as_mut());
+        let c = sweep_slab(self.kernel, &mut view, ps, flags, self.cx);
+        self.add(c, 1, j, t);
+    }
+}
+
+/// Sweeps phases A (slabs between `borders`) and B (slabs between their
+/// midpoints) on the current rayon pool, B slabs starting as soon as their
+/// two A neighbours are done. `z0` are the particles' step-start heights
+/// (sorted), cutting the table into the slabs' ranges. `order` lists the A
+/// slabs longest first. Returns the moves and each job's seconds.
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_pipelined(
+    dims: Dims,
+    kernel: Kernel,
+    cx: SweepContext,
+    words: &mut [u64],
+    particles: &mut [Particle],
+    moved: &mut [bool],
+    borders: &[u32],
+    z0: &[i32],
+    order: &[usize],
+) -> (MoveCounts, [Vec<f64>; 2]) {
+    let n = borders.len() - 1;
+    // Half borders: a0, mid0, a1, mid1, ..., an.
+    let mut cuts = Vec::with_capacity(2 * n + 1);
+    for w in borders.windows(2) {
+        cuts.extend([w[0], (w[0] + w[1]) / 2]);
+    }
+    cuts.push(borders[n]);
+    let mut halves = Vec::with_capacity(2 * n);
+    let (mut words, mut particles, mut moved, mut first) = (words, particles, moved, 0);
+    for w in cuts.windows(2) {
+        let end = z0.partition_point(|&z| (z as i64) < w[1] as i64);
+        let (wd, wd_rest) = words.split_at_mut((w[1] - w[0]) as usize * dims.layer_words());
+        let (p, p_rest) = particles.split_at_mut(end - first);
+        let (f, f_rest) = moved.split_at_mut(end - first);
+        (words, particles, moved, first) = (wd_rest, p_rest, f_rest, end);
+        halves.push(Some(Half {
+            z0: w[0],
+            words: wd,
+            particles: p,
+            moved: f,
+        }));
+    }
+    let pipeline = Pipeline {
+        dims,
+        kernel,
+        cx,
+        parked: (0..2 * n).map(|_| Mutex::new(None)).collect(),
+        missing: (0..=n)
+            .map(|j| AtomicUsize::new(if j == 0 || j == n { 1 } else { 2 }))
+            .collect(),
+        counts: Mutex::new(MoveCounts::default()),
+        seconds: [Mutex::new(vec![0.0; n]), Mutex::new(vec![0.0; n + 1])],
+    };
+    let p = &pipeline;
+    rayon::scope_fifo(|s| {
+        for &k in order {
+            let lo = halves[2 * k].take().expect("each slab once");
+            let hi = halves[2 * k + 1].take().expect("each slab once");
+            s.spawn_fifo(move |s| p.run_a(s, k, lo, hi));
+        }
+    });
+    let Pipeline {
+        counts, seconds, ..
+    } = pipeline;
+    let [a, b] = seconds.map(|m| m.into_inner().expect("no job panicked"));
+    (counts.into_inner().expect("no job panicked"), [a, b])
+}
