@@ -112,6 +112,8 @@ pub struct Engine {
     /// Seconds each slab job of phases A and B took in the last step: a
     /// scheduling hint only, never part of the result.
     job_seconds: [Vec<f64>; 2],
+    /// The sweep's step-start heights and moved flags, reused each step.
+    step_buffers: (Vec<i32>, Vec<bool>),
     /// The container's and the base's voxels; `None` without either.
     fixed: Option<Fixed>,
 }
@@ -198,6 +200,7 @@ impl Engine {
             sorter: order::SweepSorter::default(),
             stamps,
             job_seconds: [Vec::new(), Vec::new()],
+            step_buffers: (Vec::new(), Vec::new()),
         })
     }
 

@@ -47,8 +47,12 @@ impl Engine {
         let plan: SlabPlan = slabs::plan(&self.particles, &self.catalog, dims.nz, self.slab_limit);
         // Heights at the start of the step, sorted: they cut the particle
         // table into the slabs' ranges in both phases.
-        let z0: Vec<i32> = self.particles.iter().map(|p| p.pos[2]).collect();
-        let mut moved = vec![false; self.particles.len()];
+        // Buffers kept from step to step: fresh ones would cost page faults.
+        let (mut z0, mut moved) = std::mem::take(&mut self.step_buffers);
+        z0.clear();
+        z0.extend(self.particles.iter().map(|p| p.pos[2]));
+        moved.clear();
+        moved.resize(self.particles.len(), false);
         // Sleepers are marked as done before the sweep: they make no trial.
         // A shaking box wakes everyone.
         if let Some(stamps) = &self.stamps
@@ -82,6 +86,7 @@ impl Engine {
         let mut counts = sweep_slab(kernel, &mut view, &mut self.particles, &mut moved, cx);
         counts.serial = counts.trials;
         self.moves += counts;
+        self.step_buffers = (z0, moved);
     }
 
     /// Phases A (slabs between `borders`) and B (between their midpoints)
