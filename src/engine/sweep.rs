@@ -39,6 +39,19 @@ pub struct SweepContext<'a> {
     pub stamps: Option<&'a Stamps>,
 }
 
+impl<'a> SweepContext<'a> {
+    /// The context of `step` (from the engine's fields, which the caller
+    /// borrows apart from the box and the table it sweeps).
+    fn of(catalog: &'a Catalog, stamps: &'a Option<Stamps>, rule: MoveRule, step: u64) -> Self {
+        SweepContext {
+            catalog,
+            rule,
+            step,
+            stamps: stamps.as_ref(),
+        }
+    }
+}
+
 impl Engine {
     /// Every particle tries one move: phase A's slabs, phase B's slabs, then
     /// serially those that fit neither.
@@ -75,13 +88,8 @@ impl Engine {
                 self.moves += counts;
             }
         }
-        let kernel = self.kernel();
-        let cx = SweepContext {
-            catalog: &self.catalog,
-            rule: self.rule_at(self.step),
-            step: self.step,
-            stamps: self.stamps.as_ref(),
-        };
+        let (kernel, rule) = (self.kernel(), self.rule_at(self.step));
+        let cx = SweepContext::of(&self.catalog, &self.stamps, rule, self.step);
         let mut view = GridView::new(dims, 0, self.grid.words_mut());
         let mut counts = sweep_slab(kernel, &mut view, &mut self.particles, &mut moved, cx);
         counts.serial = counts.trials;
@@ -104,12 +112,7 @@ impl Engine {
             })
             .collect();
         let order = longest_first(&self.job_seconds[0], &sizes);
-        let cx = SweepContext {
-            catalog: &self.catalog,
-            rule,
-            step: self.step,
-            stamps: self.stamps.as_ref(),
-        };
+        let cx = SweepContext::of(&self.catalog, &self.stamps, rule, self.step);
         let start = std::time::Instant::now();
         let (counts, seconds) = super::pipeline::sweep_pipelined(
             dims,
@@ -156,12 +159,7 @@ impl Engine {
             (words, particles, flags, first) = (w_rest, p_rest, f_rest, end);
             jobs.push((GridView::new(dims, borders[k], w), p, f));
         }
-        let cx = SweepContext {
-            catalog: &self.catalog,
-            rule,
-            step: self.step,
-            stamps: self.stamps.as_ref(),
-        };
+        let cx = SweepContext::of(&self.catalog, &self.stamps, rule, self.step);
         let run = |(mut view, ps, flags): (GridView, &mut [Particle], &mut [bool])| {
             sweep_slab(kernel, &mut view, ps, flags, cx)
         };
