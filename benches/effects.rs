@@ -168,43 +168,34 @@ fn main() {
     group.bench_function("reference_rule_alone", |b| {
         b.iter_batched(|| awake.copy(), |s| reference_alone(&awake, s), batch)
     });
-    group.bench_function("kernel_off", |b| {
-        b.iter_batched(
-            || awake.copy(),
-            |s| sweep_all(&awake, s, off, awake.rule(), None),
-            batch,
-        )
-    });
-    group.bench_function("kernel_all_compiled_in", |b| {
-        b.iter_batched(
-            || awake.copy(),
-            |s| sweep_all(&awake, s, all, awake.rule(), None),
-            batch,
-        )
-    });
-    group.bench_function("vibration_on", |b| {
-        let k = Kernel { kick: true, ..off };
-        b.iter_batched(
-            || awake.copy(),
-            |s| sweep_all(&awake, s, k, shaking, None),
-            batch,
-        )
-    });
-    group.bench_function("sleeping_off", |b| {
-        b.iter_batched(
-            || spheres.copy(),
-            |s| sweep_all(&spheres, s, off, spheres.rule(), None),
-            batch,
-        )
-    });
-    group.bench_function("sleeping_on", |b| {
-        let k = Kernel { sleep: true, ..off };
-        b.iter_batched(
-            || spheres.copy(),
-            |s| sweep_all(&spheres, s, k, spheres.rule(), Some(&stamps)),
-            batch,
-        )
-    });
+    let sweeps: [(&str, &Bed, Kernel, MoveRule, Option<&Stamps>); 5] = [
+        ("kernel_off", &awake, off, awake.rule(), None),
+        ("kernel_all_compiled_in", &awake, all, awake.rule(), None),
+        (
+            "vibration_on",
+            &awake,
+            Kernel { kick: true, ..off },
+            shaking,
+            None,
+        ),
+        ("sleeping_off", &spheres, off, spheres.rule(), None),
+        (
+            "sleeping_on",
+            &spheres,
+            Kernel { sleep: true, ..off },
+            spheres.rule(),
+            Some(&stamps),
+        ),
+    ];
+    for (name, bed, kernel, rule, stamps) in sweeps {
+        group.bench_function(name, |b| {
+            b.iter_batched(
+                || bed.copy(),
+                |s| sweep_all(bed, s, kernel, rule, stamps),
+                batch,
+            )
+        });
+    }
     group.finish();
 
     let mut group = c.benchmark_group("effects_ellipsoids");
