@@ -114,7 +114,7 @@ fn sweep_all(
     let step = bed.engine.step();
     let mut moved = vec![false; particles.len()];
     if let Some(s) = stamps {
-        s.mark_sleepers(&particles, bed.engine.catalog(), step, &mut moved, false);
+        s.mark_sleepers(&particles, bed.engine.catalog(), step, &mut moved, None);
     }
     let cx = SweepContext {
         falling: &[],

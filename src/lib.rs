@@ -18,6 +18,7 @@ pub mod orient;
 pub mod output;
 pub mod particle;
 pub mod plan;
+mod raw;
 pub mod rng;
 pub mod scene;
 pub mod shape;

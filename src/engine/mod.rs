@@ -20,16 +20,19 @@ use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream}
 use crate::scene::{Boundary, Scene};
 use crate::sprite::Sprite;
 
+mod costs;
 mod order;
 mod pipeline;
 mod sleep;
 mod state;
 mod sweep;
+mod team;
 mod visit;
 
 pub use sleep::Stamps;
 pub use state::EngineState;
 pub use sweep::{Kernel, SweepContext, sweep_slab};
+use team::Team;
 
 /// Why a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -103,8 +106,8 @@ pub struct Engine {
     stop: Option<StopReason>,
     /// Cap on the slab count (1 = the serial reference sweep).
     slab_limit: Option<usize>,
-    /// Worker threads; `None` sweeps the slabs on the calling thread.
-    pool: Option<rayon::ThreadPool>,
+    /// The sweep's threads; `None` sweeps the slabs on the calling thread.
+    team: Option<Team>,
     timing: Timing,
     /// Set by [`Engine::extend_to`]: the settled rule does not stop the run.
     ignore_settled: bool,
@@ -115,9 +118,9 @@ pub struct Engine {
     /// of the sweep, see [`SweepContext`]; not saved: it never changes a
     /// result).
     falling: Vec<std::sync::atomic::AtomicU64>,
-    /// Seconds each slab job of phases A and B took in the last step: a
-    /// scheduling hint only, never part of the result.
-    job_seconds: [Vec<f64>; 2],
+    /// The seconds each slab job of phases A and B took in the last step:
+    /// a scheduling hint only, never part of the result.
+    job_costs: [costs::JobCosts; 2],
     /// The sweep's step-start heights and moved flags, reused each step.
     step_buffers: (Vec<i32>, Vec<bool>),
     /// The container's and the base's voxels; `None` without either.
@@ -200,13 +203,13 @@ impl Engine {
             last_sample: None,
             stop: None,
             slab_limit: None,
-            pool: None,
+            team: None,
             timing: Timing::default(),
             ignore_settled: false,
             sorter: order::SweepSorter::default(),
             stamps,
             falling: Vec::new(),
-            job_seconds: [Vec::new(), Vec::new()],
+            job_costs: Default::default(),
             step_buffers: (Vec::new(), Vec::new()),
         })
     }
@@ -214,23 +217,20 @@ impl Engine {
     /// Sweeps the slabs on `threads` threads (1 = the calling thread). The
     /// result does not depend on it.
     pub fn set_threads(&mut self, threads: usize) -> Result<()> {
-        self.pool = if threads <= 1 {
-            None
-        } else {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map_err(|e| {
-                    Error::option("--threads", format!("cannot start {threads} threads: {e}"))
-                })?;
-            Some(pool)
-        };
+        // The old helpers stop first, so they never outnumber the cores.
+        self.team = None;
+        if threads > 1 {
+            let team = Team::new(threads).map_err(|e| {
+                Error::option("--threads", format!("cannot start {threads} threads: {e}"))
+            })?;
+            self.team = Some(team);
+        }
         Ok(())
     }
 
     /// Threads the sweep runs on.
     pub fn threads(&self) -> usize {
-        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+        self.team.as_ref().map_or(1, Team::threads)
     }
 
     /// Caps the number of slabs per phase; `Some(1)` gives the serial
@@ -304,31 +304,26 @@ impl Engine {
     }
 
     /// One time step: an insertion event when due, then every particle
-    /// tries one move; then the stop rule is evaluated. With worker threads
-    /// the whole step runs inside the pool, so its workers stay awake from
-    /// one phase to the next instead of being woken for each.
+    /// tries one move; then the stop rule is evaluated.
     pub fn step_once(&mut self) {
         if self.stop.is_some() {
             return;
         }
         let start = std::time::Instant::now();
-        match self.pool.take() {
-            Some(pool) => {
-                pool.install(|| self.step_inner(true));
-                self.pool = Some(pool);
-            }
-            None => self.step_inner(false),
-        }
+        // The team is lent to the sweep, which borrows the engine's fields.
+        let team = self.team.take();
+        self.step_inner(team.as_ref());
+        self.team = team;
         self.timing.total += start.elapsed().as_secs_f64();
     }
 
-    /// The step itself; `parallel` when it runs inside the worker pool.
-    fn step_inner(&mut self, parallel: bool) {
+    /// The step itself, on `team`'s threads or on this one.
+    fn step_inner(&mut self, team: Option<&Team>) {
         if self.step.is_multiple_of(self.scene.insertion.every) && self.waiting() > 0 {
             self.insert();
         }
         self.sorter.sort(&mut self.particles);
-        self.sweep(parallel);
+        self.sweep(team);
         self.step += 1;
         self.catalog.enforce_budget();
         self.update_stop();

@@ -14,11 +14,13 @@
 //! step `s` stores the same value, so the grid after a step is the same
 //! whichever thread wrote first. The stamps are part of a checkpoint.
 
+use super::team::Team;
 use crate::catalog::Catalog;
 use crate::grid::Dims;
 use crate::particle::Particle;
 use crate::scene::Sleeping;
-use rayon::prelude::*;
+use std::sync::Mutex;
+use std::sync::atomic::AtomicU64;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// The change-stamp grid of a run with sleeping on.
@@ -140,15 +142,15 @@ impl Stamps {
         quiet
     }
 
-    /// Marks in `skip` the particles that sleep at `step` (in parallel when
-    /// called inside the worker pool); returns how many.
+    /// Marks in `skip` the particles that sleep at `step` (on the threads of
+    /// `team`, if given); returns how many.
     pub fn mark_sleepers(
         &self,
         particles: &[Particle],
         catalog: &Catalog,
         step: u64,
         skip: &mut [bool],
-        parallel: bool,
+        team: Option<&Team>,
     ) -> u64 {
         const CHUNK: usize = 4096;
         let mark = |(ps, flags): (&[Particle], &mut [bool])| {
@@ -159,18 +161,19 @@ impl Stamps {
             }
             n
         };
-        if parallel {
-            particles
-                .par_chunks(CHUNK)
-                .zip(skip.par_chunks_mut(CHUNK))
-                .map(mark)
-                .sum()
-        } else {
-            particles
-                .chunks(CHUNK)
-                .zip(skip.chunks_mut(CHUNK))
-                .map(mark)
-                .sum()
+        let chunks = particles.chunks(CHUNK).zip(skip.chunks_mut(CHUNK));
+        match team {
+            Some(team) => {
+                let queue = Mutex::new(chunks.collect::<Vec<_>>());
+                let total = AtomicU64::new(0);
+                team.run(&|_| {
+                    while let Some(chunk) = queue.lock().expect("no chunk panicked").pop() {
+                        total.fetch_add(mark(chunk), Ordering::Relaxed);
+                    }
+                });
+                total.into_inner()
+            }
+            None => chunks.map(mark).sum(),
         }
     }
 }

@@ -8,6 +8,7 @@
 //! not a general kernel that tests each effect and finds it off.
 
 use super::sleep::Stamps;
+use super::team::Team;
 use super::visit::visit_order;
 use super::{Engine, MoveCounts};
 use crate::catalog::Catalog;
@@ -72,7 +73,7 @@ impl<'a> SweepContext<'a> {
 impl Engine {
     /// Every particle tries one move: phase A's slabs, phase B's slabs, then
     /// serially those that fit neither.
-    pub(super) fn sweep(&mut self, parallel: bool) {
+    pub(super) fn sweep(&mut self, team: Option<&Team>) {
         let dims = self.grid.dims();
         // Particles enter falling.
         let words = self.particles.len().div_ceil(64);
@@ -93,20 +94,17 @@ impl Engine {
         if let Some(stamps) = &self.stamps
             && !self.shaking()
         {
-            self.moves.slept += stamps.mark_sleepers(
-                &self.particles,
-                &self.catalog,
-                self.step,
-                &mut moved,
-                parallel,
-            );
+            self.moves.slept +=
+                stamps.mark_sleepers(&self.particles, &self.catalog, self.step, &mut moved, team);
         }
-        if parallel && plan.a.len() > 2 {
-            let counts = self.pipelined_phases(&plan.a, &z0, &mut moved);
+        if let Some(team) = team
+            && plan.a.len() > 2
+        {
+            let counts = self.pipelined_phases(team, &plan, &z0, &mut moved);
             self.moves += counts;
         } else {
             for (phase, borders) in [&plan.a, &plan.b].into_iter().enumerate() {
-                let counts = self.parallel_phase(phase, borders, &z0, &mut moved, parallel);
+                let counts = self.parallel_phase(team, phase, borders, &z0, &mut moved);
                 self.moves += counts;
             }
         }
@@ -123,8 +121,15 @@ impl Engine {
     /// with B slabs starting as their A neighbours finish (see
     /// [`super::pipeline`]); the same moves as [`Engine::parallel_phase`]
     /// for A, then for B.
-    fn pipelined_phases(&mut self, borders: &[u32], z0: &[i32], moved: &mut [bool]) -> MoveCounts {
+    fn pipelined_phases(
+        &mut self,
+        team: &Team,
+        plan: &SlabPlan,
+        z0: &[i32],
+        moved: &mut [bool],
+    ) -> MoveCounts {
         let dims = self.grid.dims();
+        let borders = &plan.a[..];
         let (kernel, rule) = (self.kernel(), self.rule_at(self.step));
         let sizes: Vec<usize> = borders
             .windows(2)
@@ -133,10 +138,11 @@ impl Engine {
                 at(w[1]) - at(w[0])
             })
             .collect();
-        let order = longest_first(&self.job_seconds[0], &sizes);
+        let order = self.job_costs[0].longest_first(borders, &sizes);
         let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
         let start = std::time::Instant::now();
         let (counts, seconds) = super::pipeline::sweep_pipelined(
+            team,
             dims,
             kernel,
             cx,
@@ -149,7 +155,8 @@ impl Engine {
         );
         self.timing.parallel += start.elapsed().as_secs_f64();
         self.timing.jobs += seconds.iter().flatten().sum::<f64>();
-        self.job_seconds = seconds;
+        self.job_costs[0].record(borders, &seconds[0]);
+        self.job_costs[1].record(&plan.b, &seconds[1]);
         counts
     }
 
@@ -159,11 +166,11 @@ impl Engine {
     /// step-start heights `z0` fall in it.
     fn parallel_phase(
         &mut self,
+        team: Option<&Team>,
         phase: usize,
         borders: &[u32],
         z0: &[i32],
         moved: &mut [bool],
-        parallel: bool,
     ) -> MoveCounts {
         let dims = self.grid.dims();
         let (kernel, rule) = (self.kernel(), self.rule_at(self.step));
@@ -186,29 +193,31 @@ impl Engine {
             sweep_slab(kernel, &mut view, ps, flags, cx)
         };
         let start = std::time::Instant::now();
-        let counts: Vec<MoveCounts> = if parallel && slab_count > 1 {
-            let sizes: Vec<usize> = jobs.iter().map(|j| j.1.len()).collect();
-            let order = longest_first(&self.job_seconds[phase], &sizes);
-            let mut done = vec![(MoveCounts::default(), 0.0); slab_count];
-            let mut work: Vec<_> = jobs.into_iter().zip(done.iter_mut()).map(Some).collect();
-            // Inside the pool (see `Engine::step_once`) the workers take the
-            // jobs first come, first served, the longest first, so that the
-            // phase ends with short jobs on both. The order of the jobs does
-            // not change the result: their slabs are disjoint.
-            rayon::scope_fifo(|s| {
-                for &k in &order {
-                    let (job, slot) = work[k].take().expect("each job once");
-                    s.spawn_fifo(move |_| {
+        let counts: Vec<MoveCounts> = match team {
+            Some(team) if slab_count > 1 => {
+                let sizes: Vec<usize> = jobs.iter().map(|j| j.1.len()).collect();
+                let order = self.job_costs[phase].longest_first(borders, &sizes);
+                let mut done = vec![(MoveCounts::default(), 0.0); slab_count];
+                let mut work: Vec<_> = jobs.into_iter().zip(done.iter_mut()).map(Some).collect();
+                // Each thread takes the next job, the longest expected first
+                // (popped from the back), so that the phase ends with short
+                // jobs on every thread. The order of the jobs does not change
+                // the result: their slabs are disjoint.
+                let queue: Vec<_> = order.iter().rev().map(|&k| work[k].take()).collect();
+                let queue = std::sync::Mutex::new(queue);
+                team.run(&|_| {
+                    while let Some(Some((job, slot))) = queue.lock().expect("no job panicked").pop()
+                    {
                         let t = std::time::Instant::now();
                         *slot = (run(job), t.elapsed().as_secs_f64());
-                    });
-                }
-            });
-            self.job_seconds[phase] = done.iter().map(|d| d.1).collect();
-            self.timing.jobs += self.job_seconds[phase].iter().sum::<f64>();
-            done.into_iter().map(|d| d.0).collect()
-        } else {
-            jobs.into_iter().map(run).collect()
+                    }
+                });
+                let seconds: Vec<f64> = done.iter().map(|d| d.1).collect();
+                self.timing.jobs += seconds.iter().sum::<f64>();
+                self.job_costs[phase].record(borders, &seconds);
+                done.into_iter().map(|d| d.0).collect()
+            }
+            _ => jobs.into_iter().map(run).collect(),
         };
         let mut total = MoveCounts::default();
         for c in counts {
@@ -221,22 +230,6 @@ impl Engine {
         }
         total
     }
-}
-
-/// The jobs' indices, longest expected first: by the time each took in the
-/// phase's last step if the slab count is the same, else by particle count
-/// (`sizes`).
-fn longest_first(last: &[f64], sizes: &[usize]) -> Vec<usize> {
-    let cost = |k: usize| {
-        if last.len() == sizes.len() {
-            last[k]
-        } else {
-            sizes[k] as f64
-        }
-    };
-    let mut order: Vec<usize> = (0..sizes.len()).collect();
-    order.sort_by(|&a, &b| cost(b).total_cmp(&cost(a)));
-    order
 }
 
 /// One slab's share of a phase: each particle of `particles` that is not

@@ -7,12 +7,10 @@
 //! `&mut [u64]` and every operation goes through [`GridView`], a window of
 //! whole z-layers that a thread can own.
 
-mod mapped;
-
 use crate::error::{Error, Result};
+use crate::raw::MappedWords;
+pub use crate::raw::join_adjacent;
 use crate::sprite::{Seg, SegList};
-use mapped::MappedWords;
-pub use mapped::join_adjacent;
 use std::path::{Path, PathBuf};
 
 /// Box size, row padding and boundaries: everything needed to address a

@@ -1,5 +1,5 @@
-//! The one place with `unsafe`: mapping the box file into memory, and
-//! joining two adjacent mutable slices back into one ([`join_adjacent`]).
+//! Mapping the box file into memory, and joining two adjacent mutable
+//! slices back into one ([`join_adjacent`]).
 //!
 //! `MmapMut::map_mut` is unsafe because the mapping aliases a file that
 //! another process could truncate or change under us. The box file is created

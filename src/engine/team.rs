@@ -1,0 +1,143 @@
+//! The threads a sweep runs on: the caller and `threads − 1` helpers that
+//! live as long as the engine and, between the parallel parts of the steps,
+//! wait by spinning rather than sleeping.
+//!
+//! Each step has a serial part of a few per cent (insertion, the sort, the
+//! slab plan, the particles that fit no slab), a hundred microseconds or so
+//! between two parallel parts. A thread of a pool falls asleep during it
+//! and takes 20–70 µs to wake at the next parallel part, and the thread
+//! waiting for the last job of a part sleeps and wakes as well: measured on
+//! `runs/scaling/scene.toml` at two threads, the first job of a step began
+//! 40–70 µs after the step's parallel part did, and a waiting thread saw
+//! the end of the last job up to 115 µs late. A helper here spins for
+//! [`SPIN`], then yields its core to anyone else who wants it, and only
+//! after [`PARK_AFTER`] without work (a checkpoint being written, the end
+//! of a run) goes to sleep until the next work arrives.
+
+use crate::raw::Relay;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How long an idle helper spins before it starts yielding its core.
+pub const SPIN: Duration = Duration::from_micros(100);
+
+/// How long an idle helper waits before it sleeps until woken.
+pub const PARK_AFTER: Duration = Duration::from_millis(5);
+
+/// What the caller and the helpers share.
+#[derive(Default)]
+struct Shared {
+    relay: Relay,
+    stop: AtomicBool,
+}
+
+/// The caller and its helper threads.
+pub struct Team {
+    shared: Arc<Shared>,
+    helpers: Vec<JoinHandle<()>>,
+}
+
+impl Team {
+    /// A team of `threads` threads (the caller among them); an error if a
+    /// helper thread cannot be started.
+    pub fn new(threads: usize) -> std::io::Result<Team> {
+        let mut team = Team {
+            shared: Arc::default(),
+            helpers: Vec::new(),
+        };
+        for index in 1..threads.max(1) {
+            let shared = Arc::clone(&team.shared);
+            let handle = std::thread::Builder::new()
+                .name(format!("voxpack-sweep-{index}"))
+                .spawn(move || help(&shared, index))?;
+            // On an error the helpers started so far are stopped by drop.
+            team.helpers.push(handle);
+        }
+        Ok(team)
+    }
+
+    /// Threads of the team, the caller included.
+    pub fn threads(&self) -> usize {
+        self.helpers.len() + 1
+    }
+
+    /// Runs `work(i)` for every index `i` of the team at once, `0` on the
+    /// calling thread, and returns when all have returned (a panic in any
+    /// is passed on).
+    pub fn run(&self, work: &(dyn Fn(usize) + Sync)) {
+        self.shared.relay.run(self.helpers.len(), work, || {
+            // Only a helper that went to sleep needs this; for the others
+            // it is an atomic swap.
+            for h in &self.helpers {
+                h.thread().unpark();
+            }
+        });
+    }
+}
+
+impl Drop for Team {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::Release);
+        for h in std::mem::take(&mut self.helpers) {
+            h.thread().unpark();
+            // A helper only panics if its work did, which `run` passed on.
+            let _ = h.join();
+        }
+    }
+}
+
+/// A helper's life: serve each round of work as soon as it is published.
+fn help(shared: &Shared, index: usize) {
+    let mut seen = 0;
+    let mut idle_since = Instant::now();
+    let mut polls = 0u32;
+    while !shared.stop.load(Ordering::Acquire) {
+        if shared.relay.serve(index, &mut seen) {
+            (idle_since, polls) = (Instant::now(), 0);
+            continue;
+        }
+        polls = polls.wrapping_add(1);
+        // Reading the clock costs more than a poll: every 64th.
+        if !polls.is_multiple_of(64) {
+            std::hint::spin_loop();
+            continue;
+        }
+        let idle = idle_since.elapsed();
+        if idle < SPIN {
+            std::hint::spin_loop();
+        } else if idle < PARK_AFTER {
+            std::thread::yield_now();
+        } else if !shared.relay.pending(seen) {
+            // Woken by `Team::run` (or by drop); a stale wake-up token
+            // only costs one more round of this loop.
+            std::thread::park();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicUsize;
+
+    #[test]
+    fn each_thread_works_once_per_run_also_after_the_helpers_slept() {
+        for threads in 1..=4 {
+            let team = Team::new(threads).unwrap();
+            assert_eq!(team.threads(), threads);
+            for round in 0..3 {
+                let seen: Vec<AtomicUsize> = (0..threads).map(|_| AtomicUsize::new(0)).collect();
+                team.run(&|i| {
+                    seen[i].fetch_add(1, Ordering::Relaxed);
+                });
+                assert!(seen.iter().all(|s| s.load(Ordering::Relaxed) == 1));
+                if round == 1 {
+                    // Long enough for every helper to go to sleep.
+                    std::thread::sleep(PARK_AFTER * 3);
+                }
+            }
+        }
+    }
+}
