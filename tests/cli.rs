@@ -212,3 +212,37 @@ fn help_is_available_for_every_command() {
         assert!(String::from_utf8_lossy(&o.stdout).contains("Usage"));
     }
 }
+
+#[test]
+fn bench_scaling_interleaves_rounds_and_writes_its_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let out = dir.path().join("scaling");
+    let o = voxpack(&[
+        "bench-scaling",
+        &scene,
+        "--threads",
+        "1,2",
+        "--repeats",
+        "2",
+        "--max-steps",
+        "120",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Round by round: both thread counts in round 1 before round 2.
+    let log = stderr(&o);
+    let at = |s: &str| log.find(s).unwrap_or_else(|| panic!("{s:?} in {log}"));
+    assert!(at("round 1/2: 2 thread(s)") < at("round 2/2: 1 thread(s)"));
+    let md = std::fs::read_to_string(out.join("scaling.md")).unwrap();
+    assert!(md.contains("speedup at 2 threads round by round"), "{md}");
+    let csv = std::fs::read_to_string(out.join("scaling.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    // Same packing on both thread counts.
+    assert!(rows.iter().all(|r| r.contains(",true,")), "{csv}");
+    let bad = voxpack(&["bench-scaling", &scene, "--threads", "0,2"]);
+    assert!(!bad.status.success());
+    assert!(stderr(&bad).contains("--threads"), "{}", stderr(&bad));
+}

@@ -10,7 +10,10 @@ use voxpack::{Engine, Error, Particle, Scene};
 /// One thread count's measurement.
 struct Row {
     threads: usize,
+    /// The median of `walls`.
     wall: f64,
+    /// Wall time of each round.
+    walls: Vec<f64>,
     serialised: f64,
     serial_time: f64,
     /// Busy share of the threads inside the parallel phases.
@@ -33,68 +36,62 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
     if args.repeats == 0 {
         return Err(Error::option("--repeats", "0; at least 1").into());
     }
+    // Rounds, each running every thread count once, so that a machine
+    // that speeds up or slows down over minutes affects all counts alike.
+    let n = args.threads.len();
+    let mut walls = vec![Vec::new(); n];
+    let mut copies = vec![Vec::new(); n];
+    let mut identical = vec![true; n];
+    let mut last: Vec<Option<Engine>> = (0..n).map(|_| None).collect();
     let mut reference: Option<(Vec<u64>, Vec<Particle>)> = None;
-    let mut rows = Vec::new();
-    for &threads in &args.threads {
-        let mut walls = Vec::new();
-        let mut last = None;
-        for _ in 0..args.repeats {
+    for round in 1..=args.repeats {
+        for (i, &threads) in args.threads.iter().enumerate() {
             let mut engine = Engine::in_memory(scene.clone())?;
             engine.set_threads(threads)?;
             engine.set_slab_limit(args.slabs);
             let start = Instant::now();
             engine.run(|_| {});
-            walls.push(start.elapsed().as_secs_f64());
-            last = Some(engine);
-        }
-        let engine = last.expect("repeats >= 1");
-        walls.sort_by(f64::total_cmp);
-        let mut particles = engine.particles().to_vec();
-        particles.sort_by_key(|p| p.id);
-        let result = (engine.grid().words().to_vec(), particles);
-        let identical = match &reference {
-            None => {
-                reference = Some(result);
-                true
+            let wall = start.elapsed().as_secs_f64();
+            walls[i].push(wall);
+            let mut particles = engine.particles().to_vec();
+            particles.sort_by_key(|p| p.id);
+            let result = (engine.grid().words().to_vec(), particles);
+            match &reference {
+                None => reference = Some(result),
+                Some(r) => identical[i] &= *r == result,
             }
-            Some(r) => *r == result,
-        };
-        let ceiling = (args.ceiling && threads > 1).then(|| {
-            let copies = Instant::now();
-            std::thread::scope(|scope| {
-                for _ in 0..threads {
-                    let scene = scene.clone();
-                    scope.spawn(move || {
-                        let mut e = Engine::in_memory(scene).expect("the scene was valid above");
-                        e.run(|_| {});
-                    });
-                }
-            });
-            let t = copies.elapsed().as_secs_f64();
-            eprintln!("{threads} independent one-thread copies at once: {t:.3} s");
-            t
-        });
+            eprintln!(
+                "round {round}/{}: {threads} thread(s) {wall:.3} s, {} steps",
+                args.repeats,
+                engine.step()
+            );
+            last[i] = Some(engine);
+            if args.ceiling && threads > 1 {
+                let t = independent_copies(&scene, threads);
+                eprintln!(
+                    "round {round}/{}: {threads} independent one-thread copies at once {t:.3} s",
+                    args.repeats
+                );
+                copies[i].push(t);
+            }
+        }
+    }
+    let mut rows = Vec::new();
+    for (i, &threads) in args.threads.iter().enumerate() {
+        let engine = last[i].take().expect("repeats >= 1");
         let moves = engine.moves();
         let timing = engine.timing();
-        let row = Row {
+        rows.push(Row {
             threads,
-            wall: walls[walls.len() / 2],
+            wall: median(&walls[i]),
+            walls: walls[i].clone(),
             serialised: moves.serial as f64 / moves.trials.max(1) as f64,
             serial_time: 1.0 - timing.parallel / timing.total.max(1e-12),
             balance: (threads > 1 && timing.parallel > 0.0)
                 .then(|| timing.jobs / (threads as f64 * timing.parallel)),
-            identical,
-            ceiling,
-        };
-        eprintln!(
-            "{} thread(s): {:.3} s median of {}, {} steps, {:.3} % of moves serialised",
-            threads,
-            row.wall,
-            args.repeats,
-            engine.step(),
-            100.0 * row.serialised
-        );
-        rows.push(row);
+            identical: identical[i],
+            ceiling: (!copies[i].is_empty()).then(|| median(&copies[i])),
+        });
     }
     // The ceiling compares with the one-thread time, which the first row
     // holds when it is 1.
@@ -118,6 +115,29 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Seconds `copies` independent one-thread packings of `scene` take when
+/// run at once.
+fn independent_copies(scene: &Scene, copies: usize) -> f64 {
+    let start = Instant::now();
+    std::thread::scope(|scope| {
+        for _ in 0..copies {
+            let scene = scene.clone();
+            scope.spawn(move || {
+                let mut e = Engine::in_memory(scene).expect("the scene was valid above");
+                e.run(|_| {});
+            });
+        }
+    });
+    start.elapsed().as_secs_f64()
+}
+
+/// The median of `xs` (the upper one of an even count), which is not empty.
+fn median(xs: &[f64]) -> f64 {
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 /// Amdahl's law: the speedup on `n` cores of work with serial fraction `s`.
 fn amdahl(s: f64, n: f64) -> f64 {
     1.0 / (s + (1.0 - s) / n)
@@ -129,7 +149,7 @@ fn render(args: &BenchScalingArgs, rows: &[Row]) -> String {
     let _ = writeln!(s, "# Scaling of {}\n", args.scene.display());
     let _ = writeln!(
         s,
-        "machine: {} cores ({}); repeats: {} (median wall time)\n",
+        "machine: {} cores ({}); {} rounds, each running every thread count once (median wall time)\n",
         std::thread::available_parallelism().map_or(0, |n| n.get()),
         cpu_model(),
         args.repeats
@@ -156,6 +176,22 @@ fn render(args: &BenchScalingArgs, rows: &[Row]) -> String {
             if r.identical { "yes" } else { "NO" },
             r.ceiling.map_or("-".to_string(), |c| format!("{c:.2}"))
         );
+    }
+    // Ratios within a round pair runs minutes apart at most.
+    if let Some(one) = rows.iter().find(|r| r.threads == 1) {
+        for r in rows.iter().filter(|r| r.threads > 1) {
+            let mut paired: Vec<f64> = one.walls.iter().zip(&r.walls).map(|(a, b)| a / b).collect();
+            let listed: Vec<String> = paired.iter().map(|x| format!("{x:.2}")).collect();
+            paired.sort_by(f64::total_cmp);
+            let _ = writeln!(
+                s,
+                "\nspeedup at {} threads round by round (one-thread wall / {}-thread wall of the same round): {} (median {:.2})",
+                r.threads,
+                r.threads,
+                listed.join(", "),
+                paired[paired.len() / 2]
+            );
+        }
     }
     if rows.iter().any(|r| r.ceiling.is_some()) {
         let _ = writeln!(
