@@ -25,17 +25,16 @@ impl Particle {
         self.pos.map(|v| v as i64)
     }
 
-    /// The order of the particle table: bottom to top, then by id. Ids are
-    /// unique, so the order is total and depends on the positions alone (a
-    /// checkpoint keeps the table by id). Sorted by z, the table cuts into
-    /// slabs as ranges; each slab then visits its range in its own order,
-    /// by bricks of layers and bands of rows (see the engine's `visit`
-    /// module), which keeps table order, that is id order, among equals.
-    /// Ids decide within a layer, which lets [`crate::engine`] sort by
-    /// counting instead of comparing.
+    /// The order of the particle table: bottom to top, then by bands of
+    /// [`SWEEP_BAND`] rows in y, then by id. Ids are unique, so the order is
+    /// total and depends on the positions alone (a checkpoint keeps the
+    /// table by id). Sorted by z, the table cuts into slabs as ranges; each
+    /// slab then visits its range by bricks of layers (see the engine's
+    /// `visit` module). Ids decide within a band, which lets
+    /// [`crate::engine`] sort by counting instead of comparing.
     #[inline]
-    pub fn sweep_key(&self) -> (i32, u32) {
-        (self.pos[2], self.id)
+    pub fn sweep_key(&self) -> (i32, i32, u32) {
+        (self.pos[2], self.pos[1].div_euclid(SWEEP_BAND), self.id)
     }
 
     /// Compares by [`Particle::sweep_key`].
@@ -44,3 +43,6 @@ impl Particle {
         a.sweep_key().cmp(&b.sweep_key())
     }
 }
+
+/// Rows of y per band of the sweep order.
+pub const SWEEP_BAND: i32 = 16;

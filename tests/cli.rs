@@ -246,3 +246,20 @@ fn bench_scaling_interleaves_rounds_and_writes_its_table() {
     assert!(!bad.status.success());
     assert!(stderr(&bad).contains("--threads"), "{}", stderr(&bad));
 }
+
+#[test]
+fn a_reader_that_closes_the_pipe_early_causes_no_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    // `true` exits without reading, long before voxpack writes its report.
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "'{}' check '{scene}' | true",
+            env!("CARGO_BIN_EXE_voxpack")
+        ))
+        .output()
+        .expect("run sh");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}

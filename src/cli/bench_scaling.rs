@@ -103,7 +103,7 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
         };
     }
     let table = render(&args, &rows);
-    print!("{table}");
+    say_part!("{table}");
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         let md = dir.join("scaling.md");

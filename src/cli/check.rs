@@ -7,7 +7,7 @@ use voxpack::plan::Plan;
 pub fn check(args: CheckArgs) -> anyhow::Result<()> {
     let scene = Scene::load(&args.scene)?;
     let plan = Plan::new(&scene)?;
-    println!("{}: valid", args.scene.display());
-    print!("{}", plan.report(&scene));
+    say!("{}: valid", args.scene.display());
+    say_part!("{}", plan.report(&scene));
     Ok(())
 }

@@ -151,7 +151,7 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
     let start = std::time::Instant::now();
     let report = export::export(&packing, &req)?;
     let [sx, sy, sz] = region.size();
-    println!(
+    say!(
         "exported {} of {} (x {}:{}, y {}:{}, z {}:{}: {sx} x {sy} x {sz} = {} voxels, {} nonzero) as {}, {} per file, \
          in {} slab(s) of {} layer(s), at most {} of the {} MiB budget, in {:.2} s:",
         data.name(),
@@ -173,7 +173,7 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
         start.elapsed().as_secs_f64()
     );
     for f in &report.files {
-        println!("  {}", f.display());
+        say!("  {}", f.display());
     }
     Ok(())
 }

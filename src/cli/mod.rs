@@ -1,5 +1,21 @@
 //! The command line: clap definitions and one module per subcommand.
 
+/// `println!` for the commands' reports: a reader that closed the pipe
+/// (`voxpack check scene.toml | head -1`) silences the rest of the
+/// report instead of a panic. Every result is in files anyway.
+macro_rules! say {
+    ($($t:tt)*) => {
+        $crate::cli::write_out(format_args!($($t)*), true)
+    };
+}
+
+/// `print!` with the same care as [`say!`].
+macro_rules! say_part {
+    ($($t:tt)*) => {
+        $crate::cli::write_out(format_args!($($t)*), false)
+    };
+}
+
 mod bench_scaling;
 mod check;
 mod export;
@@ -10,7 +26,25 @@ mod stats;
 mod verify;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use std::io::Write as _;
 use std::path::PathBuf;
+
+/// Writes `text` (and a newline) to standard output. Write errors are
+/// dropped: the one expected is a closed pipe, after which there is no one
+/// left to tell.
+pub fn write_out(text: std::fmt::Arguments, newline: bool) {
+    let mut out = std::io::stdout().lock();
+    let _ = out
+        .write_fmt(text)
+        .and_then(|()| {
+            if newline {
+                out.write_all(b"\n")
+            } else {
+                Ok(())
+            }
+        })
+        .and_then(|()| out.flush());
+}
 
 /// Packs arbitrarily shaped voxel particles in large bit-packed boxes.
 #[derive(Parser)]
@@ -110,7 +144,8 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 1024)]
     pub mmap_above_mib: u64,
     /// Worker threads for the slab sweep (default: all cores). The result
-    /// does not depend on it.
+    /// does not depend on it. Waiting threads spin, so more threads than
+    /// cores run slower.
     #[arg(long, short = 'j')]
     pub threads: Option<usize>,
     /// Most slabs per phase (default: chosen from the state; 1 = the serial
@@ -147,7 +182,7 @@ pub struct ResumeArgs {
     /// The run folder (the --out of `voxpack run`).
     pub dir: PathBuf,
     /// Worker threads (default: all cores). The result does not depend on
-    /// it.
+    /// it. Waiting threads spin, so more threads than cores run slower.
     #[arg(long, short = 'j')]
     pub threads: Option<usize>,
     /// Extends the run by N steps past its current step (the settled rule

@@ -64,7 +64,7 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
     } else if let Some(stop) = engine.stop_reason()
         && has_results(dir)
     {
-        println!(
+        say!(
             "{}: the run finished at step {step} ({stop}); nothing to do, its results are in the folder. \
              To go on, add --steps N or --until N.",
             dir.display()

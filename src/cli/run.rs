@@ -155,6 +155,14 @@ pub fn threads_arg(threads: Option<usize>) -> voxpack::Result<usize> {
     if threads == 0 {
         return Err(Error::option("--threads", "0; at least 1"));
     }
+    let cores = default_threads();
+    if threads > cores {
+        // The sweep's threads wait by spinning: more of them than cores
+        // take turns on the cores instead of working side by side.
+        eprintln!(
+            "note: --threads {threads} is more than the {cores} core(s) here;              the sweep will be slower than with {cores}"
+        );
+    }
     Ok(threads)
 }
 
@@ -372,7 +380,7 @@ pub fn drive(mut s: Session, interrupt: &Interrupt) -> anyhow::Result<()> {
     };
     write_results(&s.dir, &s.engine, &info)?;
     let moves = s.engine.moves();
-    println!(
+    say!(
         "packed {} of {} particles in {} steps ({}) in {:.1} s on {} thread(s), {:.0} trial moves/s ({:.2} % serialised), box {} ({}); results in {}",
         s.engine.particles().len(),
         total,
@@ -386,9 +394,9 @@ pub fn drive(mut s: Session, interrupt: &Interrupt) -> anyhow::Result<()> {
         s.backing_name(),
         s.dir.display()
     );
-    println!("{}", s.cost_line());
+    say!("{}", s.cost_line());
     for line in voxpack::output::sizes::report_lines(&s.engine) {
-        println!("{line}");
+        say!("{line}");
     }
     Ok(())
 }

@@ -100,7 +100,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         Some(stop) => format!("finished: {stop}"),
         None => "not finished: measured at its last checkpoint".to_string(),
     };
-    println!(
+    say!(
         "{}: step {} ({status}), {} of {} particles in, box {} x {} x {} ({}, {})",
         dir.display(),
         engine.step(),
@@ -127,21 +127,21 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         None => (&m, &names),
     };
     for line in stats::report::lines(gm, gnames, dims) {
-        println!("{line}");
+        say!("{line}");
     }
     for line in output::sizes::report_lines(&engine) {
-        println!("{line}");
+        say!("{line}");
     }
     let o = output::orientation::of_engine(&engine).all;
     match (o.order_parameter_p2, o.mean_angle_deg) {
-        (Some(s), Some(a)) => println!(
+        (Some(s), Some(a)) => say!(
             "orientation (shape axis to z): {} particles, order parameter S = {s:.3}, mean angle {a:.1}°",
             o.particles
         ),
-        _ => println!("orientation: no particle has a shape axis (spheres and cubes are left out)"),
+        _ => say!("orientation: no particle has a shape axis (spheres and cubes are left out)"),
     }
     if args.no_write {
-        println!("--no-write: nothing written");
+        say!("--no-write: nothing written");
         return Ok(());
     }
     let (threads, wall) = earlier_summary(dir, engine.step());
@@ -153,7 +153,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
     };
     let written = output::write_measured(dir, &engine, &facts, &m)
         .with_context(|| format!("writing the results into {}", dir.display()))?;
-    println!(
+    say!(
         "wrote {} files into {} (summary.json, CSV tables, pictures)",
         written.files.len(),
         dir.display()

@@ -8,7 +8,7 @@ use voxpack::checkpoint;
 pub fn verify(args: VerifyArgs) -> anyhow::Result<()> {
     let report = checkpoint::verify(&args.dir).map_err(|e| one_line(e.into()))?;
     for check in &report.checks {
-        println!(
+        say!(
             "{}  {}",
             if check.ok { "ok  " } else { "FAIL" },
             check.message
@@ -16,7 +16,7 @@ pub fn verify(args: VerifyArgs) -> anyhow::Result<()> {
     }
     let n = report.checks.len();
     if report.passed() {
-        println!("{}: all {n} checks passed", args.dir.display());
+        say!("{}: all {n} checks passed", args.dir.display());
         Ok(())
     } else {
         anyhow::bail!(

@@ -22,6 +22,7 @@ use crate::sprite::Sprite;
 
 mod costs;
 mod order;
+mod par_sort;
 mod pipeline;
 mod sleep;
 mod state;
@@ -322,7 +323,7 @@ impl Engine {
         if self.step.is_multiple_of(self.scene.insertion.every) && self.waiting() > 0 {
             self.insert();
         }
-        self.sorter.sort(&mut self.particles);
+        self.sorter.sort(&mut self.particles, team);
         self.sweep(team);
         self.step += 1;
         self.catalog.enforce_budget();

@@ -1,20 +1,25 @@
 //! Sorting the particle table into sweep order each step, in linear time.
 //!
-//! The order is [`Particle::sweep_key`]: (z, id). Ids run 0..n without
-//! gaps, so placing each particle at its id sorts by id; a stable counting
-//! sort by z then gives the whole key. Both passes are O(n) plus the number
-//! of layers, where a comparison sort costs O(n log n) every step (7 % of a
-//! one-thread run of 20,000 particles, and more as n grows). When the
-//! layers would outnumber the particles by far (a few particles spread over
-//! a tall box), a comparison sort by the same key is cheaper and gives the
-//! same order.
+//! The order is [`Particle::sweep_key`]: (z, y band, id). Ids run 0..n
+//! without gaps, so placing each particle at its id sorts by id; a stable
+//! counting sort by (z, band) then gives the whole key. Both passes are
+//! O(n) plus the number of (z, band) buckets, where a comparison sort costs
+//! O(n log n) every step (7 % of a one-thread run of 20,000 particles, and
+//! more as n grows). When the buckets would outnumber the particles by far
+//! (a few particles spread over a tall, wide box), a comparison sort by the
+//! same key is cheaper and gives the same order. On two or more threads a
+//! large table is sorted by all of them ([`super::par_sort`]).
 //!
-//! The key once had bands of y rows between z and id; the visiting order
-//! ([`super::visit`]) makes its own bands, and without them the counting
-//! sort has one bucket per layer instead of one per layer and band: 30 %
-//! less time sorting the table of `runs/scaling/scene.toml`, the same
-//! results.
+//! The bands look redundant, since each slab visits its particles in its
+//! own order by bricks and bands ([`super::visit`]), which keeps table
+//! order among equals. Sorting by (z, id) alone gives the same results
+//! and a third less time sorting, but the particles of one band of a layer
+//! then lie scattered over the layer's range of the table instead of side
+//! by side: 150 steps of the settled 10^6 bed of `runs/large/million` took
+//! 83.2 s against 63.0 s at one thread, so the bands stay.
 
+use super::par_sort::{PARALLEL_FROM, ParallelSorter};
+use super::team::Team;
 use crate::particle::Particle;
 
 /// Reusable buffers of the sort, so that a step allocates nothing.
@@ -22,20 +27,31 @@ use crate::particle::Particle;
 pub struct SweepSorter {
     by_id: Vec<Particle>,
     starts: Vec<u32>,
+    parallel: ParallelSorter,
 }
 
 impl SweepSorter {
-    /// Sorts `particles` (ids exactly 0..len in any order) by sweep key.
-    pub fn sort(&mut self, particles: &mut [Particle]) {
+    /// Sorts `particles` (ids exactly 0..len in any order) by sweep key,
+    /// on the threads of `team` when given and the table is large enough.
+    pub fn sort(&mut self, particles: &mut [Particle], team: Option<&Team>) {
         let n = particles.len();
         if n < 2 {
             return;
         }
-        let (mut z_lo, mut z_hi) = (i32::MAX, i32::MIN);
-        for p in particles.iter() {
-            (z_lo, z_hi) = (z_lo.min(p.pos[2]), z_hi.max(p.pos[2]));
+        if let Some(team) = team
+            && n >= PARALLEL_FROM
+            && self.parallel.sort(team, particles)
+        {
+            return;
         }
-        let buckets = (z_hi as i64 - z_lo as i64 + 1) as usize;
+        let (mut z_lo, mut z_hi, mut b_lo, mut b_hi) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
+        for p in particles.iter() {
+            let (z, b, _) = p.sweep_key();
+            (z_lo, z_hi) = (z_lo.min(z), z_hi.max(z));
+            (b_lo, b_hi) = (b_lo.min(b), b_hi.max(b));
+        }
+        let bands = (b_hi as i64 - b_lo as i64 + 1) as usize;
+        let buckets = (z_hi as i64 - z_lo as i64 + 1) as usize * bands;
         if buckets > 4 * n + 4096 {
             particles.sort_unstable_by_key(Particle::sweep_key);
             return;
@@ -46,8 +62,11 @@ impl SweepSorter {
         for p in particles.iter() {
             self.by_id[p.id as usize] = *p;
         }
-        // Pass 2: stable counting sort by z.
-        let bucket = |p: &Particle| (p.pos[2] - z_lo) as usize;
+        // Pass 2: stable counting sort by (z, band).
+        let bucket = |p: &Particle| {
+            let (z, b, _) = p.sweep_key();
+            (z - z_lo) as usize * bands + (b - b_lo) as usize
+        };
         counting_sort(&self.by_id, buckets, bucket, &mut self.starts, particles);
     }
 }
@@ -114,10 +133,10 @@ pub(super) mod tests {
             expected.sort_unstable_by(Particle::sweep_order);
             let mut got = scattered(n, spread);
             let mut sorter = SweepSorter::default();
-            sorter.sort(&mut got);
+            sorter.sort(&mut got, None);
             assert_eq!(got, expected, "n = {n}, spread = {spread}");
             // Sorting again (reused buffers, sorted input) changes nothing.
-            sorter.sort(&mut got);
+            sorter.sort(&mut got, None);
             assert_eq!(got, expected);
         }
     }

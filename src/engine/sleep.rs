@@ -167,7 +167,9 @@ impl Stamps {
                 let queue = Mutex::new(chunks.collect::<Vec<_>>());
                 let total = AtomicU64::new(0);
                 team.run(&|_| {
-                    while let Some(chunk) = queue.lock().expect("no chunk panicked").pop() {
+                    // The lock is let go before the chunk is marked.
+                    let next = || queue.lock().expect("no chunk panicked").pop();
+                    while let Some(chunk) = next() {
                         total.fetch_add(mark(chunk), Ordering::Relaxed);
                     }
                 });

@@ -206,8 +206,9 @@ impl Engine {
                 let queue: Vec<_> = order.iter().rev().map(|&k| work[k].take()).collect();
                 let queue = std::sync::Mutex::new(queue);
                 team.run(&|_| {
-                    while let Some(Some((job, slot))) = queue.lock().expect("no job panicked").pop()
-                    {
+                    // The lock is let go before the job runs.
+                    let next = || queue.lock().expect("no job panicked").pop().flatten();
+                    while let Some((job, slot)) = next() {
                         let t = std::time::Instant::now();
                         *slot = (run(job), t.elapsed().as_secs_f64());
                     }

@@ -1,7 +1,7 @@
 //! The order in which one slab's sweep visits its particles: by bricks of
 //! [`VISIT_BRICK`] layers bottom to top, within a brick by bands of
 //! [`SWEEP_BAND`] rows in y, within a band bottom to top, then in table
-//! order (which is id order within a layer).
+//! order.
 //!
 //! The table itself is sorted layer by layer ([`Particle::sweep_key`]), so
 //! that a slab is a range of it. Visiting it layer by layer, though, walks
@@ -20,13 +20,10 @@
 //! 4 (see runs/large/README.md).
 
 use super::order::counting_sort;
-use crate::particle::Particle;
+use crate::particle::{Particle, SWEEP_BAND};
 
 /// Layers per brick of the visiting order.
 pub const VISIT_BRICK: i32 = 16;
-
-/// Rows of y per band of the visiting order.
-pub const SWEEP_BAND: i32 = 16;
 
 /// The positions in `particles` of those not yet `moved`, in visiting
 /// order. A stable counting sort by (brick, band, layer): O(n) plus the
