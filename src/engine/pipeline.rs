@@ -19,7 +19,7 @@
 //! as they become ready) and spins while none is ready, until all are
 //! done. A first version spawned every job as a task of a thread pool:
 //! each spawn could wake a sleeping thread, a thread that ran out of jobs
-//! fell asleep, and the waits to wake them cost 20–70 µs at the start of
+//! fell asleep, and the waits to wake them cost 20–75 µs at the start of
 //! each step and up to 115 µs at its end, in steps of 2.5 ms
 //! (`runs/scaling/scene.toml` on two threads).
 

@@ -5,11 +5,11 @@
 //! Each step has a serial part of a few per cent (insertion, the sort, the
 //! slab plan, the particles that fit no slab), a hundred microseconds or so
 //! between two parallel parts. A thread of a pool falls asleep during it
-//! and takes 20–70 µs to wake at the next parallel part, and the thread
+//! and takes 20–75 µs to wake at the next parallel part, and the thread
 //! waiting for the last job of a part sleeps and wakes as well: measured on
-//! `runs/scaling/scene.toml` at two threads, the first job of a step began
-//! 40–70 µs after the step's parallel part did, and a waiting thread saw
-//! the end of the last job up to 115 µs late. A helper here spins for
+//! `runs/scaling/scene.toml` at two threads, the threads began their first
+//! job of a step 20–75 µs after its parallel part did, and a waiting
+//! thread saw the end of the last job up to 115 µs late (steps of 2.5 ms). A helper here spins for
 //! [`SPIN`], then yields its core to anyone else who wants it, and only
 //! after [`PARK_AFTER`] without work (a checkpoint being written, the end
 //! of a run) goes to sleep until the next work arrives.

@@ -5,8 +5,8 @@
 //! It lets threads that live for a whole run work on data borrowed for one
 //! step (the slabs of the box and of the particle table), without being
 //! started, or woken, for each step: scoped threads and thread pools need
-//! a fresh task per call, and a sleeping thread takes 20–70 µs to wake on
-//! the machines we measured, a few per cent of a step.
+//! a fresh task per call, and a sleeping thread took 20–75 µs to wake on
+//! the 2-core machine of `runs/scaling`, a few per cent of a step.
 //!
 //! The closure's lifetime is erased while it sits in the slot, which is
 //! the `unsafe` part: it is sound because `run` does not return (nor
