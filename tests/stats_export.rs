@@ -129,6 +129,7 @@ fn packing<'a>(grid: &'a Grid, particles: &'a [Particle], sprites: &'a Vec<Sprit
         sprites,
         species: sprites.len(),
         fixed: None,
+        scene: None,
     }
 }
 
@@ -570,7 +571,8 @@ fn expected(grid: &Grid, scene: &Scene, ps: &[Particle], data: Data, r: &Region)
                         let v = if data == Data::Labels {
                             p.id + 1
                         } else {
-                            p.species as u32 + 1
+                            // The scene's species, not the size class.
+                            scene.owner(p.species as usize) as u32 + 1
                         };
                         assert!(
                             owner.insert((x, y, z), v).is_none(),
@@ -616,8 +618,9 @@ bulk_margin = 3
 [[species]]
 name = "ball"
 shape = "sphere"
-diameter = 7
 count = 60
+[species.sizes]
+table = [[5.0, 0.5], [7.0, 0.5]]
 [[species]]
 name = "brick"
 shape = "cuboid"
@@ -660,6 +663,11 @@ fn exports_read_back_equal_the_box() {
             assert_eq!(report.files.len(), 5);
             let want = expected(engine.grid(), &scene, engine.particles(), data, region);
             assert!(want.values.iter().any(|&v| v > 1) || data == Data::Occupancy);
+            if data == Data::Species {
+                // Three size classes, two scene species: values 0..=2.
+                assert_eq!(scene.species.len(), 3);
+                assert!(want.values.iter().all(|&v| v <= 2));
+            }
             let with = |ext: &str| PathBuf::from(format!("{}.{ext}", stem.display()));
             assert_eq!(read_npy(&with("npy")), want, "{} npy", data.name());
             assert_eq!(read_nhdr(&with("nhdr")), want, "{} nhdr", data.name());

@@ -313,12 +313,13 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
             ),
         ));
     }
-    if req.data == Data::Species && packing.species > 255 {
+    // 255 marks the fixed voxels.
+    let species = packing.scene_species_count();
+    if req.data == Data::Species && species > 254 {
         return Err(Error::option(
             "--data",
             format!(
-                "species: {} species do not fit the u8 values (at most 255); use labels",
-                packing.species
+                "species: {species} species do not fit the u8 values (at most 254; 255 marks fixed voxels); use labels",
             ),
         ));
     }

@@ -74,8 +74,9 @@ pub fn fill<T: Value>(
                 });
             } else {
                 labels::draw_fixed(packing, block, slab, T::from_u32(labels::FIXED_U8));
+                // The scene's species, not its size classes.
                 labels::draw(packing, index, block, slab, |_, p| {
-                    T::from_u32(p.species as u32 + 1)
+                    T::from_u32(packing.scene_species(p.species) as u32 + 1)
                 });
             }
         }

@@ -8,6 +8,7 @@ use crate::engine::Engine;
 use crate::fixed::Fixed;
 use crate::grid::{Dims, Grid};
 use crate::particle::Particle;
+use crate::scene::Scene;
 use crate::sprite::{SegList, Sprite};
 use std::ops::ControlFlow;
 
@@ -47,6 +48,9 @@ pub struct Packing<'a> {
     pub species: usize,
     /// The fixed voxels (container, base) in the box, if any.
     pub fixed: Option<&'a Fixed>,
+    /// The run's scene, if known: it names the scene species each of the
+    /// species above (the size classes of a size distribution) comes from.
+    pub scene: Option<&'a Scene>,
 }
 
 impl<'a> Packing<'a> {
@@ -58,7 +62,23 @@ impl<'a> Packing<'a> {
             sprites: engine.catalog(),
             species: engine.scene().species.len(),
             fixed: engine.fixed(),
+            scene: Some(engine.scene()),
         }
+    }
+
+    /// The scene species (in scene order) that species `species` comes
+    /// from: itself without a known scene.
+    pub fn scene_species(&self, species: u16) -> usize {
+        self.scene
+            .map_or(species as usize, |s| s.owner(species as usize))
+    }
+
+    /// How many scene species there are.
+    pub fn scene_species_count(&self) -> usize {
+        (0..self.species)
+            .map(|i| self.scene_species(i as u16) + 1)
+            .max()
+            .unwrap_or(0)
     }
 
     pub fn dims(&self) -> Dims {
