@@ -14,6 +14,13 @@
 //!    share of the ids at those starts;
 //! 4. it copies its share of the placed table back.
 //!
+//! In 150 steps of the settled 10^6 bed of `runs/large/million` at two
+//! threads the sort took 2.80 s against 5.28 s on one thread (a temporary
+//! probe, one run each), of about 36 s. On the 20,000 particles of
+//! `runs/scaling/scene.toml` it gains little (0.207 s against 0.229 s over
+//! 2,000 steps): there the rounds' hand-overs and the buckets weigh as
+//! much as the particles.
+//!
 //! Threads write to slots no other thread writes in the same round; the
 //! slots are atomic words (plain loads and stores on the machines we
 //! build for), so this needs no `unsafe`. The result is the one order the
