@@ -234,6 +234,25 @@ impl RotationRule {
         (0..3).any(|i| self.active[i] && self.max_change[i] > 0 && self.max_deviation[i] > 0)
     }
 
+    /// How many orientations of the lattice the particles of this species
+    /// can take: an inactive angle stays 0; an active one takes every value
+    /// when the entry orientation is random or the angle is free, else the
+    /// values within its limit around the fixed entry.
+    pub fn reachable_orientations(&self) -> u64 {
+        let n = self.lattice.n as u64;
+        (0..3)
+            .map(|i| {
+                let moves = self.max_change[i] > 0 && self.max_deviation[i] > 0;
+                match (self.active[i], self.initial) {
+                    (false, _) => 1,
+                    (true, Initial::Random) => n,
+                    (true, Initial::Fixed(_)) if !moves => 1,
+                    (true, Initial::Fixed(_)) => n.min(2 * self.max_deviation[i] as u64 + 1),
+                }
+            })
+            .product()
+    }
+
     /// The entry orientation of a particle, from its own random stream.
     pub fn initial_orientation(&self, rng: &mut impl Rng) -> u32 {
         let index = match self.initial {
@@ -303,6 +322,33 @@ impl RotationRule {
 mod tests {
     use super::*;
     use crate::rng::stream;
+
+    #[test]
+    fn reachable_orientations_count_only_angles_that_can_move() {
+        let lattice = Lattice::new(5).unwrap();
+        let n = lattice.n as u64;
+        let rule = |active, max_deviation, max_change, initial| RotationRule {
+            lattice,
+            active,
+            max_deviation,
+            max_change,
+            initial,
+        };
+        let free = [n as u32; 3];
+        // Axisymmetric about z, random entry: c stays 0.
+        let axis = rule([true, true, false], free, [1; 3], Initial::Random);
+        assert_eq!(axis.reachable_orientations(), n * n);
+        assert_eq!(
+            rule([true; 3], free, [1; 3], Initial::Random).reachable_orientations(),
+            n.pow(3)
+        );
+        // A fixed entry, 2 steps either way about a and b, c free.
+        let limited = rule([true; 3], [2, 2, n as u32], [1; 3], Initial::Fixed(0));
+        assert_eq!(limited.reachable_orientations(), 5 * 5 * n);
+        // A fixed entry that never turns.
+        let still = rule([true; 3], free, [0; 3], Initial::Fixed(0));
+        assert_eq!(still.reachable_orientations(), 1);
+    }
 
     fn mul(a: &Matrix, b: &Matrix) -> Matrix {
         std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))

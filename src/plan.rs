@@ -23,8 +23,8 @@ pub struct SpeciesPlan {
     pub voxels: u64,
     pub extent: [u32; 3],
     pub sprite_bytes: usize,
-    /// For a turning species: the lattice step in degrees and its number of
-    /// orientations.
+    /// For a turning species: the lattice step in degrees and the number of
+    /// its orientations the particles can reach.
     pub turning: Option<(u32, u64)>,
 }
 
@@ -64,7 +64,7 @@ impl Plan {
                 voxels: reference.count(),
                 extent: reference.extent(),
                 sprite_bytes: sprite.bytes(),
-                turning: rule.map(|r| (r.lattice.step_deg, (r.lattice.n as u64).pow(3))),
+                turning: rule.map(|r| (r.lattice.step_deg, r.reachable_orientations())),
             });
         }
         let particles = scene.total_particles();
@@ -228,7 +228,7 @@ impl Plan {
                 Some((step, n)) => {
                     let _ = writeln!(
                         s,
-                        "; turns on a {step} degree lattice of {n} orientations (all of them cached: about {})",
+                        "; turns on a {step} degree lattice, {n} orientations within reach (all of them cached: about {})",
                         human_bytes(n * sp.sprite_bytes as u64)
                     );
                 }
