@@ -782,3 +782,74 @@ fn resume_and_verify_have_help() {
         assert!(help.contains("Usage") && help.contains("<DIR>"), "{help}");
     }
 }
+
+/// An ASCII STL cube of side `a` from the origin (12 triangles).
+fn cube_stl(a: f64) -> String {
+    let corner = |i: usize| {
+        [
+            (i & 1) as f64 * a,
+            (i >> 1 & 1) as f64 * a,
+            (i >> 2 & 1) as f64 * a,
+        ]
+    };
+    // Each face as four corners in order around it.
+    let faces = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let mut s = String::from("solid cube\n");
+    for f in faces {
+        for tri in [[f[0], f[1], f[2]], [f[0], f[2], f[3]]] {
+            s.push_str("facet normal 0 0 0\nouter loop\n");
+            for v in tri {
+                let [x, y, z] = corner(v);
+                s.push_str(&format!("vertex {x} {y} {z}\n"));
+            }
+            s.push_str("endloop\nendfacet\n");
+        }
+    }
+    s + "endsolid cube\n"
+}
+
+#[test]
+fn a_changed_shape_file_stops_resume_and_verify_and_names_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("grain.stl");
+    std::fs::write(&mesh, cube_stl(5.0)).unwrap();
+    let scene = scene_file(
+        dir.path(),
+        "s.toml",
+        "seed = 3\n[box]\nnx = 30\nny = 30\nnz = 40\n[stop]\nmax_steps = 120\n\
+         [[species]]\nshape = \"stl\"\nfile = \"grain.stl\"\nscale = 1.0\ncount = 30\n",
+    );
+    let out = dir.path().join("run");
+    ok(voxpack(&["run", s(&scene), "--out", s(&out), "-q"]));
+    let state = std::fs::read_to_string(out.join("state.json")).unwrap();
+    assert!(state.contains("grain.stl"), "{state}");
+    // Unchanged: verify passes and the run extends.
+    let o = ok(voxpack(&["verify", s(&out)]));
+    assert!(text(&o).contains("1 shape file(s)"), "{}", text(&o));
+    ok(voxpack(&["resume", s(&out), "--steps", "5", "-q"]));
+    // A cube of another size under the same name.
+    std::fs::write(&mesh, cube_stl(6.0)).unwrap();
+    let before = snapshot(&out);
+    let o = voxpack(&["resume", s(&out), "--steps", "5", "-q"]);
+    let msg = text(&o);
+    assert_eq!(o.status.code(), Some(1), "resume went on:\n{msg}");
+    assert!(
+        msg.contains("grain.stl") && msg.contains("changed since the run started"),
+        "{msg}"
+    );
+    let o = voxpack(&["verify", s(&out)]);
+    assert_eq!(o.status.code(), Some(1), "verify passed:\n{}", text(&o));
+    assert!(
+        text(&o).contains("changed since the run started"),
+        "{}",
+        text(&o)
+    );
+    assert!(snapshot(&out) == before, "a file of the run was changed");
+}

@@ -983,6 +983,7 @@ fn stats_of_a_run_stopped_at_a_checkpoint() {
             bytes: SCENE.len() as u64,
             crc32: checkpoint::crc32(SCENE.as_bytes()),
         },
+        shape_files: Vec::new(),
         wall_seconds: 0.25,
         checkpoints: 0,
     };

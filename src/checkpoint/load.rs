@@ -187,6 +187,7 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
     let state = read_state(dir)?;
     let (text, scene_sum) = read_scene_text(dir)?;
     check_scene_sum(dir, &scene_sum, &state)?;
+    super::shapes::check_shape_sums(&state)?;
     let mut scene = parse_scene(dir, &text)?;
     if scene.seed != state.seed {
         return Err(bad_file(

@@ -6,7 +6,7 @@
 //! |---|---|
 //! | `box.bits` | the box words (memory-mapped, or written whole at each checkpoint) |
 //! | `particles.bin` | the particle table ([`table`]) |
-//! | `scene.toml` | the scene as run |
+//! | `scene.toml` | the scene as run (its shape files stay where they are; their checksums are in the state, [`shapes`]) |
 //! | `state.json` | step, counters, settings and checksums of the others ([`state`]) |
 //!
 //! [`save`] writes a checkpoint that is complete or absent, [`open_run`]
@@ -22,6 +22,7 @@ mod load;
 mod lock;
 mod save;
 mod schedule;
+mod shapes;
 pub mod state;
 pub mod table;
 mod verify;
@@ -32,6 +33,7 @@ pub use load::{Resumed, open_run};
 pub use lock::DirLock;
 pub use save::{RunMeta, Saved, save};
 pub use schedule::Schedule;
+pub use shapes::shape_sums;
 pub use state::{BackingKind, FileSum, RunState};
 pub use verify::{Check, Report, verify};
 

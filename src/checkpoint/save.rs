@@ -38,6 +38,8 @@ pub struct RunMeta {
     pub slab_limit: Option<usize>,
     /// Size and CRC-32 of the folder's `scene.toml`.
     pub scene_file: FileSum,
+    /// Size and CRC-32 of the shape files the scene names.
+    pub shape_files: Vec<FileSum>,
     /// Wall-clock seconds the run has spent so far, over all sessions.
     pub wall_seconds: f64,
     /// Checkpoints written before this one.
@@ -98,6 +100,7 @@ pub fn save(dir: &Path, engine: &Engine, meta: &RunMeta) -> Result<Saved> {
             crc32: super::checksum::crc32(&table),
         },
         scene_file: meta.scene_file.clone(),
+        shape_files: meta.shape_files.clone(),
     };
     let state_path = dir.join(STATE_FILE);
     let state_tmp = dir.join(format!("{STATE_FILE}.tmp"));

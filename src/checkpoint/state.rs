@@ -25,7 +25,7 @@ pub const VERSION: u32 = 1;
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FileSum {
-    /// The file's name in the folder.
+    /// The file's name in the folder (a shape file's absolute path).
     pub file: String,
     pub bytes: u64,
     pub crc32: u32,
@@ -75,6 +75,11 @@ pub struct RunState {
     pub box_file: FileSum,
     pub table_file: FileSum,
     pub scene_file: FileSum,
+    /// The shape files the scene names, as the run first read them (see
+    /// the `shapes` module); absent from the state of a run without any,
+    /// and from folders of builds before they were recorded.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub shape_files: Vec<FileSum>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -180,6 +185,7 @@ mod tests {
             box_file: sum("box.bits"),
             table_file: sum("particles.bin"),
             scene_file: sum("scene.toml"),
+            shape_files: vec![sum("/shapes/grain.stl")],
         }
     }
 

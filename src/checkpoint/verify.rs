@@ -103,6 +103,15 @@ pub fn verify(dir: &Path) -> Result<Report> {
                     )),
                     Err(e) => report.fail(e.to_string()),
                 }
+                if !s.shape_files.is_empty() {
+                    match super::shapes::check_shape_sums(s) {
+                        Ok(()) => report.ok(format!(
+                            "{} shape file(s): sizes and CRC-32 match {STATE_FILE}",
+                            s.shape_files.len()
+                        )),
+                        Err(e) => report.fail(e.to_string()),
+                    }
+                }
             }
             match load::parse_scene(dir, &text) {
                 Ok(scene) => Some(scene),

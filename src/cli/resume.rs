@@ -78,6 +78,7 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
         settle_rule,
         slab_limit: state.slab_limit,
         scene_file: state.scene_file.clone(),
+        shape_files: state.shape_files.clone(),
         wall_seconds: state.wall_seconds,
         checkpoints: state.checkpoints,
     };

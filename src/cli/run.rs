@@ -103,6 +103,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         crc32: checkpoint::crc32(text.as_bytes()),
     };
 
+    let shape_files = checkpoint::shape_sums(&scene)?;
     let grid = Grid::new(plan.dims, &backing)?;
     let schedule = Schedule::new(scene.checkpoint.every_steps, scene.checkpoint.every_seconds);
     let mut engine = Engine::new(scene, grid)?;
@@ -113,6 +114,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         settle_rule: true,
         slab_limit: args.slabs,
         scene_file,
+        shape_files,
         wall_seconds: 0.0,
         checkpoints: 0,
     };
