@@ -5,12 +5,15 @@
 //! anything being overwritten; and a box of more than 2^32 voxels addresses
 //! the right bits.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 use voxpack::grid::Dims;
+use voxpack::shape::stl;
 use voxpack::{Grid, ShapeSpec, Sprite};
 
 fn voxpack(args: &[&str]) -> Output {
@@ -783,43 +786,11 @@ fn resume_and_verify_have_help() {
     }
 }
 
-/// An ASCII STL cube of side `a` from the origin (12 triangles).
-fn cube_stl(a: f64) -> String {
-    let corner = |i: usize| {
-        [
-            (i & 1) as f64 * a,
-            (i >> 1 & 1) as f64 * a,
-            (i >> 2 & 1) as f64 * a,
-        ]
-    };
-    // Each face as four corners in order around it.
-    let faces = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let mut s = String::from("solid cube\n");
-    for f in faces {
-        for tri in [[f[0], f[1], f[2]], [f[0], f[2], f[3]]] {
-            s.push_str("facet normal 0 0 0\nouter loop\n");
-            for v in tri {
-                let [x, y, z] = corner(v);
-                s.push_str(&format!("vertex {x} {y} {z}\n"));
-            }
-            s.push_str("endloop\nendfacet\n");
-        }
-    }
-    s + "endsolid cube\n"
-}
-
 #[test]
 fn a_changed_shape_file_stops_resume_and_verify_and_names_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let mesh = dir.path().join("grain.stl");
-    std::fs::write(&mesh, cube_stl(5.0)).unwrap();
+    std::fs::write(&mesh, stl::to_ascii(&common::cube_mesh(5.0))).unwrap();
     let scene = scene_file(
         dir.path(),
         "s.toml",
@@ -835,7 +806,7 @@ fn a_changed_shape_file_stops_resume_and_verify_and_names_the_file() {
     assert!(text(&o).contains("1 shape file(s)"), "{}", text(&o));
     ok(voxpack(&["resume", s(&out), "--steps", "5", "-q"]));
     // A cube of another size under the same name.
-    std::fs::write(&mesh, cube_stl(6.0)).unwrap();
+    std::fs::write(&mesh, stl::to_ascii(&common::cube_mesh(6.0))).unwrap();
     let before = snapshot(&out);
     let o = voxpack(&["resume", s(&out), "--steps", "5", "-q"]);
     let msg = text(&o);

@@ -3,6 +3,9 @@
 //! sizes follow the requested distribution, and broken files give errors
 //! that name the file and the problem.
 
+mod common;
+
+use common::cube_mesh;
 use std::f64::consts::PI;
 use std::path::Path;
 use voxpack::Scene;
@@ -59,27 +62,6 @@ fn torus_mesh(big: f64, small: f64) -> Vec<Tri> {
         },
         false,
     )
-}
-
-fn cube_mesh(side: f64) -> Vec<Tri> {
-    let c = |i: u32| {
-        [
-            (i & 1) as f64 * side,
-            (i >> 1 & 1) as f64 * side,
-            (i >> 2 & 1) as f64 * side,
-        ]
-    };
-    [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ]
-    .iter()
-    .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
-    .collect()
 }
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {

@@ -69,3 +69,25 @@ pub fn assert_inside_walls(engine: &Engine) {
         }
     }
 }
+
+/// The 12 triangles of the cube [0, side]^3, as an STL file holds them.
+pub fn cube_mesh(side: f64) -> Vec<[[f64; 3]; 3]> {
+    let c = |i: u32| {
+        [
+            (i & 1) as f64 * side,
+            (i >> 1 & 1) as f64 * side,
+            (i >> 2 & 1) as f64 * side,
+        ]
+    };
+    [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ]
+    .iter()
+    .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
+    .collect()
+}
