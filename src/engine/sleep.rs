@@ -19,7 +19,6 @@ use crate::catalog::Catalog;
 use crate::grid::Dims;
 use crate::particle::Particle;
 use crate::scene::Sleeping;
-use std::sync::Mutex;
 use std::sync::atomic::AtomicU64;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -164,14 +163,9 @@ impl Stamps {
         let chunks = particles.chunks(CHUNK).zip(skip.chunks_mut(CHUNK));
         match team {
             Some(team) => {
-                let queue = Mutex::new(chunks.collect::<Vec<_>>());
                 let total = AtomicU64::new(0);
-                team.run(&|_| {
-                    // The lock is let go before the chunk is marked.
-                    let next = || queue.lock().expect("no chunk panicked").pop();
-                    while let Some(chunk) = next() {
-                        total.fetch_add(mark(chunk), Ordering::Relaxed);
-                    }
+                team.each(chunks.collect(), |chunk| {
+                    total.fetch_add(mark(chunk), Ordering::Relaxed);
                 });
                 total.into_inner()
             }

@@ -199,19 +199,17 @@ impl Engine {
                 let order = self.job_costs[phase].longest_first(borders, &sizes);
                 let mut done = vec![(MoveCounts::default(), 0.0); slab_count];
                 let mut work: Vec<_> = jobs.into_iter().zip(done.iter_mut()).map(Some).collect();
-                // Each thread takes the next job, the longest expected first
-                // (popped from the back), so that the phase ends with short
-                // jobs on every thread. The order of the jobs does not change
-                // the result: their slabs are disjoint.
-                let queue: Vec<_> = order.iter().rev().map(|&k| work[k].take()).collect();
-                let queue = std::sync::Mutex::new(queue);
-                team.run(&|_| {
-                    // The lock is let go before the job runs.
-                    let next = || queue.lock().expect("no job panicked").pop().flatten();
-                    while let Some((job, slot)) = next() {
-                        let t = std::time::Instant::now();
-                        *slot = (run(job), t.elapsed().as_secs_f64());
-                    }
+                // Each thread takes the next job, the longest expected first,
+                // so that the phase ends with short jobs on every thread. The
+                // order of the jobs does not change the result: their slabs
+                // are disjoint.
+                let queue: Vec<_> = order
+                    .iter()
+                    .map(|&k| work[k].take().expect("each job once"))
+                    .collect();
+                team.each(queue, |(job, slot)| {
+                    let t = std::time::Instant::now();
+                    *slot = (run(job), t.elapsed().as_secs_f64());
                 });
                 let seconds: Vec<f64> = done.iter().map(|d| d.1).collect();
                 self.timing.jobs += seconds.iter().sum::<f64>();

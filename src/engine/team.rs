@@ -15,8 +15,8 @@
 //! of a run) goes to sleep until the next work arrives.
 
 use crate::raw::Relay;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -75,6 +75,19 @@ impl Team {
             }
         });
     }
+
+    /// Runs `work` on every item, each taken, first to last, by whichever
+    /// thread of the team is free.
+    pub fn each<T: Send>(&self, items: Vec<T>, work: impl Fn(T) + Sync) {
+        let queue = Mutex::new(items.into_iter());
+        self.run(&|_| {
+            // The lock is let go before the item's work.
+            let next = || queue.lock().expect("no item panicked").next();
+            while let Some(item) = next() {
+                work(item);
+            }
+        });
+    }
 }
 
 impl Drop for Team {
@@ -121,6 +134,16 @@ fn help(shared: &Shared, index: usize) {
 mod tests {
     use super::*;
     use std::sync::atomic::AtomicUsize;
+
+    #[test]
+    fn each_item_is_worked_once() {
+        let team = Team::new(3).unwrap();
+        let seen: Vec<AtomicUsize> = (0..100).map(|_| AtomicUsize::new(0)).collect();
+        team.each((0..100).collect(), |i: usize| {
+            seen[i].fetch_add(1, Ordering::Relaxed);
+        });
+        assert!(seen.iter().all(|s| s.load(Ordering::Relaxed) == 1));
+    }
 
     #[test]
     fn each_thread_works_once_per_run_also_after_the_helpers_slept() {
