@@ -42,7 +42,8 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
     let mut walls = vec![Vec::new(); n];
     let mut copies = vec![Vec::new(); n];
     let mut identical = vec![true; n];
-    let mut last: Vec<Option<Engine>> = (0..n).map(|_| None).collect();
+    // The last round's counters (the box itself is not kept).
+    let mut last = vec![None; n];
     let mut reference: Option<(Vec<u64>, Vec<Particle>)> = None;
     for round in 1..=args.repeats {
         for (i, &threads) in args.threads.iter().enumerate() {
@@ -65,7 +66,7 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
                 args.repeats,
                 engine.step()
             );
-            last[i] = Some(engine);
+            last[i] = Some((engine.moves(), engine.timing()));
             if args.ceiling && threads > 1 {
                 let t = independent_copies(&scene, threads);
                 eprintln!(
@@ -78,9 +79,7 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
     }
     let mut rows = Vec::new();
     for (i, &threads) in args.threads.iter().enumerate() {
-        let engine = last[i].take().expect("repeats >= 1");
-        let moves = engine.moves();
-        let timing = engine.timing();
+        let (moves, timing) = last[i].expect("repeats >= 1");
         rows.push(Row {
             threads,
             wall: median(&walls[i]),
