@@ -221,7 +221,6 @@ pub fn shape(args: ShapeArgs) -> anyhow::Result<()> {
         voxelised,
         started.elapsed().as_secs_f64()
     );
-    use std::io::Write as _;
-    let _ = std::io::stdout().write_all(out.as_bytes());
+    say_part!("{out}");
     Ok(())
 }
