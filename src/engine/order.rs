@@ -44,18 +44,15 @@ impl SweepSorter {
         {
             return;
         }
-        let (mut z_lo, mut z_hi, mut b_lo, mut b_hi) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
+        let (mut z, mut b) = ((i32::MAX, i32::MIN), (i32::MAX, i32::MIN));
         for p in particles.iter() {
-            let (z, b, _) = p.sweep_key();
-            (z_lo, z_hi) = (z_lo.min(z), z_hi.max(z));
-            (b_lo, b_hi) = (b_lo.min(b), b_hi.max(b));
+            let (pz, pb, _) = p.sweep_key();
+            (z, b) = ((z.0.min(pz), z.1.max(pz)), (b.0.min(pb), b.1.max(pb)));
         }
-        let bands = (b_hi as i64 - b_lo as i64 + 1) as usize;
-        let buckets = (z_hi as i64 - z_lo as i64 + 1) as usize * bands;
-        if buckets > 4 * n + 4096 {
+        let Some(buckets) = Buckets::worth_counting(z, b, n) else {
             particles.sort_unstable_by_key(Particle::sweep_key);
             return;
-        }
+        };
         // Pass 1: by id.
         self.by_id.clear();
         self.by_id.extend_from_slice(particles);
@@ -65,9 +62,48 @@ impl SweepSorter {
         // Pass 2: stable counting sort by (z, band).
         let bucket = |p: &Particle| {
             let (z, b, _) = p.sweep_key();
-            (z - z_lo) as usize * bands + (b - b_lo) as usize
+            buckets.of(z, b)
         };
-        counting_sort(&self.by_id, buckets, bucket, &mut self.starts, particles);
+        counting_sort(
+            &self.by_id,
+            buckets.count,
+            bucket,
+            &mut self.starts,
+            particles,
+        );
+    }
+}
+
+/// The (layer, band) buckets of a counting sort into sweep order, in key
+/// order; the serial and the parallel sort share them.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Buckets {
+    z_lo: i32,
+    b_lo: i32,
+    bands: usize,
+    pub count: usize,
+}
+
+impl Buckets {
+    /// The buckets of layers `z` and bands `b` (inclusive ranges) for `n`
+    /// particles; `None` when they would outnumber the particles by far (a
+    /// few particles in a tall, wide box), where a comparison sort is
+    /// cheaper.
+    pub fn worth_counting(z: (i32, i32), b: (i32, i32), n: usize) -> Option<Buckets> {
+        let bands = (b.1 as i64 - b.0 as i64 + 1) as usize;
+        let count = (z.1 as i64 - z.0 as i64 + 1) as usize * bands;
+        (count <= 4 * n + 4096).then_some(Buckets {
+            z_lo: z.0,
+            b_lo: b.0,
+            bands,
+            count,
+        })
+    }
+
+    /// The bucket of layer `z` and band `b`.
+    #[inline]
+    pub fn of(&self, z: i32, b: i32) -> usize {
+        (z - self.z_lo) as usize * self.bands + (b - self.b_lo) as usize
     }
 }
 

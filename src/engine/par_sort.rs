@@ -26,6 +26,7 @@
 //! build for), so this needs no `unsafe`. The result is the one order the
 //! key defines, on any number of threads.
 
+use super::order::Buckets;
 use super::team::Team;
 use crate::particle::{Particle, SWEEP_BAND};
 use std::ops::Range;
@@ -116,14 +117,13 @@ impl ParallelSorter {
         }
         let [z_lo, z_hi, b_lo, b_hi] =
             [z_range.0, z_range.1, b_range.0, b_range.1].map(AtomicI32::into_inner);
-        let bands = (b_hi as i64 - b_lo as i64 + 1) as usize;
-        let buckets = (z_hi as i64 - z_lo as i64 + 1) as usize * bands;
-        if buckets > 4 * n + 4096 {
+        let Some(layout) = Buckets::worth_counting((z_lo, z_hi), (b_lo, b_hi), n) else {
             return false;
-        }
+        };
+        let buckets = layout.count;
         let bucket = |p: &Packed| {
             let (z, b) = layer_band(p);
-            (z - z_lo) as usize * bands + (b - b_lo) as usize
+            layout.of(z, b)
         };
         // Round 2: each share's count per bucket.
         team.run(&|i| {
