@@ -30,7 +30,7 @@ use voxpack::grid::Grid;
 use voxpack::motion::{MoveRule, try_shell_move};
 use voxpack::rng::stream;
 use voxpack::scene::Sleeping;
-use voxpack::{Engine, Particle, Scene};
+use voxpack::{Engine, Particle, Setup};
 
 const SPHERES: &str = r#"
 seed = 5
@@ -83,7 +83,7 @@ struct Bed {
 
 impl Bed {
     fn new(scene: &str) -> Bed {
-        let mut engine = Engine::in_memory(Scene::parse(scene).unwrap()).unwrap();
+        let mut engine = Engine::in_memory(Setup::parse(scene).unwrap()).unwrap();
         engine.run(|_| {});
         let mut particles = engine.particles().to_vec();
         particles.sort_unstable_by(Particle::sweep_order);

@@ -8,7 +8,7 @@
 use criterion::{Criterion, Throughput, criterion_group};
 use std::hint::black_box;
 use std::time::Duration;
-use voxpack::{Engine, Scene};
+use voxpack::{Engine, Setup};
 
 /// 200 spheres of diameter 8 settling in a periodic box 64 wide: a bed
 /// about five layers deep.
@@ -36,14 +36,14 @@ diameter = 8
 count = 200
 "#;
 
-fn pack(scene: &Scene) -> Engine {
-    let mut engine = Engine::in_memory(scene.clone()).expect("bench scene fits in memory");
+fn pack(setup: &Setup) -> Engine {
+    let mut engine = Engine::in_memory(setup.clone()).expect("bench scene fits in memory");
     engine.run(|_| {});
     engine
 }
 
 fn packing(c: &mut Criterion) {
-    let scene = Scene::parse(SCENE).expect("bench scene is valid");
+    let scene = Setup::parse(SCENE).expect("bench scene is valid");
     let reference = pack(&scene);
     let trials = reference.moves().trials;
     println!(
@@ -72,7 +72,7 @@ criterion_group!(benches, packing);
 
 fn main() {
     if std::env::var_os("PACKING_ONCE").is_some() {
-        let engine = pack(&Scene::parse(SCENE).expect("bench scene is valid"));
+        let engine = pack(&Setup::parse(SCENE).expect("bench scene is valid"));
         println!(
             "{} trial moves, {} accepted",
             engine.moves().trials,

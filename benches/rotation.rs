@@ -17,7 +17,7 @@ use std::hint::black_box;
 use std::time::Duration;
 use voxpack::motion::{MoveRule, try_shell_move, try_turn_move};
 use voxpack::rng::stream;
-use voxpack::{Engine, Grid, Particle, Scene};
+use voxpack::{Engine, Grid, Particle, Setup};
 
 /// A bed of 300 ellipsoids 16 × 10 × 10 voxels, with or without turning.
 fn ellipsoid_scene(turning: bool) -> String {
@@ -46,7 +46,7 @@ fn sphere_scene(turning: bool) -> String {
 
 /// The settled bed of the fixed ellipsoids, copied so it can be moved in.
 fn bed() -> (Engine, Grid, Vec<Particle>) {
-    let mut engine = Engine::in_memory(Scene::parse(&ellipsoid_scene(false)).unwrap()).unwrap();
+    let mut engine = Engine::in_memory(Setup::parse(&ellipsoid_scene(false)).unwrap()).unwrap();
     engine.run(|_| {});
     let mut grid = Grid::in_memory(engine.grid().dims());
     grid.words_mut().copy_from_slice(engine.grid().words());
@@ -56,7 +56,7 @@ fn bed() -> (Engine, Grid, Vec<Particle>) {
 
 fn trials(c: &mut Criterion) {
     let (fixed, mut grid, mut particles) = bed();
-    let turning = Engine::in_memory(Scene::parse(&ellipsoid_scene(true)).unwrap()).unwrap();
+    let turning = Engine::in_memory(Setup::parse(&ellipsoid_scene(true)).unwrap()).unwrap();
     let catalog = turning.catalog();
     let rule = *catalog.rule(0).expect("the ellipsoid turns");
     let moves = MoveRule {
@@ -111,10 +111,10 @@ fn sphere_packings(c: &mut Criterion) {
     let mut group = c.benchmark_group("sphere_packing");
     group.sample_size(10);
     for (name, turning) in [("rotation_off", false), ("rotation_on", true)] {
-        let scene = Scene::parse(&sphere_scene(turning)).unwrap();
+        let setup = Setup::parse(&sphere_scene(turning)).unwrap();
         group.bench_function(name, |b| {
             b.iter(|| {
-                let mut e = Engine::in_memory(scene.clone()).unwrap();
+                let mut e = Engine::in_memory(setup.clone()).unwrap();
                 e.run(|_| {});
                 black_box(e.moves())
             })

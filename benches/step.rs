@@ -12,7 +12,7 @@
 
 use criterion::{Criterion, Throughput};
 use std::time::Duration;
-use voxpack::{Engine, Scene};
+use voxpack::{Engine, Setup};
 
 const SCENE: &str = r#"
 seed = 12
@@ -34,7 +34,7 @@ count = 6000
 "#;
 
 fn bed(threads: usize) -> Engine {
-    let mut engine = Engine::in_memory(Scene::parse(SCENE).unwrap()).unwrap();
+    let mut engine = Engine::in_memory(Setup::parse(SCENE).unwrap()).unwrap();
     engine.set_threads(threads).unwrap();
     for _ in 0..1500 {
         engine.step_once();

@@ -30,7 +30,7 @@ use std::cell::{Cell, OnceCell};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 use voxpack::motion::{MoveRule, try_naive_move, try_shell_move};
-use voxpack::{Dims, Engine, Grid, GridView, Particle, Scene, ShapeSpec, Sprite};
+use voxpack::{Dims, Engine, Grid, GridView, Particle, Setup, ShapeSpec, Sprite};
 
 /// Sphere diameters benchmarked.
 const DIAMETERS: [u32; 3] = [8, 16, 32];
@@ -81,14 +81,14 @@ struct Bed {
 
 impl Bed {
     fn build(d: u32) -> Bed {
-        let scene = Scene::parse(&bed_scene(d)).expect("bench scene is valid");
+        let setup = Setup::parse(&bed_scene(d)).expect("bench scene is valid");
         let rule = MoveRule {
-            seed: scene.seed,
-            rebound: scene.rebound,
+            seed: setup.scene().seed,
+            rebound: setup.scene().rebound,
             kick: 0.0,
         };
         let t = Instant::now();
-        let mut engine = Engine::in_memory(scene).expect("bench scene fits in memory");
+        let mut engine = Engine::in_memory(setup).expect("bench scene fits in memory");
         let reason = engine.run(|_| {});
         let dims = engine.grid().dims();
         println!(

@@ -12,10 +12,9 @@
 //! memory budget is enforced between steps, when nothing borrows a sprite:
 //! over budget, the cache is emptied and refills on demand.
 
-use crate::error::Result;
 use crate::grid::Dims;
 use crate::orient::RotationRule;
-use crate::scene::Scene;
+use crate::scene::Setup;
 use crate::shape::ShapeSpec;
 use crate::sprite::Sprite;
 use std::sync::OnceLock;
@@ -130,23 +129,28 @@ pub struct Catalog {
 }
 
 impl Catalog {
-    /// The sprites of a validated scene in a box of `dims`.
-    pub fn new(scene: &Scene, dims: Dims, budget: usize) -> Result<Catalog> {
+    /// The sprites of `setup`'s classes in its box: a fixed class's sprite
+    /// from its reference map, a turning class's table to fill on demand;
+    /// `budget` bytes for the turned sprites.
+    pub fn new(setup: &Setup, budget: usize) -> Catalog {
+        let dims = setup.dims();
         let mut entries = Vec::new();
         let mut reach = Vec::new();
-        for i in 0..scene.species.len() {
-            let shape = scene.shape_spec(i)?;
-            match scene.rotation_rule(i)? {
+        for class in setup.classes() {
+            match class.rule {
                 None => {
-                    let sprite = Sprite::new(&shape.voxelise(), &dims);
+                    let sprite = Sprite::new(&class.reference, &dims);
+                    // A move shifts the sprite by at most one layer.
                     reach.push((sprite.full.lo[2] - 1, sprite.full.hi[2] + 1));
                     entries.push(Entry::Fixed(sprite));
                 }
                 Some(rule) => {
                     // Any orientation lies inside the bounding sphere about
-                    // the reference box's centre.
+                    // the reference box's centre; the margin of 2 covers the
+                    // move and the voxel-centre rounding.
+                    let shape = class.shape.clone();
                     let centre = shape.extent()[2].ceil().max(1.0) / 2.0;
-                    let radius = shape.extent().iter().map(|e| e * e).sum::<f64>().sqrt() / 2.0;
+                    let radius = shape.bounding_radius();
                     reach.push((
                         (centre - radius).floor() as i64 - 2,
                         (centre + radius).ceil() as i64 + 2,
@@ -159,7 +163,7 @@ impl Catalog {
                 }
             }
         }
-        Ok(Catalog {
+        Catalog {
             dims,
             entries,
             reach,
@@ -169,23 +173,7 @@ impl Catalog {
             count: AtomicUsize::new(0),
             built: AtomicU64::new(0),
             evictions: 0,
-        })
-    }
-
-    /// The largest extent of any species' reference shape, in voxels: the
-    /// same whether or not the species turns, so that runs with and without
-    /// rotation measure the same bulk region.
-    pub fn largest_extent(&self) -> u32 {
-        self.entries
-            .iter()
-            .map(|e| match e {
-                Entry::Fixed(s) => s.extent.into_iter().max().unwrap_or(0),
-                Entry::Turning { shape, .. } => {
-                    shape.extent().into_iter().fold(0.0, f64::max).ceil() as u32
-                }
-            })
-            .max()
-            .unwrap_or(0)
+        }
     }
 
     /// Number of species.
@@ -271,9 +259,8 @@ mod tests {
     fn the_cache_builds_once_and_empties_over_budget() {
         let text = "[box]\nnx = 64\nny = 64\nnz = 64\n[[species]]\nshape = \"cuboid\"\nsize = [12, 6, 3]\ncount = 1\n\
                     [species.rotation]\nstep = 10\n";
-        let scene = Scene::parse(text).unwrap();
-        let dims = Dims::new(64, 64, 64, true, true);
-        let mut catalog = Catalog::new(&scene, dims, 5_000).unwrap();
+        let setup = Setup::parse(text).unwrap();
+        let mut catalog = Catalog::new(&setup, 5_000);
         let rule = *catalog.rule(0).unwrap();
         let a = catalog.get(0, rule.lattice.index([1, 2, 3])).voxels;
         assert_eq!(catalog.get(0, rule.lattice.index([1, 2, 3])).voxels, a);

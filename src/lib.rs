@@ -2,9 +2,10 @@
 //! bit-packed boxes, after the digital packing algorithm of Jia & Williams
 //! (2001) as sped up by Byholm, Toivakka & Westerholm (2009).
 //!
-//! A scene ([`Scene`]) names the box and the particles; an [`Engine`] packs
-//! them in a [`Grid`] of one bit per voxel; [`stats`] and [`output`] measure
-//! and write the result.
+//! A scene file ([`Scene`]) names the box and the particles; [`Setup`] checks
+//! it and works out what it means, once; an [`Engine`] packs the setup's
+//! particles in a [`Grid`] of one bit per voxel; [`stats`] and [`output`]
+//! measure and write the result. docs/design.md has the module map.
 
 pub mod catalog;
 pub mod checkpoint;
@@ -13,6 +14,7 @@ pub mod error;
 pub mod export;
 pub mod fixed;
 pub mod grid;
+pub mod limits;
 pub mod motion;
 pub mod orient;
 pub mod output;
@@ -31,6 +33,6 @@ pub use engine::{Engine, MoveCounts, StopReason, Timing};
 pub use error::{Error, Result};
 pub use grid::{Backing, Dims, Grid, GridView};
 pub use particle::Particle;
-pub use scene::Scene;
+pub use scene::{Scene, Setup};
 pub use shape::{ShapeSpec, VoxelMap};
 pub use sprite::Sprite;

@@ -2,11 +2,10 @@
 //! shapes and counts, and where the box words will live. `voxpack check`
 //! prints it; `voxpack run` checks it against the machine first.
 
-use crate::engine::scene_dims;
 use crate::error::{Error, Result};
 use crate::grid::{Backing, Dims};
 use crate::particle::Particle;
-use crate::scene::Scene;
+use crate::scene::{Class, Setup};
 use crate::sprite::Sprite;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -14,7 +13,7 @@ use std::path::Path;
 /// Name of the box file in a run folder.
 pub const BOX_FILE: &str = "box.bits";
 
-/// One species as it will be packed.
+/// One size class as it will be packed.
 #[derive(Debug, Clone)]
 pub struct SpeciesPlan {
     pub name: String,
@@ -22,8 +21,7 @@ pub struct SpeciesPlan {
     pub count: u32,
     pub voxels: u64,
     pub extent: [u32; 3],
-    pub sprite_bytes: usize,
-    /// For a turning species: the lattice step in degrees and the number of
+    /// For a turning class: the lattice step in degrees and the number of
     /// its orientations the particles can reach.
     pub turning: Option<(u32, u64)>,
 }
@@ -38,42 +36,29 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// The plan of a validated scene.
-    pub fn new(scene: &Scene) -> Result<Plan> {
-        let dims = scene_dims(scene);
-        let mut species = Vec::new();
-        for (i, s) in scene.species.iter().enumerate() {
-            let shape = scene.shape_spec(i)?;
-            let rule = scene.rotation_rule(i)?;
-            let reference = shape.voxelise();
-            // A turning species keeps no shells: one turned sprite per
-            // orientation it visits, each about the size of this one at an
-            // oblique orientation (45°, 35°, 20°).
-            let sprite = match rule {
-                None => Sprite::new(&reference, &dims),
-                Some(_) => {
-                    let lattice = crate::orient::Lattice::new(5).expect("5 divides 360");
-                    let oblique = lattice.matrix(lattice.index([9, 7, 4]));
-                    Sprite::from_runs(&shape.runs_rotated(&oblique), &dims)
-                }
-            };
-            species.push(SpeciesPlan {
-                name: scene.species_name(i),
-                shape: s.shape.clone(),
-                count: s.count,
-                voxels: reference.count(),
-                extent: reference.extent(),
-                sprite_bytes: sprite.bytes(),
-                turning: rule.map(|r| (r.lattice.step_deg, r.reachable_orientations())),
-            });
-        }
-        let particles = scene.total_particles();
-        Ok(Plan {
-            dims,
+    /// The plan of `setup`.
+    pub fn new(setup: &Setup) -> Plan {
+        let species = setup
+            .classes()
+            .iter()
+            .map(|c| SpeciesPlan {
+                name: c.name.clone(),
+                shape: setup.scene().species[c.owner].shape.clone(),
+                count: c.count,
+                voxels: c.reference.count(),
+                extent: c.reference.extent(),
+                turning: c
+                    .rule
+                    .map(|r| (r.lattice.step_deg, r.reachable_orientations())),
+            })
+            .collect();
+        let particles = setup.total_particles();
+        Plan {
+            dims: setup.dims(),
             species,
             particles,
             particle_bytes: particles * std::mem::size_of::<Particle>() as u64,
-        })
+        }
     }
 
     /// Solid voxels once every particle is in.
@@ -133,8 +118,10 @@ impl Plan {
     }
 
     /// A human-readable report.
-    pub fn report(&self, scene: &Scene) -> String {
+    pub fn report(&self, setup: &Setup) -> String {
+        let scene = setup.scene();
         let d = &self.dims;
+        let sprite_bytes: Vec<usize> = setup.classes().iter().map(|c| sprite_bytes(c, d)).collect();
         let b = |p: bool| if p { "periodic" } else { "wall" };
         let mut s = String::new();
         let _ = writeln!(
@@ -148,8 +135,8 @@ impl Plan {
             b(d.periodic_y)
         );
         // The container and the base (fixed voxels), when the scene has them.
-        if let Ok(Some(fixed)) = crate::fixed::Fixed::of_scene(scene) {
-            for line in fixed.describe(scene) {
+        if let Some(fixed) = setup.fixed() {
+            for line in fixed.describe(scene.base.as_ref()) {
                 let _ = writeln!(s, "{line}");
             }
         }
@@ -163,8 +150,8 @@ impl Plan {
             s,
             "particles  {} in {} species{}; metadata {} bytes each, {} in all",
             self.particles,
-            scene.requested.len(),
-            if self.species.len() > scene.requested.len() {
+            scene.species.len(),
+            if self.species.len() > scene.species.len() {
                 format!(" ({} size classes)", self.species.len())
             } else {
                 String::new()
@@ -173,13 +160,14 @@ impl Plan {
             human_bytes(self.particle_bytes)
         );
         // The size classes of one scene species make one line.
-        let mut shown = vec![false; scene.requested.len()];
+        let mut shown = vec![false; scene.species.len()];
+        let owner_of = |k: usize| setup.class(k).owner;
         for (i, sp) in self.species.iter().enumerate() {
-            let owner = scene.owner(i);
-            let classes: Vec<&SpeciesPlan> = (0..self.species.len())
-                .filter(|&k| scene.owner(k) == owner)
-                .map(|k| &self.species[k])
+            let owner = owner_of(i);
+            let members: Vec<usize> = (0..self.species.len())
+                .filter(|&k| owner_of(k) == owner)
                 .collect();
+            let classes: Vec<&SpeciesPlan> = members.iter().map(|&k| &self.species[k]).collect();
             if classes.len() > 1 {
                 if !shown[owner] {
                     shown[owner] = true;
@@ -189,11 +177,8 @@ impl Plan {
                     let ext =
                         (0..3).map(|a| classes.iter().map(|c| c.extent[a]).max().unwrap_or(0));
                     let ext: Vec<String> = ext.map(|e| e.to_string()).collect();
-                    let bytes: u64 = classes.iter().map(|c| c.sprite_bytes as u64).sum();
-                    let name = scene.requested[owner]
-                        .name
-                        .clone()
-                        .unwrap_or_else(|| format!("{}{owner}", sp.shape));
+                    let bytes: u64 = members.iter().map(|&k| sprite_bytes[k] as u64).sum();
+                    let name = setup.species_name(owner);
                     let _ = writeln!(
                         s,
                         "  {:<12} {:<9} x{:<7} in {} size classes, {vmin}..{vmax} voxels each, extent up to {}, sprites {}{}",
@@ -222,29 +207,29 @@ impl Plan {
                 sp.extent[0],
                 sp.extent[1],
                 sp.extent[2],
-                human_bytes(sp.sprite_bytes as u64)
+                human_bytes(sprite_bytes[i] as u64)
             );
             match sp.turning {
                 Some((step, n)) => {
                     let _ = writeln!(
                         s,
                         "; turns on a {step} degree lattice, {n} orientations within reach (all of them cached: about {})",
-                        human_bytes(n * sp.sprite_bytes as u64)
+                        human_bytes(n * sprite_bytes[i] as u64)
                     );
                 }
                 None => s.push('\n'),
             }
         }
-        for line in distributions(scene) {
+        for line in distributions(setup) {
             let _ = writeln!(s, "{line}");
         }
-        for w in &scene.warnings {
+        for w in setup.warnings() {
             let _ = writeln!(s, "warning    {w}");
         }
         let solid = self.solid_voxels();
         // A bed fills the container's columns only, above the base.
-        let floor = match crate::fixed::Fixed::of_scene(scene) {
-            Ok(Some(f)) => (0..d.ny)
+        let floor = match setup.fixed() {
+            Some(f) => (0..d.ny)
                 .flat_map(|y| (0..d.nx).map(move |x| (x, y)))
                 .filter(|&(x, y)| f.open(x, y))
                 .count() as f64,
@@ -308,10 +293,26 @@ pub fn human_bytes(bytes: u64) -> String {
         format!("{v:.1} {}", units[u])
     }
 }
+/// The bytes of class `c`'s sprite in a box of `dims`; for a turning class,
+/// which keeps no shells but one turned sprite per orientation it visits,
+/// of one at an oblique orientation (45°, 35°, 20°), about the size of
+/// each.
+fn sprite_bytes(c: &Class, dims: &Dims) -> usize {
+    match c.rule {
+        None => Sprite::new(&c.reference, dims).bytes(),
+        Some(_) => {
+            let lattice = crate::orient::Lattice::new(5).expect("5 divides 360");
+            let oblique = lattice.matrix(lattice.index([9, 7, 4]));
+            Sprite::from_runs(&c.shape.runs_rotated(&oblique), dims).bytes()
+        }
+    }
+}
+
 /// One line per scene species with a size distribution or a mixture
 /// share: what was asked and how many size classes the drawn sizes fill.
-fn distributions(scene: &Scene) -> Vec<String> {
+fn distributions(setup: &Setup) -> Vec<String> {
     use crate::sizes::Distribution;
+    let scene = setup.scene();
     let mut out = Vec::new();
     if let Some(m) = &scene.mixture {
         out.push(format!(
@@ -320,19 +321,15 @@ fn distributions(scene: &Scene) -> Vec<String> {
             m.by.name()
         ));
     }
-    for (j, s) in scene.requested.iter().enumerate() {
+    for (j, s) in scene.species.iter().enumerate() {
         let Some(Ok(z)) = s.sizes.as_ref().map(|z| z.check("sizes")) else {
             continue;
         };
-        let classes: Vec<(f64, u32)> = scene
-            .species
+        let classes: Vec<(f64, u32)> = setup
+            .classes()
             .iter()
-            .filter_map(|c| {
-                c.class
-                    .as_ref()
-                    .filter(|k| k.owner == j)
-                    .map(|k| (k.size.unwrap_or(0.0), c.count))
-            })
+            .filter(|c| c.owner == j)
+            .map(|c| (c.size.unwrap_or(0.0), c.count))
             .collect();
         let n: u32 = classes.iter().map(|c| c.1).sum();
         let what = match &z.distribution {
@@ -347,7 +344,7 @@ fn distributions(scene: &Scene) -> Vec<String> {
             ),
             Distribution::Table { sizes, .. } => format!("table of {} sizes", sizes.len()),
         };
-        let name = s.name.clone().unwrap_or_else(|| format!("{}{j}", s.shape));
+        let name = setup.species_name(j);
         out.push(format!(
             "sizes      {name}: {what} (equivalent-sphere diameters); {n} particles in {} size classes of {:.1} % from {:.2} to {:.2} voxels",
             classes.len(),

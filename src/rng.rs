@@ -1,5 +1,17 @@
 //! Random streams keyed by what they are for, never by thread: a run's
-//! result depends on the scene and the seed only (DESIGN §5).
+//! result depends on the scene and the seed only.
+//!
+//! Every stream id of a run is listed here, so that no two uses can share
+//! one by accident (see docs/design.md, "Determinism"). A stream is the
+//! generator of `(seed, id, step)`:
+//!
+//! | id | what it draws | step |
+//! |---|---|---|
+//! | a particle id (< 2^32) | that particle's trial moves | the time step |
+//! | a particle id (< 2^32) | its initial orientation, once ([`entry_stream`]) | `u64::MAX` |
+//! | [`INSERTION_STREAM`] | the entry positions | the time step |
+//! | [`SCHEDULE_STREAM`] | the order in which species enter | 0 |
+//! | [`SIZE_STREAM`] | a species' particle sizes | the species' index |
 
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
@@ -8,6 +20,8 @@ use rand_xoshiro::rand_core::{Rng, SeedableRng};
 pub const INSERTION_STREAM: u64 = 1 << 40;
 /// Stream id of the order in which species enter.
 pub const SCHEDULE_STREAM: u64 = (1 << 40) + 1;
+/// Stream id of the size draws (one stream per species index).
+pub const SIZE_STREAM: u64 = (1 << 40) + 16;
 
 fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);

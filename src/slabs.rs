@@ -92,16 +92,15 @@ pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<us
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::Dims;
-    use crate::scene::Scene;
+    use crate::scene::Setup;
 
     /// A catalog of one sphere species of diameter 8.
     fn spheres() -> Catalog {
-        let scene = Scene::parse(
+        let setup = Setup::parse(
             "[box]\nnx = 64\nny = 64\nnz = 400\n[[species]]\nshape = \"sphere\"\ndiameter = 8\ncount = 1\n",
         )
         .unwrap();
-        Catalog::new(&scene, Dims::new(64, 64, 400, true, true), 1 << 20).unwrap()
+        Catalog::new(&setup, 1 << 20)
     }
 
     fn particles_at(zs: &[i32]) -> Vec<Particle> {

@@ -1,7 +1,7 @@
 //! Every malformed or impossible scene is refused with an error that names
 //! the key and the limit; none panics.
 
-use voxpack::{Error, Scene};
+use voxpack::{Error, Setup};
 
 const GOOD: &str = r#"
 seed = 1
@@ -18,7 +18,7 @@ count = 10
 
 /// The error message of a scene that must be refused.
 fn refused(text: &str) -> String {
-    match Scene::parse(text) {
+    match Setup::parse(text) {
         Ok(_) => panic!("scene accepted:\n{text}"),
         Err(e) => e.to_string(),
     }
@@ -32,7 +32,7 @@ fn assert_mentions(msg: &str, parts: &[&str]) {
 
 #[test]
 fn the_good_scene_is_accepted() {
-    Scene::parse(GOOD).unwrap();
+    Setup::parse(GOOD).unwrap();
 }
 
 #[test]
@@ -147,9 +147,9 @@ fn load_names_the_file_and_value_errors_name_the_key() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.toml");
     std::fs::write(&path, GOOD.replace("seed = 1", "seed = \"one\"")).unwrap();
-    let err = Scene::load(&path).unwrap_err();
+    let err = Setup::load(&path).unwrap_err();
     assert!(matches!(err, Error::SceneSyntax { .. }));
     assert_mentions(&err.to_string(), &["bad.toml", "seed"]);
-    let missing = Scene::load(&dir.path().join("none.toml")).unwrap_err();
+    let missing = Setup::load(&dir.path().join("none.toml")).unwrap_err();
     assert_mentions(&missing.to_string(), &["none.toml"]);
 }

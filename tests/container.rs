@@ -12,10 +12,10 @@ use std::ops::ControlFlow;
 use std::path::Path;
 use std::process::{Command, Output};
 use voxpack::checkpoint::crc32_words;
-use voxpack::fixed::{BASE_FILE, Fixed};
+use voxpack::fixed::BASE_FILE;
 use voxpack::stats::packing::for_each_row;
 use voxpack::stats::{BulkChoice, Options, Packing};
-use voxpack::{Engine, Scene};
+use voxpack::{Engine, Setup};
 
 fn voxpack(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_voxpack"))
@@ -130,7 +130,7 @@ fn a_base_from_a_height_map_lies_below_every_particle() {
     let text = with("[base]\nheight_map = \"hills.csv\"\nscale = 1.5\n");
     let scene_path = dir.path().join("scene.toml");
     std::fs::write(&scene_path, &text).unwrap();
-    let mut engine = Engine::in_memory(Scene::load(&scene_path).unwrap()).unwrap();
+    let mut engine = Engine::in_memory(Setup::load(&scene_path).unwrap()).unwrap();
     engine.run(|_| {});
     let fixed = engine.fixed().unwrap();
     assert_eq!(fixed.top(0, 0), (1.5f64 * 9.0).round() as u32);
@@ -234,9 +234,9 @@ fn a_resumed_run_rebuilds_the_same_fixed_voxels() {
     bits[0] |= 1;
     std::fs::write(part.join("box.bits"), &bits).unwrap();
     // The folder's scene rebuilds exactly the fixed voxels of the original.
-    let copy = Scene::load(&part.join("scene.toml")).unwrap();
-    let original = Engine::in_memory(copy.clone()).unwrap();
-    let fixed = Fixed::of_scene(&copy).unwrap().unwrap();
+    let copy = Setup::load(&part.join("scene.toml")).unwrap();
+    let fixed = copy.fixed().unwrap().clone();
+    let original = Engine::in_memory(copy).unwrap();
     assert_eq!(original.fixed(), Some(&fixed));
     let bits = std::fs::read(part.join("box.bits")).unwrap();
     let mut g = voxpack::Grid::in_memory(original.grid().dims());
@@ -263,8 +263,7 @@ fn a_coating_packs_onto_an_earlier_run() {
     let out = dir.path().join("coat");
     ok(voxpack(&["run", s(&scene), "--out", s(&out), "--quiet"]));
     // The base is the bed's top surface: per column its highest voxel + 1.
-    let bed = Scene::load(&first.join("scene.toml")).unwrap();
-    let dims = voxpack::engine::scene_dims(&bed);
+    let dims = Setup::load(&first.join("scene.toml")).unwrap().dims();
     let mut g = voxpack::Grid::in_memory(dims);
     let bits = std::fs::read(first.join("box.bits")).unwrap();
     for (w, c) in g.words_mut().iter_mut().zip(bits.chunks_exact(8)) {
@@ -274,8 +273,7 @@ fn a_coating_packs_onto_an_earlier_run() {
     std::fs::remove_dir_all(&first).unwrap();
     let copy = std::fs::read_to_string(out.join("scene.toml")).unwrap();
     assert!(copy.contains("height_map = \"base.csv\""), "{copy}");
-    let scene = Scene::load(&out.join("scene.toml")).unwrap();
-    let mut engine = Engine::in_memory(scene).unwrap();
+    let mut engine = Engine::in_memory(Setup::load(&out.join("scene.toml")).unwrap()).unwrap();
     assert_eq!(engine.fixed().unwrap().tops(), &top[..]);
     engine.run(|_| {});
     each_voxel(&engine, |x, y, z| {
@@ -293,7 +291,7 @@ fn load_error(scene: &str, files: &[(&str, &[u8])]) -> String {
     }
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, scene).unwrap();
-    let e = Scene::load(&path).unwrap_err().to_string();
+    let e = Setup::load(&path).unwrap_err().to_string();
     assert!(!e.contains('\n'), "{e}");
     e
 }
@@ -362,7 +360,7 @@ fn without_either_section_the_run_is_exactly_the_reference() {
     std::fs::write(dir.path().join("flat.csv"), zeros.repeat(40)).unwrap();
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, with("[base]\nheight_map = \"flat.csv\"\n")).unwrap();
-    let mut flat = Engine::in_memory(Scene::load(&path).unwrap()).unwrap();
+    let mut flat = Engine::in_memory(Setup::load(&path).unwrap()).unwrap();
     flat.run(|_| {});
     assert_eq!(flat.fixed().unwrap().voxels(), 0);
     assert!(flat.grid().words() == plain.grid().words());

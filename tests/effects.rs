@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use voxpack::{Engine, Scene};
+use voxpack::{Engine, Setup};
 
 const BED: &str = r#"
 seed = 14
@@ -48,7 +48,7 @@ fn kicks_lift_a_settled_bed_while_it_shakes_and_it_settles_back() {
     // All in by step 30; from step 600 shake for 100 steps every 300.
     let text =
         with_vibration("every = 300\nduration = 100\nstart = 600\nrebound = 0.5\nkick = 0.2");
-    let mut e = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
+    let mut e = Engine::in_memory(Setup::parse(&text).unwrap()).unwrap();
     let mut at = std::collections::HashMap::new();
     e.run(|e| {
         if [600, 700, 900].contains(&e.step()) {
@@ -79,7 +79,7 @@ fn bad_vibration_keys_are_refused_with_their_names() {
         ("every = 10\nduration = 5\nkick = -0.1", "vibration.kick"),
         ("every = 10\nduration = 5\nshake = 1", "shake"),
     ] {
-        let err = Scene::parse(&with_vibration(block))
+        let err = Setup::parse(&with_vibration(block))
             .unwrap_err()
             .to_string();
         assert!(err.contains(key), "{block}: {err}");

@@ -4,9 +4,8 @@
 mod common;
 
 use common::*;
-use voxpack::engine::scene_dims;
 use voxpack::rng::entry_stream;
-use voxpack::{Engine, Grid, Scene, StopReason};
+use voxpack::{Engine, Grid, Setup, StopReason};
 
 /// A scene of one or more `[[species]]` blocks in a box.
 fn scene(box_: &str, extra: &str, species: &str) -> String {
@@ -69,7 +68,7 @@ fn needles_and_platelets_turning_over_a_long_run_keep_their_limits() {
          [[species]]\nshape = \"cuboid\"\nsize = [16, 16, 2]\ncount = 25\n\
          [species.rotation]\nstep = 10\nmax_deviation = [20, 20, 180]\nmax_change = 10",
     );
-    let mut e = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
+    let mut e = Engine::in_memory(Setup::parse(&text).unwrap()).unwrap();
     let seed = e.scene().seed;
     e.run(|e| {
         if e.step() % 100 == 0 {
@@ -163,7 +162,7 @@ fn rebound_0_never_moves_up_and_rebound_1_stays_valid() {
         )
         .replace("rebound = 0.2", &format!("rebound = {rebound}"))
     };
-    let mut e = Engine::in_memory(Scene::parse(&text("0.0")).unwrap()).unwrap();
+    let mut e = Engine::in_memory(Setup::parse(&text("0.0")).unwrap()).unwrap();
     let mut heights: Vec<i32> = Vec::new();
     e.run(|e| {
         heights.resize(e.particles().len(), i32::MAX);
@@ -193,7 +192,7 @@ fn a_million_steps_of_a_small_scene_stay_in_the_box() {
          [species.rotation]\nstep = 30\nmax_deviation = [60, 30, 90]\nmax_change = 30\ninitial = \"random\"",
     )
     .replace("rebound = 0.2", "rebound = 0.9");
-    let mut e = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
+    let mut e = Engine::in_memory(Setup::parse(&text).unwrap()).unwrap();
     let seed = e.scene().seed;
     e.run(|e| {
         if e.step() % 1000 == 0 {
@@ -224,8 +223,8 @@ fn a_box_of_more_than_2_to_the_32_voxels_packs_correctly() {
         "[[species]]\nshape = \"sphere\"\ndiameter = 9\ncount = 40",
     )
     .replace("rebound = 0.2", "rebound = 1.0");
-    let scene = Scene::parse(&text).unwrap();
-    let dims = scene_dims(&scene);
+    let scene = Setup::parse(&text).unwrap();
+    let dims = scene.dims();
     assert!(dims.voxels() > 1 << 32);
     let dir = tempfile::tempdir().unwrap();
     let grid = Grid::create_sparse(dims, &dir.path().join("box.bits")).unwrap();

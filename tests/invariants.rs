@@ -7,7 +7,7 @@ use common::*;
 use voxpack::engine::redraw;
 use voxpack::motion::{try_naive_move, try_shell_move};
 use voxpack::rng::{below, stream};
-use voxpack::{Engine, Grid, Particle, Scene};
+use voxpack::{Engine, Grid, Particle, Scene, Setup};
 
 #[test]
 fn every_example_scene_keeps_the_redraw_invariant() {
@@ -22,7 +22,7 @@ fn every_example_scene_keeps_the_redraw_invariant() {
         // Long enough for every species to enter and pile up, short enough
         // for a test.
         scene.stop.max_steps = 400;
-        let mut engine = Engine::in_memory(scene).unwrap();
+        let mut engine = Engine::in_memory(Setup::new(scene).unwrap()).unwrap();
         engine.run(|_| {});
         assert!(engine.particles().len() > 50, "{}", path.display());
         assert_redraw_invariant(&engine);
@@ -133,7 +133,7 @@ fn walls_and_floor_are_never_entered() {
     let text = MIXED_WALLS
         .replace("y = \"periodic\"", "y = \"wall\"")
         .replace("rebound = 0.3", "rebound = 1.0");
-    let mut engine = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
+    let mut engine = Engine::in_memory(Setup::parse(&text).unwrap()).unwrap();
     let d = engine.grid().dims();
     let mut touched_floor = false;
     engine.run(|e| {
@@ -175,7 +175,7 @@ shape = "cuboid"
 size = [4, 3, 2]
 count = 1
 "#;
-    let engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+    let engine = Engine::in_memory(Setup::parse(text).unwrap()).unwrap();
     let sprite = engine.catalog().get(0, 0).clone();
     let dims = engine.grid().dims();
     let mut grid = Grid::in_memory(dims);

@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use voxpack::{Engine, Scene};
+use voxpack::{Engine, Setup};
 
 /// A scene deep enough for several slabs: walls in x, mixed shapes.
 const DEEP: &str = r#"
@@ -37,7 +37,7 @@ count = 100
 "#;
 
 fn run_with(text: &str, threads: usize, slabs: Option<usize>) -> Engine {
-    let mut engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+    let mut engine = Engine::in_memory(Setup::parse(text).unwrap()).unwrap();
     engine.set_threads(threads).unwrap();
     engine.set_slab_limit(slabs);
     engine.run(|_| {});

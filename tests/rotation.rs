@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use voxpack::orient::Lattice;
 use voxpack::sprite::Sprite;
-use voxpack::{Engine, Scene, ShapeSpec};
+use voxpack::{Engine, Setup, ShapeSpec};
 
 /// Counts and connectivity of a shape at every orientation of a 30° lattice
 /// (1,728 orientations), against its reference map.
@@ -102,11 +102,11 @@ fn a_one_voxel_thick_shape_may_not_turn_and_the_error_says_why() {
         let text = format!(
             "[box]\nnx = 64\nny = 64\nnz = 64\n[[species]]\n{shape}\ncount = 1\n[species.rotation]\nstep = 15\n"
         );
-        let err = Scene::parse(&text).unwrap_err().to_string();
+        let err = Setup::parse(&text).unwrap_err().to_string();
         assert!(err.contains("species[0].rotation"), "{err}");
         assert!(err.contains("at least 2"), "{err}");
         // Without rotation it packs as it is.
-        Scene::parse(&text.replace("[species.rotation]\nstep = 15\n", "")).unwrap();
+        Setup::parse(&text.replace("[species.rotation]\nstep = 15\n", "")).unwrap();
     }
 }
 
@@ -135,8 +135,8 @@ initial = "random"
 
 #[test]
 fn a_million_turns_never_drift_nor_leave_the_limits() {
-    let scene = Scene::parse(NEEDLE).unwrap();
-    let spec = scene.shape_spec(0).unwrap();
+    let scene = Setup::parse(NEEDLE).unwrap();
+    let spec = scene.class(0).shape.clone();
     let mut engine = Engine::in_memory(scene).unwrap();
     let rule = *engine.catalog().rule(0).unwrap();
     let mut initial = None;
@@ -271,7 +271,7 @@ fn both_ways_of_trying_a_turn_give_the_same_outcome_and_box() {
         (MIXED_TURNING.to_string(), 800),
         (MIXED_TURNING.replace("\"wall\"", "\"periodic\""), 200),
     ] {
-        let mut engine = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
+        let mut engine = Engine::in_memory(Setup::parse(&text).unwrap()).unwrap();
         engine.set_threads(1).unwrap();
         for _ in 0..steps {
             engine.step_once();

@@ -8,9 +8,9 @@ mod common;
 use common::cube_mesh;
 use std::f64::consts::PI;
 use std::path::Path;
-use voxpack::Scene;
+use voxpack::Setup;
 use voxpack::shape::{ShapeSpec, npy, nrrd, stl};
-use voxpack::sizes::report;
+use voxpack::stats::sizes as report;
 
 type Tri = [[f64; 3]; 3];
 
@@ -169,12 +169,12 @@ fn voxel_maps_written_and_read_back_are_identical() {
         "[box]\nnx = 20\nny = 20\nnz = 20\n[[species]]\nshape = \"voxels\"\nfile = \"grain.npy\"\ncount = 1\n",
     )
     .unwrap();
-    let scene = Scene::load(&scene_path).unwrap();
-    assert_eq!(scene.shape_spec(0).unwrap().voxelise(), map);
+    let scene = Setup::load(&scene_path).unwrap();
+    assert_eq!(*scene.class(0).reference, map);
 }
 
-fn scene_with(species: &str) -> Result<Scene, voxpack::Error> {
-    Scene::parse(&format!(
+fn scene_with(species: &str) -> Result<Setup, voxpack::Error> {
+    Setup::parse(&format!(
         "seed = 3\n[box]\nnx = 80\nny = 80\nnz = 80\n{species}"
     ))
 }
@@ -195,12 +195,9 @@ fn ten_thousand_lognormal_sizes_pass_a_kolmogorov_smirnov_test() {
     assert!(d < 1.63 / 100.0, "KS distance {d}");
     // Each class size is within half a class (0.5 %) of the sizes in it,
     // and the spheres have the size of their class.
-    for (i, s) in scene.species.iter().enumerate() {
-        let size = s.class.as_ref().unwrap().size.unwrap();
-        assert_eq!(
-            scene.shape_spec(i).unwrap(),
-            ShapeSpec::Sphere { diameter: size }
-        );
+    for c in scene.classes() {
+        let size = c.size.unwrap();
+        assert_eq!(c.shape, ShapeSpec::Sphere { diameter: size });
     }
     // By volume: the volume median is what the scene gives.
     let scene = scene_with(
@@ -229,13 +226,13 @@ fn tables_and_mixtures_get_their_shares() {
     )
     .unwrap();
     // Equal volumes: (9/6)^3 = 3.375 times as many small ones.
-    let counts: Vec<u32> = scene.species.iter().map(|s| s.count).collect();
+    let counts: Vec<u32> = scene.classes().iter().map(|c| c.count).collect();
     assert_eq!(counts, vec![771, 229]);
-    let e = scene.shape_spec(1).unwrap().equivalent_diameter();
+    let e = scene.class(1).shape.equivalent_diameter();
     assert!((e - 9.0).abs() < 1e-9);
     // A mixture by volume of two sphere sizes: 30 % by volume of d = 10
     // among d = 5 spheres.
-    let scene = Scene::parse(
+    let scene = Setup::parse(
         "[box]\nnx = 40\nny = 40\nnz = 40\n[mixture]\nparticles = 1000\nby = \"volume\"\n\
          [[species]]\nshape = \"sphere\"\ndiameter = 10\nfraction = 0.3\n\
          [[species]]\nshape = \"sphere\"\ndiameter = 5\nfraction = 0.7\n",
@@ -313,7 +310,7 @@ fn broken_files_name_the_file_and_the_problem() {
         "{e}"
     );
     let warned = scene_with(&format!("{species}pieces = \"warn\"\n")).unwrap();
-    assert_eq!(warned.warnings.len(), 1);
+    assert_eq!(warned.warnings().len(), 1);
 }
 
 #[test]
@@ -335,15 +332,15 @@ fn a_mixture_of_an_stl_shape_and_sized_spheres_packs_and_survives_its_scene_copy
          [species.sizes]\nlognormal = { median = 5.0, gsd = 1.2 }\nresolution = 0.05\n",
     )
     .unwrap();
-    let scene = Scene::load(&scene_path).unwrap();
+    let scene = Setup::load(&scene_path).unwrap();
     // The copy a run folder keeps names the mesh by its absolute path and
     // expands into the same classes, so a resumed run packs the same.
-    let copy = Scene::parse(&toml::to_string_pretty(&scene).unwrap()).unwrap();
-    assert!(copy.requested[0].file.as_ref().unwrap().is_absolute());
-    assert_eq!(copy.species.len(), scene.species.len());
-    for i in 0..scene.species.len() {
-        assert_eq!(copy.species[i].count, scene.species[i].count);
-        assert_eq!(copy.shape_spec(i).unwrap(), scene.shape_spec(i).unwrap());
+    let copy = Setup::parse(&toml::to_string_pretty(scene.scene()).unwrap()).unwrap();
+    assert!(copy.scene().species[0].file.as_ref().unwrap().is_absolute());
+    assert_eq!(copy.classes().len(), scene.classes().len());
+    for (c, s) in copy.classes().iter().zip(scene.classes()) {
+        assert_eq!(c.count, s.count);
+        assert_eq!(c.shape, s.shape);
     }
     let mut engine = voxpack::Engine::in_memory(scene).unwrap();
     engine.run(|_| {});
@@ -393,12 +390,12 @@ fn analytic_shapes_check_their_keys() {
         "shape = \"superellipsoid\"\nsize = [40, 40, 24]\nexponents = [0.3, 0.3]\n",
         "shape = \"superellipsoid\"\nsize = [40, 40, 40]\nexponents = [3.0, 3.0]\n",
     ] {
-        let scene = Scene::parse(&format!(
+        let scene = Setup::parse(&format!(
             "[box]\nnx = 128\nny = 128\nnz = 128\n[[species]]\n{keys}count = 1\n"
         ))
         .unwrap();
-        let shape = scene.shape_spec(0).unwrap();
-        let ratio = shape.voxelise().count() as f64 / shape.nominal_volume();
+        let c = scene.class(0);
+        let ratio = c.reference.count() as f64 / c.shape.nominal_volume();
         assert!((ratio - 1.0).abs() < 0.015, "{keys}: {ratio}");
     }
 }

@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use voxpack::{Engine, Scene};
+use voxpack::{Engine, Setup};
 
 /// Spheres entering one at a time: the bed below sleeps while newcomers
 /// land on it and wake its top.
@@ -32,7 +32,7 @@ count = 120
 "#;
 
 fn engine(text: &str, threads: usize) -> Engine {
-    let mut e = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+    let mut e = Engine::in_memory(Setup::parse(text).unwrap()).unwrap();
     e.set_threads(threads).unwrap();
     e
 }
@@ -117,7 +117,7 @@ fn bad_sleeping_values_are_named() {
         ("every = 3", "unknown field `every`"),
     ] {
         let text = ONE_BY_ONE.replace("after = 10\ncell = 4", block);
-        let err = Scene::parse(&text).unwrap_err().to_string();
+        let err = Setup::parse(&text).unwrap_err().to_string();
         assert!(err.contains(needle), "{block}: {err}");
     }
 }

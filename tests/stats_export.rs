@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use voxpack::export::{self, Data, Format, Request};
 use voxpack::stats::{self, BulkChoice, Options, Packing, Region, RegionSpec};
-use voxpack::{Dims, Grid, Particle, Scene, Sprite, VoxelMap};
+use voxpack::{Dims, Grid, Particle, Setup, Sprite, VoxelMap};
 
 // ---------------------------------------------------------------------------
 // A counting allocator: the bytes allocated on the current thread while
@@ -129,7 +129,7 @@ fn packing<'a>(grid: &'a Grid, particles: &'a [Particle], sprites: &'a Vec<Sprit
         sprites,
         species: sprites.len(),
         fixed: None,
-        scene: None,
+        setup: None,
     }
 }
 
@@ -548,13 +548,13 @@ fn read_vtk(path: &Path) -> Read {
 /// What the box holds in `region`: occupancy from the box's bits, labels
 /// (id + 1) and species (index + 1) from each particle's analytic shape
 /// voxelised and placed at its anchor — not through voxpack's label code.
-fn expected(grid: &Grid, scene: &Scene, ps: &[Particle], data: Data, r: &Region) -> Read {
+fn expected(grid: &Grid, setup: &Setup, ps: &[Particle], data: Data, r: &Region) -> Read {
     let d = grid.dims();
     let size = r.size().map(|n| n as usize);
     let mut owner = HashMap::new();
     if data != Data::Occupancy {
         for p in ps {
-            let map = scene.shape_spec(p.species as usize).unwrap().voxelise();
+            let map = setup.class(p.species as usize).shape.voxelise();
             let e = map.extent();
             for k in 0..e[2] as i64 {
                 for j in 0..e[1] as i64 {
@@ -572,7 +572,7 @@ fn expected(grid: &Grid, scene: &Scene, ps: &[Particle], data: Data, r: &Region)
                             p.id + 1
                         } else {
                             // The scene's species, not the size class.
-                            scene.owner(p.species as usize) as u32 + 1
+                            setup.class(p.species as usize).owner as u32 + 1
                         };
                         assert!(
                             owner.insert((x, y, z), v).is_none(),
@@ -631,7 +631,7 @@ count = 60
 #[test]
 fn exports_read_back_equal_the_box() {
     let engine = common::run_scene(SCENE);
-    let scene = engine.scene().clone();
+    let setup = engine.setup().clone();
     let p = Packing::of_engine(&engine);
     let d = p.dims();
     let dir = tempfile::tempdir().unwrap();
@@ -661,11 +661,11 @@ fn exports_read_back_equal_the_box() {
             let report = export::export(&p, &req).unwrap();
             assert!(report.slabs > 1, "{report:?}");
             assert_eq!(report.files.len(), 5);
-            let want = expected(engine.grid(), &scene, engine.particles(), data, region);
+            let want = expected(engine.grid(), &setup, engine.particles(), data, region);
             assert!(want.values.iter().any(|&v| v > 1) || data == Data::Occupancy);
             if data == Data::Species {
                 // Three size classes, two scene species: values 0..=2.
-                assert_eq!(scene.species.len(), 3);
+                assert_eq!(setup.classes().len(), 3);
                 assert!(want.values.iter().all(|&v| v <= 2));
             }
             let with = |ext: &str| PathBuf::from(format!("{}.{ext}", stem.display()));
@@ -970,7 +970,7 @@ fn stats_of_a_run_stopped_at_a_checkpoint() {
     let out = dir.path().join("run");
     std::fs::create_dir(&out).unwrap();
     std::fs::write(out.join("scene.toml"), SCENE).unwrap();
-    let mut engine = voxpack::Engine::in_memory(Scene::parse(SCENE).unwrap()).unwrap();
+    let mut engine = voxpack::Engine::in_memory(Setup::parse(SCENE).unwrap()).unwrap();
     for _ in 0..30 {
         engine.step_once();
     }

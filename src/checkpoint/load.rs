@@ -13,12 +13,12 @@ use super::atomic::{bad_file, rename, sync_dir};
 use super::checksum::{crc32, crc32_words};
 use super::state::{self, BackingKind, FileSum, RunState};
 use super::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
-use crate::engine::{Engine, scene_dims};
+use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
 use crate::plan::BOX_FILE;
-use crate::scene::Scene;
+use crate::scene::{Scene, Setup};
 use std::io::Read;
 use std::path::Path;
 
@@ -65,10 +65,17 @@ pub fn check_scene_sum(dir: &Path, actual: &FileSum, state: &RunState) -> Result
     Ok(())
 }
 
-/// The scene in the folder's scene text; errors name the file.
-pub fn parse_scene(dir: &Path, text: &str) -> Result<Scene> {
+/// The setup of the folder's scene text, run to `max_steps` when given;
+/// errors name the file.
+pub fn parse_setup(dir: &Path, text: &str, max_steps: Option<u64>) -> Result<Setup> {
     let path = dir.join(SCENE_FILE);
-    Scene::parse_in(text, dir).map_err(|e| match e {
+    let setup = Scene::parse_in(text, dir).and_then(|mut scene| {
+        if let Some(max) = max_steps {
+            scene.stop.max_steps = max;
+        }
+        Setup::new(scene)
+    });
+    setup.map_err(|e| match e {
         Error::SceneSyntax { message, .. } => Error::SceneSyntax { path, message },
         Error::SceneValue { key, message } => {
             bad_file(&path, format!("scene key `{key}`: {message}"))
@@ -188,16 +195,17 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
     let (text, scene_sum) = read_scene_text(dir)?;
     check_scene_sum(dir, &scene_sum, &state)?;
     super::shapes::check_shape_sums(&state)?;
-    let mut scene = parse_scene(dir, &text)?;
-    if scene.seed != state.seed {
+    let setup = parse_setup(dir, &text, Some(state.max_steps))?;
+    let seed = setup.scene().seed;
+    if seed != state.seed {
         return Err(bad_file(
             &dir.join(STATE_FILE),
-            format!("seed {}, but {SCENE_FILE} says {}", state.seed, scene.seed),
+            format!("seed {}, but {SCENE_FILE} says {seed}", state.seed),
         ));
     }
     let (table, source) = read_full_table(dir, &state)?;
     let (particles, stamps) = (table.particles, table.stamps);
-    let dims = scene_dims(&scene);
+    let dims = setup.dims();
     let box_path = dir.join(BOX_FILE);
     if state.box_file.bytes != dims.bytes() {
         return Err(bad_file(
@@ -221,10 +229,9 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
     };
     let grid = open_box()?;
     let box_crc = crc32_words(grid.words());
-    scene.stop.max_steps = state.max_steps;
     // The stamps of a run with sleeping go back with the table they came in.
     let resume = |grid: Grid, particles: Vec<Particle>| {
-        let mut engine = Engine::resume(scene.clone(), grid, particles, state.engine.clone())?;
+        let mut engine = Engine::resume(setup.clone(), grid, particles, state.engine.clone())?;
         match (&stamps, engine.stamps()) {
             (Some(st), Some(live)) if st.cell == live.cell() && st.cells == live.cells() => {
                 engine.restore_stamps(&st.values)?

@@ -24,6 +24,7 @@ mod save;
 mod schedule;
 mod shapes;
 pub mod state;
+mod surface;
 pub mod table;
 mod verify;
 
@@ -35,6 +36,7 @@ pub use save::{RunMeta, Saved, save};
 pub use schedule::Schedule;
 pub use shapes::shape_sums;
 pub use state::{BackingKind, FileSum, RunState};
+pub use surface::read_run_surface;
 pub use verify::{Check, Report, verify};
 
 /// The state file, renamed into place last.

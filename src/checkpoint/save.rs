@@ -82,7 +82,7 @@ pub fn save(dir: &Path, engine: &Engine, meta: &RunMeta) -> Result<Saved> {
     let state = RunState {
         seed: engine.scene().seed,
         engine: engine.state(),
-        max_steps: engine.scene().stop.max_steps,
+        max_steps: engine.max_steps(),
         settle_rule: meta.settle_rule,
         slab_limit: meta.slab_limit,
         backing,

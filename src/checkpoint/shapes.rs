@@ -16,7 +16,7 @@ use std::path::Path;
 /// parsing), each once, in scene order.
 pub fn shape_sums(scene: &Scene) -> Result<Vec<FileSum>> {
     let mut sums: Vec<FileSum> = Vec::new();
-    for path in scene.requested.iter().filter_map(|s| s.file.as_deref()) {
+    for path in scene.species.iter().filter_map(|s| s.file.as_deref()) {
         let file = path.display().to_string();
         if sums.iter().any(|s| s.file == file) {
             continue;

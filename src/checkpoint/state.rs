@@ -11,7 +11,7 @@
 
 use super::atomic::bad_file;
 use super::checksum::crc32;
-use crate::engine::EngineState;
+use crate::engine::saved::EngineState;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;

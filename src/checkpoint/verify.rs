@@ -11,7 +11,7 @@ use super::load::{self, TableSource};
 use super::lock::DirLock;
 use super::state::RunState;
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
-use crate::engine::{Engine, EngineState, scene_dims};
+use crate::engine::{Engine, EngineState};
 use crate::error::Result;
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
@@ -113,8 +113,8 @@ pub fn verify(dir: &Path) -> Result<Report> {
                     }
                 }
             }
-            match load::parse_scene(dir, &text) {
-                Ok(scene) => Some(scene),
+            match load::parse_setup(dir, &text, None) {
+                Ok(setup) => Some(setup),
                 Err(e) => {
                     report.fail(e.to_string());
                     None
@@ -125,11 +125,11 @@ pub fn verify(dir: &Path) -> Result<Report> {
 
     let particles = check_table(dir, state.as_ref(), &mut report);
 
-    let Some(scene) = scene else {
+    let Some(setup) = scene else {
         report.fail("no re-draw: the scene copy is unusable".to_string());
         return Ok(report);
     };
-    let dims = scene_dims(&scene);
+    let dims = setup.dims();
     let file_box = check_box(dir, dims, state.as_ref(), &mut report);
     let Some(particles) = particles else {
         report.fail(format!("no re-draw: {TABLE_FILE} is unusable"));
@@ -143,7 +143,7 @@ pub fn verify(dir: &Path) -> Result<Report> {
         .map_or_else(blank_state, |s| s.engine.clone());
     let have_box = file_box.is_some();
     let grid = file_box.unwrap_or_else(|| Grid::in_memory(dims));
-    let engine = match Engine::resume(scene, grid, particles, engine_state) {
+    let engine = match Engine::resume(setup, grid, particles, engine_state) {
         Ok(e) => e,
         Err(e) => {
             report.fail(load::name_the_file(dir, e).to_string());

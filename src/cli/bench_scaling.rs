@@ -5,7 +5,7 @@
 use super::BenchScalingArgs;
 use std::fmt::Write as _;
 use std::time::Instant;
-use voxpack::{Engine, Error, Particle, Scene};
+use voxpack::{Engine, Error, Particle, Scene, Setup};
 
 /// One thread count's measurement.
 struct Row {
@@ -28,8 +28,8 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
     let mut scene = Scene::load(&args.scene)?;
     if let Some(max) = args.max_steps {
         scene.stop.max_steps = max;
-        scene.validate()?;
     }
+    let setup = Setup::new(scene)?;
     if args.threads.is_empty() || args.threads.contains(&0) {
         return Err(Error::option("--threads", "a list of thread counts >= 1, e.g. 1,2,4").into());
     }
@@ -47,7 +47,7 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
     let mut reference: Option<(Vec<u64>, Vec<Particle>)> = None;
     for round in 1..=args.repeats {
         for (i, &threads) in args.threads.iter().enumerate() {
-            let mut engine = Engine::in_memory(scene.clone())?;
+            let mut engine = Engine::in_memory(setup.clone())?;
             engine.set_threads(threads)?;
             engine.set_slab_limit(args.slabs);
             let start = Instant::now();
@@ -68,7 +68,7 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
             );
             last[i] = Some((engine.moves(), engine.timing()));
             if args.ceiling && threads > 1 {
-                let t = independent_copies(&scene, threads);
+                let t = independent_copies(&setup, threads);
                 eprintln!(
                     "round {round}/{}: {threads} independent one-thread copies at once {t:.3} s",
                     args.repeats
@@ -116,13 +116,13 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
 
 /// Seconds `copies` independent one-thread packings of `scene` take when
 /// run at once.
-fn independent_copies(scene: &Scene, copies: usize) -> f64 {
+fn independent_copies(setup: &Setup, copies: usize) -> f64 {
     let start = Instant::now();
     std::thread::scope(|scope| {
         for _ in 0..copies {
-            let scene = scene.clone();
+            let setup = setup.clone();
             scope.spawn(move || {
-                let mut e = Engine::in_memory(scene).expect("the scene was valid above");
+                let mut e = Engine::in_memory(setup).expect("the setup is valid");
                 e.run(|_| {});
             });
         }

@@ -82,13 +82,13 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
         wall_seconds: state.wall_seconds,
         checkpoints: state.checkpoints,
     };
-    let limit = engine.scene().stop.max_steps;
+    let limit = engine.max_steps();
     if engine.stop_reason().is_none() && !args.quiet {
         eprintln!(
             "resuming {} at step {step} ({} of {} particles in) on {threads} thread(s), to at most step {limit}{}",
             shell_word(dir),
             engine.particles().len(),
-            engine.scene().total_particles(),
+            engine.setup().total_particles(),
             if settle_rule { " or until settled" } else { "" }
         );
     }

@@ -14,7 +14,7 @@ use voxpack::checkpoint::{self, DirLock, FileSum, RunMeta, STATE_FILE, Schedule,
 use voxpack::output::{RunInfo, SUMMARY_JSON, write_results};
 use voxpack::plan::{BOX_FILE, BackingChoice, Plan, human_bytes};
 use voxpack::scene::CheckpointSpec;
-use voxpack::{Backing, Engine, Error, Grid, Scene};
+use voxpack::{Backing, Engine, Error, Grid, Scene, Setup};
 
 /// Files whose presence marks a folder as holding a run.
 const RUN_FILES: [&str; 7] = [
@@ -63,13 +63,13 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         scene.stop.max_steps = max;
     }
     scene.checkpoint = checkpoint_spec(&scene.checkpoint, &args.checkpoints)?;
-    scene.validate()?;
+    let mut setup = Setup::new(scene)?;
     let threads = threads_arg(args.threads)?;
     if args.slabs == Some(0) {
         return Err(Error::option("--slabs", "0; at least 1").into());
     }
-    let plan = Plan::new(&scene)?;
-    for w in &scene.warnings {
+    let plan = Plan::new(&setup);
+    for w in setup.warnings() {
         eprintln!("warning: {w}");
     }
     refuse_used_folder(&args.out)?;
@@ -91,9 +91,9 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     let _lock = DirLock::exclusive(&args.out)?;
     // The base surface goes into the folder too, so it resumes on its own.
-    voxpack::fixed::store_base(&mut scene, &args.out)?;
+    setup.store_base(&args.out)?;
     let scene_copy = args.out.join(checkpoint::SCENE_FILE);
-    let text = toml::to_string_pretty(&scene).context("serialising the scene")?;
+    let text = setup.scene().to_toml()?;
     let scene_tmp = args.out.join(format!("{}.tmp", checkpoint::SCENE_FILE));
     checkpoint::write_synced(&scene_tmp, text.as_bytes())?;
     checkpoint::rename(&scene_tmp, &scene_copy)?;
@@ -103,10 +103,11 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         crc32: checkpoint::crc32(text.as_bytes()),
     };
 
-    let shape_files = checkpoint::shape_sums(&scene)?;
+    let shape_files = checkpoint::shape_sums(setup.scene())?;
     let grid = Grid::new(plan.dims, &backing)?;
-    let schedule = Schedule::new(scene.checkpoint.every_steps, scene.checkpoint.every_seconds);
-    let mut engine = Engine::new(scene, grid)?;
+    let checkpoints = &setup.scene().checkpoint;
+    let schedule = Schedule::new(checkpoints.every_steps, checkpoints.every_seconds);
+    let mut engine = Engine::new(setup, grid)?;
     engine.set_threads(threads)?;
     engine.set_slab_limit(args.slabs);
     engine.set_cache_budget(args.sprite_cache_mib.saturating_mul(1 << 20))?;
@@ -147,7 +148,7 @@ pub fn checkpoint_spec(
     } else {
         "checkpoint.every_seconds"
     };
-    spec.validate(key)?;
+    spec.check(key)?;
     Ok(spec)
 }
 
@@ -326,7 +327,7 @@ impl Session {
 /// Steps `session` to its stop rule, writing checkpoints when due and on
 /// Ctrl-C, then the final checkpoint and the results.
 pub fn drive(mut s: Session, interrupt: &Interrupt) -> anyhow::Result<()> {
-    let total = s.engine.scene().total_particles();
+    let total = s.engine.setup().total_particles();
     let bar = progress_bar(s.quiet, total);
     let (mut last_draw, mut draw_every) = (Instant::now(), Duration::from_millis(200));
     let dims = s.engine.grid().dims();

@@ -5,10 +5,10 @@
 
 use anyhow::Context;
 use std::path::{Path, PathBuf};
-use voxpack::Scene;
+use voxpack::Setup;
 use voxpack::orient::Lattice;
 use voxpack::scene::Species;
-use voxpack::shape::keys::{read_voxels, shape_of};
+use voxpack::scene::keys::{read_voxels, shape_of};
 use voxpack::shape::measure::measure;
 use voxpack::shape::{ShapeSpec, stl};
 
@@ -57,24 +57,26 @@ fn spec_of(args: &ShapeArgs) -> anyhow::Result<(ShapeSpec, String)> {
     }
     match ext.as_deref() {
         Some("toml") => {
-            let scene = Scene::load(path)?;
+            // The whole scene is checked first, as a run would.
+            let setup = Setup::load(path)?;
+            let scene = setup.scene();
             let j = match args.species.parse::<usize>() {
                 Ok(j) => j,
                 Err(_) => scene
-                    .requested
+                    .species
                     .iter()
                     .position(|s| s.name.as_deref() == Some(&args.species))
                     .with_context(|| {
                         format!("option `--species`: no species named `{}`", args.species)
                     })?,
             };
-            let s = scene.requested.get(j).with_context(|| {
+            let s = scene.species.get(j).with_context(|| {
                 format!(
                     "option `--species`: {j}; the scene has {} species",
-                    scene.requested.len()
+                    scene.species.len()
                 )
             })?;
-            let (shape, sizes) = voxpack::sizes::classes::base(s, j)?;
+            let (shape, sizes) = voxpack::scene::classes::base(s, j)?;
             let name = s.name.clone().unwrap_or_else(|| format!("species[{j}]"));
             let shape = match (sizes, args.size) {
                 (None, None) => shape,
@@ -112,7 +114,7 @@ fn spec_of(args: &ShapeArgs) -> anyhow::Result<(ShapeSpec, String)> {
             })?;
             let mut s = inline.s;
             if let Some(f) = &s.file {
-                s.file = Some(voxpack::shape::keys::resolve(f, Path::new("")));
+                s.file = Some(voxpack::scene::keys::resolve(f, Path::new("")));
             }
             Ok((shape_of(&s.keys(), "SPEC")?, s.shape.clone()))
         }
@@ -134,7 +136,7 @@ pub fn shape(args: ShapeArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let (shape, name) = spec_of(&args)?;
     // A dense map of the bounding box is built: refuse one beyond reason.
-    let limit = voxpack::scene::MAX_PARTICLE_EXTENT as f64;
+    let limit = voxpack::limits::MAX_PARTICLE_EXTENT as f64;
     let e = shape.extent();
     if e.iter().any(|&v| !(v.is_finite() && v.ceil() <= limit)) || e.iter().product::<f64>() > 1e9 {
         anyhow::bail!(

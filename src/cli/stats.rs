@@ -93,8 +93,11 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
     let packing = Packing::of_engine(&engine);
     let m = stats::measure(&packing, &opts)?;
     let dims = engine.grid().dims();
-    let names: Vec<String> = (0..engine.scene().species.len())
-        .map(|i| engine.scene().species_name(i))
+    let names: Vec<String> = engine
+        .setup()
+        .classes()
+        .iter()
+        .map(|c| c.name.clone())
         .collect();
     let status = match engine.stop_reason() {
         Some(stop) => format!("finished: {stop}"),
@@ -105,7 +108,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         dir.display(),
         engine.step(),
         engine.particles().len(),
-        engine.scene().total_particles(),
+        engine.setup().total_particles(),
         dims.nx,
         dims.ny,
         dims.nz,

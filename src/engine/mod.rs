@@ -17,21 +17,22 @@ use crate::grid::{Dims, Grid, GridView};
 use crate::motion::MoveRule;
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
-use crate::scene::{Boundary, Scene};
+use crate::scene::{Scene, Setup};
 use crate::sprite::Sprite;
 
 mod costs;
 mod order;
 mod par_sort;
 mod pipeline;
+pub mod saved;
 mod sleep;
 mod state;
 mod sweep;
 mod team;
 mod visit;
 
+pub use saved::EngineState;
 pub use sleep::Stamps;
-pub use state::EngineState;
 pub use sweep::{Kernel, SweepContext, sweep_slab};
 use team::Team;
 
@@ -91,7 +92,9 @@ impl std::ops::AddAssign for MoveCounts {
 
 /// A packing in progress.
 pub struct Engine {
-    scene: Scene,
+    setup: Setup,
+    /// The step limit: the scene's, until [`Engine::extend_to`] moves it.
+    max_steps: u64,
     rule: MoveRule,
     grid: Grid,
     catalog: Catalog,
@@ -124,8 +127,6 @@ pub struct Engine {
     job_costs: [costs::JobCosts; 2],
     /// The sweep's step-start heights and moved flags, reused each step.
     step_buffers: (Vec<i32>, Vec<bool>),
-    /// The container's and the base's voxels; `None` without either.
-    fixed: Option<Fixed>,
 }
 
 /// Where a run's time went, for the scaling report.
@@ -141,59 +142,47 @@ pub struct Timing {
     pub jobs: f64,
 }
 
-/// The box dimensions a scene asks for.
-pub fn scene_dims(scene: &Scene) -> Dims {
-    let b = &scene.box_;
-    Dims::new(
-        b.nx,
-        b.ny,
-        b.nz,
-        b.x == Boundary::Periodic,
-        b.y == Boundary::Periodic,
-    )
-}
-
 impl Engine {
-    /// A new run of a validated `scene` in the empty box `grid`; the fixed
-    /// voxels of its container and base are set in it first.
-    pub fn new(scene: Scene, grid: Grid) -> Result<Engine> {
-        let mut engine = Engine::assemble(scene, grid)?;
-        if let Some(fixed) = &engine.fixed {
+    /// A new run of `setup` in the empty box `grid`; the fixed voxels of
+    /// its container and base are set in it first.
+    pub fn new(setup: Setup, grid: Grid) -> Result<Engine> {
+        let mut engine = Engine::assemble(setup, grid)?;
+        if let Some(fixed) = engine.setup.fixed() {
             fixed.draw(&mut engine.grid);
         }
         Ok(engine)
     }
 
-    /// An engine of `scene` over `grid` as it is (a resumed box already
+    /// An engine of `setup` over `grid` as it is (a resumed box already
     /// holds the fixed voxels).
-    fn assemble(scene: Scene, grid: Grid) -> Result<Engine> {
+    fn assemble(setup: Setup, grid: Grid) -> Result<Engine> {
         let dims = grid.dims();
-        if dims != scene_dims(&scene) {
+        if dims != setup.dims() {
             return Err(Error::value(
                 "box",
                 "the grid does not match the scene's box",
             ));
         }
-        let catalog = Catalog::new(&scene, dims, DEFAULT_CACHE_BYTES)?;
+        let catalog = Catalog::new(&setup, DEFAULT_CACHE_BYTES);
+        let scene = setup.scene();
         // Species enter in a shuffled order drawn from the seed.
-        let mut schedule: Vec<u16> = Vec::with_capacity(scene.total_particles() as usize);
-        for (i, s) in scene.species.iter().enumerate() {
-            schedule.extend(std::iter::repeat_n(i as u16, s.count as usize));
+        let mut schedule: Vec<u16> = Vec::with_capacity(setup.total_particles() as usize);
+        for (i, c) in setup.classes().iter().enumerate() {
+            schedule.extend(std::iter::repeat_n(i as u16, c.count as usize));
         }
         let mut rng = stream(scene.seed, SCHEDULE_STREAM, 0);
         for i in (1..schedule.len()).rev() {
             schedule.swap(i, below(&mut rng, i as u64 + 1) as usize);
         }
         let stamps = scene.sleeping.as_ref().map(|s| Stamps::new(dims, s));
-        let fixed = Fixed::of_scene(&scene)?;
         Ok(Engine {
-            fixed,
             rule: MoveRule {
                 seed: scene.seed,
                 rebound: scene.rebound,
                 kick: 0.0,
             },
-            scene,
+            max_steps: scene.stop.max_steps,
+            setup,
             grid,
             catalog,
             schedule,
@@ -240,14 +229,23 @@ impl Engine {
         self.slab_limit = limit;
     }
 
-    /// A new run of `scene` in an in-memory box.
-    pub fn in_memory(scene: Scene) -> Result<Engine> {
-        let grid = Grid::in_memory(scene_dims(&scene));
-        Engine::new(scene, grid)
+    /// A new run of `setup` in an in-memory box.
+    pub fn in_memory(setup: Setup) -> Result<Engine> {
+        let grid = Grid::in_memory(setup.dims());
+        Engine::new(setup, grid)
     }
 
+    /// What the run packs, validated.
+    pub fn setup(&self) -> &Setup {
+        &self.setup
+    }
+    /// The scene as given.
     pub fn scene(&self) -> &Scene {
-        &self.scene
+        self.setup.scene()
+    }
+    /// The step limit (the scene's, or as [`Engine::extend_to`] moved it).
+    pub fn max_steps(&self) -> u64 {
+        self.max_steps
     }
     pub fn grid(&self) -> &Grid {
         &self.grid
@@ -258,7 +256,7 @@ impl Engine {
     }
     /// The fixed voxels of the container and the base, if any.
     pub fn fixed(&self) -> Option<&Fixed> {
-        self.fixed.as_ref()
+        self.setup.fixed()
     }
     /// The sprite of particle `p`.
     pub fn sprite(&self, p: &Particle) -> &Sprite {
@@ -266,7 +264,7 @@ impl Engine {
     }
     /// Sets the memory budget of the rotated-sprite cache (before the run).
     pub fn set_cache_budget(&mut self, bytes: usize) -> Result<()> {
-        self.catalog = Catalog::new(&self.scene, self.grid.dims(), bytes)?;
+        self.catalog = Catalog::new(&self.setup, bytes);
         Ok(())
     }
     /// Particles in the box, in sweep order (not by id).
@@ -320,7 +318,7 @@ impl Engine {
 
     /// The step itself, on `team`'s threads or on this one.
     fn step_inner(&mut self, team: Option<&Team>) {
-        if self.step.is_multiple_of(self.scene.insertion.every) && self.waiting() > 0 {
+        if self.step.is_multiple_of(self.setup.scene().insertion.every) && self.waiting() > 0 {
             self.insert();
         }
         self.sorter.sort(&mut self.particles, team);
@@ -334,21 +332,21 @@ impl Engine {
     /// top; a particle that finds no free spot in `attempts` tries waits.
     fn insert(&mut self) {
         let dims = self.grid.dims();
-        let mut rng = stream(self.scene.seed, INSERTION_STREAM, self.step);
+        let mut rng = stream(self.rule.seed, INSERTION_STREAM, self.step);
         let mut placed = 0;
-        for _ in 0..self.scene.insertion.per_event {
+        for _ in 0..self.setup.scene().insertion.per_event {
             let Some(&species) = self.schedule.get(self.particles.len()) else {
                 break;
             };
             let id = self.particles.len() as u32;
             let orient = self.catalog.rule(species).map_or(0, |r| {
-                r.initial_orientation(&mut entry_stream(self.scene.seed, id))
+                r.initial_orientation(&mut entry_stream(self.rule.seed, id))
             });
             let sprite = self.catalog.get(species, orient);
             let (lo, hi) = (sprite.full.lo, sprite.full.hi);
             // Anchors that keep the sprite inside on a wall axis, or inside
             // the container's bounding square.
-            let window = self.fixed.as_ref().and_then(Fixed::entry_window);
+            let window = self.setup.fixed().and_then(Fixed::entry_window);
             let span = |a: usize, n: u32, periodic: bool| {
                 if let Some(w) = window {
                     let room = (w[a][1] - w[a][0]) as i64 - (hi[a] - lo[a]) + 1;
@@ -366,7 +364,7 @@ impl Engine {
             let z = dims.nz as i64 - hi[2];
             let mut view = GridView::new(dims, 0, self.grid.words_mut());
             let mut spot = None;
-            for _ in 0..self.scene.insertion.attempts {
+            for _ in 0..self.setup.scene().insertion.attempts {
                 let x = sx.0 + below(&mut rng, sx.1) as i64;
                 let y = sy.0 + below(&mut rng, sy.1) as i64;
                 if !view.hits(&sprite.full, [x, y, z]) {
@@ -397,7 +395,8 @@ impl Engine {
 
     /// Whether the box shakes at the current step.
     pub fn shaking(&self) -> bool {
-        self.scene
+        self.setup
+            .scene()
             .vibration
             .as_ref()
             .is_some_and(|v| v.shaking(self.step))
@@ -452,7 +451,7 @@ impl Engine {
     /// The movement rule at `step`: the scene's, or while the box shakes
     /// the vibration's rebound and kicks.
     pub fn rule_at(&self, step: u64) -> MoveRule {
-        match &self.scene.vibration {
+        match &self.setup.scene().vibration {
             Some(v) if v.shaking(step) => MoveRule {
                 rebound: v.rebound.unwrap_or(self.rule.rebound),
                 kick: v.kick,
@@ -466,7 +465,7 @@ impl Engine {
     /// of the table (see [`redraw_with`]).
     pub fn redrawn(&self) -> Grid {
         redraw_with(
-            self.fixed.as_ref(),
+            self.setup.fixed(),
             self.grid.dims(),
             &self.catalog,
             &self.particles,
@@ -487,8 +486,8 @@ impl Engine {
     }
 
     fn update_stop(&mut self) {
-        let stop = &self.scene.stop;
-        if self.failed_events >= self.scene.insertion.give_up_after {
+        let stop = &self.setup.scene().stop;
+        if self.failed_events >= self.setup.scene().insertion.give_up_after {
             self.stop = Some(StopReason::BoxFull {
                 placed: self.particles.len() as u64,
                 total: self.schedule.len() as u64,
@@ -505,7 +504,7 @@ impl Engine {
                 self.last_sample = Some(h);
             }
         }
-        if self.stop.is_none() && self.step >= stop.max_steps {
+        if self.stop.is_none() && self.step >= self.max_steps {
             self.stop = Some(StopReason::MaxSteps);
         }
     }

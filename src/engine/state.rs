@@ -2,31 +2,12 @@
 //! table: what a checkpoint must keep so that a resumed run continues
 //! exactly as the uninterrupted one would.
 
+use super::saved::EngineState;
 use super::{Engine, MoveCounts, StopReason, Timing};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::particle::Particle;
-use crate::scene::Scene;
-use serde::{Deserialize, Serialize};
-
-/// The counters and stop-rule memory of a run after `step` steps.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EngineState {
-    pub step: u64,
-    pub trials: u64,
-    pub accepted: u64,
-    pub serial: u64,
-    /// Particle-steps skipped asleep (absent before sleeping existed).
-    #[serde(default)]
-    pub slept: u64,
-    /// Consecutive insertion events that placed nothing.
-    pub failed_events: u64,
-    /// Mean centroid height at the last settle sample.
-    pub last_sample: Option<f64>,
-    /// `settled`, `max_steps` or `box_full`, once the run has stopped.
-    pub stop: Option<String>,
-}
+use crate::scene::Setup;
 
 impl Engine {
     /// The state to save with the box and the particle table.
@@ -48,12 +29,12 @@ impl Engine {
     /// re-draws it); the particle
     /// table is checked against the scene here.
     pub fn resume(
-        scene: Scene,
+        setup: Setup,
         grid: Grid,
         mut particles: Vec<Particle>,
         state: EngineState,
     ) -> Result<Engine> {
-        let mut engine = Engine::assemble(scene, grid)?;
+        let mut engine = Engine::assemble(setup, grid)?;
         let dims = engine.grid.dims();
         let limits = [
             (dims.nx, dims.periodic_x),
@@ -136,7 +117,7 @@ impl Engine {
     /// with `ignore_settled` the settled rule no longer ends it, so it runs
     /// all of them.
     pub fn extend_to(&mut self, max_steps: u64, ignore_settled: bool) {
-        self.scene.stop.max_steps = max_steps;
+        self.max_steps = max_steps;
         self.ignore_settled = ignore_settled;
         if matches!(self.stop, Some(StopReason::MaxSteps | StopReason::Settled)) {
             self.stop = None;

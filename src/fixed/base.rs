@@ -8,14 +8,11 @@
 //! scene copy at it (with its CRC-32), so a run folder needs nothing outside
 //! itself to resume or verify.
 
-use crate::checkpoint::{self, SCENE_FILE, STATE_FILE};
+use crate::checkpoint::{bad_file, crc32};
 use crate::error::{Error, Result};
-use crate::grid::{Dims, Grid};
-use crate::plan::BOX_FILE;
-use crate::scene::{BoxSpec, Scene};
+use crate::grid::Dims;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 /// The name of the stored heights in a run folder.
 pub const BASE_FILE: &str = "base.csv";
@@ -49,9 +46,15 @@ pub struct BaseSpec {
     /// CRC-32 the map file must have (written by `voxpack run`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub crc32: Option<u32>,
-    /// The heights read, one per column at `nx·y + x`.
-    #[serde(skip)]
-    pub heights: Option<Arc<Vec<u32>>>,
+}
+
+/// Where a base surface is read from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum BaseSource {
+    /// A height map file (PNG or CSV).
+    Map(PathBuf),
+    /// The folder of an earlier run.
+    Run(PathBuf),
 }
 
 fn one() -> f64 {
@@ -59,15 +62,17 @@ fn one() -> f64 {
 }
 
 /// A map as read: `width × height` values, row by row.
-struct RawMap {
-    width: usize,
-    height: usize,
-    values: Vec<f64>,
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawMap {
+    pub width: usize,
+    pub height: usize,
+    pub values: Vec<f64>,
 }
 
 impl BaseSpec {
-    /// Reads the surface for the box `b`, paths relative to `dir`.
-    pub fn resolve(&mut self, dir: &Path, b: &BoxSpec) -> Result<()> {
+    /// Checks the keys and says where the surface comes from, paths
+    /// relative to `dir`.
+    pub fn source(&self, dir: &Path) -> Result<BaseSource> {
         if !(self.scale.is_finite() && self.scale > 0.0) {
             return Err(Error::value(
                 "base.scale",
@@ -80,7 +85,7 @@ impl BaseSpec {
                 format!("{}; a finite number of voxels", self.offset),
             ));
         }
-        let (path, raw) = match (&self.height_map, &self.from_run) {
+        match (&self.height_map, &self.from_run) {
             (Some(file), None) => {
                 let path = dir.join(file);
                 let kind = extension(&path);
@@ -92,24 +97,7 @@ impl BaseSpec {
                         ),
                     ));
                 }
-                let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-                if let Some(want) = self.crc32
-                    && checkpoint::crc32(&bytes) != want
-                {
-                    return Err(checkpoint::bad_file(
-                        &path,
-                        format!(
-                            "CRC-32 {}, but the scene says {want}: the base map was changed since the run stored it; put it back",
-                            checkpoint::crc32(&bytes)
-                        ),
-                    ));
-                }
-                let raw = if kind == "png" {
-                    read_png(&path, &bytes)?
-                } else {
-                    read_csv(&path, &bytes)?
-                };
-                (path, raw)
+                Ok(BaseSource::Map(path))
             }
             (None, Some(run)) => {
                 if self.scale != 1.0 {
@@ -121,26 +109,48 @@ impl BaseSpec {
                         ),
                     ));
                 }
-                let path = dir.join(run);
-                (path.clone(), read_run_surface(&path)?)
+                Ok(BaseSource::Run(dir.join(run)))
             }
-            (Some(_), Some(_)) => {
-                return Err(Error::value(
-                    "base.from_run",
-                    "given together with base.height_map; give one of them",
-                ));
-            }
-            (None, None) => {
-                return Err(Error::value(
-                    "base.height_map",
-                    "missing; give height_map = \"FILE.png\" or \"FILE.csv\", or from_run = \"RUN_FOLDER\"",
-                ));
-            }
-        };
-        let (nx, ny) = (b.nx as usize, b.ny as usize);
+            (Some(_), Some(_)) => Err(Error::value(
+                "base.from_run",
+                "given together with base.height_map; give one of them",
+            )),
+            (None, None) => Err(Error::value(
+                "base.height_map",
+                "missing; give height_map = \"FILE.png\" or \"FILE.csv\", or from_run = \"RUN_FOLDER\"",
+            )),
+        }
+    }
+
+    /// Reads the height map file `path` (a PNG or a CSV), checked against
+    /// the CRC-32 the spec names, if any.
+    pub fn read_map(&self, path: &Path) -> Result<RawMap> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        if let Some(want) = self.crc32
+            && crc32(&bytes) != want
+        {
+            return Err(bad_file(
+                path,
+                format!(
+                    "CRC-32 {}, but the scene says {want}: the base map was changed since the run stored it; put it back",
+                    crc32(&bytes)
+                ),
+            ));
+        }
+        if extension(path) == "png" {
+            read_png(path, &bytes)
+        } else {
+            read_csv(path, &bytes)
+        }
+    }
+
+    /// The heights of the box `d`'s columns (at `nx·y + x`) from the map
+    /// `raw` read from `path`: `round(value · scale + offset)`, at least 0.
+    pub fn heights(&self, raw: &RawMap, path: &Path, d: &Dims) -> Result<Vec<u32>> {
+        let (nx, ny) = (d.nx as usize, d.ny as usize);
         if (raw.width, raw.height) != (nx, ny) && !self.resample {
-            return Err(checkpoint::bad_file(
-                &path,
+            return Err(bad_file(
+                path,
                 format!(
                     "a map of {} x {} columns, but the box has {nx} x {ny}; give a map of that size or set \
                      base.resample = true",
@@ -157,25 +167,13 @@ impl BaseSpec {
                 heights.push(h.min(u32::MAX as f64) as u32);
             }
         }
-        self.heights = Some(Arc::new(heights));
-        Ok(())
+        Ok(heights)
     }
 
-    /// The heights read by [`BaseSpec::resolve`]; an error when the scene
-    /// was built without reading them.
-    pub fn heights(&self) -> Result<&[u32]> {
-        self.heights.as_deref().map(Vec::as_slice).ok_or_else(|| {
-            Error::value(
-                "base",
-                "the base surface was not read (load the scene with Scene::load or Scene::parse_in)",
-            )
-        })
-    }
-
-    /// The spec a run folder's scene copy holds, and the text of its
-    /// [`BASE_FILE`]: the heights in voxels, one row per y.
-    pub fn stored(&self, nx: u32) -> Result<(BaseSpec, String)> {
-        let heights = self.heights()?;
+    /// The spec a run folder's scene copy holds for `heights` read by this
+    /// one, and the text of its [`BASE_FILE`]: the heights in voxels, one
+    /// row per y.
+    pub fn stored(&self, heights: &[u32], nx: u32) -> (BaseSpec, String) {
         let mut text = String::with_capacity(heights.len() * 4);
         for row in heights.chunks(nx.max(1) as usize) {
             let line: Vec<String> = row.iter().map(u32::to_string).collect();
@@ -190,10 +188,9 @@ impl BaseSpec {
             offset: 0.0,
             resample: false,
             source: Some(source),
-            crc32: Some(checkpoint::crc32(text.as_bytes())),
-            heights: self.heights.clone(),
+            crc32: Some(crc32(text.as_bytes())),
         };
-        Ok((spec, text))
+        (spec, text)
     }
 
     /// Where the surface comes from, in words.
@@ -226,7 +223,7 @@ fn extension(path: &Path) -> String {
 
 /// A grey PNG's levels (8 or 16 bits; lower depths are expanded).
 fn read_png(path: &Path, bytes: &[u8]) -> Result<RawMap> {
-    let bad = |why: String| checkpoint::bad_file(path, why);
+    let bad = |why: String| bad_file(path, why);
     let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::EXPAND);
     let mut reader = decoder
@@ -271,7 +268,7 @@ fn read_png(path: &Path, bytes: &[u8]) -> Result<RawMap> {
 
 /// A CSV of numbers: one row per y, the same count in every row.
 fn read_csv(path: &Path, bytes: &[u8]) -> Result<RawMap> {
-    let bad = |why: String| checkpoint::bad_file(path, why);
+    let bad = |why: String| bad_file(path, why);
     let text = std::str::from_utf8(bytes).map_err(|_| bad("not UTF-8 text".into()))?;
     let mut values = Vec::new();
     let (mut width, mut height) = (0, 0);
@@ -319,53 +316,19 @@ fn read_csv(path: &Path, bytes: &[u8]) -> Result<RawMap> {
     })
 }
 
-/// The top surface of the run folder `dir` at its last checkpoint: per
-/// column the highest solid voxel + 1 (its own base included).
-fn read_run_surface(dir: &Path) -> Result<RawMap> {
-    let scene = Scene::load(&dir.join(SCENE_FILE))?;
-    let state = checkpoint::state::read(&dir.join(STATE_FILE))?;
-    let b = &scene.box_;
-    let dims = Dims::new(b.nx, b.ny, b.nz, false, false);
-    let path: PathBuf = dir.join(BOX_FILE);
-    let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-    if bytes.len() as u64 != dims.bytes() || checkpoint::crc32(&bytes) != state.box_file.crc32 {
-        return Err(checkpoint::bad_file(
-            &path,
-            format!(
-                "{} bytes, CRC-32 {}, but {STATE_FILE} names {} bytes, CRC-32 {}: the box is not that of the \
-                 run's last checkpoint (resume or verify the run first)",
-                bytes.len(),
-                checkpoint::crc32(&bytes),
-                state.box_file.bytes,
-                state.box_file.crc32
-            ),
-        ));
-    }
-    let mut grid = Grid::in_memory(dims);
-    for (w, chunk) in grid.words_mut().iter_mut().zip(bytes.chunks_exact(8)) {
-        *w = u64::from_le_bytes(chunk.try_into().expect("chunks of 8"));
-    }
-    let heights = crate::stats::height_map(&grid);
-    Ok(RawMap {
-        width: b.nx as usize,
-        height: b.ny as usize,
-        values: heights.into_iter().map(|h| h as f64).collect(),
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::Boundary;
+    fn boxed(nx: u32, ny: u32) -> Dims {
+        Dims::new(nx, ny, 40, true, true)
+    }
 
-    fn boxed(nx: u32, ny: u32) -> BoxSpec {
-        BoxSpec {
-            nx,
-            ny,
-            nz: 40,
-            x: Boundary::Periodic,
-            y: Boundary::Periodic,
-        }
+    /// The heights a height-map spec gives the box `b`.
+    fn read(spec: &BaseSpec, dir: &Path, b: &Dims) -> Result<Vec<u32>> {
+        let BaseSource::Map(path) = spec.source(dir)? else {
+            panic!("a map spec")
+        };
+        spec.heights(&spec.read_map(&path)?, &path, b)
     }
 
     fn spec(file: &str) -> BaseSpec {
@@ -376,20 +339,18 @@ mod tests {
     fn csv_values_become_heights_and_are_stored_again() {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("m.csv"), "0,1,2\n3, 4 ,5.2\n").unwrap();
-        let mut s = spec("m.csv");
-        s.resolve(dir.path(), &boxed(3, 2)).unwrap();
-        assert_eq!(s.heights().unwrap(), &[1, 3, 5, 7, 9, 11]);
-        let (stored, text) = s.stored(3).unwrap();
+        let s = spec("m.csv");
+        let heights = read(&s, dir.path(), &boxed(3, 2)).unwrap();
+        assert_eq!(heights, &[1, 3, 5, 7, 9, 11]);
+        let (stored, text) = s.stored(&heights, 3);
         assert_eq!(text, "1,3,5\n7,9,11\n");
         std::fs::write(dir.path().join(BASE_FILE), &text).unwrap();
-        let mut again = stored.clone();
-        again.heights = None;
-        again.resolve(dir.path(), &boxed(3, 2)).unwrap();
-        assert_eq!(again.heights, s.heights);
+        let again = stored.clone();
+        assert_eq!(read(&again, dir.path(), &boxed(3, 2)).unwrap(), heights);
         assert!(stored.source.unwrap().contains("m.csv"));
         // The stored map is sealed by its checksum.
         std::fs::write(dir.path().join(BASE_FILE), "1,3,5\n7,9,12\n").unwrap();
-        let e = again.resolve(dir.path(), &boxed(3, 2)).unwrap_err();
+        let e = read(&again, dir.path(), &boxed(3, 2)).unwrap_err();
         assert!(e.to_string().contains("base.csv: CRC-32"), "{e}");
     }
 
@@ -404,14 +365,13 @@ mod tests {
         w.write_image_data(&[0, 10, 20, 30]).unwrap();
         w.finish().unwrap();
         let mut s = spec("m.png");
-        let e = s.resolve(dir.path(), &boxed(4, 4)).unwrap_err().to_string();
+        let e = read(&s, dir.path(), &boxed(4, 4)).unwrap_err().to_string();
         assert!(
             e.contains("m.png") && e.contains("2 x 2") && e.contains("4 x 4"),
             "{e}"
         );
         s.resample = true;
-        s.resolve(dir.path(), &boxed(4, 4)).unwrap();
-        let h = s.heights().unwrap();
+        let h = read(&s, dir.path(), &boxed(4, 4)).unwrap();
         assert_eq!(&h[..4], &[1, 1, 21, 21]);
         assert_eq!(&h[12..], &[41, 41, 61, 61]);
     }
@@ -421,8 +381,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let err = |text: &str| {
             std::fs::write(dir.path().join("m.csv"), text).unwrap();
-            spec("m.csv")
-                .resolve(dir.path(), &boxed(2, 2))
+            read(&spec("m.csv"), dir.path(), &boxed(2, 2))
                 .unwrap_err()
                 .to_string()
         };
@@ -430,13 +389,11 @@ mod tests {
         assert!(err("1,2\n3,-1\n").contains("-1; heights must be finite and >= 0"));
         assert!(err("1,2\n3\n").contains("line 2 has 1 values"));
         assert!(err("").contains("holds no values"));
-        let e = spec("none.csv")
-            .resolve(dir.path(), &boxed(2, 2))
+        let e = read(&spec("none.csv"), dir.path(), &boxed(2, 2))
             .unwrap_err()
             .to_string();
         assert!(e.contains("none.csv"), "{e}");
-        let e = spec("m.tif")
-            .resolve(dir.path(), &boxed(2, 2))
+        let e = read(&spec("m.tif"), dir.path(), &boxed(2, 2))
             .unwrap_err()
             .to_string();
         assert!(e.contains("base.height_map") && e.contains(".tif"), "{e}");

@@ -3,7 +3,7 @@
 //! to the top, so the packer sees it as a wall like any other voxel.
 
 use crate::error::{Error, Result};
-use crate::scene::{Boundary, BoxSpec};
+use crate::grid::Dims;
 use serde::{Deserialize, Serialize};
 
 /// `[container]`: a vertical cylinder inside the box.
@@ -49,10 +49,10 @@ impl Cylinder {
 }
 
 impl ContainerSpec {
-    /// The cylinder in the box `b`, checked: a positive size, given once,
+    /// The cylinder in the box `d`, checked: a positive size, given once,
     /// and a disc inside the box; on a periodic axis it must stay a voxel
     /// off both faces, so nothing can wrap around it.
-    pub fn cylinder(&self, b: &BoxSpec) -> Result<Cylinder> {
+    pub fn cylinder(&self, d: &Dims) -> Result<Cylinder> {
         if self.shape != "cylinder" {
             return Err(Error::value(
                 "container.shape",
@@ -77,9 +77,9 @@ impl ContainerSpec {
         };
         let centre = self
             .centre
-            .unwrap_or([b.nx as f64 / 2.0, b.ny as f64 / 2.0]);
-        let axes = [("x", b.nx, b.x), ("y", b.ny, b.y)];
-        for (a, (name, n, boundary)) in axes.into_iter().enumerate() {
+            .unwrap_or([d.nx as f64 / 2.0, d.ny as f64 / 2.0]);
+        let axes = [("x", d.nx, d.periodic_x), ("y", d.ny, d.periodic_y)];
+        for (a, (name, n, periodic)) in axes.into_iter().enumerate() {
             let c = centre[a];
             if !c.is_finite() {
                 return Err(Error::value(
@@ -87,14 +87,10 @@ impl ContainerSpec {
                     format!("{c} along {name}; a finite number of voxels"),
                 ));
             }
-            let margin = if boundary == Boundary::Periodic {
-                1.0
-            } else {
-                0.0
-            };
+            let margin = if periodic { 1.0 } else { 0.0 };
             let (lo, hi) = (c - radius, c + radius);
             if lo < margin || hi > n as f64 - margin {
-                let room = if boundary == Boundary::Periodic {
+                let room = if periodic {
                     format!(
                         "box.{name} is periodic, so the disc must stay inside {margin}..{} (a voxel off each face)",
                         n as f64 - margin
@@ -133,14 +129,8 @@ fn positive(key: &str, v: f64) -> Result<f64> {
 mod tests {
     use super::*;
 
-    fn boxed(nx: u32, ny: u32, x: Boundary) -> BoxSpec {
-        BoxSpec {
-            nx,
-            ny,
-            nz: 10,
-            x,
-            y: Boundary::Wall,
-        }
+    fn boxed(nx: u32, ny: u32, periodic_x: bool) -> Dims {
+        Dims::new(nx, ny, 10, periodic_x, false)
     }
 
     fn spec(diameter: f64) -> ContainerSpec {
@@ -154,7 +144,7 @@ mod tests {
 
     #[test]
     fn the_disc_holds_the_columns_within_its_radius() {
-        let c = spec(10.0).cylinder(&boxed(20, 20, Boundary::Wall)).unwrap();
+        let c = spec(10.0).cylinder(&boxed(20, 20, false)).unwrap();
         assert!(c.holds(10, 10) && c.holds(5, 10) && c.holds(14, 9));
         assert!(!c.holds(4, 10) && !c.holds(0, 0) && !c.holds(15, 15));
         assert_eq!(c.span(0), [5, 15]);
@@ -169,7 +159,7 @@ mod tests {
     #[test]
     fn a_disc_that_leaves_the_box_is_refused() {
         let e = spec(21.0)
-            .cylinder(&boxed(20, 30, Boundary::Wall))
+            .cylinder(&boxed(20, 30, false))
             .unwrap_err()
             .to_string();
         assert!(
@@ -178,17 +168,15 @@ mod tests {
         );
         // On a periodic axis it must stay a voxel off both faces.
         let e = spec(20.0)
-            .cylinder(&boxed(20, 30, Boundary::Periodic))
+            .cylinder(&boxed(20, 30, true))
             .unwrap_err()
             .to_string();
         assert!(e.contains("periodic") && e.contains("at most 18"), "{e}");
-        spec(18.0)
-            .cylinder(&boxed(20, 30, Boundary::Periodic))
-            .unwrap();
+        spec(18.0).cylinder(&boxed(20, 30, true)).unwrap();
         let mut both = spec(8.0);
         both.radius = Some(4.0);
         assert!(
-            both.cylinder(&boxed(20, 20, Boundary::Wall))
+            both.cylinder(&boxed(20, 20, false))
                 .unwrap_err()
                 .to_string()
                 .contains("give one of them")
@@ -196,7 +184,7 @@ mod tests {
         let mut cube = spec(8.0);
         cube.shape = "cube".into();
         assert!(
-            cube.cylinder(&boxed(20, 20, Boundary::Wall))
+            cube.cylinder(&boxed(20, 20, false))
                 .unwrap_err()
                 .to_string()
                 .contains("container.shape")

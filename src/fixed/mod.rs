@@ -19,12 +19,11 @@
 pub mod base;
 pub mod container;
 
-pub use base::{BASE_FILE, BaseSpec};
+pub use base::{BASE_FILE, BaseSource, BaseSpec, RawMap};
 pub use container::{ContainerSpec, Cylinder};
 
 use crate::error::{Error, Result};
-use crate::grid::Grid;
-use crate::scene::Scene;
+use crate::grid::{Dims, Grid};
 
 /// The fixed voxels of a scene: per column the height below which every
 /// voxel is fixed.
@@ -45,19 +44,18 @@ pub struct Fixed {
 }
 
 impl Fixed {
-    /// The fixed voxels of `scene`, checked against its box and particles;
-    /// `None` when it has neither a container nor a base.
-    pub fn of_scene(scene: &Scene) -> Result<Option<Fixed>> {
-        if scene.container.is_none() && scene.base.is_none() {
+    /// The fixed voxels of the box `b` with a `container` and a base
+    /// surface of `heights` (one per column at `nx·y + x`); `None` with
+    /// neither.
+    pub fn new(
+        b: &Dims,
+        container: Option<&ContainerSpec>,
+        heights: Option<&[u32]>,
+    ) -> Result<Option<Fixed>> {
+        if container.is_none() && heights.is_none() {
             return Ok(None);
         }
-        let b = &scene.box_;
-        let cylinder = scene
-            .container
-            .as_ref()
-            .map(|c| c.cylinder(b))
-            .transpose()?;
-        let heights = scene.base.as_ref().map(|s| s.heights()).transpose()?;
+        let cylinder = container.map(|c| c.cylinder(b)).transpose()?;
         let (nx, ny) = (b.nx as usize, b.ny as usize);
         if let Some(h) = heights
             && h.len() != nx * ny
@@ -93,15 +91,14 @@ impl Fixed {
             base: heights.is_some(),
             base_max,
         };
-        fixed.check_room(scene)?;
         Ok(Some(fixed))
     }
 
-    /// An error unless every species fits in the container and above the
-    /// base with a voxel to move.
-    fn check_room(&self, scene: &Scene) -> Result<()> {
-        for i in 0..scene.species.len() {
-            let e = reach(scene, i)?;
+    /// An error unless every particle fits in the container and above the
+    /// base with a voxel to move; `reaches` gives, per size class, its
+    /// scene species and its extent in any orientation it can take.
+    pub fn check_room(&self, reaches: impl IntoIterator<Item = (usize, [u32; 3])>) -> Result<()> {
+        for (i, e) in reaches {
             if let Some(c) = self.cylinder {
                 let wide = e[0].max(e[1]);
                 if wide as f64 + 2.0 > 2.0 * c.radius {
@@ -231,8 +228,9 @@ impl Fixed {
         out
     }
 
-    /// What is fixed, in words (for `voxpack check` and reports).
-    pub fn describe(&self, scene: &Scene) -> Vec<String> {
+    /// What is fixed, in words (for `voxpack check` and reports); `base` is
+    /// the scene's `[base]`.
+    pub fn describe(&self, base: Option<&BaseSpec>) -> Vec<String> {
         let mut lines = Vec::new();
         if let Some(c) = self.cylinder {
             let open = self.tops.iter().filter(|&&t| t < self.nz).count();
@@ -245,7 +243,7 @@ impl Fixed {
                 self.tops.len()
             ));
         }
-        if let Some(base) = &scene.base {
+        if let Some(base) = base {
             let inside: Vec<u32> = (0..self.ny)
                 .flat_map(|y| (0..self.nx).map(move |x| (x, y)))
                 .filter(|&(x, y)| self.open(x, y))
@@ -269,51 +267,44 @@ impl Fixed {
     }
 }
 
-/// Writes the scene's base heights into the run folder `dir` as
-/// [`BASE_FILE`] and points the scene at it (with its CRC-32), so that the
-/// folder's scene copy reads the same surface wherever the folder goes.
-pub fn store_base(scene: &mut Scene, dir: &std::path::Path) -> Result<()> {
-    let Some(base) = &scene.base else {
-        return Ok(());
-    };
-    let (stored, text) = base.stored(scene.box_.nx)?;
+/// Writes the base `heights` read by `spec` into the run folder `dir` as
+/// [`BASE_FILE`], and returns the spec that reads that copy (with its
+/// CRC-32), for the folder's scene copy.
+pub fn store_base(
+    spec: &BaseSpec,
+    heights: &[u32],
+    nx: u32,
+    dir: &std::path::Path,
+) -> Result<BaseSpec> {
+    let (stored, text) = spec.stored(heights, nx);
     let path = dir.join(BASE_FILE);
     let tmp = dir.join(format!("{BASE_FILE}.tmp"));
     crate::checkpoint::write_synced(&tmp, text.as_bytes())?;
     crate::checkpoint::rename(&tmp, &path)?;
-    scene.base = Some(stored);
-    Ok(())
-}
-
-/// The extent of species `i` along x, y, z in voxels: its shape's, or its
-/// bounding sphere's when it turns.
-fn reach(scene: &Scene, i: usize) -> Result<[u32; 3]> {
-    let e = scene.shape_spec(i)?.extent();
-    Ok(match scene.rotation_rule(i)? {
-        None => e.map(|v| v.ceil() as u32),
-        Some(_) => {
-            let d = e.iter().map(|v| v * v).sum::<f64>().sqrt();
-            [d.ceil() as u32; 3]
-        }
-    })
+    Ok(stored)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::{Scene, Setup};
 
     const SCENE: &str = "[box]\nnx = 20\nny = 12\nnz = 10\nx = \"wall\"\ny = \"wall\"\n\
         [container]\nshape = \"cylinder\"\ndiameter = 10\n\
         [[species]]\nshape = \"sphere\"\ndiameter = 4\ncount = 1\n";
 
+    fn setup(text: &str) -> crate::Result<Setup> {
+        Setup::new(Scene::parse(text)?)
+    }
+
     #[test]
     fn a_cylinder_fixes_the_columns_outside_it() {
-        let scene = Scene::parse(SCENE).unwrap();
-        let f = Fixed::of_scene(&scene).unwrap().unwrap();
+        let setup = setup(SCENE).unwrap();
+        let f = setup.fixed().unwrap();
         assert_eq!(f.top(10, 6), 0);
         assert_eq!(f.top(0, 0), 10);
         assert_eq!(f.entry_window(), Some([[5, 15], [1, 11]]));
-        let mut g = Grid::in_memory(crate::engine::scene_dims(&scene));
+        let mut g = Grid::in_memory(setup.dims());
         f.draw(&mut g);
         assert_eq!(g.count_solid(), f.voxels());
         for (x, y, z) in [(0, 0, 0), (19, 11, 9), (4, 6, 5)] {
@@ -325,20 +316,19 @@ mod tests {
             f.count_in([0, 20], [0, 12], [2, 5], |_, _| true),
             3 * f.voxels() / 10
         );
-        assert!(f.describe(&scene)[0].contains("cylinder of diameter 10"));
+        assert!(f.describe(None)[0].contains("cylinder of diameter 10"));
     }
 
     #[test]
     fn a_scene_without_either_has_no_fixed_voxels() {
-        let scene =
-            Scene::parse(&SCENE.replace("[container]\nshape = \"cylinder\"\ndiameter = 10\n", ""))
-                .unwrap();
-        assert!(Fixed::of_scene(&scene).unwrap().is_none());
+        let setup = setup(&SCENE.replace("[container]\nshape = \"cylinder\"\ndiameter = 10\n", ""))
+            .unwrap();
+        assert!(setup.fixed().is_none());
     }
 
     #[test]
     fn particles_must_fit_the_container() {
-        let e = Scene::parse(&SCENE.replace("diameter = 4", "diameter = 9"))
+        let e = setup(&SCENE.replace("diameter = 4", "diameter = 9"))
             .unwrap_err()
             .to_string();
         assert!(

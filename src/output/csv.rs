@@ -32,10 +32,12 @@ struct ParticleRow<'a> {
 
 /// Writes the particle table, sorted by id.
 pub fn write_particles(w: &mut impl Write, engine: &Engine) -> io::Result<()> {
-    let scene = engine.scene();
     let dims = engine.grid().dims();
-    let names: Vec<String> = (0..scene.species.len())
-        .map(|i| scene.species_name(i))
+    let names: Vec<String> = engine
+        .setup()
+        .classes()
+        .iter()
+        .map(|c| c.name.clone())
         .collect();
     let mut particles = engine.particles().to_vec();
     particles.sort_unstable_by_key(|p| p.id);

@@ -121,8 +121,11 @@ pub fn write_measured(
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let packing = Packing::of_engine(engine);
     let d = packing.dims();
-    let names: Vec<String> = (0..engine.scene().species.len())
-        .map(|i| engine.scene().species_name(i))
+    let names: Vec<String> = engine
+        .setup()
+        .classes()
+        .iter()
+        .map(|c| c.name.clone())
         .collect();
     // Size classes drawn together as their scene species, when there are any.
     let grouped = sizes::by_scene_species(engine, m);
@@ -234,7 +237,7 @@ fn write_atomic_to(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::Scene;
+    use crate::scene::Setup;
 
     const SCENE: &str = r#"
 seed = 7
@@ -252,7 +255,7 @@ count = 20
 "#;
 
     fn run_scene(text: &str) -> (Engine, RunInfo) {
-        let mut engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+        let mut engine = Engine::in_memory(Setup::parse(text).unwrap()).unwrap();
         let stop = engine.run(|_| {});
         let info = RunInfo {
             wall_seconds: 0.5,

@@ -227,15 +227,14 @@ pub fn measure(bodies: &[Body], particles: &[Particle]) -> Orientation {
 
 /// The species of `engine`'s scene as [`Body`]s.
 pub fn bodies(engine: &Engine) -> Vec<Body> {
-    let scene = engine.scene();
-    (0..scene.species.len())
-        .map(|i| Body {
-            name: scene.species_name(i),
-            rule: engine.catalog().rule(i as u16).copied(),
-            extent: scene
-                .shape_spec(i)
-                .expect("an engine's scene passed validation, shapes included")
-                .extent(),
+    engine
+        .setup()
+        .classes()
+        .iter()
+        .map(|c| Body {
+            name: c.name.clone(),
+            rule: c.rule,
+            extent: c.shape.extent(),
         })
         .collect()
 }

@@ -615,7 +615,7 @@ pub fn coordination_chart(m: &Measures, bulk: &[u64]) -> Chart {
 mod tests {
     use super::*;
     use crate::engine::Engine;
-    use crate::scene::Scene;
+    use crate::scene::Setup;
 
     #[test]
     fn fit_scales_small_boxes_and_subsamples_large_ones() {
@@ -659,7 +659,7 @@ mod tests {
                 "seed = 3\n[box]\nnx = 24\nny = 20\nnz = 30\nx = \"{x}\"\ny = \"{y}\"\n[stop]\nmax_steps = 200\n\
                  [[species]]\nshape = \"cuboid\"\nsize = [7, 5, 3]\ncount = 30\n"
             );
-            let mut engine = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
+            let mut engine = Engine::in_memory(Setup::parse(&text).unwrap()).unwrap();
             engine.run(|_| {});
             let packing = Packing::of_engine(&engine);
             let index = ZIndex::new(&packing);
@@ -702,7 +702,7 @@ mod tests {
     fn figures_have_axes_a_title_and_their_image() {
         let text = "seed = 3\n[box]\nnx = 30\nny = 20\nnz = 30\n[stop]\nmax_steps = 200\n\
                     [[species]]\nshape = \"cuboid\"\nsize = [7, 5, 3]\ncount = 30\n";
-        let mut engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+        let mut engine = Engine::in_memory(Setup::parse(text).unwrap()).unwrap();
         engine.run(|_| {});
         let packing = Packing::of_engine(&engine);
         let index = ZIndex::new(&packing);

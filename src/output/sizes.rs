@@ -6,8 +6,8 @@
 
 use super::plot::Chart;
 use crate::engine::Engine;
-use crate::sizes::report::{self, MixtureRow, SpeciesSizes};
 use crate::sizes::{Distribution, Weight};
+use crate::stats::sizes::{self as report, MixtureRow, SpeciesSizes};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 
@@ -21,7 +21,7 @@ pub fn chart_name(j: usize) -> String {
 
 /// Particles in the box and voxels of one particle, per engine species.
 pub fn class_counts(engine: &Engine) -> (Vec<u64>, Vec<u64>) {
-    let n = engine.scene().species.len();
+    let n = engine.setup().classes().len();
     let mut in_box = vec![0u64; n];
     for p in engine.particles() {
         in_box[p.species as usize] += 1;
@@ -35,10 +35,10 @@ pub fn class_counts(engine: &Engine) -> (Vec<u64>, Vec<u64>) {
 /// The reports of `engine`'s scene.
 pub fn reports(engine: &Engine) -> (Vec<SpeciesSizes>, Option<Vec<MixtureRow>>) {
     let (in_box, voxels) = class_counts(engine);
-    let scene = engine.scene();
+    let setup = engine.setup();
     (
-        report::sizes(scene, &in_box, &voxels),
-        report::mixture(scene, &in_box),
+        report::sizes(setup, &in_box, &voxels),
+        report::mixture(setup, &in_box),
     )
 }
 
@@ -180,7 +180,7 @@ pub fn write(engine: &Engine, put: &mut Put<'_>) -> crate::error::Result<()> {
     if !sizes.is_empty() {
         put(SIZES_CSV, &mut |w| write_sizes_csv(w, &sizes))?;
         for s in &sizes {
-            let spec = engine.scene().requested[s.species].sizes.as_ref();
+            let spec = engine.scene().species[s.species].sizes.as_ref();
             if let Some(Ok(z)) = spec.map(|z| z.check("sizes")) {
                 let chart = chart(s, &z.distribution);
                 put(&chart_name(s.species), &mut |w| chart.write(w))?;
@@ -200,18 +200,13 @@ pub fn by_scene_species(
     engine: &Engine,
     m: &crate::stats::Measures,
 ) -> Option<(crate::stats::Measures, Vec<String>, Vec<u16>)> {
-    let scene = engine.scene();
-    if scene.species.len() == scene.requested.len() {
+    let setup = engine.setup();
+    if setup.classes().len() == setup.scene().species.len() {
         return None;
     }
-    let groups: Vec<u16> = (0..scene.species.len())
-        .map(|i| scene.owner(i) as u16)
-        .collect();
-    let names = scene
-        .requested
-        .iter()
-        .enumerate()
-        .map(|(j, s)| s.name.clone().unwrap_or_else(|| format!("{}{j}", s.shape)))
+    let groups: Vec<u16> = setup.classes().iter().map(|c| c.owner as u16).collect();
+    let names = (0..setup.scene().species.len())
+        .map(|j| setup.species_name(j))
         .collect();
     let mut grouped = m.clone();
     let mut species: Vec<crate::stats::SpeciesFraction> = Vec::new();

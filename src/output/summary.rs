@@ -27,10 +27,10 @@ pub struct Summary {
     /// Requested against drawn and packed sizes, per species with a size
     /// distribution (see `sizes.csv`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub size_distributions: Vec<crate::sizes::report::SpeciesSizes>,
+    pub size_distributions: Vec<crate::stats::sizes::SpeciesSizes>,
     /// Requested against achieved fractions of a `[mixture]`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub mixture: Option<Vec<crate::sizes::report::MixtureRow>>,
+    pub mixture: Option<Vec<crate::stats::sizes::MixtureRow>>,
     pub moves: MoveSummary,
     pub wall_seconds: f64,
     /// Trial moves per wall-clock second; `null` when no time was measured.
@@ -160,9 +160,10 @@ impl Summary {
     /// The summary of `engine`'s run, with its measures `m` (see
     /// [`crate::stats::measure`]).
     pub fn new(engine: &Engine, info: &RunFacts, m: &Measures) -> Summary {
-        let scene = engine.scene();
+        let setup = engine.setup();
+        let scene = setup.scene();
         let dims = engine.grid().dims();
-        let n = scene.species.len();
+        let n = setup.classes().len();
         let (mut settled, mut moving) = (vec![0u64; n], vec![0u64; n]);
         for (i, p) in engine.particles().iter().enumerate() {
             let s = p.species as usize;
@@ -172,20 +173,18 @@ impl Summary {
                 settled[s] += 1;
             }
         }
-        let species = scene
-            .species
+        let species = setup
+            .classes()
             .iter()
             .enumerate()
-            .map(|(i, s)| {
+            .map(|(i, c)| {
                 let voxels = engine.catalog().get(i as u16, 0).voxels;
-                let nominal = scene
-                    .shape_spec(i)
-                    .map_or(f64::NAN, |sh| nominal_volume(&sh));
+                let nominal = nominal_volume(&c.shape);
                 let f = &m.species[i];
                 SpeciesSummary {
-                    name: scene.species_name(i),
-                    shape: s.shape.clone(),
-                    count: s.count,
+                    name: c.name.clone(),
+                    shape: scene.species[c.owner].shape.clone(),
+                    count: c.count,
                     inserted: f.particles,
                     voxels_per_particle: voxels,
                     nominal_volume: nominal,
@@ -203,11 +202,11 @@ impl Summary {
             })
             .collect();
         let mut scene_species: Vec<SceneSpeciesSummary> = scene
-            .requested
+            .species
             .iter()
             .enumerate()
             .map(|(j, s)| SceneSpeciesSummary {
-                name: s.name.clone().unwrap_or_else(|| format!("{}{j}", s.shape)),
+                name: setup.species_name(j),
                 shape: s.shape.clone(),
                 size_classes: 0,
                 count: 0,
@@ -217,8 +216,8 @@ impl Summary {
                 bulk_fraction: None,
             })
             .collect();
-        for (i, c) in scene.species.iter().enumerate() {
-            let (f, t) = (&m.species[i], &mut scene_species[scene.owner(i)]);
+        for (i, c) in setup.classes().iter().enumerate() {
+            let (f, t) = (&m.species[i], &mut scene_species[c.owner]);
             t.size_classes += 1;
             t.count += c.count as u64;
             t.inserted += f.particles;
@@ -244,7 +243,7 @@ impl Summary {
             steps: engine.step(),
             particles: ParticleCounts {
                 inserted: engine.particles().len() as u64,
-                total: scene.total_particles(),
+                total: setup.total_particles(),
                 waiting: engine.waiting(),
                 settled: m.settling.settled,
                 still_moving: m.settling.still_moving,

@@ -15,7 +15,6 @@
 
 mod analytic;
 mod chord;
-pub mod keys;
 pub mod measure;
 pub mod mesh;
 pub mod npy;
@@ -213,6 +212,31 @@ impl ShapeSpec {
         }
     }
 
+    /// The radius of the sphere about the centre of the reference bounding
+    /// box that holds the shape in every orientation: half the box's
+    /// diagonal.
+    pub fn bounding_radius(&self) -> f64 {
+        self.extent().iter().map(|e| e * e).sum::<f64>().sqrt() / 2.0
+    }
+
+    /// Which of the angles `(a, b, c)` of `R = Rx(a)·Ry(b)·Rz(c)` change the
+    /// shape at voxel level; `None` when no rotation does (a sphere). The
+    /// body turns about its own z first, so a body symmetric about its z
+    /// axis ignores `c`.
+    pub fn active_angles(&self) -> Option<[bool; 3]> {
+        match self {
+            ShapeSpec::Sphere { .. } => None,
+            ShapeSpec::Cylinder { .. } => Some([true, true, false]),
+            ShapeSpec::Ellipsoid { size } if size[0] == size[1] => Some([true, true, false]),
+            ShapeSpec::Superellipsoid { size, exponents }
+                if size[0] == size[1] && exponents[1] == 1.0 =>
+            {
+                Some([true, true, false])
+            }
+            _ => Some([true; 3]),
+        }
+    }
+
     /// The diameter of the sphere of the shape's nominal volume.
     pub fn equivalent_diameter(&self) -> f64 {
         (6.0 * self.nominal_volume() / std::f64::consts::PI).cbrt()
@@ -304,9 +328,10 @@ impl ShapeSpec {
     /// its rows (or, for a non-convex analytic shape or a voxel file, to its
     /// turned bounding box).
     pub fn runs_rotated(&self, r: &crate::orient::Matrix) -> Vec<Run> {
+        VOXELISATIONS.with(|n| n.set(n.get() + 1));
         let n = self.extent().map(|e| (e.ceil().max(1.0)) as u32);
         let centre = n.map(|v| v as f64 / 2.0);
-        let radius = self.extent().iter().map(|e| e * e).sum::<f64>().sqrt() / 2.0;
+        let radius = self.bounding_radius();
         // Rows outside the turned body's bounding box cannot meet the shape.
         let half = self.extent().map(|e| e / 2.0);
         let reach: [f64; 3] = std::array::from_fn(|a| {
@@ -408,6 +433,19 @@ impl ShapeSpec {
     pub fn voxelise(&self) -> VoxelMap {
         self.voxelise_rotated(&crate::orient::IDENTITY).map
     }
+}
+
+thread_local! {
+    /// Shapes voxelised on this thread (every voxelisation goes through
+    /// [`ShapeSpec::runs_rotated`]).
+    static VOXELISATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// How many times a shape was voxelised on the calling thread so far, at
+/// any orientation: a test's count that each shape is voxelised once per
+/// orientation a run needs.
+pub fn voxelisations() -> u64 {
+    VOXELISATIONS.with(|n| n.get())
 }
 
 /// The bounding box of the parts of a union about their common origin.
@@ -607,7 +645,7 @@ mod tests {
     fn brute_force(spec: &ShapeSpec, r: &crate::orient::Matrix) -> PlacedMap {
         let n = spec.extent().map(|e| (e.ceil().max(1.0)) as u32);
         let centre = n.map(|v| v as f64 / 2.0);
-        let radius = spec.extent().iter().map(|e| e * e).sum::<f64>().sqrt() / 2.0;
+        let radius = spec.bounding_radius();
         let lo = centre.map(|c| (c - radius).floor() as i64 - 1);
         let hi = centre.map(|c| (c + radius).ceil() as i64 + 1);
         let size: [u32; 3] = std::array::from_fn(|a| (hi[a] - lo[a]) as u32);

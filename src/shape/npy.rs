@@ -69,7 +69,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<VoxelMap> {
             data.len()
         )));
     }
-    let limit = crate::scene::MAX_PARTICLE_EXTENT as u64;
+    let limit = crate::limits::MAX_PARTICLE_EXTENT as u64;
     if [nx, ny, nz].iter().any(|&n| n == 0 || n > limit) {
         return Err(bad(format!(
             "shape ({nz}, {ny}, {nx}); each side must be 1..={limit} voxels"

@@ -72,7 +72,7 @@ pub fn read(path: &Path) -> Result<VoxelMap> {
             )));
         }
     };
-    let limit = crate::scene::MAX_PARTICLE_EXTENT as u64;
+    let limit = crate::limits::MAX_PARTICLE_EXTENT as u64;
     if [nx, ny, nz].iter().any(|&n| n == 0 || n > limit) {
         return Err(bad(format!(
             "sizes {nx} {ny} {nz}; each must be 1..={limit}"

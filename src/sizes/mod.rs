@@ -8,18 +8,12 @@
 //! A species draws one size per particle from its distribution with the
 //! scene's seed; each drawn size is rounded to a size class on a geometric
 //! grid (ratio `1 + resolution`), and every class becomes a species of
-//! fixed shape for the engine (see [`classes`]). The rounding changes a
+//! fixed shape for the engine (see [`crate::scene::classes`]). The rounding changes a
 //! diameter by at most `resolution / 2` (a volume by about three times that).
-
-pub mod classes;
-pub mod report;
 
 use crate::error::{Error, Result};
 use crate::rng::unit_f64;
 use serde::{Deserialize, Serialize};
-
-/// Stream id of the size draws (one stream per species index).
-pub const SIZE_STREAM: u64 = (1 << 40) + 16;
 
 /// A species' `sizes` block as written in the scene.
 #[derive(Debug, Clone, Serialize, Deserialize)]

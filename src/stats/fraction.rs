@@ -658,8 +658,8 @@ mod tests {
     fn margin_from_scene_or_sprites() {
         let text = "[box]\nnx = 40\nny = 40\nnz = 40\n[[species]]\nshape = \"cuboid\"\nsize = [3, 5, 2]\ncount = 1\n";
         let mut scene = Scene::parse(text).unwrap();
-        let dims = crate::engine::scene_dims(&scene);
-        let sprites = [Sprite::new(&scene.shape_spec(0).unwrap().voxelise(), &dims)];
+        let setup = crate::scene::Setup::new(scene.clone()).unwrap();
+        let sprites = [Sprite::new(&setup.class(0).reference, &setup.dims())];
         assert_eq!(
             bulk_margin(&scene, sprites[0].extent.into_iter().max().unwrap()),
             2 * sprites[0].extent.into_iter().max().unwrap()

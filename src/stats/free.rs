@@ -268,7 +268,7 @@ fn touching(packing: &Packing, fixed: &Fixed) -> u64 {
 mod tests {
     use super::*;
     use crate::engine::Engine;
-    use crate::scene::Scene;
+    use crate::scene::Setup;
 
     #[test]
     fn free_counts_leave_out_the_fixed_voxels() {
@@ -276,7 +276,7 @@ mod tests {
             [container]\nshape = \"cylinder\"\ndiameter = 16\n\
             [stop]\nmax_steps = 150\n\
             [[species]]\nshape = \"sphere\"\ndiameter = 4\ncount = 12\n";
-        let mut e = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+        let mut e = Engine::in_memory(Setup::parse(text).unwrap()).unwrap();
         e.run(|_| {});
         let f = e.fixed().unwrap();
         let all = Columns::default();

@@ -146,7 +146,7 @@ pub fn id_label(_: usize, p: &Particle) -> u32 {
 mod tests {
     use super::*;
     use crate::engine::{Engine, redraw};
-    use crate::scene::Scene;
+    use crate::scene::Setup;
 
     /// Labels of the whole box drawn slab by slab agree with the box: a
     /// voxel is labelled exactly when it is solid, and every particle's
@@ -157,7 +157,7 @@ mod tests {
                     [[species]]\nshape = \"sphere\"\ndiameter = 7\ncount = 25\n\
                     [[species]]\nshape = \"cuboid\"\nsize = [9, 3, 4]\ncount = 25\n\
                     [species.rotation]\nstep = 30\ninitial = \"random\"\n";
-        let mut engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+        let mut engine = Engine::in_memory(Setup::parse(text).unwrap()).unwrap();
         engine.run(|_| {});
         let packing = Packing::of_engine(&engine);
         let index = ZIndex::new(&packing);

@@ -29,6 +29,7 @@ pub mod packing;
 pub mod region;
 pub mod report;
 pub mod settling;
+pub mod sizes;
 pub mod surface;
 pub mod tables;
 
@@ -71,10 +72,7 @@ impl Options {
         let d = engine.grid().dims();
         let two_layers = 2 * 4 * d.nx as u64 * d.ny as u64;
         Options {
-            bulk: BulkChoice::margin(bulk_margin(
-                engine.scene(),
-                engine.catalog().largest_extent(),
-            )),
+            bulk: BulkChoice::margin(bulk_margin(engine.scene(), engine.setup().largest_extent())),
             memory_bytes: (DEFAULT_MEMORY_MIB << 20).max(two_layers),
         }
     }

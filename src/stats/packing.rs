@@ -8,7 +8,7 @@ use crate::engine::Engine;
 use crate::fixed::Fixed;
 use crate::grid::{Dims, Grid};
 use crate::particle::Particle;
-use crate::scene::Scene;
+use crate::scene::Setup;
 use crate::sprite::{SegList, Sprite};
 use std::ops::ControlFlow;
 
@@ -48,9 +48,9 @@ pub struct Packing<'a> {
     pub species: usize,
     /// The fixed voxels (container, base) in the box, if any.
     pub fixed: Option<&'a Fixed>,
-    /// The run's scene, if known: it names the scene species each of the
+    /// The run's setup, if known: it names the scene species each of the
     /// species above (the size classes of a size distribution) comes from.
-    pub scene: Option<&'a Scene>,
+    pub setup: Option<&'a Setup>,
 }
 
 impl<'a> Packing<'a> {
@@ -60,17 +60,17 @@ impl<'a> Packing<'a> {
             grid: engine.grid(),
             particles: engine.particles(),
             sprites: engine.catalog(),
-            species: engine.scene().species.len(),
+            species: engine.setup().classes().len(),
             fixed: engine.fixed(),
-            scene: Some(engine.scene()),
+            setup: Some(engine.setup()),
         }
     }
 
     /// The scene species (in scene order) that species `species` comes
     /// from: itself without a known scene.
     pub fn scene_species(&self, species: u16) -> usize {
-        self.scene
-            .map_or(species as usize, |s| s.owner(species as usize))
+        self.setup
+            .map_or(species as usize, |s| s.class(species as usize).owner)
     }
 
     /// How many scene species there are.

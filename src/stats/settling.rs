@@ -103,7 +103,7 @@ mod tests {
     use crate::engine::Engine;
     use crate::grid::GridView;
     use crate::motion::try_naive_move;
-    use crate::scene::Scene;
+    use crate::scene::Setup;
 
     /// The read-only test agrees with the engine's own move: a particle can
     /// sink exactly when one of its downward moves, tried on a copy of the
@@ -114,7 +114,7 @@ mod tests {
                     [[species]]\nshape = \"sphere\"\ndiameter = 6\ncount = 30\n\
                     [[species]]\nshape = \"cuboid\"\nsize = [8, 4, 3]\ncount = 30\n\
                     [species.rotation]\nstep = 30\ninitial = \"random\"\n";
-        let mut engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+        let mut engine = Engine::in_memory(Setup::parse(text).unwrap()).unwrap();
         engine.run(|_| {});
         let packing = Packing::of_engine(&engine);
         let s = settling(&packing);

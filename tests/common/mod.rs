@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 use voxpack::engine::redraw;
-use voxpack::{Engine, Scene};
+use voxpack::{Engine, Setup};
 
 /// Path of a file in the repository.
 pub fn repo(path: &str) -> PathBuf {
@@ -12,7 +12,7 @@ pub fn repo(path: &str) -> PathBuf {
 
 /// Runs a scene given as TOML text to its stop.
 pub fn run_scene(text: &str) -> Engine {
-    let mut engine = Engine::in_memory(Scene::parse(text).expect("valid scene")).expect("engine");
+    let mut engine = Engine::in_memory(Setup::parse(text).expect("valid scene")).expect("engine");
     engine.run(|_| {});
     engine
 }

@@ -4,9 +4,9 @@
 //! largest gap between requested and achieved cumulative fractions
 //! (a Kolmogorov-Smirnov distance on the classes).
 
-use super::classes::class_edges;
-use super::{Distribution, Weight};
-use crate::scene::Scene;
+use crate::scene::Setup;
+use crate::scene::classes::class_edges;
+use crate::sizes::{Distribution, Weight};
 
 /// One size class of a species.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -53,21 +53,21 @@ pub struct MixtureRow {
     pub in_box_volume_fraction: f64,
 }
 
-/// The size reports of `scene`'s species with a distribution, given the
+/// The size reports of `setup`'s species with a distribution, given the
 /// particles of each class in the box and the voxels of one of each class.
-pub fn sizes(scene: &Scene, in_box: &[u64], voxels: &[u64]) -> Vec<SpeciesSizes> {
+pub fn sizes(setup: &Setup, in_box: &[u64], voxels: &[u64]) -> Vec<SpeciesSizes> {
     let mut out = Vec::new();
-    for (j, s) in scene.requested.iter().enumerate() {
+    for (j, s) in setup.scene().species.iter().enumerate() {
         let Some(Ok(sizes)) = s.sizes.as_ref().map(|z| z.check("sizes")) else {
             continue;
         };
         let d = &sizes.distribution;
         let mut rows = Vec::new();
-        for (i, c) in scene.species.iter().enumerate() {
-            let Some(class) = c.class.as_ref().filter(|c| c.owner == j) else {
+        for (i, c) in setup.classes().iter().enumerate() {
+            if c.owner != j {
                 continue;
-            };
-            let size = class.size.unwrap_or(f64::NAN);
+            }
+            let size = c.size.unwrap_or(f64::NAN);
             let (lo, hi) = class_edges(&sizes, size);
             let (rn, rv) = match d {
                 Distribution::Table {
@@ -112,7 +112,7 @@ pub fn sizes(scene: &Scene, in_box: &[u64], voxels: &[u64]) -> Vec<SpeciesSizes>
         let ks_in_box = ks(&|r| r.in_box);
         out.push(SpeciesSizes {
             species: j,
-            name: s.name.clone().unwrap_or_else(|| format!("{}{j}", s.shape)),
+            name: setup.species_name(j),
             by: sizes.by,
             rows,
             ks_drawn,
@@ -122,15 +122,16 @@ pub fn sizes(scene: &Scene, in_box: &[u64], voxels: &[u64]) -> Vec<SpeciesSizes>
     out
 }
 
-/// The mixture report of `scene`, if it has a `[mixture]`.
-pub fn mixture(scene: &Scene, in_box: &[u64]) -> Option<Vec<MixtureRow>> {
+/// The mixture report of `setup`, if its scene has a `[mixture]`.
+pub fn mixture(setup: &Setup, in_box: &[u64]) -> Option<Vec<MixtureRow>> {
+    let scene = setup.scene();
     let mix = scene.mixture.as_ref()?;
-    let n = scene.requested.len();
+    let n = scene.species.len();
     let (mut drawn, mut boxed) = (vec![0u64; n], vec![0u64; n]);
     let (mut drawn_v, mut boxed_v) = (vec![0.0f64; n], vec![0.0f64; n]);
-    for (i, c) in scene.species.iter().enumerate() {
-        let j = scene.owner(i);
-        let v = scene.shape_spec(i).map_or(0.0, |s| s.nominal_volume());
+    for (i, c) in setup.classes().iter().enumerate() {
+        let j = c.owner;
+        let v = c.shape.nominal_volume();
         let b = in_box.get(i).copied().unwrap_or(0);
         drawn[j] += c.count as u64;
         boxed[j] += b;
@@ -144,12 +145,9 @@ pub fn mixture(scene: &Scene, in_box: &[u64]) -> Option<Vec<MixtureRow>> {
         (0..n)
             .map(|j| MixtureRow {
                 species: j,
-                name: scene.requested[j]
-                    .name
-                    .clone()
-                    .unwrap_or_else(|| format!("{}{j}", scene.requested[j].shape)),
+                name: setup.species_name(j),
                 by: mix.by,
-                requested_fraction: scene.requested[j].fraction.unwrap_or(0.0),
+                requested_fraction: scene.species[j].fraction.unwrap_or(0.0),
                 drawn: drawn[j],
                 drawn_number_fraction: share(drawn[j] as f64, dn as f64),
                 drawn_volume_fraction: share(drawn_v[j], dv),

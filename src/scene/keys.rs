@@ -2,68 +2,15 @@
 //! checked with errors that name the key (`species[i].diameter`), and the
 //! shape files read, named relative to the scene file.
 
-use super::{Part, ShapeSpec, VoxelMap, npy, nrrd, stl};
+use super::species::{Keys, Species};
 use crate::error::{Error, Result};
-use serde::{Deserialize, Serialize};
+use crate::shape::{Part, ShapeSpec, VoxelMap, npy, nrrd, stl};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// The shapes a scene can name.
 pub const SHAPES: &str =
     "sphere, ellipsoid, cuboid, cylinder, superellipsoid, rhombohedron, union, stl, voxels";
-
-/// One part of a `union`: an analytic shape and where its centre lies.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PartKeys {
-    pub shape: String,
-    #[serde(default)]
-    pub diameter: Option<f64>,
-    #[serde(default)]
-    pub size: Option<[f64; 3]>,
-    #[serde(default)]
-    pub length: Option<f64>,
-    #[serde(default)]
-    pub exponents: Option<[f64; 2]>,
-    #[serde(default)]
-    pub edge: Option<f64>,
-    #[serde(default)]
-    pub angle: Option<f64>,
-    /// Centre of the part, in voxels, in the union's own frame.
-    #[serde(default)]
-    pub at: [f64; 3],
-}
-
-/// The shape keys of a species or a part, borrowed.
-pub struct Keys<'a> {
-    pub shape: &'a str,
-    pub diameter: Option<f64>,
-    pub size: Option<[f64; 3]>,
-    pub length: Option<f64>,
-    pub exponents: Option<[f64; 2]>,
-    pub edge: Option<f64>,
-    pub angle: Option<f64>,
-    pub file: Option<&'a Path>,
-    pub scale: Option<f64>,
-    pub parts: Option<&'a [PartKeys]>,
-}
-
-impl PartKeys {
-    fn keys(&self) -> Keys<'_> {
-        Keys {
-            shape: &self.shape,
-            diameter: self.diameter,
-            size: self.size,
-            length: self.length,
-            exponents: self.exponents,
-            edge: self.edge,
-            angle: self.angle,
-            file: None,
-            scale: None,
-            parts: None,
-        }
-    }
-}
 
 /// The shape the keys describe; `prefix` names them in errors
 /// (`species[0]`). Files are read here.
@@ -252,82 +199,54 @@ pub fn resolve(path: &Path, base: &Path) -> PathBuf {
     std::path::absolute(&joined).unwrap_or(joined)
 }
 
-impl crate::scene::Species {
-    /// The species' shape keys.
-    pub fn keys(&self) -> Keys<'_> {
-        Keys {
-            shape: &self.shape,
-            diameter: self.diameter,
-            size: self.size,
-            length: self.length,
-            exponents: self.exponents,
-            edge: self.edge,
-            angle: self.angle,
-            file: self.file.as_deref(),
-            scale: self.scale,
-            parts: self.parts.as_deref(),
+/// What a species whose shape file is not one piece asks for: its
+/// `pieces` key, checked; `species` is its index in the scene.
+pub fn pieces_allowed(s: &Species, species: usize, from_file: bool) -> Result<bool> {
+    let key = format!("species[{species}].pieces");
+    let warn = match s.pieces.as_deref() {
+        None | Some("error") => false,
+        Some("warn") => true,
+        Some(other) => {
+            return Err(Error::value(
+                key,
+                format!("`{other}`; \"error\" or \"warn\""),
+            ));
         }
+    };
+    if !from_file && s.pieces.is_some() {
+        return Err(Error::value(
+            key,
+            "applies only to a shape read from a file",
+        ));
     }
+    Ok(warn)
 }
 
-/// Checks that every shape read from a file is one piece (voxels touching
-/// by a face, an edge or a corner) at each of its sizes: an error, or a
-/// warning returned when the species says `pieces = "warn"`.
-pub fn check_pieces(scene: &crate::scene::Scene) -> Result<Vec<String>> {
-    let mut warnings = Vec::new();
-    let mut seen = std::collections::HashSet::new();
-    for (i, s) in scene.species.iter().enumerate() {
-        let owner = scene.owner(i);
-        let key = format!("species[{owner}].pieces");
-        let warn = match s.pieces.as_deref() {
-            None | Some("error") => false,
-            Some("warn") => true,
-            Some(other) => {
-                return Err(Error::value(
-                    key,
-                    format!("`{other}`; \"error\" or \"warn\""),
-                ));
-            }
-        };
-        let shape = scene.shape_spec(i)?;
-        if !matches!(shape, ShapeSpec::Mesh { .. } | ShapeSpec::Voxels { .. }) {
-            if s.pieces.is_some() {
-                return Err(Error::value(
-                    key,
-                    "applies only to a shape read from a file",
-                ));
-            }
-            continue;
-        }
-        // Once per species is enough for a warning.
-        if warn && seen.contains(&owner) {
-            continue;
-        }
-        if !shape.voxelise().is_connected(false) {
-            let file = s
-                .file
-                .as_deref()
-                .unwrap_or(Path::new("?"))
-                .display()
-                .to_string();
-            let size = s
-                .class
-                .as_ref()
-                .and_then(|c| c.size)
-                .map_or(String::new(), |d| format!(" at size {d:.2}"));
-            let message = format!(
-                "{file}: the voxels of species[{owner}]{size} are not one connected piece; \
-                 a particle moves as one body, so its pieces would move together"
-            );
-            if !warn {
-                return Err(Error::value(
-                    key,
-                    format!("{message} (set pieces = \"warn\" to pack it anyway)"),
-                ));
-            }
-            warnings.push(message);
-            seen.insert(owner);
-        }
+/// The error or warning for a shape file whose voxels (of scene species
+/// `species`, at `size`) are not one connected piece.
+pub fn pieces_message(
+    s: &Species,
+    species: usize,
+    size: Option<f64>,
+    warn: bool,
+) -> Result<String> {
+    let file = s
+        .file
+        .as_deref()
+        .unwrap_or(Path::new("?"))
+        .display()
+        .to_string();
+    let size = size.map_or(String::new(), |d| format!(" at size {d:.2}"));
+    let message = format!(
+        "{file}: the voxels of species[{species}]{size} are not one connected piece; \
+         a particle moves as one body, so its pieces would move together"
+    );
+    if warn {
+        Ok(message)
+    } else {
+        Err(Error::value(
+            format!("species[{species}].pieces"),
+            format!("{message} (set pieces = \"warn\" to pack it anyway)"),
+        ))
     }
-    Ok(warnings)
 }

@@ -1,30 +1,29 @@
-//! Size classes: every species of the scene becomes one or more species of
+//! Size classes: every species of the scene becomes one or more classes of
 //! fixed shape and size for the engine. A species without a `sizes` block
-//! is one class, unchanged; one with a distribution is one class per size
-//! class its drawn particles fall in. The engine, the sprites and the
-//! particle table see classes; reports group them back by the scene's
-//! species through [`Class::owner`].
+//! is one class; one with a distribution is one class per size class its
+//! drawn particles fall in. The engine, the sprites and the particle table
+//! see classes; reports group them back by the scene's species through
+//! [`super::Class::owner`].
 
-use super::{Distribution, SIZE_STREAM, Sizes, Weight, largest_remainder};
+use super::keys::shape_of;
+use super::{Scene, Species};
 use crate::error::{Error, Result};
-use crate::rng::stream;
-use crate::scene::{Scene, Species};
+use crate::limits::{MAX_CLASSES, MAX_PARTICLE_EXTENT};
+use crate::rng::{SIZE_STREAM, stream};
 use crate::shape::ShapeSpec;
-use crate::shape::keys::shape_of;
+use crate::sizes::{Distribution, Sizes, Weight, largest_remainder};
 use std::collections::BTreeMap;
 
-/// Most classes a scene may expand into (species indices are `u16`, and
-/// each class keeps its own sprites).
-pub const MAX_CLASSES: usize = 4096;
-
-/// What a class is of: set on every species the engine sees.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Class {
+/// One size class as drawn: which scene species, at which size, how many.
+#[derive(Debug, Clone)]
+pub struct Drawn {
     /// Index of the scene species it comes from.
     pub owner: usize,
     /// Its size (equivalent-sphere diameter, voxels) when the owner has a
     /// size distribution.
     pub size: Option<f64>,
+    /// Its particles.
+    pub count: u32,
     /// Its shape at that size.
     pub shape: ShapeSpec,
 }
@@ -33,7 +32,7 @@ pub struct Class {
 /// the `[mixture]`'s particles.
 pub fn counts(scene: &Scene, bases: &[(ShapeSpec, Option<Sizes>)]) -> Result<Vec<u32>> {
     let Some(mix) = &scene.mixture else {
-        for (i, s) in scene.requested.iter().enumerate() {
+        for (i, s) in scene.species.iter().enumerate() {
             if s.fraction.is_some() {
                 return Err(Error::value(
                     format!("species[{i}].fraction"),
@@ -41,10 +40,10 @@ pub fn counts(scene: &Scene, bases: &[(ShapeSpec, Option<Sizes>)]) -> Result<Vec
                 ));
             }
         }
-        return Ok(scene.requested.iter().map(|s| s.count).collect());
+        return Ok(scene.species.iter().map(|s| s.count).collect());
     };
     let mut weights = Vec::new();
-    for (i, s) in scene.requested.iter().enumerate() {
+    for (i, s) in scene.species.iter().enumerate() {
         let key = format!("species[{i}].fraction");
         if s.count != 0 {
             return Err(Error::value(
@@ -72,7 +71,7 @@ pub fn counts(scene: &Scene, bases: &[(ShapeSpec, Option<Sizes>)]) -> Result<Vec
             Weight::Volume => f / mean_volume,
         });
     }
-    let given: f64 = scene.requested.iter().filter_map(|s| s.fraction).sum();
+    let given: f64 = scene.species.iter().filter_map(|s| s.fraction).sum();
     if (given - 1.0).abs() > 1e-3 {
         return Err(Error::value(
             "species.fraction",
@@ -118,9 +117,9 @@ pub fn base(s: &Species, i: usize) -> Result<(ShapeSpec, Option<Sizes>)> {
 }
 
 /// The classes of `scene`: its species expanded by their drawn sizes.
-pub fn expand(scene: &Scene) -> Result<Vec<Species>> {
+pub fn expand(scene: &Scene) -> Result<Vec<Drawn>> {
     let bases: Vec<_> = scene
-        .requested
+        .species
         .iter()
         .enumerate()
         .map(|(i, s)| base(s, i))
@@ -128,16 +127,11 @@ pub fn expand(scene: &Scene) -> Result<Vec<Species>> {
     let counts = counts(scene, &bases)?;
     let mut out = Vec::new();
     for (i, ((shape, sizes), &n)) in bases.into_iter().zip(&counts).enumerate() {
-        let s = &scene.requested[i];
-        let class = |shape: ShapeSpec, size: Option<f64>, count: u32| {
-            let mut c = s.clone();
-            c.count = count;
-            c.class = Some(Class {
-                owner: i,
-                size,
-                shape,
-            });
-            c
+        let class = |shape: ShapeSpec, size: Option<f64>, count: u32| Drawn {
+            owner: i,
+            size,
+            count,
+            shape,
         };
         let Some(sizes) = sizes else {
             fits(scene, i, &shape, None)?;
@@ -166,7 +160,7 @@ pub fn expand(scene: &Scene) -> Result<Vec<Species>> {
 /// with a voxel to move, checked before anything is voxelised, so a
 /// mistyped scale cannot ask for a map larger than memory.
 fn fits(scene: &Scene, i: usize, shape: &ShapeSpec, size: Option<f64>) -> Result<()> {
-    let s = &scene.requested[i];
+    let s = &scene.species[i];
     let key = match (size, s.shape.as_str()) {
         (Some(_), _) => "sizes",
         (None, "stl" | "voxels") => "scale",
@@ -177,7 +171,7 @@ fn fits(scene: &Scene, i: usize, shape: &ShapeSpec, size: Option<f64>) -> Result
     for (axis, e) in shape.extent().into_iter().enumerate() {
         let (n, name) = [(b.nx, "nx"), (b.ny, "ny"), (b.nz, "nz")][axis];
         let e = e.ceil();
-        if !(e + 1.0 <= n as f64 && e <= crate::scene::MAX_PARTICLE_EXTENT as f64) {
+        if !(e + 1.0 <= n as f64 && e <= MAX_PARTICLE_EXTENT as f64) {
             let at = size.map_or(String::new(), |d| format!(" at size {d:.2}"));
             return Err(Error::value(
                 format!("species[{i}].{key}"),

@@ -1,0 +1,15 @@
+//! The hard limits of a run, in one place: what the engine's integer types
+//! and tables can hold. Scene checks and file readers refuse values past
+//! them with an error naming the limit.
+
+/// The largest extent of one particle along any axis, in voxels. Sprite
+/// offsets are stored as `i16`.
+pub const MAX_PARTICLE_EXTENT: u32 = 30_000;
+
+/// The largest box side, in voxels. Anchors are stored as `i32` and may lie
+/// a particle's size outside the box.
+pub const MAX_BOX_SIDE: u32 = 1 << 30;
+
+/// Most size classes a scene may expand into (species indices are `u16`,
+/// and each class keeps its own sprites).
+pub const MAX_CLASSES: usize = 4096;
