@@ -2,9 +2,14 @@
 //! of the files of a run folder, so that a changed, truncated or foreign
 //! file is told apart from the one a checkpoint wrote.
 
+use rayon::prelude::*;
 use std::fs::File;
 use std::io::{self, Read};
 use std::path::Path;
+
+/// Bytes each thread checksums at a time when a box is checksummed in
+/// parallel; boxes up to twice this are checksummed on the calling thread.
+const PARALLEL_CHUNK: usize = 8 << 20;
 
 /// The CRC-32 of `bytes`.
 pub fn crc32(bytes: &[u8]) -> u32 {
@@ -13,8 +18,26 @@ pub fn crc32(bytes: &[u8]) -> u32 {
 
 /// The CRC-32 of box words as they lie in `box.bits`: little-endian `u64`
 /// (the in-memory layout on the little-endian machines voxpack runs on).
+/// A large box is checksummed in chunks on every core (rayon), and the
+/// chunks' CRCs combined in order: the same value as one pass.
 pub fn crc32_words(words: &[u64]) -> u32 {
-    crc32(bytemuck::cast_slice(words))
+    let bytes: &[u8] = bytemuck::cast_slice(words);
+    if bytes.len() <= 2 * PARALLEL_CHUNK {
+        return crc32(bytes);
+    }
+    let parts: Vec<crc32fast::Hasher> = bytes
+        .par_chunks(PARALLEL_CHUNK)
+        .map(|chunk| {
+            let mut h = crc32fast::Hasher::new();
+            h.update(chunk);
+            h
+        })
+        .collect();
+    let mut whole = crc32fast::Hasher::new();
+    for part in &parts {
+        whole.combine(part);
+    }
+    whole.finalize()
 }
 
 /// The length and CRC-32 of the file `path`, read in chunks.
@@ -37,6 +60,20 @@ pub fn crc32_file(path: &Path) -> io::Result<(u64, u32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_parallel_checksum_of_a_large_box_is_the_one_pass_checksum() {
+        // Not a whole number of chunks, so the last chunk is short.
+        let words: Vec<u64> = (0..(5 * PARALLEL_CHUNK / 8 + 12_345) as u64)
+            .map(|i| i.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+            .collect();
+        let one_pass = crc32(bytemuck::cast_slice(&words));
+        assert_eq!(crc32_words(&words), one_pass);
+        assert_eq!(
+            crc32_words(&words[..100]),
+            crc32(bytemuck::cast_slice(&words[..100]))
+        );
+    }
 
     #[test]
     fn known_value_and_words_match_bytes() {
