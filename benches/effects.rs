@@ -25,7 +25,7 @@
 use criterion::{BatchSize, Criterion, Throughput};
 use std::hint::black_box;
 use std::time::Duration;
-use voxpack::engine::{Kernel, Stamps, SweepContext, sweep_slab};
+use voxpack::engine::{Effects, Stamps, SweepContext, sweep_slab};
 use voxpack::grid::Grid;
 use voxpack::motion::{MoveRule, try_shell_move};
 use voxpack::rng::stream;
@@ -102,12 +102,12 @@ impl Bed {
     }
 }
 
-/// One sweep of the whole bed from the copy `state` with `kernel`: the
+/// One sweep of the whole bed from the copy `state` with `effects`: the
 /// sleepers marked first when there are `stamps`.
 fn sweep_all(
     bed: &Bed,
     (mut grid, mut particles): (Grid, Vec<Particle>),
-    kernel: Kernel,
+    effects: Effects,
     rule: MoveRule,
     stamps: Option<&Stamps>,
 ) -> u64 {
@@ -123,7 +123,7 @@ fn sweep_all(
         step,
         stamps,
     };
-    let counts = sweep_slab(kernel, &mut grid.view(), &mut particles, &mut moved, cx);
+    let counts = sweep_slab(effects, &mut grid.view(), &mut particles, &mut moved, cx);
     black_box(counts.accepted)
 }
 
@@ -154,8 +154,8 @@ fn main() {
     group.sample_size(40);
     group.measurement_time(Duration::from_secs(6));
     group.throughput(Throughput::Elements(awake.particles.len() as u64));
-    let off = Kernel::default();
-    let all = Kernel {
+    let off = Effects::default();
+    let all = Effects {
         turn: true,
         kick: true,
         sleep: true,
@@ -169,13 +169,13 @@ fn main() {
     group.bench_function("reference_rule_alone", |b| {
         b.iter_batched(|| awake.copy(), |s| reference_alone(&awake, s), batch)
     });
-    let sweeps: [(&str, &Bed, Kernel, MoveRule, Option<&Stamps>); 5] = [
+    let sweeps: [(&str, &Bed, Effects, MoveRule, Option<&Stamps>); 5] = [
         ("kernel_off", &awake, off, awake.rule(), None),
         ("kernel_all_compiled_in", &awake, all, awake.rule(), None),
         (
             "vibration_on",
             &awake,
-            Kernel { kick: true, ..off },
+            Effects { kick: true, ..off },
             shaking,
             None,
         ),
@@ -183,16 +183,16 @@ fn main() {
         (
             "sleeping_on",
             &spheres,
-            Kernel { sleep: true, ..off },
+            Effects { sleep: true, ..off },
             spheres.rule(),
             Some(&stamps),
         ),
     ];
-    for (name, bed, kernel, rule, stamps) in sweeps {
+    for (name, bed, effects, rule, stamps) in sweeps {
         group.bench_function(name, |b| {
             b.iter_batched(
                 || bed.copy(),
-                |s| sweep_all(bed, s, kernel, rule, stamps),
+                |s| sweep_all(bed, s, effects, rule, stamps),
                 batch,
             )
         });
@@ -209,7 +209,7 @@ fn main() {
     ] {
         let bed = Bed::new(scene);
         group.throughput(Throughput::Elements(bed.particles.len() as u64));
-        let k = Kernel { turn, ..off };
+        let k = Effects { turn, ..off };
         group.bench_function(name, |b| {
             b.iter_batched(
                 || bed.copy(),

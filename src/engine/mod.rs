@@ -21,6 +21,7 @@ use crate::scene::{Boundary, Scene};
 use crate::sprite::Sprite;
 
 mod costs;
+mod kernel;
 mod order;
 mod par_sort;
 mod pipeline;
@@ -30,9 +31,9 @@ mod sweep;
 mod team;
 mod visit;
 
+pub use kernel::{Effects, SweepContext, sweep_slab};
 pub use sleep::Stamps;
 pub use state::EngineState;
-pub use sweep::{Kernel, SweepContext, sweep_slab};
 use team::Team;
 
 /// Why a run ended.
@@ -404,8 +405,8 @@ impl Engine {
     }
 
     /// The effects the sweep kernel needs this step.
-    pub fn kernel(&self) -> Kernel {
-        Kernel {
+    pub fn effects(&self) -> Effects {
+        Effects {
             turn: (0..self.catalog.species()).any(|s| self.catalog.rule(s as u16).is_some()),
             kick: self.rule_at(self.step).kick > 0.0,
             sleep: self.stamps.is_some(),

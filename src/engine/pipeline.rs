@@ -24,7 +24,7 @@
 //! (`runs/scaling/scene.toml` on two threads).
 
 use super::MoveCounts;
-use super::sweep::{Kernel, SweepContext, sweep_slab};
+use super::kernel::{Effects, SweepContext, sweep_slab};
 use super::team::Team;
 use crate::grid::{Dims, GridView, join_adjacent};
 use crate::particle::Particle;
@@ -85,7 +85,7 @@ enum Job<'a> {
 /// The shared state of one step's pipelined phases.
 struct Pipeline<'a> {
     dims: Dims,
-    kernel: Kernel,
+    effects: Effects,
     cx: SweepContext<'a>,
     /// Jobs ready to run, in the order to take them.
     ready: Mutex<VecDeque<Job<'a>>>,
@@ -155,7 +155,7 @@ impl<'a> Pipeline<'a> {
     fn run_a(&self, k: usize, mut lo: Half<'a>, mut hi: Half<'a>) {
         let t = Instant::now();
         let (mut view, ps, flags) = join(self.dims, &mut lo, Some(&mut hi));
-        let c = sweep_slab(self.kernel, &mut view, ps, flags, self.cx);
+        let c = sweep_slab(self.effects, &mut view, ps, flags, self.cx);
         self.add(c, 0, k, t);
         self.hand_on(2 * k, lo);
         self.hand_on(2 * k + 1, hi);
@@ -185,7 +185,7 @@ impl<'a> Pipeline<'a> {
         let mut lo = lo.expect("every half is parked before its job starts");
         let mut hi = hi;
         let (mut view, ps, flags) = join(self.dims, &mut lo, hi.as_mut());
-        let c = sweep_slab(self.kernel, &mut view, ps, flags, self.cx);
+        let c = sweep_slab(self.effects, &mut view, ps, flags, self.cx);
         self.add(c, 1, j, t);
     }
 }
@@ -199,7 +199,7 @@ impl<'a> Pipeline<'a> {
 pub fn sweep_pipelined(
     team: &Team,
     dims: Dims,
-    kernel: Kernel,
+    effects: Effects,
     cx: SweepContext,
     words: &mut [u64],
     particles: &mut [Particle],
@@ -238,7 +238,7 @@ pub fn sweep_pipelined(
     let ready: VecDeque<Job> = jobs.collect();
     let pipeline = Pipeline {
         dims,
-        kernel,
+        effects,
         cx,
         queued: AtomicUsize::new(ready.len()),
         ready: Mutex::new(ready),
