@@ -22,10 +22,9 @@ use crate::sprite::Sprite;
 
 mod costs;
 mod kernel;
-mod order;
-mod par_sort;
 mod pipeline;
 mod sleep;
+mod sort;
 mod state;
 mod sweep;
 mod team;
@@ -113,7 +112,7 @@ pub struct Engine {
     timing: Timing,
     /// Set by [`Engine::extend_to`]: the settled rule does not stop the run.
     ignore_settled: bool,
-    sorter: order::SweepSorter,
+    sorter: sort::SweepSorter,
     /// The change stamps, when the scene asks for sleeping.
     stamps: Option<Stamps>,
     /// Per particle id, a bit: whether its last trial was accepted (a hint
@@ -208,7 +207,7 @@ impl Engine {
             team: None,
             timing: Timing::default(),
             ignore_settled: false,
-            sorter: order::SweepSorter::default(),
+            sorter: sort::SweepSorter::default(),
             stamps,
             falling: Vec::new(),
             job_costs: Default::default(),

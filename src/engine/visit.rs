@@ -19,7 +19,7 @@
 //! the whole table by bricks: 16 layers gave 575,000 against 453,000 for
 //! 4 (see runs/large/README.md).
 
-use super::order::counting_sort;
+use super::sort::buckets::counting_sort;
 use crate::particle::{Particle, SWEEP_BAND};
 
 /// Layers per brick of the visiting order.
@@ -86,7 +86,7 @@ mod tests {
     #[test]
     fn counting_and_comparison_give_the_key_order_of_those_not_moved() {
         for (n, spread) in [(0, 10), (1, 10), (3, 10), (5000, 60), (300, 100_000)] {
-            let ps = crate::engine::order::tests::scattered(n, spread);
+            let ps = crate::engine::sort::buckets::tests::scattered(n, spread);
             let moved: Vec<bool> = (0..n).map(|i| i % 7 == 3).collect();
             let mut expected: Vec<u32> = (0..n).filter(|&i| !moved[i as usize]).collect();
             expected.sort_by_key(|&i| key(&ps[i as usize], i));

@@ -3,12 +3,12 @@
 //! The order is [`Particle::sweep_key`]: (z, y band, id). Ids run 0..n
 //! without gaps, so placing each particle at its id sorts by id; a stable
 //! counting sort by (z, band) then gives the whole key. Both passes are
-//! O(n) plus the number of (z, band) buckets, where a comparison sort costs
-//! O(n log n) every step (7 % of a one-thread run of 20,000 particles, and
-//! more as n grows). When the buckets would outnumber the particles by far
+//! O(n) plus the number of (z, band) buckets ([`buckets`]), where a
+//! comparison sort costs O(n log n) every step (7 % of a one-thread run of
+//! 20,000 particles, and more as n grows). When the buckets would outnumber the particles by far
 //! (a few particles spread over a tall, wide box), a comparison sort by the
 //! same key is cheaper and gives the same order. On two or more threads a
-//! large table is sorted by all of them ([`super::par_sort`]).
+//! large table is sorted by all of them ([`parallel`]).
 //!
 //! The bands look redundant, since each slab visits its particles in its
 //! own order by bricks and bands ([`super::visit`]), which keeps table
@@ -18,9 +18,13 @@
 //! by side: 150 steps of the settled 10^6 bed of `runs/large/million` took
 //! 83.2 s against 63.0 s at one thread, so the bands stay.
 
-use super::par_sort::{PARALLEL_FROM, ParallelSorter};
+pub(super) mod buckets;
+mod parallel;
+
 use super::team::Team;
 use crate::particle::Particle;
+use buckets::{Buckets, counting_sort};
+use parallel::{PARALLEL_FROM, ParallelSorter};
 
 /// Reusable buffers of the sort, so that a step allocates nothing.
 #[derive(Debug, Default)]
@@ -74,93 +78,10 @@ impl SweepSorter {
     }
 }
 
-/// The (layer, band) buckets of a counting sort into sweep order, in key
-/// order; the serial and the parallel sort share them.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Buckets {
-    z_lo: i32,
-    b_lo: i32,
-    bands: usize,
-    pub count: usize,
-}
-
-impl Buckets {
-    /// The buckets of layers `z` and bands `b` (inclusive ranges) for `n`
-    /// particles; `None` when they would outnumber the particles by far (a
-    /// few particles in a tall, wide box), where a comparison sort is
-    /// cheaper.
-    pub fn worth_counting(z: (i32, i32), b: (i32, i32), n: usize) -> Option<Buckets> {
-        let bands = (b.1 as i64 - b.0 as i64 + 1) as usize;
-        let count = (z.1 as i64 - z.0 as i64 + 1) as usize * bands;
-        (count <= 4 * n + 4096).then_some(Buckets {
-            z_lo: z.0,
-            b_lo: b.0,
-            bands,
-            count,
-        })
-    }
-
-    /// The bucket of layer `z` and band `b`.
-    #[inline]
-    pub fn of(&self, z: i32, b: i32) -> usize {
-        (z - self.z_lo) as usize * self.bands + (b - self.b_lo) as usize
-    }
-}
-
-/// A stable counting sort: fills `out` (as long as `items`) with `items`
-/// ordered by `bucket(item)`, which lies in `0..buckets`, each bucket in
-/// the order given. `starts` is a buffer kept between calls.
-pub(super) fn counting_sort<T: Copy>(
-    items: &[T],
-    buckets: usize,
-    bucket: impl Fn(&T) -> usize,
-    starts: &mut Vec<u32>,
-    out: &mut [T],
-) {
-    starts.clear();
-    starts.resize(buckets + 1, 0);
-    for it in items {
-        starts[bucket(it) + 1] += 1;
-    }
-    for k in 1..=buckets {
-        starts[k] += starts[k - 1];
-    }
-    for it in items {
-        let slot = &mut starts[bucket(it)];
-        out[*slot as usize] = *it;
-        *slot += 1;
-    }
-}
-
 #[cfg(test)]
-pub(super) mod tests {
+mod tests {
+    use super::buckets::tests::scattered;
     use super::*;
-
-    /// `n` particles with ids 0..n at scattered positions, `spread` wide in
-    /// y and z (from below 0), in no order.
-    pub(in crate::engine) fn scattered(n: u32, spread: i32) -> Vec<Particle> {
-        // A fixed pseudo-random permutation of ids and positions.
-        let mut ps: Vec<Particle> = (0..n)
-            .map(|i| {
-                let h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 20;
-                Particle {
-                    id: i,
-                    species: 0,
-                    orient: 0,
-                    pos: [
-                        (h % 97) as i32,
-                        (h / 97 % spread as u64) as i32 - 3,
-                        (h / 9973 % spread as u64) as i32 - 2,
-                    ],
-                }
-            })
-            .collect();
-        ps.reverse();
-        if n > 0 {
-            ps.swap(0, n as usize / 2);
-        }
-        ps
-    }
 
     #[test]
     fn counting_sort_equals_the_comparison_sort() {

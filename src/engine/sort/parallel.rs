@@ -1,5 +1,5 @@
 //! The sort into sweep order on every thread of the team: the same stable
-//! counting sort as [`super::order`] — by id, then by (layer, band) — with
+//! counting sort as [`super`] — by id, then by (layer, band) — with
 //! each pass split between the threads.
 //!
 //! The table of a step is written by the slab jobs of every thread, so a
@@ -26,9 +26,9 @@
 //! build for), so this needs no `unsafe`. The result is the one order the
 //! key defines, on any number of threads.
 
-use super::order::Buckets;
-use super::team::Team;
-use crate::particle::{Particle, SWEEP_BAND};
+use super::buckets::Buckets;
+use crate::engine::team::Team;
+use crate::particle::Particle;
 use std::ops::Range;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicI32, AtomicU64, Ordering::Relaxed};
@@ -37,7 +37,8 @@ use std::sync::atomic::{AtomicI32, AtomicU64, Ordering::Relaxed};
 /// cost more than they share.
 pub const PARALLEL_FROM: usize = 8192;
 
-/// A particle as three words.
+/// A particle as three words; its sweep key is that of the unpacked
+/// particle ([`Particle::sweep_key`], the one definition).
 type Packed = [AtomicU64; 3];
 
 fn pack(p: &Particle, to: &Packed) {
@@ -59,12 +60,6 @@ fn unpack(from: &Packed) -> Particle {
         orient: b as u32,
         pos: [(b >> 32) as i32, c as u32 as i32, (c >> 32) as i32],
     }
-}
-
-/// The (layer, band) of a packed particle, as [`Particle::sweep_key`].
-fn layer_band(from: &Packed) -> (i32, i32) {
-    let w = from[2].load(Relaxed);
-    ((w >> 32) as i32, (w as u32 as i32).div_euclid(SWEEP_BAND))
 }
 
 /// Buffers kept between steps.
@@ -122,7 +117,7 @@ impl ParallelSorter {
         };
         let buckets = layout.count;
         let bucket = |p: &Packed| {
-            let (z, b) = layer_band(p);
+            let (z, b, _) = unpack(p).sweep_key();
             layout.of(z, b)
         };
         // Round 2: each share's count per bucket.
@@ -183,7 +178,7 @@ impl ParallelSorter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::order::tests::scattered;
+    use crate::engine::sort::buckets::tests::scattered;
 
     #[test]
     fn packing_keeps_every_field() {
@@ -196,8 +191,6 @@ mod tests {
         let slot = Packed::default();
         pack(&p, &slot);
         assert_eq!(unpack(&slot), p);
-        let (z, band, _) = p.sweep_key();
-        assert_eq!(layer_band(&slot), (z, band));
     }
 
     #[test]
