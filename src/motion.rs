@@ -5,10 +5,10 @@
 //! becomes 0. A trial that would put any voxel into another particle, a
 //! wall, the floor or past the top of the box is rejected.
 
-use crate::grid::{Dims, GridView};
+use crate::grid::{Dims, GridView, SegList};
 use crate::particle::Particle;
 use crate::rng::{stream, unit_f64};
-use crate::sprite::{SegList, Sprite, direction_index};
+use crate::sprite::{Sprite, direction_index};
 use rand_xoshiro::rand_core::Rng;
 
 /// The parameters of the reference rule.

@@ -10,8 +10,11 @@
 use crate::error::{Error, Result};
 use crate::raw::MappedWords;
 pub use crate::raw::join_adjacent;
-use crate::sprite::{Seg, SegList};
 use std::path::{Path, PathBuf};
+
+mod segments;
+
+pub use segments::{Seg, SegList, Uncovered};
 
 /// Box size, row padding and boundaries: everything needed to address a
 /// voxel.

@@ -6,10 +6,10 @@
 use crate::catalog::Catalog;
 use crate::engine::Engine;
 use crate::fixed::Fixed;
-use crate::grid::{Dims, Grid};
+use crate::grid::{Dims, Grid, SegList};
 use crate::particle::Particle;
 use crate::scene::Scene;
-use crate::sprite::{SegList, Sprite};
+use crate::sprite::Sprite;
 use std::ops::ControlFlow;
 
 /// The sprite of a particle (its species at its orientation).

@@ -12,9 +12,9 @@
 //! only; turns are not tried.
 
 use super::packing::{Packing, for_each_row};
-use crate::grid::Grid;
+use crate::grid::{Grid, SegList};
 use crate::motion::moved_origin;
-use crate::sprite::{SegList, direction_index};
+use crate::sprite::direction_index;
 use serde::Serialize;
 use std::ops::ControlFlow;
 
