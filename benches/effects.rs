@@ -25,9 +25,8 @@
 use criterion::{BatchSize, Criterion, Throughput};
 use std::hint::black_box;
 use std::time::Duration;
-use voxpack::engine::{Effects, Stamps, SweepContext, sweep_slab};
+use voxpack::bench::{Effects, MoveRule, Stamps, SweepContext, sweep_slab, try_shell_move};
 use voxpack::grid::Grid;
-use voxpack::motion::{MoveRule, try_shell_move};
 use voxpack::rng::stream;
 use voxpack::scene::Sleeping;
 use voxpack::{Engine, Particle, Scene};

@@ -15,7 +15,7 @@
 use criterion::{Criterion, Throughput};
 use std::hint::black_box;
 use std::time::Duration;
-use voxpack::motion::{MoveRule, try_shell_move, try_turn_move};
+use voxpack::bench::{MoveRule, try_shell_move, try_turn_move};
 use voxpack::rng::stream;
 use voxpack::{Engine, Grid, Particle, Scene};
 

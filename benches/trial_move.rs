@@ -29,7 +29,7 @@ use criterion::{Criterion, Throughput};
 use std::cell::{Cell, OnceCell};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
-use voxpack::motion::{MoveRule, try_naive_move, try_shell_move};
+use voxpack::bench::{MoveRule, try_naive_move, try_shell_move};
 use voxpack::{Dims, Engine, Grid, GridView, Particle, Scene, ShapeSpec, Sprite};
 
 /// Sphere diameters benchmarked.

@@ -5,6 +5,11 @@
 //! A scene ([`Scene`]) names the box and the particles; an [`Engine`] packs
 //! them in a [`Grid`] of one bit per voxel; [`stats`] and [`output`] measure
 //! and write the result.
+//!
+//! The public modules are what the `voxpack` binary and other programs use.
+//! The engine's internals (the sweep kernel, the trial moves) are not public
+//! at their own paths; benches and tests reach them through one seam,
+//! [`bench`], which is no part of the supported interface.
 
 pub mod catalog;
 pub mod checkpoint;
@@ -13,7 +18,6 @@ pub mod error;
 pub mod export;
 pub mod fixed;
 pub mod grid;
-pub mod motion;
 pub mod orient;
 pub mod output;
 pub mod particle;
@@ -23,7 +27,6 @@ pub mod rng;
 pub mod scene;
 pub mod shape;
 pub mod sizes;
-pub mod slabs;
 pub mod sprite;
 pub mod stats;
 
@@ -34,3 +37,15 @@ pub use particle::Particle;
 pub use scene::Scene;
 pub use shape::{ShapeSpec, VoxelMap};
 pub use sprite::Sprite;
+
+/// The engine internals that benches and tests drive directly: the sweep
+/// kernel of one slab and the trial moves. Not a supported interface: it
+/// changes with the engine.
+#[doc(hidden)]
+pub mod bench {
+    pub use crate::engine::Stamps;
+    pub use crate::engine::kernel::{Effects, SweepContext, sweep_slab};
+    pub use crate::engine::motion::{
+        MoveRule, try_naive_move, try_shell_move, try_turn_move, try_turn_move_redrawing,
+    };
+}

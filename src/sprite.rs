@@ -78,7 +78,7 @@ impl Sprite {
 
     /// The sprite of a turned map placed at `placed.offset` from the anchor,
     /// without translation shells: a turning particle's moves test its whole
-    /// footprint (see `motion::try_turn_move`).
+    /// footprint (see `crate::engine::motion::try_turn_move`).
     pub fn footprint(placed: &PlacedMap, dims: &Dims) -> Sprite {
         let (map, o) = (&placed.map, placed.offset);
         let e = map.extent().map(|v| v as i64);

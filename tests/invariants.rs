@@ -4,8 +4,8 @@
 mod common;
 
 use common::*;
+use voxpack::bench::{try_naive_move, try_shell_move};
 use voxpack::engine::redraw;
-use voxpack::motion::{try_naive_move, try_shell_move};
 use voxpack::rng::{below, stream};
 use voxpack::{Engine, Grid, Particle, Scene};
 

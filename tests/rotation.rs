@@ -263,7 +263,7 @@ fn an_axisymmetric_cylinder_never_turns_about_its_axis() {
 
 #[test]
 fn both_ways_of_trying_a_turn_give_the_same_outcome_and_box() {
-    use voxpack::motion::{try_naive_move, try_turn_move, try_turn_move_redrawing};
+    use voxpack::bench::{try_naive_move, try_turn_move, try_turn_move_redrawing};
     use voxpack::rng::{below, stream};
     // A settled bed and a falling cloud: trials that collide early, late
     // and not at all, with walls and with wrapping.

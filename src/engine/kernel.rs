@@ -12,16 +12,16 @@
 //! neither.
 
 use super::MoveCounts;
+use super::motion::{
+    MoveRule, try_naive_move, try_shell_move, try_turn_move, try_turn_move_redrawing,
+};
+use super::slabs;
 use super::sleep::Stamps;
 use super::visit::visit_order;
 use crate::catalog::Catalog;
 use crate::grid::GridView;
-use crate::motion::{
-    MoveRule, try_naive_move, try_shell_move, try_turn_move, try_turn_move_redrawing,
-};
 use crate::particle::Particle;
 use crate::rng::{entry_stream, stream};
-use crate::slabs;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The effects the sweep kernel is compiled for, a set of flags

@@ -5,7 +5,7 @@
 //! its own [`GridView`] and the particles whose reach lies inside it: a
 //! range of the table, sorted bottom to top ([`Particle::sweep_key`]),
 //! visited in a fixed order by bricks of layers ([`visit`]).
-//! A step sweeps the slabs of two phases (see [`crate::slabs`]) in parallel,
+//! A step sweeps the slabs of two phases (see [`slabs`]) in parallel,
 //! then serially the particles that fit no slab. Every random number comes
 //! from a stream keyed by (seed, particle id, step) and the slabs from the
 //! state, so the result is the same on any number of threads.
@@ -14,15 +14,17 @@ use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
 use crate::error::{Error, Result};
 use crate::fixed::Fixed;
 use crate::grid::{Dims, Grid, GridView};
-use crate::motion::MoveRule;
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
 use crate::scene::{Boundary, Scene};
 use crate::sprite::Sprite;
+use motion::MoveRule;
 
 mod costs;
-mod kernel;
+pub(crate) mod kernel;
+pub(crate) mod motion;
 mod pipeline;
+mod slabs;
 mod sleep;
 mod sort;
 mod state;
@@ -30,7 +32,7 @@ mod sweep;
 mod team;
 mod visit;
 
-pub use kernel::{Effects, SweepContext, sweep_slab};
+use kernel::Effects;
 pub use sleep::Stamps;
 pub use state::EngineState;
 use team::Team;
@@ -116,7 +118,7 @@ pub struct Engine {
     /// The change stamps, when the scene asks for sleeping.
     stamps: Option<Stamps>,
     /// Per particle id, a bit: whether its last trial was accepted (a hint
-    /// of the sweep, see [`SweepContext`]; not saved: it never changes a
+    /// of the sweep, see [`kernel::SweepContext`]; not saved: it never changes a
     /// result).
     falling: Vec<std::sync::atomic::AtomicU64>,
     /// The seconds each slab job of phases A and B took in the last step:
@@ -404,7 +406,7 @@ impl Engine {
     }
 
     /// The effects the sweep kernel needs this step.
-    pub fn effects(&self) -> Effects {
+    fn effects(&self) -> Effects {
         Effects {
             turn: (0..self.catalog.species()).any(|s| self.catalog.rule(s as u16).is_some()),
             kick: self.rule_at(self.step).kick > 0.0,

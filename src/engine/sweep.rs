@@ -1,5 +1,5 @@
 //! The sweep of one time step: every particle tries one move, slab by slab
-//! in two parallel phases (see [`crate::slabs`]), then serially those that
+//! in two parallel phases (see [`super::slabs`]), then serially those that
 //! fit no slab.
 //!
 //! Only the orchestration of the phases: each slab is swept by the kernel
@@ -7,11 +7,11 @@
 //! pipelined ([`super::pipeline`]).
 
 use super::kernel::{SweepContext, sweep_slab};
+use super::slabs::{self, SlabPlan};
 use super::team::Team;
 use super::{Engine, MoveCounts};
 use crate::grid::GridView;
 use crate::particle::Particle;
-use crate::slabs::{self, SlabPlan};
 use std::sync::atomic::AtomicU64;
 
 impl Engine {

@@ -12,8 +12,8 @@
 //! only; turns are not tried.
 
 use super::packing::{Packing, for_each_row};
+use crate::engine::motion::moved_origin;
 use crate::grid::{Grid, SegList};
-use crate::motion::moved_origin;
 use crate::sprite::direction_index;
 use serde::Serialize;
 use std::ops::ControlFlow;
@@ -101,8 +101,8 @@ pub fn settling(packing: &Packing) -> Settling {
 mod tests {
     use super::*;
     use crate::engine::Engine;
+    use crate::engine::motion::try_naive_move;
     use crate::grid::GridView;
-    use crate::motion::try_naive_move;
     use crate::scene::Scene;
 
     /// The read-only test agrees with the engine's own move: a particle can

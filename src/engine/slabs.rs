@@ -35,9 +35,10 @@ pub fn reach(p: &Particle, catalog: &Catalog, nz: u32) -> (u32, u32) {
     ((z + lo).max(0) as u32, (z + hi).min(nz as i64) as u32)
 }
 
-/// The slab of `borders` holding the reach `[lo, hi)`, if one does.
-#[inline]
-pub fn slab_holding(borders: &[u32], (lo, hi): (u32, u32)) -> Option<usize> {
+/// The slab of `borders` holding the reach `[lo, hi)`, if one does (the
+/// sweep asks each particle instead; the tests check plans with it).
+#[cfg(test)]
+fn slab_holding(borders: &[u32], (lo, hi): (u32, u32)) -> Option<usize> {
     // The last border <= lo starts the candidate slab.
     let k = borders.partition_point(|&b| b <= lo) - 1;
     (hi <= borders[k + 1]).then_some(k)
