@@ -10,6 +10,12 @@
 //! The engine's internals (the sweep kernel, the trial moves) are not public
 //! at their own paths; benches and tests reach them through one seam,
 //! [`bench`], which is no part of the supported interface.
+//!
+//! `unsafe` is denied everywhere but in `raw`, the one module that needs it
+//! (the memory map, joining adjacent slices, the thread relay), each use
+//! with its reasoning beside it.
+
+#![deny(unsafe_code)]
 
 pub mod catalog;
 pub mod checkpoint;
@@ -17,11 +23,13 @@ pub mod engine;
 pub mod error;
 pub mod export;
 pub mod fixed;
+pub mod fsio;
 pub mod grid;
 pub mod orient;
 pub mod output;
 pub mod particle;
 pub mod plan;
+#[allow(unsafe_code)]
 mod raw;
 pub mod rng;
 pub mod scene;

@@ -1,6 +1,8 @@
 //! The `voxpack` binary: parses the command line and reports errors with a
 //! non-zero exit code.
 
+#![deny(unsafe_code)]
+
 mod cli;
 
 use clap::Parser;

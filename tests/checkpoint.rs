@@ -12,6 +12,7 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
+use voxpack::fsio::lock::DirLock;
 use voxpack::grid::Dims;
 use voxpack::shape::stl;
 use voxpack::{Grid, ShapeSpec, Sprite};
@@ -662,7 +663,8 @@ fn a_box_of_more_than_2_pow_32_voxels_reads_and_writes_the_right_bits() {
     assert!(dims.voxels() > 1 << 32);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("box.bits");
-    let mut grid = Grid::create_sparse(dims, &path).unwrap();
+    let lock = DirLock::exclusive(dir.path()).unwrap();
+    let mut grid = Grid::create_sparse(dims, &path, &lock).unwrap();
     let corners = [
         [0, 0, 0],
         [nx - 1, ny - 1, nz - 1],
@@ -716,7 +718,7 @@ fn a_box_of_more_than_2_pow_32_voxels_reads_and_writes_the_right_bits() {
     ));
 
     // Mapped again, the same bits; erasing the sphere leaves the others.
-    let mut grid = Grid::open_mapped(dims, &path).unwrap();
+    let mut grid = Grid::open_mapped(dims, &path, &lock).unwrap();
     for &[x, y, z] in &corners {
         assert!(grid.get(x, y, z));
     }

@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use voxpack::engine::scene_dims;
+use voxpack::fsio::lock::DirLock;
 use voxpack::rng::entry_stream;
 use voxpack::{Engine, Grid, Scene, StopReason};
 
@@ -228,7 +229,8 @@ fn a_box_of_more_than_2_to_the_32_voxels_packs_correctly() {
     let dims = scene_dims(&scene);
     assert!(dims.voxels() > 1 << 32);
     let dir = tempfile::tempdir().unwrap();
-    let grid = Grid::create_sparse(dims, &dir.path().join("box.bits")).unwrap();
+    let lock = DirLock::exclusive(dir.path()).unwrap();
+    let grid = Grid::create_sparse(dims, &dir.path().join("box.bits"), &lock).unwrap();
     let mut e = Engine::new(scene, grid).unwrap();
     e.run(|_| {});
     assert_eq!(e.particles().len(), 40);

@@ -41,6 +41,8 @@ fn note(delta: i64) {
     });
 }
 
+// The counting allocator only forwards to `System` (the crate denies `unsafe`).
+#[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         let p = unsafe { System.alloc(layout) };

@@ -15,6 +15,7 @@ use super::state::{self, BackingKind, FileSum, RunState};
 use super::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::{Engine, scene_dims};
 use crate::error::{Error, Result};
+use crate::fsio::lock::DirLock;
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
 use crate::plan::BOX_FILE;
@@ -181,9 +182,9 @@ pub struct Resumed {
     pub notes: Vec<String>,
 }
 
-/// Opens the run folder `dir` (whose lock the caller holds) at its last
-/// complete checkpoint.
-pub fn open_run(dir: &Path) -> Result<Resumed> {
+/// Opens the run folder `dir` at its last complete checkpoint; the caller
+/// holds its exclusive `lock`, which a memory-mapped box needs.
+pub fn open_run(dir: &Path, lock: &DirLock) -> Result<Resumed> {
     let state = read_state(dir)?;
     let (text, scene_sum) = read_scene_text(dir)?;
     check_scene_sum(dir, &scene_sum, &state)?;
@@ -211,9 +212,9 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
     }
     let open_box = || -> Result<Grid> {
         match state.backing {
-            BackingKind::Mmap => Grid::open_mapped(dims, &box_path),
+            BackingKind::Mmap => Grid::open_mapped(dims, &box_path, lock),
             BackingKind::Memory => {
-                let mut grid = Grid::new(dims, &Backing::Memory)?;
+                let mut grid = Grid::new(dims, &Backing::Memory, None)?;
                 read_box_into(&box_path, &mut grid)?;
                 Ok(grid)
             }
@@ -269,7 +270,7 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
         drop(engine);
         let grid = match state.backing {
             BackingKind::Mmap => {
-                let mut grid = Grid::open_mapped(dims, &box_path)?;
+                let mut grid = Grid::open_mapped(dims, &box_path, lock)?;
                 grid.words_mut().copy_from_slice(redrawn.words());
                 grid
             }

@@ -11,15 +11,15 @@
 //!
 //! [`save`] writes a checkpoint that is complete or absent, [`open_run`]
 //! reads the last complete one back (re-drawing a box that ran ahead of
-//! it), [`verify`] checks a folder without changing it, and [`DirLock`]
-//! keeps two processes from writing one folder.
+//! it), [`verify`] checks a folder without changing it, and the folder's
+//! lock ([`crate::fsio::lock::DirLock`]) keeps two processes from writing
+//! one folder.
 //!
 //! The files are little-endian; voxpack runs on little-endian machines.
 
 mod atomic;
 mod checksum;
 mod load;
-mod lock;
 mod save;
 mod schedule;
 mod shapes;
@@ -30,7 +30,6 @@ mod verify;
 pub use atomic::{bad_file, rename, sync_dir, write_synced};
 pub use checksum::{crc32, crc32_file, crc32_words};
 pub use load::{Resumed, open_run};
-pub use lock::DirLock;
 pub use save::{RunMeta, Saved, save};
 pub use schedule::Schedule;
 pub use shapes::shape_sums;

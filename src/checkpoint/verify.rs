@@ -8,11 +8,11 @@
 
 use super::checksum::crc32_words;
 use super::load::{self, TableSource};
-use super::lock::DirLock;
 use super::state::RunState;
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::{Engine, EngineState, scene_dims};
 use crate::error::Result;
+use crate::fsio::lock::DirLock;
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
 use crate::plan::BOX_FILE;
@@ -262,7 +262,7 @@ fn check_box(
     report: &mut Report,
 ) -> Option<Grid> {
     let path = dir.join(BOX_FILE);
-    let mut grid = match Grid::new(dims, &Backing::Memory) {
+    let mut grid = match Grid::new(dims, &Backing::Memory, None) {
         Ok(g) => g,
         Err(e) => {
             report.fail(e.to_string());

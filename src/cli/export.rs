@@ -7,8 +7,9 @@ use super::run::one_line;
 use clap::ValueEnum;
 use std::path::PathBuf;
 use voxpack::Error;
-use voxpack::checkpoint::{self, DirLock};
+use voxpack::checkpoint;
 use voxpack::export::{self, Data, Format, Request};
+use voxpack::fsio::lock::DirLock;
 use voxpack::plan::human_bytes;
 use voxpack::stats::{Packing, Region, RegionSpec};
 
@@ -82,8 +83,8 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
         Some(text) => Some(RegionSpec::parse("--region", text)?),
         None => None,
     };
-    let _lock = DirLock::exclusive(dir)?;
-    let resumed = checkpoint::open_run(dir)?;
+    let lock = DirLock::exclusive(dir)?;
+    let resumed = checkpoint::open_run(dir, &lock)?;
     for note in &resumed.notes {
         eprintln!("note: {note}");
     }

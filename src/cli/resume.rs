@@ -8,7 +8,8 @@ use super::run::{
     Interrupt, Session, checkpoint_spec, drive, has_results, one_line, shell_word, threads_arg,
 };
 use anyhow::bail;
-use voxpack::checkpoint::{self, DirLock, RunMeta, Schedule};
+use voxpack::checkpoint::{self, RunMeta, Schedule};
+use voxpack::fsio::lock::DirLock;
 use voxpack::{Error, StopReason};
 
 pub fn resume(args: ResumeArgs) -> anyhow::Result<()> {
@@ -29,8 +30,8 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
         }
         .into());
     }
-    let _lock = DirLock::exclusive(dir)?;
-    let resumed = checkpoint::open_run(dir)?;
+    let lock = DirLock::exclusive(dir)?;
+    let resumed = checkpoint::open_run(dir, &lock)?;
     for note in &resumed.notes {
         eprintln!("note: {note}");
     }

@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
-use voxpack::checkpoint::{self, DirLock, FileSum, RunMeta, STATE_FILE, Schedule, TABLE_FILE};
+use voxpack::checkpoint::{self, FileSum, RunMeta, STATE_FILE, Schedule, TABLE_FILE};
+use voxpack::fsio::lock::DirLock;
 use voxpack::output::{RunInfo, SUMMARY_JSON, write_results};
 use voxpack::plan::{BOX_FILE, BackingChoice, Plan, human_bytes};
 use voxpack::scene::CheckpointSpec;
@@ -89,7 +90,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
     plan.check_fits(&backing, disk)?;
     check_disk_for_checkpoints(&plan, &backing, disk)?;
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
-    let _lock = DirLock::exclusive(&args.out)?;
+    let lock = DirLock::exclusive(&args.out)?;
     // The base surface goes into the folder too, so it resumes on its own.
     voxpack::fixed::store_base(&mut scene, &args.out)?;
     let scene_copy = args.out.join(checkpoint::SCENE_FILE);
@@ -104,7 +105,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
     };
 
     let shape_files = checkpoint::shape_sums(&scene)?;
-    let grid = Grid::new(plan.dims, &backing)?;
+    let grid = Grid::new(plan.dims, &backing, Some(&lock))?;
     let schedule = Schedule::new(scene.checkpoint.every_steps, scene.checkpoint.every_seconds);
     let mut engine = Engine::new(scene, grid)?;
     engine.set_threads(threads)?;

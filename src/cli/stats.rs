@@ -8,7 +8,8 @@ use super::run::one_line;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use voxpack::Error;
-use voxpack::checkpoint::{self, DirLock};
+use voxpack::checkpoint;
+use voxpack::fsio::lock::DirLock;
 use voxpack::output::{self, RunFacts, SUMMARY_JSON};
 use voxpack::stats::{self, BulkChoice, Options, Packing, RegionSpec};
 
@@ -72,8 +73,8 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         Some(text) => RegionSpec::parse("--bulk", text)?,
         None => RegionSpec::default(),
     };
-    let _lock = DirLock::exclusive(dir)?;
-    let resumed = checkpoint::open_run(dir)?;
+    let lock = DirLock::exclusive(dir)?;
+    let resumed = checkpoint::open_run(dir, &lock)?;
     for note in &resumed.notes {
         eprintln!("note: {note}");
     }

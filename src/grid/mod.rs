@@ -8,6 +8,7 @@
 //! whole z-layers that a thread can own.
 
 use crate::error::{Error, Result};
+use crate::fsio::lock::DirLock;
 use crate::raw::MappedWords;
 pub use crate::raw::join_adjacent;
 use std::path::{Path, PathBuf};
@@ -89,8 +90,11 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// An empty box with the given backing.
-    pub fn new(dims: Dims, backing: &Backing) -> Result<Grid> {
+    /// An empty box with the given backing. A mapped box's file must lie in
+    /// the run folder whose exclusive `lock` the caller holds (see
+    /// [`DirLock::check_holds`]): the map is sound only while no one else
+    /// writes the file. An in-memory box needs no lock.
+    pub fn new(dims: Dims, backing: &Backing, lock: Option<&DirLock>) -> Result<Grid> {
         let words = dims.total_words();
         let store = match backing {
             Backing::Memory => {
@@ -103,7 +107,11 @@ impl Grid {
                 Store::Memory(v)
             }
             Backing::Mapped(path) => {
-                Store::Mapped(MappedWords::create(path, words).map_err(|e| Error::io(path, e))?)
+                let lock = lock.ok_or_else(|| Error::Output {
+                    path: path.clone(),
+                    message: "cannot be memory-mapped without holding its run folder's lock".into(),
+                })?;
+                Store::Mapped(MappedWords::create(path, words, lock)?)
             }
         };
         Ok(Grid { dims, store })
@@ -119,9 +127,10 @@ impl Grid {
 
     /// The box of an existing run folder's file `path`, memory-mapped
     /// read-write with its contents kept. The file must hold exactly the
-    /// words of `dims`; the error says its size and the size needed.
-    pub fn open_mapped(dims: Dims, path: &Path) -> Result<Grid> {
-        let store = MappedWords::open(path, dims.total_words()).map_err(|e| Error::io(path, e))?;
+    /// words of `dims`; the error says its size and the size needed. The
+    /// caller holds the folder's exclusive `lock` ([`DirLock::check_holds`]).
+    pub fn open_mapped(dims: Dims, path: &Path, lock: &DirLock) -> Result<Grid> {
+        let store = MappedWords::open(path, dims.total_words(), lock)?;
         Ok(Grid {
             dims,
             store: Store::Mapped(store),
@@ -131,10 +140,10 @@ impl Grid {
     /// An empty box memory-mapped to a new *sparse* file `path`: its blocks
     /// are not reserved, so only the pages written take disk space. For
     /// tests of boxes larger than a disk would hold; a run uses
-    /// [`Grid::new`], which reserves them.
-    pub fn create_sparse(dims: Dims, path: &Path) -> Result<Grid> {
-        let store =
-            MappedWords::create_sparse(path, dims.total_words()).map_err(|e| Error::io(path, e))?;
+    /// [`Grid::new`], which reserves them. The caller holds the folder's
+    /// exclusive `lock` ([`DirLock::check_holds`]).
+    pub fn create_sparse(dims: Dims, path: &Path, lock: &DirLock) -> Result<Grid> {
+        let store = MappedWords::create_sparse(path, dims.total_words(), lock)?;
         Ok(Grid {
             dims,
             store: Store::Mapped(store),

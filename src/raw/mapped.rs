@@ -2,14 +2,21 @@
 //! slices back into one ([`join_adjacent`]).
 //!
 //! `MmapMut::map_mut` is unsafe because the mapping aliases a file that
-//! another process could truncate or change under us. The box file is created
-//! by this process in its own output folder, sized and its blocks reserved
-//! before it is mapped (or, on resume, opened after its length is checked
-//! and its blocks reserved), and nothing else is meant to write it during a
-//! run: `run` and `resume` hold the folder's lock. A truncation by someone
-//! else would raise SIGBUS, not corrupt memory we think is valid. The byte view is cast to `u64` words with `bytemuck`,
-//! which checks alignment (a map starts on a page boundary).
+//! another process could truncate or change under us. Every constructor
+//! here takes the exclusive lock of a run folder ([`DirLock`]) and refuses a
+//! file that does not lie directly in that folder
+//! ([`DirLock::check_holds`]), so while the map lives no other voxpack
+//! process opens the folder to write (`run`, `resume`, `stats`, `export`
+//! take the exclusive lock, `verify` a shared one). The box file is
+//! created by this process, sized and its blocks reserved before it is
+//! mapped (or, on resume, opened after its length is checked and its
+//! blocks reserved). The lock is advisory: a process other than voxpack
+//! could still truncate the file, which would raise SIGBUS, not corrupt
+//! memory we think is valid. The byte view is cast to `u64` words with
+//! `bytemuck`, which checks alignment (a map starts on a page boundary).
 
+use crate::error::{Error, Result};
+use crate::fsio::lock::DirLock;
 use fs4::FileExt;
 use memmap2::MmapMut;
 use std::fs::{File, OpenOptions};
@@ -25,21 +32,33 @@ pub struct MappedWords {
 impl MappedWords {
     /// Creates (or truncates) `path` to `words` zero words, reserves its
     /// blocks on disk so a full disk is an error now rather than a SIGBUS
-    /// later, and maps it.
-    pub fn create(path: &Path, words: usize) -> io::Result<MappedWords> {
-        MappedWords::create_with(path, words, true)
+    /// later, and maps it. `path` must lie in the folder of `lock`.
+    pub fn create(path: &Path, words: usize, lock: &DirLock) -> Result<MappedWords> {
+        MappedWords::create_with(path, words, true, lock)
     }
 
     /// Creates (or truncates) `path` to `words` zero words *without*
     /// reserving its blocks (a sparse file: only the pages written take
     /// disk space), and maps it. A full disk then shows as SIGBUS on a
     /// write, so runs use [`MappedWords::create`]; this is for tests of
-    /// boxes larger than the disk would hold reserved.
-    pub fn create_sparse(path: &Path, words: usize) -> io::Result<MappedWords> {
-        MappedWords::create_with(path, words, false)
+    /// boxes larger than the disk would hold reserved. `path` must lie in
+    /// the folder of `lock`.
+    pub fn create_sparse(path: &Path, words: usize, lock: &DirLock) -> Result<MappedWords> {
+        MappedWords::create_with(path, words, false, lock)
     }
 
-    fn create_with(path: &Path, words: usize, reserve: bool) -> io::Result<MappedWords> {
+    fn create_with(
+        path: &Path,
+        words: usize,
+        reserve: bool,
+        lock: &DirLock,
+    ) -> Result<MappedWords> {
+        lock.check_holds(path)?;
+        MappedWords::create_file(path, words, reserve).map_err(|e| Error::io(path, e))
+    }
+
+    /// [`MappedWords::create_with`] once the lock is checked.
+    fn create_file(path: &Path, words: usize, reserve: bool) -> io::Result<MappedWords> {
         let bytes = (words as u64) * 8;
         let file = OpenOptions::new()
             .read(true)
@@ -51,14 +70,23 @@ impl MappedWords {
         if reserve {
             file.allocate(bytes)?;
         }
-        // SAFETY: see the module comment; the file is ours and sized above.
+        // SAFETY: see the module comment; the file is ours, in the folder
+        // whose exclusive lock the caller holds (checked by `create_with`),
+        // and sized above.
         let map = unsafe { MmapMut::map_mut(&file)? };
         Ok(MappedWords { map, _file: file })
     }
 
     /// Maps the existing box file `path` of a run folder read-write, after
     /// checking that it holds exactly `words` words. Its contents are kept.
-    pub fn open(path: &Path, words: usize) -> io::Result<MappedWords> {
+    /// `path` must lie in the folder of `lock`.
+    pub fn open(path: &Path, words: usize, lock: &DirLock) -> Result<MappedWords> {
+        lock.check_holds(path)?;
+        MappedWords::open_file(path, words).map_err(|e| Error::io(path, e))
+    }
+
+    /// [`MappedWords::open`] once the lock is checked.
+    fn open_file(path: &Path, words: usize) -> io::Result<MappedWords> {
         let bytes = (words as u64) * 8;
         let file = OpenOptions::new().read(true).write(true).open(path)?;
         let len = file.metadata()?.len();
@@ -78,8 +106,9 @@ impl MappedWords {
         file.allocate(bytes)?;
         // SAFETY: see the module comment. The file is a run folder's box,
         // which only one voxpack process at a time opens (the caller holds
-        // the folder's lock), and its length was checked just above, so
-        // every page of the map lies inside the file.
+        // the folder's exclusive lock, checked by `open`), and its length
+        // was checked just above, so every page of the map lies inside the
+        // file.
         let map = unsafe { MmapMut::map_mut(&file)? };
         Ok(MappedWords { map, _file: file })
     }

@@ -1,0 +1,3 @@
+//! File-system helpers: the folder lock.
+
+pub mod lock;
