@@ -25,7 +25,7 @@ use crate::rng::{entry_stream, stream};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The effects the sweep kernel is compiled for, a set of flags
-/// ([`super::Engine::effects`] gives a scene's). `turn` must be set when
+/// (`Engine::effects` gives a scene's). `turn` must be set when
 /// any species turns: turned sprites have no shells, and only the turning
 /// kernel knows it.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -73,6 +73,7 @@ impl<'a> SweepContext<'a> {
         }
     }
 }
+
 /// One slab's share of a phase: each particle of `particles` that is not
 /// yet `moved` and whose reach lies inside the view's layers, in visiting
 /// order ([`super::visit`]), draws its move from its own stream and tries

@@ -5,7 +5,7 @@
 //! its own [`GridView`] and the particles whose reach lies inside it: a
 //! range of the table, sorted bottom to top ([`Particle::sweep_key`]),
 //! visited in a fixed order by bricks of layers ([`visit`]).
-//! A step sweeps the slabs of two phases (see [`slabs`]) in parallel,
+//! A step sweeps the slabs of two phases (see `engine/slabs.rs`) in parallel,
 //! then serially the particles that fit no slab. Every random number comes
 //! from a stream keyed by (seed, particle id, step) and the slabs from the
 //! state, so the result is the same on any number of threads.
