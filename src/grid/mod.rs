@@ -6,6 +6,12 @@
 //! The words live in memory or in a memory-mapped file; both give the same
 //! `&mut [u64]` and every operation goes through [`GridView`], a window of
 //! whole z-layers that a thread can own.
+//!
+//! What a view tests and draws is row segments ([`Seg`], [`SegList`], in
+//! `segments.rs`), the grid's addressing unit; sprites are built of them.
+//! A mapped box is created or opened only under the exclusive lock of the
+//! run folder its file lies in ([`DirLock`]), which the soundness of the
+//! map relies on.
 
 use crate::error::{Error, Result};
 use crate::fsio::lock::DirLock;
