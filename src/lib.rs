@@ -6,6 +6,17 @@
 //! it and works out what it means, once; an [`Engine`] packs the setup's
 //! particles in a [`Grid`] of one bit per voxel; [`stats`] and [`output`]
 //! measure and write the result. docs/design.md has the module map.
+//!
+//! The public modules are what the `voxpack` binary and other programs use.
+//! The engine's internals (the sweep kernel, the trial moves) are not public
+//! at their own paths; benches and tests reach them through one seam,
+//! [`bench`], which is no part of the supported interface.
+//!
+//! `unsafe` is denied everywhere but in `raw`, the one module that needs it
+//! (the memory map, joining adjacent slices, the thread relay), each use
+//! with its reasoning beside it.
+
+#![deny(unsafe_code)]
 
 pub mod catalog;
 pub mod checkpoint;
@@ -13,19 +24,19 @@ pub mod engine;
 pub mod error;
 pub mod export;
 pub mod fixed;
+pub mod fsio;
 pub mod grid;
 pub mod limits;
-pub mod motion;
 pub mod orient;
 pub mod output;
 pub mod particle;
 pub mod plan;
+#[allow(unsafe_code)]
 mod raw;
 pub mod rng;
 pub mod scene;
 pub mod shape;
 pub mod sizes;
-pub mod slabs;
 pub mod sprite;
 pub mod stats;
 
@@ -36,3 +47,15 @@ pub use particle::Particle;
 pub use scene::{Scene, Setup};
 pub use shape::{ShapeSpec, VoxelMap};
 pub use sprite::Sprite;
+
+/// The engine internals that benches and tests drive directly: the sweep
+/// kernel of one slab and the trial moves. Not a supported interface: it
+/// changes with the engine.
+#[doc(hidden)]
+pub mod bench {
+    pub use crate::engine::Stamps;
+    pub use crate::engine::kernel::{Effects, SweepContext, sweep_slab};
+    pub use crate::engine::motion::{
+        MoveRule, try_naive_move, try_shell_move, try_turn_move, try_turn_move_redrawing,
+    };
+}

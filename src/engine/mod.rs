@@ -5,7 +5,7 @@
 //! its own [`GridView`] and the particles whose reach lies inside it: a
 //! range of the table, sorted bottom to top ([`Particle::sweep_key`]),
 //! visited in a fixed order by bricks of layers ([`visit`]).
-//! A step sweeps the slabs of two phases (see [`crate::slabs`]) in parallel,
+//! A step sweeps the slabs of two phases (see `engine/slabs.rs`) in parallel,
 //! then serially the particles that fit no slab. Every random number comes
 //! from a stream keyed by (seed, particle id, step) and the slabs from the
 //! state, so the result is the same on any number of threads.
@@ -14,26 +14,28 @@ use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
 use crate::error::{Error, Result};
 use crate::fixed::Fixed;
 use crate::grid::{Dims, Grid, GridView};
-use crate::motion::MoveRule;
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
 use crate::scene::{Scene, Setup};
 use crate::sprite::Sprite;
+use motion::MoveRule;
 
 mod costs;
-mod order;
-mod par_sort;
+pub(crate) mod kernel;
+pub(crate) mod motion;
 mod pipeline;
 pub mod saved;
+mod slabs;
 mod sleep;
+mod sort;
 mod state;
 mod sweep;
 mod team;
 mod visit;
 
+use kernel::Effects;
 pub use saved::EngineState;
 pub use sleep::Stamps;
-pub use sweep::{Kernel, SweepContext, sweep_slab};
 use team::Team;
 
 /// Why a run ended.
@@ -115,11 +117,11 @@ pub struct Engine {
     timing: Timing,
     /// Set by [`Engine::extend_to`]: the settled rule does not stop the run.
     ignore_settled: bool,
-    sorter: order::SweepSorter,
+    sorter: sort::SweepSorter,
     /// The change stamps, when the scene asks for sleeping.
     stamps: Option<Stamps>,
     /// Per particle id, a bit: whether its last trial was accepted (a hint
-    /// of the sweep, see [`SweepContext`]; not saved: it never changes a
+    /// of the sweep, see [`kernel::SweepContext`]; not saved: it never changes a
     /// result).
     falling: Vec<std::sync::atomic::AtomicU64>,
     /// The seconds each slab job of phases A and B took in the last step:
@@ -196,7 +198,7 @@ impl Engine {
             team: None,
             timing: Timing::default(),
             ignore_settled: false,
-            sorter: order::SweepSorter::default(),
+            sorter: sort::SweepSorter::default(),
             stamps,
             falling: Vec::new(),
             job_costs: Default::default(),
@@ -403,8 +405,8 @@ impl Engine {
     }
 
     /// The effects the sweep kernel needs this step.
-    pub fn kernel(&self) -> Kernel {
-        Kernel {
+    fn effects(&self) -> Effects {
+        Effects {
             turn: (0..self.catalog.species()).any(|s| self.catalog.rule(s as u16).is_some()),
             kick: self.rule_at(self.step).kick > 0.0,
             sleep: self.stamps.is_some(),
