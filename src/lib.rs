@@ -12,6 +12,7 @@ pub mod engine;
 pub mod error;
 pub mod export;
 pub mod fixed;
+pub mod fsio;
 pub mod grid;
 pub mod motion;
 pub mod orient;

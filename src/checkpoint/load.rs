@@ -9,12 +9,13 @@
 //! `particles.bin.next` by a checkpoint interrupted between its last two
 //! renames is renamed into place.
 
-use super::atomic::{bad_file, rename, sync_dir};
+use super::bad_file;
 use super::checksum::{crc32, crc32_words};
 use super::state::{self, BackingKind, FileSum, RunState};
 use super::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::{Engine, scene_dims};
 use crate::error::{Error, Result};
+use crate::fsio::atomic::{rename, sync_dir};
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
 use crate::plan::BOX_FILE;

@@ -16,7 +16,6 @@
 //!
 //! The files are little-endian; voxpack runs on little-endian machines.
 
-mod atomic;
 mod checksum;
 mod load;
 mod lock;
@@ -27,7 +26,9 @@ pub mod state;
 pub mod table;
 mod verify;
 
-pub use atomic::{bad_file, rename, sync_dir, write_synced};
+use crate::error::Error;
+use std::path::Path;
+
 pub use checksum::{crc32, crc32_file, crc32_words};
 pub use load::{Resumed, open_run};
 pub use lock::DirLock;
@@ -36,6 +37,9 @@ pub use schedule::Schedule;
 pub use shapes::shape_sums;
 pub use state::{BackingKind, FileSum, RunState};
 pub use verify::{Check, Report, verify};
+// The file steps of the protocol (they live in `fsio`), still named here by
+// the callers outside this module that have not moved to `fsio`.
+pub use crate::fsio::atomic::{rename, sync_dir, write_synced};
 
 /// The state file, renamed into place last.
 pub const STATE_FILE: &str = "state.json";
@@ -45,3 +49,21 @@ pub const TABLE_FILE: &str = "particles.bin";
 pub const TABLE_NEXT: &str = "particles.bin.next";
 /// The scene as run.
 pub const SCENE_FILE: &str = "scene.toml";
+
+/// An error about the contents of the file `path`: `path: message`.
+pub fn bad_file(path: &Path, message: impl Into<String>) -> Error {
+    Error::io(
+        path,
+        std::io::Error::new(std::io::ErrorKind::InvalidData, message.into()),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn bad_file_names_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let err = super::bad_file(&dir.path().join("state.json"), "broken").to_string();
+        assert!(err.ends_with("state.json: broken"), "{err}");
+    }
+}

@@ -19,12 +19,12 @@
 //! `particles.bin.next`; resume finds it by its checksum and completes the
 //! rename.
 
-use super::atomic::{rename, sync_dir, write_synced};
 use super::checksum::crc32_words;
 use super::state::{self, BackingKind, FileSum, RunState};
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::Result;
+use crate::fsio::atomic::{rename, sync_dir, write_synced};
 use crate::plan::BOX_FILE;
 use std::path::Path;
 use std::time::Instant;

@@ -5,7 +5,7 @@
 //! match its box.
 
 use super::STATE_FILE;
-use super::atomic::bad_file;
+use super::bad_file;
 use super::checksum::crc32;
 use super::state::{FileSum, RunState};
 use crate::error::{Error, Result};

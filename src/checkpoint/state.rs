@@ -9,7 +9,7 @@
 //! JSON of `state` as this build writes it: an edited or corrupted file is
 //! caught even where it still parses.
 
-use super::atomic::bad_file;
+use super::bad_file;
 use super::checksum::crc32;
 use crate::engine::EngineState;
 use crate::error::{Error, Result};

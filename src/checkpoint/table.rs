@@ -22,7 +22,7 @@
 //! engine (see `engine::Stamps`), which a resumed run needs to sleep and
 //! wake exactly as the uninterrupted one.
 
-use super::atomic::bad_file;
+use super::bad_file;
 use super::checksum::crc32;
 use crate::error::Result;
 use crate::particle::Particle;

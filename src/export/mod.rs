@@ -31,11 +31,10 @@ pub mod source;
 pub mod vtk;
 
 use crate::error::{Error, Result};
+use crate::fsio::atomic::{self, AtomicFile, Synced};
 use crate::stats::labels::ZIndex;
 use crate::stats::{Packing, Region};
 use source::Value;
-use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// What each voxel of the export holds.
@@ -419,12 +418,10 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
     })
 }
 
-/// A file being written as `tmp`, renamed to `path` when all are done.
+/// A file being written beside its place, renamed there when all are done.
 struct Open {
-    path: PathBuf,
-    tmp: PathBuf,
     format: Format,
-    out: BufWriter<File>,
+    out: AtomicFile,
 }
 
 /// Writes the export `req` of `packing` (see the module documentation).
@@ -436,12 +433,6 @@ pub fn export(packing: &Packing, req: &Request) -> Result<Report> {
     }
 }
 
-fn tmp_of(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(".tmp");
-    PathBuf::from(s)
-}
-
 fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<Report> {
     let r = req.region;
     let volume = Volume::new(
@@ -451,24 +442,20 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
         req.source.clone(),
     );
     let targets = targets(req);
+    // Dropped on an error before their rename, the files remove their
+    // temporary files, leaving what was there before.
     let mut open: Vec<Open> = Vec::new();
-    let mut tmps: Vec<PathBuf> = Vec::new();
     let result = (|| -> Result<Report> {
         for (path, format) in &targets {
             let Some(format) = format else { continue };
-            let tmp = tmp_of(path);
-            tmps.push(tmp.clone());
-            let file = File::create(&tmp).map_err(|e| Error::io(path, e))?;
-            let mut out = BufWriter::with_capacity(WRITE_BUFFER, file);
+            let mut out = AtomicFile::create(path, WRITE_BUFFER)?;
             let head: Vec<u8> = match format {
                 Format::Raw => Vec::new(),
                 Format::Npy => npy::header(&volume),
                 Format::Vtk => vtk::header(&volume).into_bytes(),
             };
-            out.write_all(&head).map_err(|e| Error::io(path, e))?;
+            out.write_all(&head)?;
             open.push(Open {
-                path: path.clone(),
-                tmp,
                 format: *format,
                 out,
             });
@@ -499,20 +486,15 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
                 .filter(|v| bytemuck::bytes_of(*v) != bytemuck::bytes_of(&zero))
                 .count() as u64;
             for o in &mut open {
-                let err = |e| Error::io(&o.path, e);
                 match o.format {
-                    Format::Raw | Format::Npy => {
-                        o.out.write_all(bytemuck::cast_slice(values)).map_err(err)?
-                    }
+                    Format::Raw | Format::Npy => o.out.write_all(bytemuck::cast_slice(values))?,
                     Format::Vtk => {
                         for chunk in values.chunks(SWAP_VALUES) {
                             let part = &mut swap[..chunk.len()];
                             for (s, v) in part.iter_mut().zip(chunk) {
                                 *s = v.to_be();
                             }
-                            o.out
-                                .write_all(bytemuck::cast_slice(part))
-                                .map_err(|e| Error::io(&o.path, e))?;
+                            o.out.write_all(bytemuck::cast_slice(part))?;
                         }
                     }
                 }
@@ -523,21 +505,11 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
         drop(swap);
         drop(index);
         let mut files = Vec::new();
-        for o in open.drain(..) {
-            let Open {
-                path,
-                tmp,
-                format,
-                mut out,
-            } = o;
+        for Open { format, mut out } in open.drain(..) {
             if format == Format::Vtk {
-                out.write_all(b"\n").map_err(|e| Error::io(&path, e))?;
+                out.write_all(b"\n")?;
             }
-            let file = out
-                .into_inner()
-                .map_err(|e| Error::io(&path, e.into_error()))?;
-            file.sync_all().map_err(|e| Error::io(&path, e))?;
-            files.push((tmp, path));
+            files.push(out.finish()?);
         }
         // The headers of the raw file name it by its file name, relative to
         // themselves.
@@ -555,23 +527,21 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
             } else {
                 mhd::header(&volume, &raw_name)
             };
-            let tmp = tmp_of(path);
-            tmps.push(tmp.clone());
-            crate::checkpoint::write_synced(&tmp, text.as_bytes())?;
-            files.push((tmp, path.clone()));
+            files.push(Synced::write(path, text.as_bytes())?);
         }
-        for (tmp, path) in &files {
-            std::fs::rename(tmp, path).map_err(|e| Error::io(path, e))?;
+        let mut renamed = Vec::with_capacity(files.len());
+        for f in files {
+            renamed.push(f.rename()?);
         }
-        if let Some(dir) = files
+        if let Some(dir) = renamed
             .first()
-            .and_then(|(_, p)| p.parent())
+            .and_then(|p| p.parent())
             .filter(|p| !p.as_os_str().is_empty())
         {
-            crate::checkpoint::sync_dir(dir)?;
+            atomic::sync_dir(dir)?;
         }
         Ok(Report {
-            files: files.into_iter().map(|(_, p)| p).collect(),
+            files: renamed,
             region: r,
             voxels: r.voxels(),
             data_bytes: r.voxels() * req.data.element().bytes(),
@@ -581,11 +551,6 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
             nonzero,
         })
     })();
-    if result.is_err() {
-        drop(open);
-        for t in &tmps {
-            let _ = std::fs::remove_file(t);
-        }
-    }
+    drop(open);
     result
 }

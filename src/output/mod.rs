@@ -21,6 +21,7 @@ mod summary;
 
 use crate::engine::{Engine, StopReason};
 use crate::error::{Error, Result};
+use crate::fsio::atomic;
 use crate::stats::{self, Measures, Packing, ZIndex, tables};
 use picture::{ColourBy, Plane};
 use std::fs::File;
@@ -192,43 +193,19 @@ pub fn write_measured(
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         w.write_all(b"\n")
     })?;
-    crate::checkpoint::sync_dir(dir)?;
+    atomic::sync_dir(dir)?;
     Ok(written)
 }
 
-/// Writes `dir/name` through `body` with [`write_atomic_to`].
+/// Writes `dir/name` through `body` with [`atomic::write_atomic`].
 fn write_atomic(
     dir: &Path,
     name: &str,
     body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> Result<PathBuf> {
     let path = dir.join(name);
-    write_atomic_to(&path, body)?;
+    atomic::write_atomic(&path, body)?;
     Ok(path)
-}
-
-/// Writes `path` through `body`: first to `path.tmp` beside it, synced,
-/// then renamed into place. On failure the temporary file is removed and
-/// the error names the file.
-fn write_atomic_to(
-    path: &Path,
-    body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>,
-) -> Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let result = (|| {
-        let mut w = BufWriter::new(File::create(&tmp)?);
-        body(&mut w)?;
-        let file = w.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
 }
 
 #[cfg(test)]

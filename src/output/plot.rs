@@ -815,7 +815,7 @@ impl Chart {
     /// Writes the chart as PNG to `path`: to `path.tmp` first, synced, then
     /// renamed into place. Errors name the file.
     pub fn write_png(&self, path: &Path) -> Result<()> {
-        super::write_atomic_to(path, &mut |w| self.write(w))
+        crate::fsio::atomic::write_atomic(path, |w| self.write(w))
     }
 }
 

@@ -80,5 +80,5 @@ pub fn render(map: &VoxelMap, title: &str) -> Canvas {
 /// Writes the projections of `map` as PNG to `path`.
 pub fn write_png(map: &VoxelMap, title: &str, path: &Path) -> Result<()> {
     let canvas = render(map, title);
-    super::write_atomic_to(path, &mut |w| canvas.write_png(w))
+    crate::fsio::atomic::write_atomic(path, |w| canvas.write_png(w))
 }
