@@ -26,6 +26,12 @@ pub enum Error {
     /// A command-line option has a value outside what it allows.
     #[error("option `{option}`: {message}")]
     Option { option: String, message: String },
+    /// A setting of a measure or an export does not fit the box or the
+    /// data. The library names the setting; the command line, which knows
+    /// the option that gave it, turns it into [`Error::Option`] with
+    /// [`Error::for_option`].
+    #[error("{setting}: {message}")]
+    Setting { setting: Setting, message: String },
     /// The output folder cannot be used.
     #[error("output folder {path}: {message}")]
     Output { path: PathBuf, message: String },
@@ -48,12 +54,50 @@ impl Error {
         }
     }
 
+    /// A setting error for `setting`.
+    pub fn setting(setting: Setting, message: impl Into<String>) -> Self {
+        Error::Setting {
+            setting,
+            message: message.into(),
+        }
+    }
+
+    /// This error as one of the command-line option `option` when it is a
+    /// [`Error::Setting`] of `setting`; any other error as it is.
+    pub fn for_option(self, setting: Setting, option: &str) -> Self {
+        match self {
+            Error::Setting {
+                setting: s,
+                message,
+            } if s == setting => Error::option(option, message),
+            other => other,
+        }
+    }
+
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>, cause: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
             cause,
         }
+    }
+}
+
+/// What an [`Error::Setting`] is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Setting {
+    /// The bounds given for the bulk region.
+    BulkRegion,
+    /// The memory budget of the label slabs or of an export.
+    MemoryBudget,
+}
+
+impl std::fmt::Display for Setting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Setting::BulkRegion => "bulk region",
+            Setting::MemoryBudget => "memory budget",
+        })
     }
 }
 

@@ -12,6 +12,7 @@ use std::cell::Cell;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use voxpack::error::{Error, Setting};
 use voxpack::export::{self, Data, Format, Request};
 use voxpack::stats::{self, BulkChoice, Options, Packing, Region, RegionSpec};
 use voxpack::{Dims, Grid, Particle, Scene, Sprite, VoxelMap};
@@ -325,15 +326,12 @@ fn touching_and_separated_particles() {
     // Label slabs of one layer (the least budget: two layers) find the same
     // contacts, I–J across a slab border included.
     let two_layers = 2 * 30 * 20 * 4;
-    let c =
-        stats::contacts::contacts(&p, &stats::ZIndex::new(&p), two_layers, "--memory-mib").unwrap();
+    let c = stats::contacts::contacts(&p, &stats::ZIndex::new(&p), two_layers).unwrap();
     assert_eq!(c.slab_layers, 1);
     assert_eq!(c.pair_list, m.contacts.pair_list);
-    let e = stats::contacts::contacts(&p, &stats::ZIndex::new(&p), two_layers - 1, "--memory-mib")
-        .unwrap_err()
-        .to_string();
+    let e = stats::contacts::contacts(&p, &stats::ZIndex::new(&p), two_layers - 1).unwrap_err();
     assert!(
-        e.contains("--memory-mib") && e.contains("two layers"),
+        matches!(&e, Error::Setting { setting: Setting::MemoryBudget, message } if message.contains("two layers")),
         "{e}"
     );
 }
@@ -369,13 +367,16 @@ fn per_species_fractions_add_up_and_the_bulk_region_can_be_given() {
         let layer = (a.layers[z] + c.layers[z]) as f64 / (24.0 * 24.0);
         assert!(close(layer, m.profile[z]), "layer {z}");
     }
-    // A given bound outside the box is refused, naming --bulk.
+    // A given bound outside the box is refused as a bulk-region error,
+    // which the command line names by its option.
     opts.bulk.given = RegionSpec::parse("--bulk", ":,:,0:31").unwrap();
-    let e = stats::measure(&p, &opts).unwrap_err().to_string();
+    let e = stats::measure(&p, &opts).unwrap_err();
     assert!(
-        e.contains("--bulk") && e.contains("z range 0:31 ends past the box"),
+        matches!(&e, Error::Setting { setting: Setting::BulkRegion, message } if message.contains("z range 0:31 ends past the box")),
         "{e}"
     );
+    let e = e.for_option(Setting::BulkRegion, "--bulk").to_string();
+    assert!(e.starts_with("option `--bulk`: z range 0:31"), "{e}");
 }
 
 // ---------------------------------------------------------------------------
@@ -772,9 +773,9 @@ fn an_export_larger_than_its_budget_stays_within_it() {
         overwrite: false,
         source: String::new(),
     };
-    let e = export::export(&p, &req).unwrap_err().to_string();
+    let e = export::export(&p, &req).unwrap_err();
     assert!(
-        e.contains("--memory-mib") && e.contains("one layer of the region"),
+        matches!(&e, Error::Setting { setting: Setting::MemoryBudget, message } if message.contains("one layer of the region")),
         "{e}"
     );
     assert!(!dir.path().join("small.npy").exists());

@@ -8,6 +8,7 @@ use clap::ValueEnum;
 use std::path::PathBuf;
 use voxpack::Error;
 use voxpack::checkpoint::{self, DirLock};
+use voxpack::error::Setting;
 use voxpack::export::{self, Data, Format, Request};
 use voxpack::plan::human_bytes;
 use voxpack::stats::{Packing, Region, RegionSpec};
@@ -149,7 +150,8 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
         ),
     };
     let start = std::time::Instant::now();
-    let report = export::export(&packing, &req)?;
+    let report = export::export(&packing, &req)
+        .map_err(|e| e.for_option(Setting::MemoryBudget, "--memory-mib"))?;
     let [sx, sy, sz] = region.size();
     say!(
         "exported {} of {} (x {}:{}, y {}:{}, z {}:{}: {sx} x {sy} x {sz} = {} voxels, {} nonzero) as {}, {} per file, \

@@ -9,6 +9,7 @@ use anyhow::Context;
 use std::path::{Path, PathBuf};
 use voxpack::Error;
 use voxpack::checkpoint::{self, DirLock};
+use voxpack::error::Setting;
 use voxpack::output::{self, RunFacts, SUMMARY_JSON};
 use voxpack::stats::{self, BulkChoice, Options, Packing, RegionSpec};
 
@@ -91,7 +92,11 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         opts.memory_bytes = mib.saturating_mul(1 << 20);
     }
     let packing = Packing::of_engine(&engine);
-    let m = stats::measure(&packing, &opts)?;
+    // The library names the settings; the options that gave them are ours.
+    let m = stats::measure(&packing, &opts).map_err(|e| {
+        e.for_option(Setting::BulkRegion, "--bulk")
+            .for_option(Setting::MemoryBudget, "--memory-mib")
+    })?;
     let dims = engine.grid().dims();
     let names: Vec<String> = (0..engine.scene().species.len())
         .map(|i| engine.scene().species_name(i))
@@ -132,7 +137,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
     for line in output::sizes::report_lines(&engine) {
         say!("{line}");
     }
-    let o = output::orientation::of_engine(&engine).all;
+    let o = stats::orientation::of_engine(&engine).all;
     match (o.order_parameter_p2, o.mean_angle_deg) {
         (Some(s), Some(a)) => say!(
             "orientation (shape axis to z): {} particles, order parameter S = {s:.3}, mean angle {a:.1}°",

@@ -30,7 +30,7 @@ pub mod nrrd;
 pub mod source;
 pub mod vtk;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use crate::fsio::atomic::{self, AtomicFile, Synced};
 use crate::stats::labels::ZIndex;
 use crate::stats::{Packing, Region};
@@ -221,9 +221,6 @@ const SWAP_VALUES: usize = 16 << 10;
 /// Allowance for small allocations: paths, header text, the report.
 pub const SMALL_ALLOCATIONS: u64 = 64 << 10;
 
-/// The option that sets the memory budget, for errors.
-pub const MEMORY_FLAG: &str = "--memory-mib";
-
 /// The plan of an export: how thick a slab is and what it all costs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Plan {
@@ -390,8 +387,8 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
     let room = req.memory_bytes.saturating_sub(fixed) / layer;
     if room == 0 {
         let need = fixed + layer;
-        return Err(Error::option(
-            MEMORY_FLAG,
+        return Err(Error::setting(
+            Setting::MemoryBudget,
             format!(
                 "{:.2} MiB is too small for this export: one layer of the region ({} x {} {} values) is {:.2} MiB, \
                  and the write buffers{} need {:.2} MiB more; give at least {} MiB",

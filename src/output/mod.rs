@@ -22,7 +22,7 @@ mod summary;
 use crate::engine::{Engine, StopReason};
 use crate::error::{Error, Result};
 use crate::fsio::atomic;
-use crate::stats::{self, Measures, Packing, ZIndex, tables};
+use crate::stats::{self, Measures, Packing, ZIndex};
 use picture::{ColourBy, Plane};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -141,16 +141,16 @@ pub fn write_measured(
     put(PARTICLES_CSV, &mut |w| csv::write_particles(w, engine))?;
     put(PROFILE_CSV, &mut |w| csv::write_profile(w, &m.profile))?;
     put(PROFILE_SPECIES_CSV, &mut |w| {
-        tables::write_species_profile(w, gm, gnames, d.nx as u64 * d.ny as u64)
+        csv::write_species_profile(w, gm, gnames, d.nx as u64 * d.ny as u64)
     })?;
     put(PARTICLE_STATS_CSV, &mut |w| {
-        tables::write_particle_stats(w, &packing, m)
+        csv::write_particle_stats(w, &packing, m)
     })?;
     put(COORDINATION_CSV, &mut |w| {
-        tables::write_coordination(w, &packing, m, &names)
+        csv::write_coordination(w, &packing, m, &names)
     })?;
     put(HEIGHTMAP_CSV, &mut |w| {
-        tables::write_height_map(w, &m.heights, d.nx)
+        csv::write_height_map(w, &m.heights, d.nx)
     })?;
     let index = ZIndex::new(&packing);
     for (plane, by_id, by_species) in [
@@ -179,7 +179,7 @@ pub fn write_measured(
     put(HEIGHTMAP_PNG, &mut |w| figure.write_png(w))?;
     let chart = picture::profile_chart(gm, gnames, d);
     put(PROFILE_PNG, &mut |w| chart.write(w))?;
-    let (_, bulk) = tables::coordination_counts(&packing, m);
+    let (_, bulk) = stats::contacts::coordination_counts(&packing, m);
     let chart = picture::coordination_chart(m, &bulk);
     put(COORDINATION_PNG, &mut |w| chart.write(w))?;
     sizes::write(engine, &mut put)?;
@@ -212,6 +212,7 @@ fn write_atomic(
 mod tests {
     use super::*;
     use crate::scene::Scene;
+    use crate::stats::orientation;
 
     const SCENE: &str = r#"
 seed = 7

@@ -2,12 +2,10 @@
 //! the bed's measures (see [`crate::stats`]).
 
 use super::RunFacts;
-use super::orientation::{self, Orientation};
 use crate::engine::Engine;
 use crate::scene::Boundary;
-use crate::stats::{
-    BedStats, BulkCoordination, Contacts, Measures, Surface, contacts, nominal_volume,
-};
+use crate::stats::orientation::{self, Orientation};
+use crate::stats::{BedStats, BulkCoordination, Contacts, Measures, Surface, contacts};
 use serde::Serialize;
 
 /// Everything `summary.json` holds.
@@ -180,7 +178,7 @@ impl Summary {
                 let voxels = engine.catalog().get(i as u16, 0).voxels;
                 let nominal = scene
                     .shape_spec(i)
-                    .map_or(f64::NAN, |sh| nominal_volume(&sh));
+                    .map_or(f64::NAN, |sh| sh.nominal_volume());
                 let f = &m.species[i];
                 SpeciesSummary {
                     name: scene.species_name(i),

@@ -12,7 +12,7 @@
 use super::labels::{self, ZIndex};
 use super::packing::Packing;
 use super::region::Region;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use serde::Serialize;
 use std::collections::HashSet;
 
@@ -59,14 +59,9 @@ pub struct Contacts {
 }
 
 /// Counts the contacts of `packing`, with label slabs of at most
-/// `budget_bytes` (at least two layers of `u32` labels; `flag` names the
-/// option that sets the budget in the error otherwise).
-pub fn contacts(
-    packing: &Packing,
-    index: &ZIndex,
-    budget_bytes: u64,
-    flag: &str,
-) -> Result<Contacts> {
+/// `budget_bytes` (at least two layers of `u32` labels, else an
+/// [`Error::Setting`] of the memory budget).
+pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<Contacts> {
     let d = packing.dims();
     let n = packing.particles.len();
     if n >= u32::MAX as usize {
@@ -80,8 +75,8 @@ pub fn contacts(
     let layer_bytes = layer as u64 * 4;
     let fit = budget_bytes / layer_bytes;
     if fit < 2 {
-        return Err(Error::option(
-            flag,
+        return Err(Error::setting(
+            Setting::MemoryBudget,
             format!(
                 "{:.1} MiB is too small: counting contacts needs two layers of u32 labels, {:.1} MiB for a box of {} x {} voxels per layer",
                 budget_bytes as f64 / (1 << 20) as f64,
@@ -209,4 +204,18 @@ pub fn mean_of(c: &Contacts, select: impl Fn(usize) -> bool) -> (u64, Option<f64
         }
     }
     (n, (n > 0).then(|| sum as f64 / n as f64))
+}
+/// Per species and in the bulk region, particles per coordination number.
+pub fn coordination_counts(packing: &Packing, m: &super::Measures) -> (Vec<Vec<u64>>, Vec<u64>) {
+    let k = m.contacts.max as usize + 1;
+    let mut species = vec![vec![0u64; k]; packing.species];
+    let mut bulk = vec![0u64; k];
+    for (i, p) in packing.particles.iter().enumerate() {
+        let c = m.contacts.coordination[i] as usize;
+        species[p.species as usize][c] += 1;
+        if m.in_bulk[i] {
+            bulk[c] += 1;
+        }
+    }
+    (species, bulk)
 }

@@ -2,16 +2,19 @@
 //!
 //! | file | measures |
 //! |---|---|
-//! | [`fraction`] | packing fraction and porosity of the box, the bed, a bulk region and per species; the profile along z |
+//! | [`bed`] | packing fraction and porosity of the box, the bed below the mean surface and the bulk region |
+//! | [`bulk`] | the bulk region: its margin rule, bounds given per axis, and the scene's margin |
+//! | [`profile`] | the solid fraction per layer along z |
+//! | [`species`] | the voxels of each species: in the box, in the bulk region and per layer |
 //! | [`surface`] | the height map of the top surface and its roughness Sq, about the mean and about a fitted plane |
 //! | [`contacts`] | coordination numbers: particles whose voxels share a face |
 //! | [`settling`] | particles settled (no free downward move) or still moving |
+//! | [`orientation`] | the angle of each particle's shape axis to z: mean, order parameter, histogram |
 //! | [`labels`] | label views: the owner of each voxel of a slab, re-drawn from the table |
 //! | [`packing`] | what the measures read: the box, the particle table and the sprites |
 //! | [`region`] | box-aligned regions and their `X0:X1,Y0:Y1,Z0:Z1` form |
 //! | [`free`] | the free volume beside fixed voxels (container, base) and what touches them |
 //! | [`report`] | the short report on the terminal |
-//! | [`tables`] | the measures as CSV tables |
 //!
 //! [`measure`] runs them all; `voxpack run` (through
 //! [`crate::output::write_results`]) and `voxpack stats` both call it.
@@ -20,27 +23,29 @@
 //! label slabs within [`Options::memory_bytes`]; never a whole-box label
 //! array.
 
+pub mod bed;
+pub mod bulk;
 pub mod contacts;
 mod count;
-pub mod fraction;
 pub mod free;
 pub mod labels;
+pub mod orientation;
 pub mod packing;
+pub mod profile;
 pub mod region;
 pub mod report;
 pub mod settling;
+pub mod species;
 pub mod surface;
-pub mod tables;
 
+pub use bed::{BedStats, bed_stats};
+pub use bulk::{Bulk, BulkChoice, bulk_margin};
 pub use contacts::Contacts;
-pub use fraction::{
-    BedStats, Bulk, BulkChoice, SpeciesFraction, bed_stats, bed_stats_from, bulk_margin,
-    nominal_volume, profile,
-};
 pub use labels::ZIndex;
 pub use packing::{Packing, Sprites};
 pub use region::{Region, RegionSpec};
 pub use settling::Settling;
+pub use species::SpeciesFraction;
 pub use surface::{Surface, height_map};
 
 use crate::engine::Engine;
@@ -49,9 +54,6 @@ use serde::Serialize;
 
 /// Default memory budget of the label slabs, in MiB.
 pub const DEFAULT_MEMORY_MIB: u64 = 64;
-
-/// The option that sets the memory budget, for errors.
-pub const MEMORY_FLAG: &str = "--memory-mib";
 
 /// How to measure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -158,7 +160,8 @@ pub fn surface_ring(packing: &Packing) -> f64 {
 }
 
 /// Measures `packing`. Errors only on options that do not fit the box (a
-/// bulk region outside it, a memory budget below two layers of labels).
+/// bulk region outside it, a memory budget below two layers of labels), as
+/// [`crate::Error::Setting`]s.
 pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
     let grid = packing.grid;
     let heights = height_map(grid);
@@ -178,19 +181,14 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
         }
         None => surface::surface(&heights, d.nx),
     };
-    let mut bed = fraction::bed_stats_fixed(
-        grid,
-        packing.fixed,
-        (surface.mean, surface.sq, surface.sq_plane),
-        &opts.bulk,
-    )?;
+    let mut bed = bed::bed_stats(grid, packing.fixed, &surface, &opts.bulk)?;
     if let Some(f) = packing.fixed {
         bed.fixed = Some(free::fixed_stats(packing, f, &heights));
     }
     let index = ZIndex::new(packing);
-    let contacts = contacts::contacts(packing, &index, opts.memory_bytes, MEMORY_FLAG)?;
+    let contacts = contacts::contacts(packing, &index, opts.memory_bytes)?;
     drop(index);
-    let species = fraction::species_fractions(packing, bed.bulk.as_ref());
+    let species = species::species_fractions(packing, bed.bulk.as_ref());
     let in_bulk: Vec<bool> = packing
         .particles
         .iter()
@@ -201,7 +199,7 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
         .collect();
     let (n, mean) = contacts::mean_of(&contacts, |i| in_bulk[i]);
     Ok(Measures {
-        profile: fraction::profile_free(grid, packing.fixed),
+        profile: profile::profile_free(grid, packing.fixed),
         settling: settling::settling(packing),
         bed,
         surface,
