@@ -3,7 +3,7 @@
 //! numbers, the height map and the orientation histogram as CSV, a JSON
 //! summary written last, PNG figures of slices and of the height map
 //! ([`picture`]), and PNG charts of the profile, the coordination numbers
-//! and the orientation histogram ([`plot`]). Every measure comes from
+//! and the orientation histogram ([`chart`]). Every measure comes from
 //! [`crate::stats::measure`], the same for `voxpack run` and
 //! `voxpack stats`.
 //!
@@ -11,10 +11,10 @@
 //! into place only once complete and synced, so an interrupted write never
 //! leaves a half file under the real name.
 
+pub mod chart;
 mod csv;
 pub mod orientation;
 pub mod picture;
-pub mod plot;
 pub mod projection;
 pub mod sizes;
 mod summary;

@@ -2,7 +2,7 @@
 //! `orientation.csv`, a row per 5° bin, and the histogram chart of
 //! `orientation.png`.
 
-use super::plot::{Chart, PALETTE};
+use super::chart::{Chart, PALETTE};
 use crate::stats::orientation::{BIN_DEG, BINS, Orientation, SpeciesOrientation, bin_edges};
 use std::io::{self, Write};
 

@@ -2,7 +2,7 @@
 //! shaded by the thickness of solid voxels behind it, so holes (a torus's)
 //! and thin parts show at a glance. `voxpack shape` writes it.
 
-use super::plot::{Anchor, Canvas, INK, LABEL_FONT, TITLE_FONT, WHITE};
+use super::chart::{Anchor, Canvas, INK, LABEL_FONT, TITLE_FONT, WHITE};
 use crate::error::Result;
 use crate::shape::VoxelMap;
 use std::path::Path;

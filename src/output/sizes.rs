@@ -4,7 +4,7 @@
 //! for a scene with a `[mixture]`. Written by `run` and `stats`; nothing
 //! for a scene without either.
 
-use super::plot::Chart;
+use super::chart::Chart;
 use crate::engine::Engine;
 use crate::sizes::report::{self, MixtureRow, SpeciesSizes};
 use crate::sizes::{Distribution, Weight};

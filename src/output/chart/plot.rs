@@ -1,14 +1,9 @@
-//! A small chart renderer: bar charts (histograms) and line or step charts
-//! (profiles) on an RGB canvas, with axes, ticks with numeric labels, axis
-//! titles and a title, written as PNG.
-//!
-//! Text uses the bitmap mono fonts of `embedded-graphics` (ISO 8859-1, so
-//! `°`, `µ` and `±` render; a character outside it shows as `?`), drawn
-//! through [`Canvas`]'s `DrawTarget`. No system font and no font file is
-//! read.
+//! A chart: bar charts (histograms) and line or step charts (profiles)
+//! with a legend of the named series, laid out and framed by
+//! [`super::layout`], written as PNG.
 //!
 //! ```no_run
-//! use voxpack::output::plot::Chart;
+//! use voxpack::output::chart::Chart;
 //! Chart::new("Counts", "angle (°)", "particles")
 //!     .x_range(0.0, 90.0)
 //!     .x_tick_step(10.0)
@@ -17,320 +12,13 @@
 //!     .unwrap();
 //! ```
 
+use super::canvas::{Anchor, Canvas, text_width};
+use super::layout::{Area, Margins, Tick, Titles, draw_axes};
+use super::style::{GAP, GRID, INK, LABEL_FONT, PAD, PALETTE, Rgb, TICK_FONT, WHITE};
+use super::ticks::Ticks;
 use crate::error::Result;
-use embedded_graphics::mono_font::{MonoFont, MonoTextStyle, iso_8859_1};
-use embedded_graphics::pixelcolor::Rgb888;
-use embedded_graphics::prelude::*;
-use embedded_graphics::text::{Baseline, Text};
-use std::convert::Infallible;
 use std::io::{self, Write};
 use std::path::Path;
-
-/// An RGB colour.
-pub type Rgb = [u8; 3];
-
-pub const WHITE: Rgb = [255, 255, 255];
-pub const BLACK: Rgb = [0, 0, 0];
-/// Axes, ticks and text.
-pub const INK: Rgb = [30, 30, 30];
-/// Grid lines behind the data.
-pub const GRID: Rgb = [225, 225, 225];
-
-/// Series colours, in the order series are added (Tableau 10).
-pub const PALETTE: [Rgb; 10] = [
-    [31, 119, 180],
-    [255, 127, 14],
-    [44, 160, 44],
-    [214, 39, 40],
-    [148, 103, 189],
-    [140, 86, 75],
-    [227, 119, 194],
-    [127, 127, 127],
-    [188, 189, 34],
-    [23, 190, 207],
-];
-
-/// The title's font.
-pub const TITLE_FONT: MonoFont<'static> = iso_8859_1::FONT_9X15_BOLD;
-/// The axis titles' and the legend's font.
-pub const LABEL_FONT: MonoFont<'static> = iso_8859_1::FONT_7X13;
-/// The tick labels' font.
-pub const TICK_FONT: MonoFont<'static> = iso_8859_1::FONT_6X10;
-
-/// Length of a tick mark outside the axis, in px.
-const TICK_LEN: i64 = 5;
-/// Empty border around everything, in px.
-const PAD: i64 = 10;
-/// Space between neighbouring pieces (tick label and axis title, …), in px.
-const GAP: i64 = 6;
-
-/// An RGB image in memory, row by row from the top left. It is an
-/// `embedded-graphics` [`DrawTarget`], so its text and primitives draw on
-/// it; pixels outside it are dropped.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Canvas {
-    pub width: u32,
-    pub height: u32,
-    pub pixels: Vec<Rgb>,
-}
-
-/// Where a text is placed horizontally relative to its `x`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Anchor {
-    Left,
-    Centre,
-    Right,
-}
-
-impl Canvas {
-    /// A canvas of `width × height` px filled with `background`.
-    pub fn new(width: u32, height: u32, background: Rgb) -> Canvas {
-        Canvas {
-            width,
-            height,
-            pixels: vec![background; width as usize * height as usize],
-        }
-    }
-
-    /// The pixel at (x, y), `None` outside.
-    pub fn get(&self, x: i64, y: i64) -> Option<Rgb> {
-        self.index(x, y).map(|i| self.pixels[i])
-    }
-
-    /// Sets the pixel at (x, y); outside the canvas nothing happens.
-    pub fn set(&mut self, x: i64, y: i64, c: Rgb) {
-        if let Some(i) = self.index(x, y) {
-            self.pixels[i] = c;
-        }
-    }
-
-    fn index(&self, x: i64, y: i64) -> Option<usize> {
-        ((0..self.width as i64).contains(&x) && (0..self.height as i64).contains(&y))
-            .then(|| y as usize * self.width as usize + x as usize)
-    }
-
-    /// Fills the pixels `x0..x1 × y0..y1` (half-open, clipped).
-    pub fn fill_rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, c: Rgb) {
-        let (x0, x1) = (x0.max(0), x1.min(self.width as i64));
-        let (y0, y1) = (y0.max(0), y1.min(self.height as i64));
-        for y in y0..y1 {
-            for x in x0..x1 {
-                self.set(x, y, c);
-            }
-        }
-    }
-
-    /// A straight line `thickness` px wide from (x0, y0) to (x1, y1),
-    /// in px coordinates (pixel centres at whole numbers), clipped to
-    /// `clip` (`x0, y0, x1, y1` half-open) when given.
-    pub fn line(
-        &mut self,
-        from: [f64; 2],
-        to: [f64; 2],
-        thickness: u32,
-        c: Rgb,
-        clip: Option<[i64; 4]>,
-    ) {
-        let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
-        let n = dx.abs().max(dy.abs()).ceil().max(1.0) as i64;
-        let t = thickness.max(1) as i64;
-        for k in 0..=n {
-            let f = k as f64 / n as f64;
-            let (x, y) = (
-                (from[0] + f * dx).round() as i64,
-                (from[1] + f * dy).round() as i64,
-            );
-            for oy in -(t - 1) / 2..=t / 2 {
-                for ox in -(t - 1) / 2..=t / 2 {
-                    let (px, py) = (x + ox, y + oy);
-                    if clip
-                        .is_none_or(|[x0, y0, x1, y1]| px >= x0 && px < x1 && py >= y0 && py < y1)
-                    {
-                        self.set(px, py, c);
-                    }
-                }
-            }
-        }
-    }
-
-    /// Draws `text` in `font` with its top at `y`, placed at `x` by
-    /// `anchor`.
-    pub fn text(
-        &mut self,
-        text: &str,
-        font: &MonoFont<'_>,
-        x: i64,
-        y: i64,
-        anchor: Anchor,
-        c: Rgb,
-    ) {
-        let w = text_width(text, font) as i64;
-        let left = match anchor {
-            Anchor::Left => x,
-            Anchor::Centre => x - w / 2,
-            Anchor::Right => x - w,
-        };
-        let style = MonoTextStyle::new(font, Rgb888::new(c[0], c[1], c[2]));
-        let pos = Point::new(left as i32, y as i32);
-        // Drawing on a canvas cannot fail.
-        let _ = Text::with_baseline(text, pos, style, Baseline::Top).draw(self);
-    }
-
-    /// Draws `text` turned a quarter turn anticlockwise (read from bottom
-    /// to top), its left edge at `x`, centred on `y_centre`.
-    pub fn text_vertical(
-        &mut self,
-        text: &str,
-        font: &MonoFont<'_>,
-        x: i64,
-        y_centre: i64,
-        c: Rgb,
-    ) {
-        let (w, h) = (text_width(text, font), font.character_size.height);
-        if w == 0 {
-            return;
-        }
-        let mut tile = Canvas::new(w, h, WHITE);
-        tile.text(text, font, 0, 0, Anchor::Left, BLACK);
-        let top = y_centre - w as i64 / 2;
-        for j in 0..h as i64 {
-            for i in 0..w as i64 {
-                if tile.get(i, j) == Some(BLACK) {
-                    // Column i of the text becomes row w-1-i; row j column j.
-                    self.set(x + j, top + (w as i64 - 1 - i), c);
-                }
-            }
-        }
-    }
-
-    /// Writes the canvas as an 8-bit RGB PNG.
-    pub fn write_png(&self, out: &mut impl Write) -> io::Result<()> {
-        let mut enc = png::Encoder::new(out, self.width, self.height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header()?;
-        writer.write_image_data(self.pixels.as_flattened())?;
-        writer.finish()?;
-        Ok(())
-    }
-}
-
-impl OriginDimensions for Canvas {
-    fn size(&self) -> Size {
-        Size::new(self.width, self.height)
-    }
-}
-
-impl DrawTarget for Canvas {
-    type Color = Rgb888;
-    type Error = Infallible;
-
-    fn draw_iter<I>(&mut self, pixels: I) -> std::result::Result<(), Infallible>
-    where
-        I: IntoIterator<Item = Pixel<Rgb888>>,
-    {
-        for Pixel(p, c) in pixels {
-            self.set(p.x as i64, p.y as i64, [c.r(), c.g(), c.b()]);
-        }
-        Ok(())
-    }
-}
-
-/// Width in px of `text` set in `font`.
-pub fn text_width(text: &str, font: &MonoFont<'_>) -> u32 {
-    let n = text.chars().count() as u32;
-    if n == 0 {
-        0
-    } else {
-        n * font.character_size.width + (n - 1) * font.character_spacing
-    }
-}
-
-/// The ticks of an axis over `lo..=hi`: its bounds and step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ticks {
-    pub lo: f64,
-    pub hi: f64,
-    pub step: f64,
-}
-
-impl Ticks {
-    /// Ticks over `lo..=hi`, about `target` of them, at a step of 1, 2 or 5
-    /// times a power of ten (or exactly `step`, when given). With `widen`
-    /// the bounds grow outward to whole steps. An empty or inverted range
-    /// is widened to a unit one.
-    pub fn new(lo: f64, hi: f64, target: usize, step: Option<f64>, widen: bool) -> Ticks {
-        let (mut lo, mut hi) = if lo.is_finite() && hi.is_finite() {
-            (lo, hi)
-        } else {
-            (0.0, 1.0)
-        };
-        if hi <= lo {
-            if lo == 0.0 {
-                hi = 1.0;
-            } else {
-                let d = lo.abs() * 0.5;
-                (lo, hi) = (lo - d, hi + d);
-            }
-        }
-        let step = match step {
-            Some(s) if s > 0.0 && s.is_finite() => s,
-            _ => nice_step((hi - lo) / target.max(1) as f64),
-        };
-        if widen {
-            lo = (lo / step + 1e-9).floor() * step;
-            hi = (hi / step - 1e-9).ceil() * step;
-        }
-        Ticks { lo, hi, step }
-    }
-
-    /// The tick values: the multiples of the step within the bounds.
-    pub fn values(&self) -> Vec<f64> {
-        let first = (self.lo / self.step - 1e-9).ceil() as i64;
-        let last = (self.hi / self.step + 1e-9).floor() as i64;
-        (first..=last).map(|k| k as f64 * self.step).collect()
-    }
-
-    /// Width in pixels of the widest tick label in `font`.
-    pub fn widest_label(&self, font: &MonoFont<'_>) -> i64 {
-        self.values()
-            .iter()
-            .map(|&v| text_width(&self.label(v), font))
-            .max()
-            .unwrap_or(0) as i64
-    }
-
-    /// The label of tick value `v`: as many decimals as the step needs.
-    pub fn label(&self, v: f64) -> String {
-        let decimals = (0..=9)
-            .find(|&d| {
-                let s = self.step * 10f64.powi(d);
-                (s - s.round()).abs() < 1e-6 * s.max(1.0)
-            })
-            .unwrap_or(9) as usize;
-        let v = if v.abs() < self.step * 1e-9 { 0.0 } else { v };
-        format!("{v:.decimals$}")
-    }
-}
-
-/// 1, 2 or 5 times a power of ten, the first at least `raw`.
-fn nice_step(raw: f64) -> f64 {
-    if !(raw > 0.0 && raw.is_finite()) {
-        return 1.0;
-    }
-    let mag = 10f64.powf(raw.log10().floor());
-    let f = raw / mag;
-    let n = if f <= 1.0 + 1e-9 {
-        1.0
-    } else if f <= 2.0 + 1e-9 {
-        2.0
-    } else if f <= 5.0 + 1e-9 {
-        5.0
-    } else {
-        10.0
-    };
-    n * mag
-}
 
 #[derive(Debug, Clone)]
 enum Data {
@@ -398,6 +86,16 @@ impl Frame {
     /// The column of the y axis line (just left of the plot area).
     pub fn y_axis_column(&self) -> i64 {
         self.left - 1
+    }
+
+    /// The plot area.
+    pub fn area(&self) -> Area {
+        Area {
+            left: self.left,
+            top: self.top,
+            width: self.width,
+            height: self.height,
+        }
     }
 
     fn clip(&self) -> [i64; 4] {
@@ -531,6 +229,15 @@ impl Chart {
         self
     }
 
+    /// The chart's title and axis titles.
+    fn titles(&self) -> Titles<'_> {
+        Titles {
+            title: &self.title,
+            x_label: &self.x_label,
+            y_label: &self.y_label,
+        }
+    }
+
     /// The range of the data along x and along y (bars include 0).
     fn data_bounds(&self) -> ([f64; 2], [f64; 2]) {
         let (mut x, mut y) = (
@@ -582,37 +289,12 @@ impl Chart {
             self.y_tick_step,
             yw,
         );
-        let font_h = |f: &MonoFont<'_>| f.character_size.height as i64;
         let y_tick_w = y.widest_label(&TICK_FONT);
         let x_last_w = x
             .values()
             .last()
             .map_or(0, |&v| text_width(&x.label(v), &TICK_FONT)) as i64;
-        let top = PAD
-            + if self.title.is_empty() {
-                font_h(&TICK_FONT) / 2
-            } else {
-                font_h(&TITLE_FONT) + GAP
-            };
-        let left =
-            PAD + if self.y_label.is_empty() {
-                0
-            } else {
-                font_h(&LABEL_FONT) + GAP
-            } + y_tick_w
-                + GAP / 2
-                + TICK_LEN
-                + 1;
-        let bottom = 1
-            + TICK_LEN
-            + GAP / 2
-            + font_h(&TICK_FONT)
-            + if self.x_label.is_empty() {
-                0
-            } else {
-                GAP + font_h(&LABEL_FONT)
-            }
-            + PAD;
+        let Margins { left, top, bottom } = Margins::new(&self.titles(), y_tick_w);
         let right = PAD.max(x_last_w / 2 + GAP);
         Frame {
             left,
@@ -683,62 +365,24 @@ impl Chart {
             }
         }
 
-        // Axes, ticks and tick labels.
-        let (ax_row, ax_col) = (f.x_axis_row(), f.y_axis_column());
-        c.fill_rect(ax_col, f.top, ax_col + 1, ax_row + 1, INK);
-        c.fill_rect(ax_col, ax_row, right, ax_row + 1, INK);
-        let tick_h = TICK_FONT.character_size.height as i64;
-        for v in f.x.values() {
-            let col = f.px(v).round() as i64;
-            c.fill_rect(col, ax_row + 1, col + 1, ax_row + 1 + TICK_LEN, INK);
-            c.text(
-                &f.x.label(v),
-                &TICK_FONT,
-                col,
-                ax_row + 1 + TICK_LEN + GAP / 2,
-                Anchor::Centre,
-                INK,
-            );
-        }
-        for v in f.y.values() {
-            let row = f.py(v).round() as i64;
-            c.fill_rect(ax_col - TICK_LEN, row, ax_col, row + 1, INK);
-            let x = ax_col - TICK_LEN - GAP / 2;
-            c.text(
-                &f.y.label(v),
-                &TICK_FONT,
-                x,
-                row - tick_h / 2,
-                Anchor::Right,
-                INK,
-            );
-        }
-
-        // Titles.
-        if !self.title.is_empty() {
-            c.text(
-                &self.title,
-                &TITLE_FONT,
-                self.width as i64 / 2,
-                PAD,
-                Anchor::Centre,
-                INK,
-            );
-        }
-        if !self.x_label.is_empty() {
-            let y = ax_row + 1 + TICK_LEN + GAP / 2 + tick_h + GAP;
-            c.text(
-                &self.x_label,
-                &LABEL_FONT,
-                f.left + f.width / 2,
-                y,
-                Anchor::Centre,
-                INK,
-            );
-        }
-        if !self.y_label.is_empty() {
-            c.text_vertical(&self.y_label, &LABEL_FONT, PAD, f.top + f.height / 2, INK);
-        }
+        // Axes, ticks, tick labels and titles.
+        let x_ticks: Vec<Tick> =
+            f.x.values()
+                .into_iter()
+                .map(|v| Tick {
+                    at: f.px(v).round() as i64,
+                    label: f.x.label(v),
+                })
+                .collect();
+        let y_ticks: Vec<Tick> =
+            f.y.values()
+                .into_iter()
+                .map(|v| Tick {
+                    at: f.py(v).round() as i64,
+                    label: f.y.label(v),
+                })
+                .collect();
+        draw_axes(&mut c, &f.area(), &x_ticks, &y_ticks, &self.titles());
 
         self.legend(&mut c, &f);
         c
@@ -936,42 +580,6 @@ mod tests {
     }
 
     #[test]
-    fn labels_render_pixels_where_they_belong() {
-        let mut c = Canvas::new(200, 60, WHITE);
-        c.text("", &LABEL_FONT, 10, 10, Anchor::Left, BLACK);
-        assert!(c.pixels.iter().all(|&p| p == WHITE));
-        c.text("57.3°", &LABEL_FONT, 100, 10, Anchor::Centre, BLACK);
-        let w = text_width("57.3°", &LABEL_FONT) as i64;
-        assert_eq!(w, 5 * 7);
-        let inked: Vec<(i64, i64)> = (0..60)
-            .flat_map(|y| (0..200).map(move |x| (x, y)))
-            .filter(|&(x, y)| c.get(x, y) == Some(BLACK))
-            .collect();
-        assert!(inked.len() > 20, "{}", inked.len());
-        for (x, y) in inked {
-            assert!(
-                (100 - w / 2..100 + w / 2 + 1).contains(&x) && (10..23).contains(&y),
-                "({x}, {y})"
-            );
-        }
-        // A turned label is taller than wide.
-        let mut v = Canvas::new(40, 200, WHITE);
-        v.text_vertical("count", &LABEL_FONT, 5, 100, BLACK);
-        let ys: Vec<i64> = (0..200)
-            .filter(|&y| (0..40).any(|x| v.get(x, y) == Some(BLACK)))
-            .collect();
-        let xs: Vec<i64> = (0..40)
-            .filter(|&x| (0..200).any(|y| v.get(x, y) == Some(BLACK)))
-            .collect();
-        assert!(
-            ys.len() > 25 && xs.len() <= 13,
-            "{} rows, {} columns",
-            ys.len(),
-            xs.len()
-        );
-    }
-
-    #[test]
     fn chart_title_and_axis_titles_are_drawn() {
         let with = histogram().render();
         let mut bare = histogram();
@@ -997,27 +605,6 @@ mod tests {
             .filter(|&y| (f.left..f.left + f.width).any(|x| dark(with.get(x, y).unwrap())))
             .count();
         assert!(bottom_ink > 5, "{bottom_ink}");
-    }
-
-    #[test]
-    fn ticks_are_round_numbers() {
-        let t = Ticks::new(0.0, 37.0, 5, None, true);
-        assert_eq!((t.lo, t.hi, t.step), (0.0, 40.0, 10.0));
-        let t = Ticks::new(0.0, 0.56, 5, None, true);
-        assert_eq!(t.step, 0.2);
-        assert_eq!(t.values().len(), 4);
-        assert_eq!(t.label(0.4), "0.4");
-        assert_eq!(t.label(0.0), "0.0");
-        let t = Ticks::new(0.0, 1.0, 4, Some(0.25), false);
-        assert_eq!(t.label(0.75), "0.75");
-        let t = Ticks::new(0.0, 12_000.0, 6, None, true);
-        assert_eq!(t.step, 2000.0);
-        assert_eq!(t.label(12_000.0), "12000");
-        // Degenerate ranges still give an axis.
-        let t = Ticks::new(0.0, 0.0, 5, None, true);
-        assert!(t.hi > t.lo && !t.values().is_empty());
-        let t = Ticks::new(3.0, 3.0, 5, None, true);
-        assert!(t.lo < 3.0 && t.hi > 3.0);
     }
 
     #[test]

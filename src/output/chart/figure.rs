@@ -1,0 +1,186 @@
+//! A figure: an image of cells (a slice, a height map), each cell a square
+//! of whole px, inside axes in voxels with a title, and a legend or a
+//! colour bar on its right; laid out and framed by [`super::layout`].
+
+use super::canvas::{Anchor, Canvas, text_width};
+use super::layout::{Area, Margins, Tick, Titles, draw_axes};
+use super::style::{GAP, INK, LABEL_FONT, PAD, Rgb, TICK_FONT, TICK_LEN, TITLE_FONT, WHITE};
+use super::ticks::Ticks;
+use embedded_graphics::mono_font::MonoFont;
+
+/// Width of the colour bar and of a legend swatch, in px.
+const BAR_W: i64 = 16;
+
+/// A colour bar beside a figure's image.
+pub struct ColourBar {
+    pub lo: f64,
+    pub hi: f64,
+    pub label: String,
+    /// The colour of a value, from 0 at `lo` to 1 at `hi`.
+    pub map: fn(f64) -> Rgb,
+}
+
+/// A picture of `cols × rows` cells (each `scale` px square) with axes in
+/// voxels over `size`, a title, and a legend or a colour bar on the right.
+pub struct Figure<'a> {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    /// Voxels across and up that the image spans.
+    pub size: [u32; 2],
+    pub cols: u32,
+    pub rows: u32,
+    pub scale: u32,
+    /// Colour of cell (col, row from the bottom).
+    pub pixel: &'a dyn Fn(u32, u32) -> Rgb,
+    pub legend: Vec<(Rgb, String)>,
+    pub bar: Option<ColourBar>,
+}
+
+impl Figure<'_> {
+    /// Draws the figure.
+    pub fn render(&self) -> Canvas {
+        let font_h = |f: &MonoFont<'_>| f.character_size.height as i64;
+        let (img_w, img_h) = (
+            (self.cols * self.scale) as i64,
+            (self.rows * self.scale) as i64,
+        );
+        let x_ticks = Ticks::new(
+            0.0,
+            self.size[0] as f64,
+            (img_w / 80).clamp(2, 10) as usize,
+            None,
+            false,
+        );
+        let y_ticks = Ticks::new(
+            0.0,
+            self.size[1] as f64,
+            (img_h / 60).clamp(2, 10) as usize,
+            None,
+            false,
+        );
+        let titles = Titles {
+            title: &self.title,
+            x_label: &self.x_label,
+            y_label: &self.y_label,
+        };
+        let y_tick_w = y_ticks.widest_label(&TICK_FONT);
+        let Margins { left, top, bottom } = Margins::new(&titles, y_tick_w);
+        let bar_ticks = self
+            .bar
+            .as_ref()
+            .map(|b| Ticks::new(b.lo, b.hi, (img_h / 60).clamp(2, 8) as usize, None, false));
+        let right_extra = if let (Some(_), Some(t)) = (&self.bar, &bar_ticks) {
+            let w = t.widest_label(&TICK_FONT);
+            2 * GAP + BAR_W + TICK_LEN + GAP / 2 + w + GAP + font_h(&LABEL_FONT)
+        } else if !self.legend.is_empty() {
+            let w = self
+                .legend
+                .iter()
+                .map(|(_, n)| text_width(n, &LABEL_FONT))
+                .max()
+                .unwrap_or(0) as i64;
+            2 * GAP + BAR_W + GAP + w
+        } else {
+            let last = x_ticks
+                .values()
+                .last()
+                .map_or(0, |&v| text_width(&x_ticks.label(v), &TICK_FONT))
+                as i64;
+            last / 2
+        };
+        let line_h = font_h(&LABEL_FONT) + 4;
+        let mut width = left + img_w + right_extra + PAD;
+        width = width.max(2 * PAD + text_width(&self.title, &TITLE_FONT) as i64);
+        let mut height = top + img_h + bottom;
+        height = height.max(top + self.legend.len() as i64 * line_h + PAD);
+        let mut c = Canvas::new(width as u32, height as u32, WHITE);
+
+        // The image, top row first.
+        for j in 0..img_h {
+            let row = self.rows - 1 - (j as u32 / self.scale);
+            for i in 0..img_w {
+                c.set(left + i, top + j, (self.pixel)(i as u32 / self.scale, row));
+            }
+        }
+        // Axes, ticks, labels, titles.
+        let px = |v: f64| left + (v / self.size[0].max(1) as f64 * img_w as f64).round() as i64;
+        let py =
+            |v: f64| top + img_h - (v / self.size[1].max(1) as f64 * img_h as f64).round() as i64;
+        let x_axis: Vec<Tick> = x_ticks
+            .values()
+            .into_iter()
+            .map(|v| Tick {
+                at: px(v).min(left + img_w - 1),
+                label: x_ticks.label(v),
+            })
+            .collect();
+        let y_axis: Vec<Tick> = y_ticks
+            .values()
+            .into_iter()
+            .map(|v| Tick {
+                at: py(v).clamp(top, top + img_h - 1),
+                label: y_ticks.label(v),
+            })
+            .collect();
+        let area = Area {
+            left,
+            top,
+            width: img_w,
+            height: img_h,
+        };
+        draw_axes(&mut c, &area, &x_axis, &y_axis, &titles);
+        let tick_h = font_h(&TICK_FONT);
+
+        let x0 = left + img_w + 2 * GAP;
+        if let (Some(bar), Some(t)) = (&self.bar, &bar_ticks) {
+            let span = (bar.hi - bar.lo).max(f64::MIN_POSITIVE);
+            for j in 0..img_h {
+                let v = bar.hi - (j as f64 + 0.5) / img_h as f64 * span;
+                c.fill_rect(
+                    x0,
+                    top + j,
+                    x0 + BAR_W,
+                    top + j + 1,
+                    (bar.map)((v - bar.lo) / span),
+                );
+            }
+            let bx = x0 + BAR_W;
+            for v in t.values() {
+                let row = (top + img_h - ((v - bar.lo) / span * img_h as f64).round() as i64)
+                    .clamp(top, top + img_h - 1);
+                c.fill_rect(bx, row, bx + TICK_LEN, row + 1, INK);
+                c.text(
+                    &t.label(v),
+                    &TICK_FONT,
+                    bx + TICK_LEN + GAP / 2,
+                    row - tick_h / 2,
+                    Anchor::Left,
+                    INK,
+                );
+            }
+            let w = t.widest_label(&TICK_FONT);
+            c.text_vertical(
+                &bar.label,
+                &LABEL_FONT,
+                bx + TICK_LEN + GAP / 2 + w + GAP,
+                top + img_h / 2,
+                INK,
+            );
+        } else {
+            for (k, (colour, name)) in self.legend.iter().enumerate() {
+                let y = top + k as i64 * line_h;
+                c.fill_rect(x0, y + 2, x0 + BAR_W, y + line_h - 2, *colour);
+                c.text(
+                    name,
+                    &LABEL_FONT,
+                    x0 + BAR_W + GAP,
+                    y + 1,
+                    Anchor::Left,
+                    INK,
+                );
+            }
+        }
+        c
+    }
+}

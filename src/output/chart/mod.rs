@@ -1,0 +1,27 @@
+//! Charts and figures on an RGB canvas, written as PNG: bar, line and step
+//! charts ([`Chart`]) and figures of an image of cells with a legend or a
+//! colour bar ([`Figure`]). Both are laid out by one layout
+//! ([`layout`]): the same borders for the title, the axis titles and the
+//! ticks, and the same axes.
+//!
+//! | file | what |
+//! |---|---|
+//! | [`style`] | colours, the series palette, fonts, spacing |
+//! | [`canvas`] | the RGB canvas: pixels, rectangles, lines, text, PNG |
+//! | [`ticks`] | round tick steps over a range and their labels |
+//! | [`layout`] | the borders around the plot area and the axes with their ticks and titles |
+//! | [`plot`] | [`Chart`]: bar, line and step charts of data series, with a legend |
+//! | [`figure`] | an image of cells in axes with a legend or a colour bar |
+
+pub mod canvas;
+pub mod figure;
+pub mod layout;
+pub mod plot;
+pub mod style;
+pub mod ticks;
+
+pub use canvas::{Anchor, Canvas, text_width};
+pub use figure::{ColourBar, Figure};
+pub use plot::{Chart, Frame};
+pub use style::{BLACK, GRID, INK, LABEL_FONT, PALETTE, Rgb, TICK_FONT, TITLE_FONT, WHITE};
+pub use ticks::Ticks;

@@ -1,0 +1,195 @@
+//! The figures of a packing: slices with each particle in its own colour
+//! or in its species' colour (with a legend), and the height map of the
+//! top surface with a colour bar.
+
+use super::colours::{FIXED, VOID, colour, species_colour, viridis};
+use super::slice::{Plane, Sampled, fit};
+use crate::grid::Dims;
+use crate::output::chart::{Canvas, ColourBar, Figure, Rgb};
+use crate::stats::{Packing, Surface};
+
+/// How a slice colours its particles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColourBy {
+    /// Each particle its own colour (hashed from its id).
+    Id,
+    /// Each species its colour, with a legend.
+    Species,
+}
+
+/// The figure of the slice `s` of `packing`; `names` are the species'
+/// names.
+pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[String]) -> Canvas {
+    slice_figure_grouped(packing, s, by, names, None)
+}
+
+/// [`slice_figure`] with the species coloured by group: `group[species]`
+/// indexes `names` (the size classes of one scene species share its colour).
+pub fn slice_figure_grouped(
+    packing: &Packing,
+    s: &Sampled,
+    by: ColourBy,
+    names: &[String],
+    group: Option<&[u16]>,
+) -> Canvas {
+    let (scale, _) = fit(s.cols, s.rows);
+    let (what, x_label, y_label) = match s.plane {
+        Plane::Xz { y } => (
+            format!("Vertical slice at y = {y}"),
+            "x (voxels)",
+            "z (voxels, up)",
+        ),
+        Plane::Xy { z } => (
+            format!("Horizontal slice at z = {z}"),
+            "x (voxels)",
+            "y (voxels)",
+        ),
+    };
+    let particles = packing.particles;
+    // A void cell may be a fixed voxel: the container's or the base's.
+    let fixed_at = |i: u32, j: u32| {
+        let (a, b) = (i * s.stride, j * s.stride);
+        packing.fixed.is_some_and(|f| match s.plane {
+            Plane::Xz { y } => b < f.top(a, y),
+            Plane::Xy { z } => z < f.top(a, b),
+        })
+    };
+    let pixel = |i: u32, j: u32| match s.cells[(j * s.cols + i) as usize] {
+        0 if fixed_at(i, j) => FIXED,
+        0 => VOID,
+        l => {
+            let p = &particles[(l - 1) as usize];
+            match by {
+                ColourBy::Id => colour(p.id),
+                ColourBy::Species => {
+                    species_colour(group.map_or(p.species, |g| g[p.species as usize]))
+                }
+            }
+        }
+    };
+    let legend = match by {
+        ColourBy::Id => Vec::new(),
+        ColourBy::Species => {
+            let mut l: Vec<(Rgb, String)> = names
+                .iter()
+                .enumerate()
+                .map(|(k, n)| (species_colour(k as u16), n.clone()))
+                .collect();
+            l.push((VOID, "void".into()));
+            if packing.fixed.is_some() {
+                l.push((FIXED, "fixed (container, base)".into()));
+            }
+            l
+        }
+    };
+    let sub = if s.stride > 1 {
+        format!(", every {}th voxel", s.stride)
+    } else {
+        String::new()
+    };
+    Figure {
+        title: format!(
+            "{what}: particles by {}{sub}",
+            if by == ColourBy::Id { "id" } else { "species" }
+        ),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        size: s.size,
+        cols: s.cols,
+        rows: s.rows,
+        scale,
+        pixel: &pixel,
+        legend,
+        bar: None,
+    }
+    .render()
+}
+
+/// The figure of the height map `heights` of a box of `d`, coloured from
+/// its lowest to its highest column.
+pub fn height_figure(d: Dims, heights: &[u32], surface: &Surface) -> Canvas {
+    height_figure_over(d, heights, surface, &|_, _| true)
+}
+
+/// [`height_figure`] with the columns that `open` refuses (outside a
+/// container) in grey.
+pub fn height_figure_over(
+    d: Dims,
+    heights: &[u32],
+    surface: &Surface,
+    open: &dyn Fn(u32, u32) -> bool,
+) -> Canvas {
+    let (scale, stride) = fit(d.nx, d.ny);
+    let (cols, rows) = (d.nx.div_ceil(stride), d.ny.div_ceil(stride));
+    let (mut lo, mut hi) = (surface.min as f64, surface.max as f64);
+    if hi <= lo {
+        (lo, hi) = ((lo - 1.0).max(0.0), lo + 1.0);
+    }
+    let pixel = |i: u32, j: u32| {
+        let (x, y) = (i * stride, j * stride);
+        if !open(x, y) {
+            return FIXED;
+        }
+        let h = heights[(y * d.nx + x) as usize] as f64;
+        viridis((h - lo) / (hi - lo))
+    };
+    Figure {
+        title: format!(
+            "Top surface: mean height {:.1}, Sq {:.2} (about a plane {:.2}) voxels",
+            surface.mean, surface.sq, surface.sq_plane
+        ),
+        x_label: "x (voxels)".into(),
+        y_label: "y (voxels)".into(),
+        size: [d.nx, d.ny],
+        cols,
+        rows,
+        scale,
+        pixel: &pixel,
+        legend: Vec::new(),
+        bar: Some(ColourBar {
+            lo,
+            hi,
+            label: "height of the highest solid voxel (voxels)".into(),
+            map: viridis,
+        }),
+    }
+    .render()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::Engine;
+    use crate::output::chart::INK;
+    use crate::output::picture::slice::sample;
+    use crate::scene::Scene;
+    use crate::stats::ZIndex;
+
+    #[test]
+    fn figures_have_axes_a_title_and_their_image() {
+        let text = "seed = 3\n[box]\nnx = 30\nny = 20\nnz = 30\n[stop]\nmax_steps = 200\n\
+                    [[species]]\nshape = \"cuboid\"\nsize = [7, 5, 3]\ncount = 30\n";
+        let mut engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+        engine.run(|_| {});
+        let packing = Packing::of_engine(&engine);
+        let index = ZIndex::new(&packing);
+        let s = sample(&packing, &index, Plane::Xz { y: 10 }, 1);
+        let c = slice_figure(&packing, &s, ColourBy::Species, &["blocks".into()]);
+        // 30 voxels at 20 px each, plus the borders.
+        assert!(
+            c.width > 600 && c.height > 600,
+            "{} x {}",
+            c.width,
+            c.height
+        );
+        let inked = c.pixels.iter().filter(|p| **p == INK).count();
+        assert!(inked > 300, "{inked}");
+        // The species colour and void both appear.
+        assert!(c.pixels.contains(&species_colour(0)));
+        assert!(c.pixels.contains(&VOID));
+        let h = crate::stats::height_map(engine.grid());
+        let sf = crate::stats::surface::surface(&h, 30);
+        let c = height_figure(engine.grid().dims(), &h, &sf);
+        assert!(c.pixels.contains(&viridis(1.0)));
+    }
+}
