@@ -439,115 +439,111 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
         req.source.clone(),
     );
     let targets = targets(req);
-    // Dropped on an error before their rename, the files remove their
-    // temporary files, leaving what was there before.
+    // On an error, the files not yet renamed into place are dropped and
+    // remove their temporary files, leaving what was there before.
     let mut open: Vec<Open> = Vec::new();
-    let result = (|| -> Result<Report> {
-        for (path, format) in &targets {
-            let Some(format) = format else { continue };
-            let mut out = AtomicFile::create(path, WRITE_BUFFER)?;
-            let head: Vec<u8> = match format {
-                Format::Raw => Vec::new(),
-                Format::Npy => npy::header(&volume),
-                Format::Vtk => vtk::header(&volume).into_bytes(),
-            };
-            out.write_all(&head)?;
-            open.push(Open {
-                format: *format,
-                out,
-            });
-        }
-        let index = (req.data != Data::Occupancy).then(|| ZIndex::new(packing));
-        let layer = r.size()[0] as usize * r.size()[1] as usize;
-        let mut slab: Vec<T> = vec![T::default(); plan.slab_layers as usize * layer];
-        let mut swap: Vec<T> = if open.iter().any(|o| o.format == Format::Vtk) {
-            vec![T::default(); SWAP_VALUES]
-        } else {
-            Vec::new()
+    for (path, format) in &targets {
+        let Some(format) = format else { continue };
+        let mut out = AtomicFile::create(path, WRITE_BUFFER)?;
+        let head: Vec<u8> = match format {
+            Format::Raw => Vec::new(),
+            Format::Npy => npy::header(&volume),
+            Format::Vtk => vtk::header(&volume).into_bytes(),
         };
-        let mut slabs = 0u32;
-        let mut nonzero = 0u64;
-        let zero = T::default();
-        for z0 in (r.z[0]..r.z[1]).step_by(plan.slab_layers as usize) {
-            let z1 = (z0 + plan.slab_layers).min(r.z[1]);
-            let block = Region {
-                x: r.x,
-                y: r.y,
-                z: [z0, z1],
-            };
-            let cells = block.voxels() as usize;
-            source::fill(packing, index.as_ref(), req.data, &block, &mut slab);
-            let values = &slab[..cells];
-            nonzero += values
-                .iter()
-                .filter(|v| bytemuck::bytes_of(*v) != bytemuck::bytes_of(&zero))
-                .count() as u64;
-            for o in &mut open {
-                match o.format {
-                    Format::Raw | Format::Npy => o.out.write_all(bytemuck::cast_slice(values))?,
-                    Format::Vtk => {
-                        for chunk in values.chunks(SWAP_VALUES) {
-                            let part = &mut swap[..chunk.len()];
-                            for (s, v) in part.iter_mut().zip(chunk) {
-                                *s = v.to_be();
-                            }
-                            o.out.write_all(bytemuck::cast_slice(part))?;
+        out.write_all(&head)?;
+        open.push(Open {
+            format: *format,
+            out,
+        });
+    }
+    let index = (req.data != Data::Occupancy).then(|| ZIndex::new(packing));
+    let layer = r.size()[0] as usize * r.size()[1] as usize;
+    let mut slab: Vec<T> = vec![T::default(); plan.slab_layers as usize * layer];
+    let mut swap: Vec<T> = if open.iter().any(|o| o.format == Format::Vtk) {
+        vec![T::default(); SWAP_VALUES]
+    } else {
+        Vec::new()
+    };
+    let mut slabs = 0u32;
+    let mut nonzero = 0u64;
+    let zero = T::default();
+    for z0 in (r.z[0]..r.z[1]).step_by(plan.slab_layers as usize) {
+        let z1 = (z0 + plan.slab_layers).min(r.z[1]);
+        let block = Region {
+            x: r.x,
+            y: r.y,
+            z: [z0, z1],
+        };
+        let cells = block.voxels() as usize;
+        source::fill(packing, index.as_ref(), req.data, &block, &mut slab);
+        let values = &slab[..cells];
+        nonzero += values
+            .iter()
+            .filter(|v| bytemuck::bytes_of(*v) != bytemuck::bytes_of(&zero))
+            .count() as u64;
+        for o in &mut open {
+            match o.format {
+                Format::Raw | Format::Npy => o.out.write_all(bytemuck::cast_slice(values))?,
+                Format::Vtk => {
+                    for chunk in values.chunks(SWAP_VALUES) {
+                        let part = &mut swap[..chunk.len()];
+                        for (s, v) in part.iter_mut().zip(chunk) {
+                            *s = v.to_be();
                         }
+                        o.out.write_all(bytemuck::cast_slice(part))?;
                     }
                 }
             }
-            slabs += 1;
         }
-        drop(slab);
-        drop(swap);
-        drop(index);
-        let mut files = Vec::new();
-        for Open { format, mut out } in open.drain(..) {
-            if format == Format::Vtk {
-                out.write_all(b"\n")?;
-            }
-            files.push(out.finish()?);
+        slabs += 1;
+    }
+    drop(slab);
+    drop(swap);
+    drop(index);
+    let mut files = Vec::new();
+    for Open { format, mut out } in open.drain(..) {
+        if format == Format::Vtk {
+            out.write_all(b"\n")?;
         }
-        // The headers of the raw file name it by its file name, relative to
-        // themselves.
-        for (path, format) in &targets {
-            if format.is_some() {
-                continue;
-            }
-            let raw = with_ext(&clean_stem(&req.stem), "raw");
-            let raw_name = raw
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let text = if path.extension().is_some_and(|e| e == "nhdr") {
-                nrrd::header(&volume, &raw_name)
-            } else {
-                mhd::header(&volume, &raw_name)
-            };
-            files.push(Synced::write(path, text.as_bytes())?);
+        files.push(out.finish()?);
+    }
+    // The headers of the raw file name it by its file name, relative to
+    // themselves.
+    for (path, format) in &targets {
+        if format.is_some() {
+            continue;
         }
-        let mut renamed = Vec::with_capacity(files.len());
-        for f in files {
-            renamed.push(f.rename()?);
-        }
-        if let Some(dir) = renamed
-            .first()
-            .and_then(|p| p.parent())
-            .filter(|p| !p.as_os_str().is_empty())
-        {
-            atomic::sync_dir(dir)?;
-        }
-        Ok(Report {
-            files: renamed,
-            region: r,
-            voxels: r.voxels(),
-            data_bytes: r.voxels() * req.data.element().bytes(),
-            slab_layers: plan.slab_layers,
-            slabs,
-            planned_bytes: plan.total(),
-            nonzero,
-        })
-    })();
-    drop(open);
-    result
+        let raw = with_ext(&clean_stem(&req.stem), "raw");
+        let raw_name = raw
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let text = if path.extension().is_some_and(|e| e == "nhdr") {
+            nrrd::header(&volume, &raw_name)
+        } else {
+            mhd::header(&volume, &raw_name)
+        };
+        files.push(Synced::write(path, text.as_bytes())?);
+    }
+    let mut renamed = Vec::with_capacity(files.len());
+    for f in files {
+        renamed.push(f.rename()?);
+    }
+    if let Some(dir) = renamed
+        .first()
+        .and_then(|p| p.parent())
+        .filter(|p| !p.as_os_str().is_empty())
+    {
+        atomic::sync_dir(dir)?;
+    }
+    Ok(Report {
+        files: renamed,
+        region: r,
+        voxels: r.voxels(),
+        data_bytes: r.voxels() * req.data.element().bytes(),
+        slab_layers: plan.slab_layers,
+        slabs,
+        planned_bytes: plan.total(),
+        nonzero,
+    })
 }
