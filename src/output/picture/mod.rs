@@ -1,7 +1,7 @@
 //! PNG pictures of a packing, each a figure with a title, axes with ticks
 //! in voxels and axis titles ([`crate::output::chart::Figure`]): vertical
 //! (x–z) and horizontal (x–y) slices and the height map of the top surface
-//! ([`figures`]), drawn from sampled planes ([`slice`]) in the colours of
+//! ([`figures`]), drawn from sampled planes ([`mod@slice`]) in the colours of
 //! [`colours`]; and the charts of the solid-fraction profile along z and of
 //! the coordination numbers ([`charts`]).
 //!
