@@ -2,7 +2,7 @@
 //! packs onto it (`from_run`): per column the highest solid voxel + 1 of
 //! the box at the folder's last checkpoint.
 
-use super::atomic::bad_file;
+use super::bad_file;
 use super::checksum::crc32;
 use super::state;
 use super::{SCENE_FILE, STATE_FILE};

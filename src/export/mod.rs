@@ -30,12 +30,11 @@ pub mod nrrd;
 pub mod source;
 pub mod vtk;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
+use crate::fsio::atomic::{self, AtomicFile, Synced};
 use crate::stats::labels::ZIndex;
 use crate::stats::{Packing, Region};
 use source::Value;
-use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// What each voxel of the export holds.
@@ -222,9 +221,6 @@ const SWAP_VALUES: usize = 16 << 10;
 /// Allowance for small allocations: paths, header text, the report.
 pub const SMALL_ALLOCATIONS: u64 = 64 << 10;
 
-/// The option that sets the memory budget, for errors.
-pub const MEMORY_FLAG: &str = "--memory-mib";
-
 /// The plan of an export: how thick a slab is and what it all costs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Plan {
@@ -391,8 +387,8 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
     let room = req.memory_bytes.saturating_sub(fixed) / layer;
     if room == 0 {
         let need = fixed + layer;
-        return Err(Error::option(
-            MEMORY_FLAG,
+        return Err(Error::setting(
+            Setting::MemoryBudget,
             format!(
                 "{:.2} MiB is too small for this export: one layer of the region ({} x {} {} values) is {:.2} MiB, \
                  and the write buffers{} need {:.2} MiB more; give at least {} MiB",
@@ -419,12 +415,10 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
     })
 }
 
-/// A file being written as `tmp`, renamed to `path` when all are done.
+/// A file being written beside its place, renamed there when all are done.
 struct Open {
-    path: PathBuf,
-    tmp: PathBuf,
     format: Format,
-    out: BufWriter<File>,
+    out: AtomicFile,
 }
 
 /// Writes the export `req` of `packing` (see the module documentation).
@@ -436,12 +430,6 @@ pub fn export(packing: &Packing, req: &Request) -> Result<Report> {
     }
 }
 
-fn tmp_of(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(".tmp");
-    PathBuf::from(s)
-}
-
 fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<Report> {
     let r = req.region;
     let volume = Volume::new(
@@ -451,141 +439,111 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
         req.source.clone(),
     );
     let targets = targets(req);
+    // On an error, the files not yet renamed into place are dropped and
+    // remove their temporary files, leaving what was there before.
     let mut open: Vec<Open> = Vec::new();
-    let mut tmps: Vec<PathBuf> = Vec::new();
-    let result = (|| -> Result<Report> {
-        for (path, format) in &targets {
-            let Some(format) = format else { continue };
-            let tmp = tmp_of(path);
-            tmps.push(tmp.clone());
-            let file = File::create(&tmp).map_err(|e| Error::io(path, e))?;
-            let mut out = BufWriter::with_capacity(WRITE_BUFFER, file);
-            let head: Vec<u8> = match format {
-                Format::Raw => Vec::new(),
-                Format::Npy => npy::header(&volume),
-                Format::Vtk => vtk::header(&volume).into_bytes(),
-            };
-            out.write_all(&head).map_err(|e| Error::io(path, e))?;
-            open.push(Open {
-                path: path.clone(),
-                tmp,
-                format: *format,
-                out,
-            });
-        }
-        let index = (req.data != Data::Occupancy).then(|| ZIndex::new(packing));
-        let layer = r.size()[0] as usize * r.size()[1] as usize;
-        let mut slab: Vec<T> = vec![T::default(); plan.slab_layers as usize * layer];
-        let mut swap: Vec<T> = if open.iter().any(|o| o.format == Format::Vtk) {
-            vec![T::default(); SWAP_VALUES]
-        } else {
-            Vec::new()
+    for (path, format) in &targets {
+        let Some(format) = format else { continue };
+        let mut out = AtomicFile::create(path, WRITE_BUFFER)?;
+        let head: Vec<u8> = match format {
+            Format::Raw => Vec::new(),
+            Format::Npy => npy::header(&volume),
+            Format::Vtk => vtk::header(&volume).into_bytes(),
         };
-        let mut slabs = 0u32;
-        let mut nonzero = 0u64;
-        let zero = T::default();
-        for z0 in (r.z[0]..r.z[1]).step_by(plan.slab_layers as usize) {
-            let z1 = (z0 + plan.slab_layers).min(r.z[1]);
-            let block = Region {
-                x: r.x,
-                y: r.y,
-                z: [z0, z1],
-            };
-            let cells = block.voxels() as usize;
-            source::fill(packing, index.as_ref(), req.data, &block, &mut slab);
-            let values = &slab[..cells];
-            nonzero += values
-                .iter()
-                .filter(|v| bytemuck::bytes_of(*v) != bytemuck::bytes_of(&zero))
-                .count() as u64;
-            for o in &mut open {
-                let err = |e| Error::io(&o.path, e);
-                match o.format {
-                    Format::Raw | Format::Npy => {
-                        o.out.write_all(bytemuck::cast_slice(values)).map_err(err)?
-                    }
-                    Format::Vtk => {
-                        for chunk in values.chunks(SWAP_VALUES) {
-                            let part = &mut swap[..chunk.len()];
-                            for (s, v) in part.iter_mut().zip(chunk) {
-                                *s = v.to_be();
-                            }
-                            o.out
-                                .write_all(bytemuck::cast_slice(part))
-                                .map_err(|e| Error::io(&o.path, e))?;
+        out.write_all(&head)?;
+        open.push(Open {
+            format: *format,
+            out,
+        });
+    }
+    let index = (req.data != Data::Occupancy).then(|| ZIndex::new(packing));
+    let layer = r.size()[0] as usize * r.size()[1] as usize;
+    let mut slab: Vec<T> = vec![T::default(); plan.slab_layers as usize * layer];
+    let mut swap: Vec<T> = if open.iter().any(|o| o.format == Format::Vtk) {
+        vec![T::default(); SWAP_VALUES]
+    } else {
+        Vec::new()
+    };
+    let mut slabs = 0u32;
+    let mut nonzero = 0u64;
+    let zero = T::default();
+    for z0 in (r.z[0]..r.z[1]).step_by(plan.slab_layers as usize) {
+        let z1 = (z0 + plan.slab_layers).min(r.z[1]);
+        let block = Region {
+            x: r.x,
+            y: r.y,
+            z: [z0, z1],
+        };
+        let cells = block.voxels() as usize;
+        source::fill(packing, index.as_ref(), req.data, &block, &mut slab);
+        let values = &slab[..cells];
+        nonzero += values
+            .iter()
+            .filter(|v| bytemuck::bytes_of(*v) != bytemuck::bytes_of(&zero))
+            .count() as u64;
+        for o in &mut open {
+            match o.format {
+                Format::Raw | Format::Npy => o.out.write_all(bytemuck::cast_slice(values))?,
+                Format::Vtk => {
+                    for chunk in values.chunks(SWAP_VALUES) {
+                        let part = &mut swap[..chunk.len()];
+                        for (s, v) in part.iter_mut().zip(chunk) {
+                            *s = v.to_be();
                         }
+                        o.out.write_all(bytemuck::cast_slice(part))?;
                     }
                 }
             }
-            slabs += 1;
         }
-        drop(slab);
-        drop(swap);
-        drop(index);
-        let mut files = Vec::new();
-        for o in open.drain(..) {
-            let Open {
-                path,
-                tmp,
-                format,
-                mut out,
-            } = o;
-            if format == Format::Vtk {
-                out.write_all(b"\n").map_err(|e| Error::io(&path, e))?;
-            }
-            let file = out
-                .into_inner()
-                .map_err(|e| Error::io(&path, e.into_error()))?;
-            file.sync_all().map_err(|e| Error::io(&path, e))?;
-            files.push((tmp, path));
-        }
-        // The headers of the raw file name it by its file name, relative to
-        // themselves.
-        for (path, format) in &targets {
-            if format.is_some() {
-                continue;
-            }
-            let raw = with_ext(&clean_stem(&req.stem), "raw");
-            let raw_name = raw
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let text = if path.extension().is_some_and(|e| e == "nhdr") {
-                nrrd::header(&volume, &raw_name)
-            } else {
-                mhd::header(&volume, &raw_name)
-            };
-            let tmp = tmp_of(path);
-            tmps.push(tmp.clone());
-            crate::checkpoint::write_synced(&tmp, text.as_bytes())?;
-            files.push((tmp, path.clone()));
-        }
-        for (tmp, path) in &files {
-            std::fs::rename(tmp, path).map_err(|e| Error::io(path, e))?;
-        }
-        if let Some(dir) = files
-            .first()
-            .and_then(|(_, p)| p.parent())
-            .filter(|p| !p.as_os_str().is_empty())
-        {
-            crate::checkpoint::sync_dir(dir)?;
-        }
-        Ok(Report {
-            files: files.into_iter().map(|(_, p)| p).collect(),
-            region: r,
-            voxels: r.voxels(),
-            data_bytes: r.voxels() * req.data.element().bytes(),
-            slab_layers: plan.slab_layers,
-            slabs,
-            planned_bytes: plan.total(),
-            nonzero,
-        })
-    })();
-    if result.is_err() {
-        drop(open);
-        for t in &tmps {
-            let _ = std::fs::remove_file(t);
-        }
+        slabs += 1;
     }
-    result
+    drop(slab);
+    drop(swap);
+    drop(index);
+    let mut files = Vec::new();
+    for Open { format, mut out } in open.drain(..) {
+        if format == Format::Vtk {
+            out.write_all(b"\n")?;
+        }
+        files.push(out.finish()?);
+    }
+    // The headers of the raw file name it by its file name, relative to
+    // themselves.
+    for (path, format) in &targets {
+        if format.is_some() {
+            continue;
+        }
+        let raw = with_ext(&clean_stem(&req.stem), "raw");
+        let raw_name = raw
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let text = if path.extension().is_some_and(|e| e == "nhdr") {
+            nrrd::header(&volume, &raw_name)
+        } else {
+            mhd::header(&volume, &raw_name)
+        };
+        files.push(Synced::write(path, text.as_bytes())?);
+    }
+    let mut renamed = Vec::with_capacity(files.len());
+    for f in files {
+        renamed.push(f.rename()?);
+    }
+    if let Some(dir) = renamed
+        .first()
+        .and_then(|p| p.parent())
+        .filter(|p| !p.as_os_str().is_empty())
+    {
+        atomic::sync_dir(dir)?;
+    }
+    Ok(Report {
+        files: renamed,
+        region: r,
+        voxels: r.voxels(),
+        data_bytes: r.voxels() * req.data.element().bytes(),
+        slab_layers: plan.slab_layers,
+        slabs,
+        planned_bytes: plan.total(),
+        nonzero,
+    })
 }

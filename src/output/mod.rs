@@ -3,7 +3,7 @@
 //! numbers, the height map and the orientation histogram as CSV, a JSON
 //! summary written last, PNG figures of slices and of the height map
 //! ([`picture`]), and PNG charts of the profile, the coordination numbers
-//! and the orientation histogram ([`plot`]). Every measure comes from
+//! and the orientation histogram ([`chart`]). Every measure comes from
 //! [`crate::stats::measure`], the same for `voxpack run` and
 //! `voxpack stats`.
 //!
@@ -11,17 +11,18 @@
 //! into place only once complete and synced, so an interrupted write never
 //! leaves a half file under the real name.
 
+pub mod chart;
 mod csv;
 pub mod orientation;
 pub mod picture;
-pub mod plot;
 pub mod projection;
 pub mod sizes;
 mod summary;
 
 use crate::engine::{Engine, StopReason};
 use crate::error::{Error, Result};
-use crate::stats::{self, Measures, Packing, ZIndex, tables};
+use crate::fsio::atomic;
+use crate::stats::{self, Measures, Packing, ZIndex};
 use picture::{ColourBy, Plane};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -143,16 +144,16 @@ pub fn write_measured(
     put(PARTICLES_CSV, &mut |w| csv::write_particles(w, engine))?;
     put(PROFILE_CSV, &mut |w| csv::write_profile(w, &m.profile))?;
     put(PROFILE_SPECIES_CSV, &mut |w| {
-        tables::write_species_profile(w, gm, gnames, d.nx as u64 * d.ny as u64)
+        csv::write_species_profile(w, gm, gnames, d.nx as u64 * d.ny as u64)
     })?;
     put(PARTICLE_STATS_CSV, &mut |w| {
-        tables::write_particle_stats(w, &packing, m)
+        csv::write_particle_stats(w, &packing, m)
     })?;
     put(COORDINATION_CSV, &mut |w| {
-        tables::write_coordination(w, &packing, m, &names)
+        csv::write_coordination(w, &packing, m, &names)
     })?;
     put(HEIGHTMAP_CSV, &mut |w| {
-        tables::write_height_map(w, &m.heights, d.nx)
+        csv::write_height_map(w, &m.heights, d.nx)
     })?;
     let index = ZIndex::new(&packing);
     for (plane, by_id, by_species) in [
@@ -181,7 +182,7 @@ pub fn write_measured(
     put(HEIGHTMAP_PNG, &mut |w| figure.write_png(w))?;
     let chart = picture::profile_chart(gm, gnames, d);
     put(PROFILE_PNG, &mut |w| chart.write(w))?;
-    let (_, bulk) = tables::coordination_counts(&packing, m);
+    let (_, bulk) = stats::contacts::coordination_counts(&packing, m);
     let chart = picture::coordination_chart(m, &bulk);
     put(COORDINATION_PNG, &mut |w| chart.write(w))?;
     sizes::write(engine, &mut put)?;
@@ -195,49 +196,26 @@ pub fn write_measured(
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         w.write_all(b"\n")
     })?;
-    crate::checkpoint::sync_dir(dir)?;
+    atomic::sync_dir(dir)?;
     Ok(written)
 }
 
-/// Writes `dir/name` through `body` with [`write_atomic_to`].
+/// Writes `dir/name` through `body` with [`atomic::write_atomic`].
 fn write_atomic(
     dir: &Path,
     name: &str,
     body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> Result<PathBuf> {
     let path = dir.join(name);
-    write_atomic_to(&path, body)?;
+    atomic::write_atomic(&path, body)?;
     Ok(path)
-}
-
-/// Writes `path` through `body`: first to `path.tmp` beside it, synced,
-/// then renamed into place. On failure the temporary file is removed and
-/// the error names the file.
-fn write_atomic_to(
-    path: &Path,
-    body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>,
-) -> Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let result = (|| {
-        let mut w = BufWriter::new(File::create(&tmp)?);
-        body(&mut w)?;
-        let file = w.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scene::Setup;
+    use crate::stats::orientation;
 
     const SCENE: &str = r#"
 seed = 7

@@ -2,7 +2,7 @@
 //! shaded by the thickness of solid voxels behind it, so holes (a torus's)
 //! and thin parts show at a glance. `voxpack shape` writes it.
 
-use super::plot::{Anchor, Canvas, INK, LABEL_FONT, TITLE_FONT, WHITE};
+use super::chart::{Anchor, Canvas, INK, LABEL_FONT, TITLE_FONT, WHITE};
 use crate::error::Result;
 use crate::shape::VoxelMap;
 use std::path::Path;
@@ -80,5 +80,5 @@ pub fn render(map: &VoxelMap, title: &str) -> Canvas {
 /// Writes the projections of `map` as PNG to `path`.
 pub fn write_png(map: &VoxelMap, title: &str, path: &Path) -> Result<()> {
     let canvas = render(map, title);
-    super::write_atomic_to(path, &mut |w| canvas.write_png(w))
+    crate::fsio::atomic::write_atomic(path, |w| canvas.write_png(w))
 }

@@ -2,12 +2,10 @@
 //! the bed's measures (see [`crate::stats`]).
 
 use super::RunFacts;
-use super::orientation::{self, Orientation};
 use crate::engine::Engine;
 use crate::scene::Boundary;
-use crate::stats::{
-    BedStats, BulkCoordination, Contacts, Measures, Surface, contacts, nominal_volume,
-};
+use crate::stats::orientation::{self, Orientation};
+use crate::stats::{BedStats, BulkCoordination, Contacts, Measures, Surface, contacts};
 use serde::Serialize;
 
 /// Everything `summary.json` holds.
@@ -179,7 +177,7 @@ impl Summary {
             .enumerate()
             .map(|(i, c)| {
                 let voxels = engine.catalog().get(i as u16, 0).voxels;
-                let nominal = nominal_volume(&c.shape);
+                let nominal = c.shape.nominal_volume();
                 let f = &m.species[i];
                 SpeciesSummary {
                     name: c.name.clone(),
