@@ -20,6 +20,7 @@ pub mod particle;
 pub mod plan;
 mod raw;
 pub mod rng;
+pub mod run;
 pub mod scene;
 pub mod shape;
 pub mod sizes;

@@ -6,13 +6,11 @@ use crate::engine::scene_dims;
 use crate::error::{Error, Result};
 use crate::grid::{Backing, Dims};
 use crate::particle::Particle;
+use crate::run::layout::BOX_FILE;
 use crate::scene::Scene;
 use crate::sprite::Sprite;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// Name of the box file in a run folder.
-pub const BOX_FILE: &str = "box.bits";
 
 /// One species as it will be packed.
 #[derive(Debug, Clone)]

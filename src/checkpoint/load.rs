@@ -17,7 +17,7 @@ use crate::engine::{Engine, scene_dims};
 use crate::error::{Error, Result};
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
-use crate::plan::BOX_FILE;
+use crate::run::layout::BOX_FILE;
 use crate::scene::Scene;
 use std::io::Read;
 use std::path::Path;

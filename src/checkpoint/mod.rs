@@ -37,11 +37,5 @@ pub use shapes::shape_sums;
 pub use state::{BackingKind, FileSum, RunState};
 pub use verify::{Check, Report, verify};
 
-/// The state file, renamed into place last.
-pub const STATE_FILE: &str = "state.json";
-/// The particle table.
-pub const TABLE_FILE: &str = "particles.bin";
-/// The table of a checkpoint not yet renamed into place.
-pub const TABLE_NEXT: &str = "particles.bin.next";
-/// The scene as run.
-pub const SCENE_FILE: &str = "scene.toml";
+/// The checkpoint's file names (kept here too for existing callers).
+pub use crate::run::layout::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT};

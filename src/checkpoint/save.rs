@@ -25,7 +25,7 @@ use super::state::{self, BackingKind, FileSum, RunState};
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::plan::BOX_FILE;
+use crate::run::layout::BOX_FILE;
 use std::path::Path;
 use std::time::Instant;
 

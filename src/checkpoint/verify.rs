@@ -15,7 +15,7 @@ use crate::engine::{Engine, EngineState, scene_dims};
 use crate::error::Result;
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
-use crate::plan::BOX_FILE;
+use crate::run::layout::BOX_FILE;
 use std::path::Path;
 
 /// One finding.

@@ -10,22 +10,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
-use voxpack::checkpoint::{self, DirLock, FileSum, RunMeta, STATE_FILE, Schedule, TABLE_FILE};
+use voxpack::checkpoint::{self, DirLock, FileSum, RunMeta, Schedule};
 use voxpack::output::{RunInfo, SUMMARY_JSON, write_results};
-use voxpack::plan::{BOX_FILE, BackingChoice, Plan, human_bytes};
+use voxpack::plan::{BackingChoice, Plan, human_bytes};
+use voxpack::run::layout::RUN_MARKERS;
 use voxpack::scene::CheckpointSpec;
 use voxpack::{Backing, Engine, Error, Grid, Scene};
-
-/// Files whose presence marks a folder as holding a run.
-const RUN_FILES: [&str; 7] = [
-    "summary.json",
-    "particles.csv",
-    "profile.csv",
-    "scene.toml",
-    BOX_FILE,
-    STATE_FILE,
-    TABLE_FILE,
-];
 
 /// Exit code of a run stopped by Ctrl-C (SIGINT) or SIGTERM after its
 /// checkpoint: 128 + SIGINT, as shells report an interrupted command.
@@ -443,7 +433,7 @@ fn refuse_used_folder(out: &Path) -> voxpack::Result<()> {
             message: "exists and is not a folder".into(),
         });
     }
-    for name in RUN_FILES {
+    for name in RUN_MARKERS {
         if out.join(name).exists() {
             return Err(Error::Output {
                 path: out.to_path_buf(),

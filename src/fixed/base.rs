@@ -8,17 +8,17 @@
 //! scene copy at it (with its CRC-32), so a run folder needs nothing outside
 //! itself to resume or verify.
 
-use crate::checkpoint::{self, SCENE_FILE, STATE_FILE};
+use crate::checkpoint;
 use crate::error::{Error, Result};
 use crate::grid::{Dims, Grid};
-use crate::plan::BOX_FILE;
+use crate::run::layout::{BOX_FILE, SCENE_FILE, STATE_FILE};
 use crate::scene::{BoxSpec, Scene};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// The name of the stored heights in a run folder.
-pub const BASE_FILE: &str = "base.csv";
+pub use crate::run::layout::BASE_FILE;
 
 /// `[base]`: where the surface comes from and how its values become
 /// heights: `height = round(value · scale + offset)` voxels, at least 0.

@@ -72,22 +72,12 @@ pub struct Written {
 }
 
 /// File names of the results.
-pub const PARTICLES_CSV: &str = "particles.csv";
-pub const PROFILE_CSV: &str = "profile.csv";
-pub const PROFILE_SPECIES_CSV: &str = "profile_species.csv";
-pub const PARTICLE_STATS_CSV: &str = "particle_stats.csv";
-pub const COORDINATION_CSV: &str = "coordination.csv";
-pub const HEIGHTMAP_CSV: &str = "heightmap.csv";
-pub const SUMMARY_JSON: &str = "summary.json";
-pub const SLICE_PNG: &str = "slice_xz.png";
-pub const SLICE_SPECIES_PNG: &str = "slice_xz_species.png";
-pub const SLICE_XY_PNG: &str = "slice_xy.png";
-pub const SLICE_XY_SPECIES_PNG: &str = "slice_xy_species.png";
-pub const HEIGHTMAP_PNG: &str = "heightmap.png";
-pub const PROFILE_PNG: &str = "profile.png";
-pub const COORDINATION_PNG: &str = "coordination.png";
-pub const ORIENTATION_CSV: &str = "orientation.csv";
-pub const ORIENTATION_PNG: &str = "orientation.png";
+pub use crate::run::layout::{
+    COORDINATION_CSV, COORDINATION_PNG, HEIGHTMAP_CSV, HEIGHTMAP_PNG, ORIENTATION_CSV,
+    ORIENTATION_PNG, PARTICLE_STATS_CSV, PARTICLES_CSV, PROFILE_CSV, PROFILE_PNG,
+    PROFILE_SPECIES_CSV, SLICE_PNG, SLICE_SPECIES_PNG, SLICE_XY_PNG, SLICE_XY_SPECIES_PNG,
+    SUMMARY_JSON,
+};
 
 /// Writes every result of `engine`'s finished run into `dir` (created if
 /// missing), measured with the scene's bulk margin.

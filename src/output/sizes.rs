@@ -11,8 +11,7 @@ use crate::sizes::{Distribution, Weight};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 
-pub const SIZES_CSV: &str = "sizes.csv";
-pub const MIXTURE_CSV: &str = "mixture.csv";
+pub use crate::run::layout::{MIXTURE_CSV, SIZES_CSV};
 
 /// The name of the chart of scene species `j`.
 pub fn chart_name(j: usize) -> String {
