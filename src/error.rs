@@ -29,6 +29,10 @@ pub enum Error {
     /// The output folder cannot be used.
     #[error("output folder {path}: {message}")]
     Output { path: PathBuf, message: String },
+    /// A file of a run folder (or one it names) holds what it cannot:
+    /// truncated, damaged, or not of this run.
+    #[error("{path}: {what}")]
+    Corrupt { path: PathBuf, what: String },
 }
 
 impl Error {
@@ -45,6 +49,14 @@ impl Error {
         Error::Option {
             option: option.into(),
             message: message.into(),
+        }
+    }
+
+    /// A corrupt file `path`: `path: what`.
+    pub fn corrupt(path: impl Into<PathBuf>, what: impl Into<String>) -> Self {
+        Error::Corrupt {
+            path: path.into(),
+            what: what.into(),
         }
     }
 

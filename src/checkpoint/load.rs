@@ -9,7 +9,7 @@
 //! `particles.bin.next` by a checkpoint interrupted between its last two
 //! renames is renamed into place.
 
-use super::atomic::{bad_file, rename, sync_dir};
+use super::atomic::{rename, sync_dir};
 use super::checksum::{crc32, crc32_words};
 use super::state::{self, BackingKind, FileSum, RunState};
 use super::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
@@ -27,7 +27,7 @@ use std::path::Path;
 pub fn read_state(dir: &Path) -> Result<RunState> {
     let path = dir.join(STATE_FILE);
     if !path.exists() {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             &path,
             "missing: the folder holds no checkpoint (it is not a voxpack run folder, or its run \
              was stopped before the first checkpoint was complete: start it again into a new folder)",
@@ -45,7 +45,7 @@ pub fn read_scene_text(dir: &Path) -> Result<(String, FileSum)> {
         bytes: bytes.len() as u64,
         crc32: crc32(&bytes),
     };
-    let text = String::from_utf8(bytes).map_err(|_| bad_file(&path, "not UTF-8 text"))?;
+    let text = String::from_utf8(bytes).map_err(|_| Error::corrupt(&path, "not UTF-8 text"))?;
     Ok((text, sum))
 }
 
@@ -53,8 +53,8 @@ pub fn read_scene_text(dir: &Path) -> Result<(String, FileSum)> {
 pub fn check_scene_sum(dir: &Path, actual: &FileSum, state: &RunState) -> Result<()> {
     let expected = &state.scene_file;
     if actual.bytes != expected.bytes || actual.crc32 != expected.crc32 {
-        return Err(bad_file(
-            &dir.join(SCENE_FILE),
+        return Err(Error::corrupt(
+            dir.join(SCENE_FILE),
             format!(
                 "changed since the run wrote it ({} bytes, CRC-32 {}; {STATE_FILE} says {} bytes, CRC-32 {}): \
                  a run goes on only with the scene it started with; put that back",
@@ -71,7 +71,7 @@ pub fn parse_scene(dir: &Path, text: &str) -> Result<Scene> {
     Scene::parse_in(text, dir).map_err(|e| match e {
         Error::SceneSyntax { message, .. } => Error::SceneSyntax { path, message },
         Error::SceneValue { key, message } => {
-            bad_file(&path, format!("scene key `{key}`: {message}"))
+            Error::corrupt(&path, format!("scene key `{key}`: {message}"))
         }
         other => other,
     })
@@ -117,7 +117,7 @@ pub fn read_full_table(dir: &Path, state: &RunState) -> Result<(table::Table, Ta
     let bytes = current.map_err(|e| Error::io(&path, e))?;
     // Say what is wrong with the file itself first (truncated, foreign, ...).
     table::decode(&path, &bytes)?;
-    Err(bad_file(
+    Err(Error::corrupt(
         &path,
         format!(
             "{} bytes, CRC-32 {}, but {STATE_FILE} names a table of {} bytes, CRC-32 {} (the table was \
@@ -144,7 +144,7 @@ pub fn read_box_into(path: &Path, grid: &mut Grid) -> Result<()> {
 /// An error unless a box file of `len` bytes fits `dims`.
 pub fn check_box_len(path: &Path, len: u64, dims: Dims) -> Result<()> {
     if len != dims.bytes() {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             path,
             format!(
                 "{len} bytes, but the box of the scene ({} x {} x {}) needs {} bytes \
@@ -159,16 +159,15 @@ pub fn check_box_len(path: &Path, len: u64, dims: Dims) -> Result<()> {
     Ok(())
 }
 
-/// An engine error about the table or the state, said of its file.
+/// An engine error about the table or the state, said of its file: the
+/// engine names the file of the run folder ([`TABLE_FILE`], [`STATE_FILE`]),
+/// this puts it in `dir`.
 pub fn name_the_file(dir: &Path, e: Error) -> Error {
     match e {
-        Error::SceneValue { key, message } if key == "particles" => bad_file(
-            &dir.join(TABLE_FILE),
-            format!("does not fit the scene: {message}"),
-        ),
-        Error::SceneValue { key, message } if key.starts_with("state") => {
-            bad_file(&dir.join(STATE_FILE), format!("`{key}`: {message}"))
-        }
+        Error::Corrupt { path, what } if path.is_relative() => Error::Corrupt {
+            path: dir.join(path),
+            what,
+        },
         other => other,
     }
 }
@@ -190,8 +189,8 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
     super::shapes::check_shape_sums(&state)?;
     let mut scene = parse_scene(dir, &text)?;
     if scene.seed != state.seed {
-        return Err(bad_file(
-            &dir.join(STATE_FILE),
+        return Err(Error::corrupt(
+            dir.join(STATE_FILE),
             format!("seed {}, but {SCENE_FILE} says {}", state.seed, scene.seed),
         ));
     }
@@ -200,8 +199,8 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
     let dims = scene_dims(&scene);
     let box_path = dir.join(BOX_FILE);
     if state.box_file.bytes != dims.bytes() {
-        return Err(bad_file(
-            &dir.join(STATE_FILE),
+        return Err(Error::corrupt(
+            dir.join(STATE_FILE),
             format!(
                 "names a box of {} bytes; the scene's needs {}",
                 state.box_file.bytes,
@@ -231,8 +230,8 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
             }
             (None, None) => {}
             (Some(_), _) | (None, Some(_)) => {
-                return Err(Error::value(
-                    "particles.sleep",
+                return Err(Error::corrupt(
+                    TABLE_FILE,
                     "the table's change stamps do not match the scene's [sleeping] section",
                 ));
             }
@@ -249,7 +248,7 @@ pub fn open_run(dir: &Path) -> Result<Resumed> {
         let redrawn = engine.redrawn();
         let redrawn_crc = crc32_words(redrawn.words());
         if redrawn_crc != state.box_file.crc32 {
-            return Err(bad_file(
+            return Err(Error::corrupt(
                 &box_path,
                 format!(
                     "its CRC-32 ({box_crc}) is not the last checkpoint's ({}), and neither is that of the box \

@@ -5,7 +5,6 @@
 //! match its box.
 
 use super::STATE_FILE;
-use super::atomic::bad_file;
 use super::checksum::crc32;
 use super::state::{FileSum, RunState};
 use crate::error::{Error, Result};
@@ -39,7 +38,7 @@ pub fn check_shape_sums(state: &RunState) -> Result<()> {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         let crc = crc32(&bytes);
         if bytes.len() as u64 != expected.bytes || crc != expected.crc32 {
-            return Err(bad_file(
+            return Err(Error::corrupt(
                 path,
                 format!(
                     "changed since the run started ({} bytes, CRC-32 {crc}; {STATE_FILE} says {} bytes, CRC-32 {}): \

@@ -9,7 +9,6 @@
 //! JSON of `state` as this build writes it: an edited or corrupted file is
 //! caught even where it still parses.
 
-use super::atomic::bad_file;
 use super::checksum::crc32;
 use crate::engine::EngineState;
 use crate::error::{Error, Result};
@@ -113,11 +112,12 @@ pub fn encode(state: &RunState) -> Vec<u8> {
 /// error): not JSON, not a state file, another version, contents that do
 /// not fit, or a checksum that does not match are each said as such.
 pub fn decode(path: &Path, bytes: &[u8]) -> Result<RunState> {
-    let value: serde_json::Value = serde_json::from_slice(bytes)
-        .map_err(|e| bad_file(path, format!("not valid JSON (truncated or corrupt?): {e}")))?;
+    let value: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| {
+        Error::corrupt(path, format!("not valid JSON (truncated or corrupt?): {e}"))
+    })?;
     let format = value.get("format").and_then(|f| f.as_str());
     if format != Some(FORMAT) {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             path,
             format!("not a voxpack run state (no \"format\": \"{FORMAT}\")"),
         ));
@@ -125,18 +125,23 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<RunState> {
     match value.get("version").and_then(|v| v.as_u64()) {
         Some(v) if v == VERSION as u64 => {}
         Some(v) => {
-            return Err(bad_file(
+            return Err(Error::corrupt(
                 path,
                 format!("run state format version {v}; this voxpack reads version {VERSION}"),
             ));
         }
-        None => return Err(bad_file(path, "no format version (a `version` number)")),
+        None => {
+            return Err(Error::corrupt(
+                path,
+                "no format version (a `version` number)",
+            ));
+        }
     }
     let envelope: Envelope = serde_json::from_slice(bytes)
-        .map_err(|e| bad_file(path, format!("corrupt contents: {e}")))?;
+        .map_err(|e| Error::corrupt(path, format!("corrupt contents: {e}")))?;
     let actual = state_crc(&envelope.state);
     if actual != envelope.crc32 {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             path,
             format!(
                 "checksum mismatch: its state has CRC-32 {actual}, the file says {} (the file was edited or is corrupt)",

@@ -22,9 +22,8 @@
 //! engine (see `engine::Stamps`), which a resumed run needs to sleep and
 //! wake exactly as the uninterrupted one.
 
-use super::atomic::bad_file;
 use super::checksum::crc32;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::particle::Particle;
 use std::path::Path;
 
@@ -105,12 +104,12 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Vec<Particle>> {
 pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
     if bytes.len() < HEADER_BYTES {
         if !bytes.starts_with(&MAGIC[..bytes.len().min(8)]) {
-            return Err(bad_file(
+            return Err(Error::corrupt(
                 path,
                 "not a voxpack particle table (no `VOXPTBL` magic at its start)",
             ));
         }
-        return Err(bad_file(
+        return Err(Error::corrupt(
             path,
             format!(
                 "truncated: {} bytes, shorter than its {HEADER_BYTES}-byte header",
@@ -119,7 +118,7 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
         ));
     }
     if bytes[..8] != MAGIC {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             path,
             "not a voxpack particle table (no `VOXPTBL` magic at its start)",
         ));
@@ -127,7 +126,7 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
     let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().expect("4 bytes"));
     let version = u32_at(8);
     if version != VERSION && version != 1 {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             path,
             format!(
                 "particle table format version {version}; this voxpack reads versions 1 and {VERSION}"
@@ -136,7 +135,7 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
     }
     let record = u32_at(12);
     if record as usize != RECORD_BYTES {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             path,
             format!("records of {record} bytes; version {VERSION} has {RECORD_BYTES}"),
         ));
@@ -147,14 +146,14 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
         .checked_mul(RECORD_BYTES as u64)
         .and_then(|b| b.checked_add(HEADER_BYTES as u64 + section))
         .ok_or_else(|| {
-            bad_file(
+            Error::corrupt(
                 path,
                 format!("corrupt header: a count of {count} particles"),
             )
         })?;
     let len = bytes.len() as u64;
     if len < expected {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             path,
             format!(
                 "truncated: {len} bytes, but its header promises {count} particles{} ({expected} bytes)",
@@ -167,7 +166,7 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
         ));
     }
     if len > expected {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             path,
             format!(
                 "{} bytes after the last of its {count} particles (corrupt or appended to)",
@@ -178,7 +177,7 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
     let records = &bytes[HEADER_BYTES..];
     let (stored, actual) = (u32_at(24), crc32(records));
     if stored != actual {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             path,
             format!("corrupt: the records' CRC-32 is {actual:08x}, its header says {stored:08x}"),
         ));
@@ -201,7 +200,7 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
     let stamps = match section.len() {
         0 => None,
         n if n < 16 || n % 4 != 0 => {
-            return Err(bad_file(
+            return Err(Error::corrupt(
                 path,
                 format!(
                     "a stamp section of {n} bytes; it needs a 16-byte head and whole u32 words"
@@ -216,7 +215,7 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
             let (cell, cells) = (words[0], [words[1], words[2], words[3]]);
             let values = words[4..].to_vec();
             if cells.iter().map(|&c| c as u64).product::<u64>() != values.len() as u64 {
-                return Err(bad_file(
+                return Err(Error::corrupt(
                     path,
                     format!(
                         "a stamp grid of {cells:?} cells holding {} values",

@@ -17,6 +17,7 @@ use crate::grid::{Dims, Grid, GridView};
 use crate::motion::MoveRule;
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
+use crate::run::layout::TABLE_FILE;
 use crate::scene::{Boundary, Scene};
 use crate::sprite::Sprite;
 
@@ -433,8 +434,8 @@ impl Engine {
                 if s.restore(values) {
                     return Ok(());
                 }
-                Err(Error::value(
-                    "particles.sleep",
+                Err(Error::corrupt(
+                    TABLE_FILE,
                     format!(
                         "{} change stamps; the scene's sleeping grid has {}",
                         values.len(),
@@ -442,8 +443,8 @@ impl Engine {
                     ),
                 ))
             }
-            None => Err(Error::value(
-                "particles.sleep",
+            None => Err(Error::corrupt(
+                TABLE_FILE,
                 "change stamps saved, but the scene has no [sleeping]",
             )),
         }

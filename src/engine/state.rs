@@ -6,6 +6,7 @@ use super::{Engine, MoveCounts, StopReason, Timing};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::particle::Particle;
+use crate::run::layout::{STATE_FILE, TABLE_FILE};
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 
@@ -46,7 +47,9 @@ impl Engine {
     /// A run continued from a saved state. `grid` must already hold exactly
     /// the fixed voxels and the `particles` (the caller checks it, or
     /// re-draws it); the particle
-    /// table is checked against the scene here.
+    /// table is checked against the scene here: a table or state that does
+    /// not fit is an [`Error::Corrupt`] naming the run folder's file
+    /// ([`TABLE_FILE`], [`STATE_FILE`]) relative to the folder.
     pub fn resume(
         scene: Scene,
         grid: Grid,
@@ -62,8 +65,12 @@ impl Engine {
         ];
         particles.sort_unstable_by_key(|p| p.id);
         for (i, p) in particles.iter().enumerate() {
-            let bad =
-                |what: String| Error::value("particles", format!("particle {}: {what}", p.id));
+            let bad = |what: String| {
+                Error::corrupt(
+                    TABLE_FILE,
+                    format!("does not fit the scene: particle {}: {what}", p.id),
+                )
+            };
             if p.id as usize != i {
                 return Err(bad(format!(
                     "ids must run 0..{} without gaps",
@@ -111,9 +118,9 @@ impl Engine {
                 total: engine.schedule.len() as u64,
             }),
             Some(other) => {
-                return Err(Error::value(
-                    "state.stop",
-                    format!("unknown stop reason `{other}`"),
+                return Err(Error::corrupt(
+                    STATE_FILE,
+                    format!("`state.stop`: unknown stop reason `{other}`"),
                 ));
             }
         };
