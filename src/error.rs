@@ -33,6 +33,47 @@ pub enum Error {
     /// truncated, damaged, or not of this run.
     #[error("{path}: {what}")]
     Corrupt { path: PathBuf, what: String },
+    /// A setting of the library (threads, slab limit, repeats, ...) has a
+    /// value outside what it allows. The name is the library's; a command
+    /// line names its own flag for it (see [`Error::Option`]).
+    #[error("{setting}: {message}")]
+    Setting {
+        setting: &'static str,
+        message: String,
+    },
+    /// The disk of a new run cannot hold the checkpoints of its box kept in
+    /// memory: `need` bytes (two copies of the box and the table while one
+    /// replaces the other), `free` available on the disk of `disk`.
+    #[error(
+        "box of {bytes} bytes does not fit: the checkpoints of a box in memory need {} on the disk of {} \
+         (two copies of the box while one replaces the other), and only {} is free",
+        crate::plan::human_bytes(*need),
+        disk.display(),
+        crate::plan::human_bytes(*free)
+    )]
+    CheckpointRoom {
+        bytes: u64,
+        need: u64,
+        free: u64,
+        disk: PathBuf,
+    },
+    /// A new run was asked for in a folder that holds one: `file` is the
+    /// first of [`crate::run::layout::RUN_MARKERS`] found in it.
+    #[error("output folder {path}: already holds a run ({file})")]
+    UsedFolder { path: PathBuf, file: &'static str },
+    /// The folder of a run is missing or not a folder; `exists` when
+    /// something else is in its place.
+    #[error("output folder {path}: {}", if *exists { "exists and is not a folder" } else { "is not a folder" })]
+    NotAFolder { path: PathBuf, exists: bool },
+    /// Writing a checkpoint failed at `step`; `last` is the step of the
+    /// last complete checkpoint, which is left intact.
+    #[error("checkpoint at step {step} failed: {cause}")]
+    Checkpoint {
+        step: u64,
+        last: Option<u64>,
+        dir: PathBuf,
+        cause: Box<Error>,
+    },
 }
 
 impl Error {
@@ -57,6 +98,14 @@ impl Error {
         Error::Corrupt {
             path: path.into(),
             what: what.into(),
+        }
+    }
+
+    /// A library setting out of range.
+    pub fn setting(setting: &'static str, message: impl Into<String>) -> Self {
+        Error::Setting {
+            setting,
+            message: message.into(),
         }
     }
 

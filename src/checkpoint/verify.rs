@@ -8,7 +8,6 @@
 
 use super::checksum::crc32_words;
 use super::load::{self, TableSource};
-use super::lock::DirLock;
 use super::state::RunState;
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::{Engine, EngineState, scene_dims};
@@ -53,17 +52,10 @@ impl Report {
     }
 }
 
-/// Verifies the run folder `dir`. An error only when the folder cannot be
-/// looked at (missing, or in use by a run); every finding about its files
-/// is in the report.
+/// Verifies the run folder `dir`, whose lock (shared or exclusive) the
+/// caller holds ([`crate::run::RunFolder::open_shared`]). Every finding
+/// about its files is in the report.
 pub fn verify(dir: &Path) -> Result<Report> {
-    if !dir.is_dir() {
-        return Err(crate::error::Error::Output {
-            path: dir.to_path_buf(),
-            message: "is not a folder".into(),
-        });
-    }
-    let _lock = DirLock::shared(dir)?;
     let mut report = Report::default();
 
     let state = match load::read_state(dir) {

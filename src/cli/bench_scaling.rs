@@ -3,6 +3,7 @@
 //! more cores with Amdahl's law.
 
 use super::BenchScalingArgs;
+use super::common::with_flags;
 use std::fmt::Write as _;
 use std::time::Instant;
 use voxpack::{Engine, Error, Particle, Scene};
@@ -48,7 +49,7 @@ pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
     for round in 1..=args.repeats {
         for (i, &threads) in args.threads.iter().enumerate() {
             let mut engine = Engine::in_memory(scene.clone())?;
-            engine.set_threads(threads)?;
+            engine.set_threads(threads).map_err(with_flags)?;
             engine.set_slab_limit(args.slabs);
             let start = Instant::now();
             engine.run(|_| {});

@@ -3,13 +3,12 @@
 //! particle labels or species, streamed slab by slab within a memory
 //! budget.
 
-use super::run::one_line;
+use super::common::one_line;
 use clap::ValueEnum;
 use std::path::PathBuf;
-use voxpack::Error;
-use voxpack::checkpoint::{self, DirLock};
 use voxpack::export::{self, Data, Format, Request};
 use voxpack::plan::human_bytes;
+use voxpack::run::RunFolder;
 use voxpack::stats::{Packing, Region, RegionSpec};
 
 /// A file format.
@@ -71,19 +70,13 @@ pub fn export(args: ExportArgs) -> anyhow::Result<()> {
 
 fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
     let dir = &args.dir;
-    if !dir.is_dir() {
-        return Err(Error::Output {
-            path: dir.clone(),
-            message: "is not a folder (give the --out folder of a `voxpack run`)".into(),
-        }
-        .into());
-    }
+    RunFolder::expect_folder(dir)?;
     let spec = match &args.region {
         Some(text) => Some(RegionSpec::parse("--region", text)?),
         None => None,
     };
-    let _lock = DirLock::exclusive(dir)?;
-    let resumed = checkpoint::open_run(dir)?;
+    let folder = RunFolder::open(dir)?;
+    let resumed = folder.load()?;
     for note in &resumed.notes {
         eprintln!("note: {note}");
     }

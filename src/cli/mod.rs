@@ -1,4 +1,7 @@
-//! The command line: clap definitions and one module per subcommand.
+//! The command line: clap definitions and one short driver per
+//! subcommand over the library's [`voxpack::run`]; `common` holds the
+//! flag handling the drivers share and `drive` the terminal side of a
+//! session (Ctrl-C, the progress bar, the closing lines).
 
 /// `println!` for the commands' reports: a reader that closed the pipe
 /// (`voxpack check scene.toml | head -1`) silences the rest of the
@@ -18,6 +21,8 @@ macro_rules! say_part {
 
 mod bench_scaling;
 mod check;
+mod common;
+mod drive;
 mod export;
 mod resume;
 mod run;

@@ -4,50 +4,38 @@
 //! run (finished or not) to more steps.
 
 use super::ResumeArgs;
-use super::run::{
-    Interrupt, Session, checkpoint_spec, drive, has_results, one_line, shell_word, threads_arg,
-};
+use super::common::{checkpoint_spec, one_line, shell_word, threads_arg};
+use super::drive::{drive_and_report, install_interrupt};
 use anyhow::bail;
-use voxpack::checkpoint::{self, DirLock, RunMeta, Schedule};
-use voxpack::{Error, StopReason};
+use voxpack::StopReason;
+use voxpack::run::{RunFolder, Session};
 
 pub fn resume(args: ResumeArgs) -> anyhow::Result<()> {
     resume_run(args).map_err(one_line)
 }
 
 fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
-    let interrupt = Interrupt::install()?;
+    let interrupt = install_interrupt()?;
     let threads = threads_arg(args.threads)?;
     if args.steps == Some(0) {
         bail!("--steps 0: give at least 1");
     }
     let dir = &args.dir;
-    if !dir.is_dir() {
-        return Err(Error::Output {
-            path: dir.clone(),
-            message: "is not a folder (give the --out folder of a `voxpack run`)".into(),
-        }
-        .into());
-    }
-    let _lock = DirLock::exclusive(dir)?;
-    let resumed = checkpoint::open_run(dir)?;
+    let folder = RunFolder::open(dir)?;
+    let resumed = folder.load()?;
     for note in &resumed.notes {
         eprintln!("note: {note}");
     }
-    let state = resumed.state;
-    let mut engine = resumed.engine;
+    let (state, mut engine) = (resumed.state, resumed.engine);
     engine.set_threads(threads)?;
     engine.set_slab_limit(state.slab_limit);
     let spec = checkpoint_spec(&engine.scene().checkpoint, &args.checkpoints)?;
     let step = engine.step();
-
     let target = match (args.steps, args.until) {
         (Some(n), _) => Some(step.saturating_add(n)),
         (None, Some(n)) => Some(n),
         (None, None) => None,
     };
-    let mut settle_rule = state.settle_rule;
-    let extended = target.is_some();
     if let Some(target) = target {
         if target <= step {
             bail!("--until {target}: the run is already at step {step}; give a later step");
@@ -59,10 +47,8 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
                 dir.display()
             );
         }
-        engine.extend_to(target, true);
-        settle_rule = false;
     } else if let Some(stop) = engine.stop_reason()
-        && has_results(dir)
+        && folder.has_results()
     {
         say!(
             "{}: the run finished at step {step} ({stop}); nothing to do, its results are in the folder. \
@@ -73,38 +59,25 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
     }
     // A finished run stopped before its results were written goes on to
     // write them (no step is done).
-
-    let meta = RunMeta {
-        settle_rule,
-        slab_limit: state.slab_limit,
-        scene_file: state.scene_file.clone(),
-        shape_files: state.shape_files.clone(),
-        wall_seconds: state.wall_seconds,
-        checkpoints: state.checkpoints,
-    };
-    let limit = engine.scene().stop.max_steps;
-    if engine.stop_reason().is_none() && !args.quiet {
+    let mut session = Session::resume(folder, engine, &state, threads, &spec, target);
+    let e = session.engine();
+    if e.stop_reason().is_none() && !args.quiet {
         eprintln!(
-            "resuming {} at step {step} ({} of {} particles in) on {threads} thread(s), to at most step {limit}{}",
+            "resuming {} at step {step} ({} of {} particles in) on {threads} thread(s), to at most step {}{}",
             shell_word(dir),
-            engine.particles().len(),
-            engine.scene().total_particles(),
-            if settle_rule { " or until settled" } else { "" }
+            e.particles().len(),
+            e.scene().total_particles(),
+            e.scene().stop.max_steps,
+            if session.settle_rule() {
+                " or until settled"
+            } else {
+                ""
+            }
         );
     }
-    let schedule = Schedule::new(spec.every_steps, spec.every_seconds);
-    let mut session = Session::new(
-        dir.clone(),
-        engine,
-        meta,
-        schedule,
-        threads,
-        args.quiet,
-        Some(step),
-    );
-    if extended {
+    if target.is_some() {
         // Record the new limit at once, so that a later resume goes on to it.
         session.checkpoint()?;
     }
-    drive(session, &interrupt)
+    drive_and_report(session, &interrupt, args.quiet)
 }

@@ -4,12 +4,11 @@
 //! (`summary.json`, the CSV tables, the pictures) and prints a short
 //! report.
 
-use super::run::one_line;
+use super::common::one_line;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
-use voxpack::Error;
-use voxpack::checkpoint::{self, DirLock};
 use voxpack::output::{self, RunFacts, SUMMARY_JSON};
+use voxpack::run::RunFolder;
 use voxpack::stats::{self, BulkChoice, Options, Packing, RegionSpec};
 
 #[derive(clap::Args)]
@@ -60,20 +59,14 @@ fn earlier_summary(dir: &Path, step: u64) -> (Option<usize>, Option<f64>) {
 
 fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
     let dir = &args.dir;
-    if !dir.is_dir() {
-        return Err(Error::Output {
-            path: dir.clone(),
-            message: "is not a folder (give the --out folder of a `voxpack run`)".into(),
-        }
-        .into());
-    }
+    RunFolder::expect_folder(dir)?;
     // Parse the options before anything is read.
     let given = match &args.bulk {
         Some(text) => RegionSpec::parse("--bulk", text)?,
         None => RegionSpec::default(),
     };
-    let _lock = DirLock::exclusive(dir)?;
-    let resumed = checkpoint::open_run(dir)?;
+    let folder = RunFolder::open(dir)?;
+    let resumed = folder.load()?;
     for note in &resumed.notes {
         eprintln!("note: {note}");
     }

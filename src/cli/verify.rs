@@ -2,11 +2,13 @@
 //! prints one line per check; exits non-zero when any fails.
 
 use super::VerifyArgs;
-use super::run::one_line;
-use voxpack::checkpoint;
+use super::common::one_line;
+use voxpack::run::RunFolder;
 
 pub fn verify(args: VerifyArgs) -> anyhow::Result<()> {
-    let report = checkpoint::verify(&args.dir).map_err(|e| one_line(e.into()))?;
+    let report = RunFolder::open_shared(&args.dir)
+        .and_then(|folder| folder.verify())
+        .map_err(|e| one_line(e.into()))?;
     for check in &report.checks {
         say!(
             "{}  {}",

@@ -223,7 +223,7 @@ impl Engine {
         self.team = None;
         if threads > 1 {
             let team = Team::new(threads).map_err(|e| {
-                Error::option("--threads", format!("cannot start {threads} threads: {e}"))
+                Error::setting("threads", format!("cannot start {threads} threads: {e}"))
             })?;
             self.team = Some(team);
         }

@@ -1,5 +1,24 @@
-//! A run folder as a library concept.
+//! A run folder and the session that packs into it, as library concepts:
+//! what `voxpack run`, `resume`, `stats`, `export` and `verify` share, and
+//! what a caller other than the command line (a Python package, an MPI
+//! driver) builds on.
 //!
 //! - [`layout`]: every file name of a run folder (a leaf).
+//! - [`folder`]: [`RunFolder`], a folder created for a new run or opened
+//!   for an existing one, with its lock held.
+//! - [`start`]: a new run from a loaded scene (the one place where the
+//!   scene, its plan and the engine are built).
+//! - [`session`]: [`Session`] and [`drive`], the loop that steps a run,
+//!   writes its checkpoints, stops on an [`Interrupt`] and writes the
+//!   results; progress goes to a [`Progress`] the caller supplies.
+//!
+//! Nothing here prints or exits the process: what a user should see comes
+//! back as values, errors or calls of the caller's [`Progress`].
 
+pub mod folder;
 pub mod layout;
+pub mod session;
+pub mod start;
+
+pub use folder::RunFolder;
+pub use session::{Interrupt, Outcome, Progress, Session, drive};

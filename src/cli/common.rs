@@ -1,0 +1,203 @@
+//! What the command drivers share: errors as one line with the flags that
+//! the library leaves out, the thread and checkpoint flags, and shell
+//! quoting for the commands a message suggests.
+
+use super::CheckpointArgs;
+use std::path::Path;
+use voxpack::Error;
+use voxpack::scene::CheckpointSpec;
+
+/// An error as one line: the chain of causes joined by `: `, leaving out a
+/// cause whose text its parent already ends with (a file error says its
+/// I/O cause itself, and `{:#}` would say it twice). A library error
+/// given as it came gets the command line's words first ([`with_flags`]).
+pub fn one_line(e: anyhow::Error) -> anyhow::Error {
+    // One link only: a downcast through a context would drop the context.
+    let e = if e.chain().count() == 1 {
+        match e.downcast::<Error>() {
+            Ok(e) => with_flags(e),
+            Err(e) => e,
+        }
+    } else {
+        e
+    };
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if line.ends_with(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    anyhow::Error::msg(line)
+}
+
+/// A library error in the command line's words: its settings named by
+/// their flags, and what to do next as commands.
+pub fn with_flags(e: Error) -> anyhow::Error {
+    let hint = match e {
+        Error::Setting { setting, message } => {
+            let flag = match setting {
+                "threads" => "--threads",
+                "slabs" => "--slabs",
+                "repeats" => "--repeats",
+                other => other,
+            };
+            return Error::option(flag, message).into();
+        }
+        Error::Checkpoint {
+            step,
+            last,
+            dir,
+            cause,
+        } => {
+            let last = match last {
+                Some(s) => format!(
+                    "the last complete checkpoint (step {s}) is intact: fix the cause and go on with `voxpack resume {}`",
+                    shell_word(&dir)
+                ),
+                None => "no checkpoint was complete yet".to_string(),
+            };
+            return anyhow::Error::new(*cause)
+                .context(format!("checkpoint at step {step} failed; {last}"));
+        }
+        Error::UsedFolder { ref path, .. } => format!(
+            "; choose another --out or remove it (to go on with it: voxpack resume {})",
+            shell_word(path)
+        ),
+        Error::NotAFolder { exists: false, .. } => {
+            " (give the --out folder of a `voxpack run`)".to_string()
+        }
+        Error::CheckpointRoom { .. } => "; use --backing mmap or another --out".to_string(),
+        other => return other.into(),
+    };
+    anyhow::Error::msg(format!("{e}{hint}"))
+}
+
+/// The scene's checkpoint intervals with the flags' overrides, checked.
+pub fn checkpoint_spec(
+    scene: &CheckpointSpec,
+    flags: &CheckpointArgs,
+) -> voxpack::Result<CheckpointSpec> {
+    let spec = CheckpointSpec {
+        every_steps: flags.checkpoint_steps.unwrap_or(scene.every_steps),
+        every_seconds: flags.checkpoint_seconds.unwrap_or(scene.every_seconds),
+    };
+    let key = if flags.checkpoint_seconds.is_some() {
+        "--checkpoint-seconds"
+    } else {
+        "checkpoint.every_seconds"
+    };
+    spec.validate(key)?;
+    Ok(spec)
+}
+
+/// `--threads`, or all cores; 0 is an error.
+pub fn threads_arg(threads: Option<usize>) -> voxpack::Result<usize> {
+    let threads = threads.unwrap_or_else(default_threads);
+    if threads == 0 {
+        return Err(Error::option("--threads", "0; at least 1"));
+    }
+    let cores = default_threads();
+    if threads > cores {
+        // The sweep's threads wait by spinning: more of them than cores
+        // take turns on the cores instead of working side by side.
+        eprintln!(
+            "note: --threads {threads} is more than the {cores} core(s) here; \
+             the sweep will be slower than with {cores}"
+        );
+    }
+    Ok(threads)
+}
+
+/// All cores the system reports.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// `path` as one shell word (quoted when it needs to be), for a command to
+/// copy.
+pub fn shell_word(path: &Path) -> String {
+    let s = path.display().to_string();
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "/._-+,:@%=".contains(c));
+    if plain {
+        s
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    fn line(e: Error) -> String {
+        one_line(e.into()).to_string()
+    }
+
+    #[test]
+    fn library_errors_get_the_flags_and_commands_of_the_command_line() {
+        let dir = PathBuf::from("runs/a b");
+        assert_eq!(
+            line(Error::setting("threads", "cannot start 4 threads: no")),
+            "option `--threads`: cannot start 4 threads: no"
+        );
+        assert_eq!(
+            line(Error::UsedFolder {
+                path: dir.clone(),
+                file: "state.json"
+            }),
+            "output folder runs/a b: already holds a run (state.json); choose another --out or remove it \
+             (to go on with it: voxpack resume 'runs/a b')"
+        );
+        assert_eq!(
+            line(Error::NotAFolder {
+                path: dir.clone(),
+                exists: true
+            }),
+            "output folder runs/a b: exists and is not a folder"
+        );
+        assert_eq!(
+            line(Error::CheckpointRoom {
+                bytes: 2048,
+                need: 4096,
+                free: 1024,
+                disk: dir.clone(),
+            }),
+            "box of 2048 bytes does not fit: the checkpoints of a box in memory need 4.0 KiB on the disk of \
+             runs/a b (two copies of the box while one replaces the other), and only 1.0 KiB is free; use \
+             --backing mmap or another --out"
+        );
+        let cause = || {
+            Box::new(Error::io(
+                dir.join("box.bits.tmp"),
+                std::io::Error::other("disk full"),
+            ))
+        };
+        assert_eq!(
+            line(Error::Checkpoint {
+                step: 40,
+                last: Some(20),
+                dir: dir.clone(),
+                cause: cause(),
+            }),
+            "checkpoint at step 40 failed; the last complete checkpoint (step 20) is intact: fix the cause and \
+             go on with `voxpack resume 'runs/a b'`: runs/a b/box.bits.tmp: disk full"
+        );
+        assert_eq!(
+            line(Error::Checkpoint {
+                step: 0,
+                last: None,
+                dir: dir.clone(),
+                cause: cause(),
+            }),
+            "checkpoint at step 0 failed; no checkpoint was complete yet: runs/a b/box.bits.tmp: disk full"
+        );
+    }
+}

@@ -1,0 +1,249 @@
+//! A run being stepped in this process, and [`drive`], the loop that a new
+//! run and a resumed one share: steps, checkpoints when due, a stop on
+//! request ([`Interrupt`]), the final checkpoint and the results.
+//!
+//! The loop prints nothing: the caller sees it through a [`Progress`] and
+//! the [`Outcome`] it returns.
+
+use super::folder::RunFolder;
+use crate::checkpoint::{self, RunMeta, RunState, Schedule};
+use crate::engine::{Engine, StopReason};
+use crate::error::{Error, Result};
+use crate::output::{RunInfo, write_results};
+use crate::scene::CheckpointSpec;
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// A request to stop a session: set from anywhere (a signal handler, another
+/// thread), seen by [`drive`] after the step it is in. Clones share the
+/// flag.
+#[derive(Debug, Clone, Default)]
+pub struct Interrupt {
+    flag: Arc<AtomicBool>,
+}
+
+impl Interrupt {
+    /// A flag not yet set.
+    pub fn new() -> Interrupt {
+        Interrupt::default()
+    }
+
+    /// Asks the session to finish its step, write a checkpoint and stop.
+    pub fn request(&self) {
+        self.flag.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether a stop was asked for.
+    pub fn requested(&self) -> bool {
+        self.flag.load(Ordering::SeqCst)
+    }
+}
+
+/// What a caller of [`drive`] sees of the loop while it runs. Every method
+/// does nothing by default.
+pub trait Progress {
+    /// After each step, once any checkpoint due at it is written.
+    fn stepped(&mut self, _session: &Session) {}
+    /// The stepping is over (the run stopped or was interrupted); called
+    /// before the last checkpoint is written.
+    fn ended(&mut self) {}
+}
+
+/// A [`Progress`] that shows nothing.
+impl Progress for () {}
+
+/// How [`drive`] ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Outcome {
+    /// The run reached its stop rule; the final checkpoint and the results
+    /// are written. `wall` is the run's wall-clock seconds over all its
+    /// sessions, up to the results.
+    Finished { stop: StopReason, wall: f64 },
+    /// An [`Interrupt`] stopped it after `step`, whose checkpoint is
+    /// written.
+    Interrupted { step: u64 },
+}
+
+/// A run being stepped in this process: the engine, its folder (locked)
+/// and what its checkpoints need.
+pub struct Session {
+    folder: RunFolder,
+    engine: Engine,
+    meta: RunMeta,
+    schedule: Schedule,
+    threads: usize,
+    /// Step of the last checkpoint written or read.
+    saved_step: Option<u64>,
+    /// Seconds each checkpoint of this session took.
+    costs: Vec<f64>,
+    start: Instant,
+    /// Wall-clock seconds of earlier sessions.
+    wall_before: f64,
+}
+
+impl Session {
+    /// A session of `engine` in `folder` on `threads` threads;
+    /// `saved_step` is the step of the checkpoint it was resumed from.
+    pub fn new(
+        folder: RunFolder,
+        engine: Engine,
+        meta: RunMeta,
+        schedule: Schedule,
+        threads: usize,
+        saved_step: Option<u64>,
+    ) -> Session {
+        let wall_before = meta.wall_seconds;
+        Session {
+            folder,
+            engine,
+            meta,
+            schedule,
+            threads,
+            saved_step,
+            costs: Vec::new(),
+            start: Instant::now(),
+            wall_before,
+        }
+    }
+
+    /// A session going on with the run in `folder`, opened as `engine` at
+    /// the checkpoint `state`, on `threads` threads (already set on the
+    /// engine), writing checkpoints at the intervals of `spec`. With
+    /// `target`, the run is extended (or ended) at that step and the
+    /// settled rule is off; the caller then writes a checkpoint at once,
+    /// so that a later resume goes on to it.
+    pub fn resume(
+        folder: RunFolder,
+        mut engine: Engine,
+        state: &RunState,
+        threads: usize,
+        spec: &CheckpointSpec,
+        target: Option<u64>,
+    ) -> Session {
+        let step = engine.step();
+        let mut settle_rule = state.settle_rule;
+        if let Some(target) = target {
+            engine.extend_to(target, true);
+            settle_rule = false;
+        }
+        let meta = RunMeta {
+            settle_rule,
+            slab_limit: state.slab_limit,
+            scene_file: state.scene_file.clone(),
+            shape_files: state.shape_files.clone(),
+            wall_seconds: state.wall_seconds,
+            checkpoints: state.checkpoints,
+        };
+        let schedule = Schedule::new(spec.every_steps, spec.every_seconds);
+        Session::new(folder, engine, meta, schedule, threads, Some(step))
+    }
+
+    /// The engine.
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    /// The run folder.
+    pub fn dir(&self) -> &Path {
+        self.folder.path()
+    }
+
+    /// Threads the sweep runs on.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Whether the settled rule can stop the run.
+    pub fn settle_rule(&self) -> bool {
+        self.meta.settle_rule
+    }
+
+    /// Step of the last checkpoint written or read.
+    pub fn saved_step(&self) -> Option<u64> {
+        self.saved_step
+    }
+
+    /// Seconds each checkpoint of this session took, in order.
+    pub fn checkpoint_seconds(&self) -> &[f64] {
+        &self.costs
+    }
+
+    /// The run's wall-clock seconds so far, over all its sessions.
+    pub fn wall(&self) -> f64 {
+        self.wall_before + self.start.elapsed().as_secs_f64()
+    }
+
+    /// Where the box lives: `"mmap"` or `"memory"`.
+    pub fn backing_name(&self) -> &'static str {
+        if self.engine.grid().is_mapped() {
+            "mmap"
+        } else {
+            "memory"
+        }
+    }
+
+    /// Writes a checkpoint now. On failure ([`Error::Checkpoint`]) the
+    /// last complete checkpoint is intact.
+    pub fn checkpoint(&mut self) -> Result<()> {
+        self.meta.wall_seconds = self.wall();
+        let step = self.engine.step();
+        match checkpoint::save(self.folder.path(), &self.engine, &self.meta) {
+            Ok(saved) => {
+                self.meta.checkpoints = saved.state.checkpoints;
+                self.costs.push(saved.seconds);
+                self.saved_step = Some(step);
+                self.schedule.written();
+                Ok(())
+            }
+            Err(e) => Err(Error::Checkpoint {
+                step,
+                last: self.saved_step,
+                dir: self.folder.path().to_path_buf(),
+                cause: Box::new(e),
+            }),
+        }
+    }
+}
+
+/// Steps `s` to its stop rule, writing checkpoints when due and when
+/// `interrupt` is set (then it stops), then the final checkpoint and the
+/// results. The session stays with the caller, its folder locked, until
+/// the caller drops it.
+pub fn drive(
+    s: &mut Session,
+    interrupt: &Interrupt,
+    progress: &mut dyn Progress,
+) -> Result<Outcome> {
+    while s.engine.stop_reason().is_none() {
+        s.engine.step_once();
+        let step = s.engine.step();
+        if interrupt.requested() {
+            progress.ended();
+            s.checkpoint()?;
+            return Ok(Outcome::Interrupted { step });
+        }
+        if s.schedule.due(step) {
+            s.checkpoint()?;
+        }
+        progress.stepped(s);
+    }
+    progress.ended();
+    let stop = s
+        .engine
+        .stop_reason()
+        .expect("the loop ends when the run stops");
+    if s.saved_step != Some(s.engine.step()) {
+        s.checkpoint()?;
+    }
+    let wall = s.wall();
+    let info = RunInfo {
+        wall_seconds: wall,
+        stop,
+        backing: s.backing_name().to_string(),
+        threads: s.threads,
+    };
+    write_results(s.folder.path(), &s.engine, &info)?;
+    Ok(Outcome::Finished { stop, wall })
+}
