@@ -1,259 +1,45 @@
-//! `voxpack bench-scaling SCENE --threads 1,2,4`: the same packing at each
-//! thread count, timed, checked for identical results, and projected to
-//! more cores with Amdahl's law.
+//! `voxpack bench-scaling SCENE --threads 1,2,4`: runs the library's
+//! scaling benchmark ([`voxpack::run::bench`]) and prints its table and
+//! progress.
 
 use super::BenchScalingArgs;
 use super::common::with_flags;
-use std::fmt::Write as _;
-use std::time::Instant;
-use voxpack::{Engine, Error, Particle, Scene};
-
-/// One thread count's measurement.
-struct Row {
-    threads: usize,
-    /// The median of `walls`.
-    wall: f64,
-    /// Wall time of each round.
-    walls: Vec<f64>,
-    serialised: f64,
-    serial_time: f64,
-    /// Busy share of the threads inside the parallel phases.
-    balance: Option<f64>,
-    identical: bool,
-    /// Speedup of `threads` independent one-thread copies run at once: the
-    /// most any decomposition can gain on this machine.
-    ceiling: Option<f64>,
-}
+use voxpack::Scene;
+use voxpack::run::bench::{self, Event, Request};
+use voxpack::run::start;
 
 pub fn bench_scaling(args: BenchScalingArgs) -> anyhow::Result<()> {
     let mut scene = Scene::load(&args.scene)?;
-    if let Some(max) = args.max_steps {
-        scene.stop.max_steps = max;
-        scene.validate()?;
-    }
-    if args.threads.is_empty() || args.threads.contains(&0) {
-        return Err(Error::option("--threads", "a list of thread counts >= 1, e.g. 1,2,4").into());
-    }
-    if args.repeats == 0 {
-        return Err(Error::option("--repeats", "0; at least 1").into());
-    }
-    // Rounds, each running every thread count once, so that a machine
-    // that speeds up or slows down over minutes affects all counts alike.
-    let n = args.threads.len();
-    let mut walls = vec![Vec::new(); n];
-    let mut copies = vec![Vec::new(); n];
-    let mut identical = vec![true; n];
-    // The last round's counters (the box itself is not kept).
-    let mut last = vec![None; n];
-    let mut reference: Option<(Vec<u64>, Vec<Particle>)> = None;
-    for round in 1..=args.repeats {
-        for (i, &threads) in args.threads.iter().enumerate() {
-            let mut engine = Engine::in_memory(scene.clone())?;
-            engine.set_threads(threads).map_err(with_flags)?;
-            engine.set_slab_limit(args.slabs);
-            let start = Instant::now();
-            engine.run(|_| {});
-            let wall = start.elapsed().as_secs_f64();
-            walls[i].push(wall);
-            let mut particles = engine.particles().to_vec();
-            particles.sort_by_key(|p| p.id);
-            let result = (engine.grid().words().to_vec(), particles);
-            match &reference {
-                None => reference = Some(result),
-                Some(r) => identical[i] &= *r == result,
-            }
-            eprintln!(
-                "round {round}/{}: {threads} thread(s) {wall:.3} s, {} steps",
-                args.repeats,
-                engine.step()
-            );
-            last[i] = Some((engine.moves(), engine.timing()));
-            if args.ceiling && threads > 1 {
-                let t = independent_copies(&scene, threads);
-                eprintln!(
-                    "round {round}/{}: {threads} independent one-thread copies at once {t:.3} s",
-                    args.repeats
-                );
-                copies[i].push(t);
-            }
-        }
-    }
-    let mut rows = Vec::new();
-    for (i, &threads) in args.threads.iter().enumerate() {
-        let (moves, timing) = last[i].expect("repeats >= 1");
-        rows.push(Row {
+    start::configure_bench(&mut scene, args.max_steps)?;
+    let req = Request {
+        threads: args.threads.clone(),
+        repeats: args.repeats,
+        slabs: args.slabs,
+        ceiling: args.ceiling,
+    };
+    let rows = bench::measure(&scene, &req, &mut |event| match event {
+        Event::Packed {
+            round,
+            repeats,
             threads,
-            wall: median(&walls[i]),
-            walls: walls[i].clone(),
-            serialised: moves.serial as f64 / moves.trials.max(1) as f64,
-            serial_time: 1.0 - timing.parallel / timing.total.max(1e-12),
-            balance: (threads > 1 && timing.parallel > 0.0)
-                .then(|| timing.jobs / (threads as f64 * timing.parallel)),
-            identical: identical[i],
-            ceiling: (!copies[i].is_empty()).then(|| median(&copies[i])),
-        });
-    }
-    // The ceiling compares with the one-thread time, which the first row
-    // holds when it is 1.
-    let one = rows.iter().find(|r| r.threads == 1).map(|r| r.wall);
-    for r in &mut rows {
-        r.ceiling = match (r.ceiling, one) {
-            (Some(t), Some(one)) => Some(r.threads as f64 * one / t),
-            _ => None,
-        };
-    }
-    let table = render(&args, &rows);
+            wall,
+            steps,
+        } => eprintln!("round {round}/{repeats}: {threads} thread(s) {wall:.3} s, {steps} steps"),
+        Event::Copies {
+            round,
+            repeats,
+            threads,
+            wall,
+        } => eprintln!(
+            "round {round}/{repeats}: {threads} independent one-thread copies at once {wall:.3} s"
+        ),
+    })
+    .map_err(with_flags)?;
+    let table = bench::render(&args.scene, args.repeats, &rows);
     say_part!("{table}");
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let md = dir.join("scaling.md");
-        std::fs::write(&md, &table).map_err(|e| Error::io(&md, e))?;
-        let csv = dir.join("scaling.csv");
-        std::fs::write(&csv, render_csv(&rows)).map_err(|e| Error::io(&csv, e))?;
+        let (md, csv) = bench::write_files(dir, &table, &rows)?;
         eprintln!("wrote {} and {}", md.display(), csv.display());
     }
     Ok(())
-}
-
-/// Seconds `copies` independent one-thread packings of `scene` take when
-/// run at once.
-fn independent_copies(scene: &Scene, copies: usize) -> f64 {
-    let start = Instant::now();
-    std::thread::scope(|scope| {
-        for _ in 0..copies {
-            let scene = scene.clone();
-            scope.spawn(move || {
-                let mut e = Engine::in_memory(scene).expect("the scene was valid above");
-                e.run(|_| {});
-            });
-        }
-    });
-    start.elapsed().as_secs_f64()
-}
-
-/// The median of `xs` (the upper one of an even count), which is not empty.
-fn median(xs: &[f64]) -> f64 {
-    let mut v = xs.to_vec();
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// Amdahl's law: the speedup on `n` cores of work with serial fraction `s`.
-fn amdahl(s: f64, n: f64) -> f64 {
-    1.0 / (s + (1.0 - s) / n)
-}
-
-fn render(args: &BenchScalingArgs, rows: &[Row]) -> String {
-    let base = rows[0].wall * rows[0].threads as f64;
-    let mut s = String::new();
-    let _ = writeln!(s, "# Scaling of {}\n", args.scene.display());
-    let _ = writeln!(
-        s,
-        "machine: {} cores ({}); {} rounds, each running every thread count once (median wall time)\n",
-        std::thread::available_parallelism().map_or(0, |n| n.get()),
-        cpu_model(),
-        args.repeats
-    );
-    let _ = writeln!(
-        s,
-        "| threads | wall s | speedup | efficiency | moves serialised | serial time | phase balance | identical | machine ceiling |"
-    );
-    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|:---:|---:|");
-    for r in rows {
-        // Speedup against the first row scaled to one thread.
-        let speedup = base / r.wall;
-        let _ = writeln!(
-            s,
-            "| {} | {:.3} | {:.2} | {:.2} | {:.3} % | {:.2} % | {} | {} | {} |",
-            r.threads,
-            r.wall,
-            speedup,
-            speedup / r.threads as f64,
-            100.0 * r.serialised,
-            100.0 * r.serial_time,
-            r.balance
-                .map_or("-".to_string(), |b| format!("{:.0} %", 100.0 * b)),
-            if r.identical { "yes" } else { "NO" },
-            r.ceiling.map_or("-".to_string(), |c| format!("{c:.2}"))
-        );
-    }
-    // Ratios within a round pair runs minutes apart at most.
-    if let Some(one) = rows.iter().find(|r| r.threads == 1) {
-        for r in rows.iter().filter(|r| r.threads > 1) {
-            let mut paired: Vec<f64> = one.walls.iter().zip(&r.walls).map(|(a, b)| a / b).collect();
-            let listed: Vec<String> = paired.iter().map(|x| format!("{x:.2}")).collect();
-            paired.sort_by(f64::total_cmp);
-            let _ = writeln!(
-                s,
-                "\nspeedup at {} threads round by round (one-thread wall / {}-thread wall of the same round): {} (median {:.2})",
-                r.threads,
-                r.threads,
-                listed.join(", "),
-                paired[paired.len() / 2]
-            );
-        }
-    }
-    if rows.iter().any(|r| r.ceiling.is_some()) {
-        let _ = writeln!(
-            s,
-            "\nmachine ceiling: the speedup of N independent one-thread packings run at once over one alone (N x t1 / t); no decomposition can beat it on this machine. Phase balance: the slab jobs' summed time over threads x the parallel phases' wall time (100 % = no thread ever waited inside a phase)."
-        );
-    }
-    let first = &rows[0];
-    let _ = writeln!(
-        s,
-        "\nAmdahl projection of the speedup, from the serialised moves ({:.3} %) and from the measured serial time at {} thread(s) ({:.2} %):\n",
-        100.0 * first.serialised,
-        first.threads,
-        100.0 * first.serial_time
-    );
-    let _ = writeln!(s, "| cores | from moves | from time |");
-    let _ = writeln!(s, "|---:|---:|---:|");
-    for n in [8.0, 16.0, 64.0] {
-        let _ = writeln!(
-            s,
-            "| {} | {:.1} | {:.1} |",
-            n,
-            amdahl(first.serialised, n),
-            amdahl(first.serial_time, n)
-        );
-    }
-    s
-}
-
-fn render_csv(rows: &[Row]) -> String {
-    let base = rows[0].wall * rows[0].threads as f64;
-    let mut s = String::from(
-        "threads,wall_seconds,speedup,efficiency,serialised_fraction,serial_time_fraction,phase_balance,identical,machine_ceiling\n",
-    );
-    for r in rows {
-        let speedup = base / r.wall;
-        let _ = writeln!(
-            s,
-            "{},{:.6},{:.4},{:.4},{:.6},{:.6},{},{},{}",
-            r.threads,
-            r.wall,
-            speedup,
-            speedup / r.threads as f64,
-            r.serialised,
-            r.serial_time,
-            r.balance.map_or(String::new(), |b| format!("{b:.4}")),
-            r.identical,
-            r.ceiling.map_or(String::new(), |c| format!("{c:.4}"))
-        );
-    }
-    s
-}
-
-/// The CPU model from /proc/cpuinfo, or "unknown CPU".
-fn cpu_model() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|m| m.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into())
 }

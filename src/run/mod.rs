@@ -11,10 +11,12 @@
 //! - [`session`]: [`Session`] and [`drive`], the loop that steps a run,
 //!   writes its checkpoints, stops on an [`Interrupt`] and writes the
 //!   results; progress goes to a [`Progress`] the caller supplies.
+//! - [`bench`]: the scaling benchmark over thread counts.
 //!
 //! Nothing here prints or exits the process: what a user should see comes
 //! back as values, errors or calls of the caller's [`Progress`].
 
+pub mod bench;
 pub mod folder;
 pub mod layout;
 pub mod session;

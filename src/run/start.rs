@@ -7,6 +7,9 @@
 //! 2. [`begin`]: the plan, the folder created and locked, the scene copy,
 //!    the engine, and the first checkpoint: a [`Session`] ready to
 //!    [`drive`](super::drive).
+//!
+//! The benchmark's scenes and engines are made here too
+//! ([`configure_bench`], [`in_memory`]).
 
 use super::folder::RunFolder;
 use super::session::Session;
@@ -59,6 +62,22 @@ pub fn configure(scene: &mut Scene, overrides: &Overrides) -> Result<()> {
     scene.checkpoint = overrides.checkpoint.clone();
     scene.validate()?;
     Ok(())
+}
+
+/// Applies the benchmark's `max_steps` to `scene` and validates it again
+/// (a loaded scene is valid as it is).
+pub fn configure_bench(scene: &mut Scene, max_steps: Option<u64>) -> Result<()> {
+    if let Some(max) = max_steps {
+        scene.stop.max_steps = max;
+        scene.validate()?;
+    }
+    Ok(())
+}
+
+/// An engine of the configured `scene` with its box in memory, not tied to
+/// a folder (the benchmark's packings).
+pub fn in_memory(scene: &Scene) -> Result<Engine> {
+    Engine::in_memory(scene.clone())
 }
 
 /// Starts the run of the configured `scene` in `opts.out`: plans it
