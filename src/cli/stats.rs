@@ -6,8 +6,8 @@
 
 use super::common::one_line;
 use anyhow::Context;
-use std::path::{Path, PathBuf};
-use voxpack::output::{self, RunFacts, SUMMARY_JSON};
+use std::path::PathBuf;
+use voxpack::output;
 use voxpack::run::RunFolder;
 use voxpack::stats::{self, BulkChoice, Options, Packing, RegionSpec};
 
@@ -37,24 +37,6 @@ pub struct StatsArgs {
 
 pub fn stats(args: StatsArgs) -> anyhow::Result<()> {
     measure_folder(args).map_err(one_line)
-}
-
-/// What the summary already in the folder says that the folder does not
-/// keep elsewhere: the run's thread count, and its wall time when it
-/// measured the same step (the checkpoint's wall time ends before the
-/// results were written).
-fn earlier_summary(dir: &Path, step: u64) -> (Option<usize>, Option<f64>) {
-    let Some(v) = std::fs::read_to_string(dir.join(SUMMARY_JSON))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-    else {
-        return (None, None);
-    };
-    let threads = v["threads"].as_u64().map(|t| t as usize);
-    let wall = (v["steps"].as_u64() == Some(step))
-        .then(|| v["wall_seconds"].as_f64())
-        .flatten();
-    (threads, wall)
 }
 
 fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
@@ -137,13 +119,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         say!("--no-write: nothing written");
         return Ok(());
     }
-    let (threads, wall) = earlier_summary(dir, engine.step());
-    let facts = RunFacts {
-        wall_seconds: wall.unwrap_or(state.wall_seconds),
-        stop: engine.stop_reason(),
-        backing: state.backing.name().to_string(),
-        threads,
-    };
+    let facts = folder.facts(&engine, &state);
     let written = output::write_measured(dir, &engine, &facts, &m)
         .with_context(|| format!("writing the results into {}", dir.display()))?;
     say!(

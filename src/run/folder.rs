@@ -3,10 +3,12 @@
 //! exists (refused while another process writes it). `run`, `resume`,
 //! `stats`, `export` and `verify` all reach their folder through it.
 
-use super::layout::{RUN_MARKERS, SCENE_FILE};
-use crate::checkpoint::{self, DirLock, FileSum, Report, Resumed};
+use super::layout::{RUN_MARKERS, SCENE_FILE, SUMMARY_JSON};
+use crate::checkpoint::{self, DirLock, FileSum, Report, Resumed, RunState};
+use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::grid::Backing;
+use crate::output::RunFacts;
 use crate::plan::Plan;
 use crate::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -125,10 +127,42 @@ impl RunFolder {
         checkpoint::verify(&self.dir)
     }
 
+    /// The facts of the run in the folder, at the checkpoint `state` that
+    /// `engine` was opened at, for its results written again: what the
+    /// summary already in the folder says that the folder does not keep
+    /// elsewhere (the run's thread count, and its wall time when it
+    /// measured the same step: the checkpoint's wall time ends before the
+    /// results were written), else the checkpoint's.
+    pub fn facts(&self, engine: &Engine, state: &RunState) -> RunFacts {
+        let (threads, wall) = earlier_summary(&self.dir, engine.step());
+        RunFacts {
+            wall_seconds: wall.unwrap_or(state.wall_seconds),
+            stop: engine.stop_reason(),
+            backing: state.backing.name().to_string(),
+            threads,
+        }
+    }
+
     /// Whether the folder holds the results of its finished run.
     pub fn has_results(&self) -> bool {
-        self.dir.join(super::layout::SUMMARY_JSON).is_file()
+        self.dir.join(SUMMARY_JSON).is_file()
     }
+}
+
+/// The thread count and (when it measured `step`) the wall time of the
+/// summary in `dir`, where there is one that reads.
+fn earlier_summary(dir: &Path, step: u64) -> (Option<usize>, Option<f64>) {
+    let Some(v) = std::fs::read_to_string(dir.join(SUMMARY_JSON))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+    else {
+        return (None, None);
+    };
+    let threads = v["threads"].as_u64().map(|t| t as usize);
+    let wall = (v["steps"].as_u64() == Some(step))
+        .then(|| v["wall_seconds"].as_f64())
+        .flatten();
+    (threads, wall)
 }
 
 /// A box kept in memory is written to the folder at each checkpoint, as a
