@@ -26,15 +26,52 @@ pub enum Error {
     /// A command-line option has a value outside what it allows.
     #[error("option `{option}`: {message}")]
     Option { option: String, message: String },
-    /// A setting of a measure or an export does not fit the box or the
-    /// data. The library names the setting; the command line, which knows
-    /// the option that gave it, turns it into [`Error::Option`] with
-    /// [`Error::for_option`].
+    /// A setting of the library (threads, slab limit, repeats, the bulk
+    /// region, a memory budget) has a value outside what it allows or does
+    /// not fit the box or the data. The library names the setting; a
+    /// command line names its own flag for it (see [`Error::Option`]).
     #[error("{setting}: {message}")]
     Setting { setting: Setting, message: String },
     /// The output folder cannot be used.
     #[error("output folder {path}: {message}")]
     Output { path: PathBuf, message: String },
+    /// A file of a run folder (or one it names) holds what it cannot:
+    /// truncated, damaged, or not of this run.
+    #[error("{path}: {what}")]
+    Corrupt { path: PathBuf, what: String },
+    /// The disk of a new run cannot hold the checkpoints of its box kept in
+    /// memory: `need` bytes (two copies of the box and the table while one
+    /// replaces the other), `free` available on the disk of `disk`.
+    #[error(
+        "box of {bytes} bytes does not fit: the checkpoints of a box in memory need {} on the disk of {} \
+         (two copies of the box while one replaces the other), and only {} is free",
+        crate::plan::human_bytes(*need),
+        disk.display(),
+        crate::plan::human_bytes(*free)
+    )]
+    CheckpointRoom {
+        bytes: u64,
+        need: u64,
+        free: u64,
+        disk: PathBuf,
+    },
+    /// A new run was asked for in a folder that holds one: `file` is the
+    /// first of [`crate::run::layout::RUN_MARKERS`] found in it.
+    #[error("output folder {path}: already holds a run ({file})")]
+    UsedFolder { path: PathBuf, file: &'static str },
+    /// The folder of a run is missing or not a folder; `exists` when
+    /// something else is in its place.
+    #[error("output folder {path}: {}", if *exists { "exists and is not a folder" } else { "is not a folder" })]
+    NotAFolder { path: PathBuf, exists: bool },
+    /// Writing a checkpoint failed at `step`; `last` is the step of the
+    /// last complete checkpoint, which is left intact.
+    #[error("checkpoint at step {step} failed: {cause}")]
+    Checkpoint {
+        step: u64,
+        last: Option<u64>,
+        dir: PathBuf,
+        cause: Box<Error>,
+    },
 }
 
 impl Error {
@@ -51,6 +88,14 @@ impl Error {
         Error::Option {
             option: option.into(),
             message: message.into(),
+        }
+    }
+
+    /// A corrupt file `path`: `path: what`.
+    pub fn corrupt(path: impl Into<PathBuf>, what: impl Into<String>) -> Self {
+        Error::Corrupt {
+            path: path.into(),
+            what: what.into(),
         }
     }
 
@@ -86,6 +131,12 @@ impl Error {
 /// What an [`Error::Setting`] is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Setting {
+    /// Threads of the sweep.
+    Threads,
+    /// The cap on slabs per phase.
+    Slabs,
+    /// Repeats of a scaling benchmark.
+    Repeats,
     /// The bounds given for the bulk region.
     BulkRegion,
     /// The memory budget of the label slabs or of an export.
@@ -95,6 +146,9 @@ pub enum Setting {
 impl std::fmt::Display for Setting {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
+            Setting::Threads => "threads",
+            Setting::Slabs => "slabs",
+            Setting::Repeats => "repeats",
             Setting::BulkRegion => "bulk region",
             Setting::MemoryBudget => "memory budget",
         })

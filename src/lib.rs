@@ -34,6 +34,7 @@ pub mod plan;
 #[allow(unsafe_code)]
 mod raw;
 pub mod rng;
+pub mod run;
 pub mod scene;
 pub mod shape;
 pub mod sizes;

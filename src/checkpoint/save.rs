@@ -19,13 +19,13 @@
 //! `particles.bin.next`; resume finds it by its checksum and completes the
 //! rename.
 
-use super::checksum::crc32_words;
 use super::state::{self, BackingKind, FileSum, RunState};
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::fsio::atomic::{rename, sync_dir, write_synced};
-use crate::plan::BOX_FILE;
+use crate::fsio::checksum::crc32_words;
+use crate::run::layout::BOX_FILE;
 use std::path::Path;
 use std::time::Instant;
 
@@ -97,7 +97,7 @@ pub fn save(dir: &Path, engine: &Engine, meta: &RunMeta) -> Result<Saved> {
         table_file: FileSum {
             file: TABLE_FILE.into(),
             bytes: table.len() as u64,
-            crc32: super::checksum::crc32(&table),
+            crc32: crate::fsio::checksum::crc32(&table),
         },
         scene_file: meta.scene_file.clone(),
         shape_files: meta.shape_files.clone(),

@@ -2,14 +2,13 @@
 //! packs onto it (`from_run`): per column the highest solid voxel + 1 of
 //! the box at the folder's last checkpoint.
 
-use super::bad_file;
-use super::checksum::crc32;
 use super::state;
 use super::{SCENE_FILE, STATE_FILE};
 use crate::error::{Error, Result};
 use crate::fixed::RawMap;
+use crate::fsio::checksum::crc32;
 use crate::grid::{Dims, Grid};
-use crate::plan::BOX_FILE;
+use crate::run::layout::BOX_FILE;
 use crate::scene::Scene;
 use std::path::{Path, PathBuf};
 
@@ -24,7 +23,7 @@ pub fn read_run_surface(dir: &Path) -> Result<RawMap> {
     let path: PathBuf = dir.join(BOX_FILE);
     let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
     if bytes.len() as u64 != dims.bytes() || crc32(&bytes) != state.box_file.crc32 {
-        return Err(bad_file(
+        return Err(Error::corrupt(
             &path,
             format!(
                 "{} bytes, CRC-32 {}, but {STATE_FILE} names {} bytes, CRC-32 {}: the box is not that of the \

@@ -3,15 +3,12 @@
 //! particle labels or species, streamed slab by slab within a memory
 //! budget.
 
-use super::run::one_line;
+use super::common::one_line;
 use clap::ValueEnum;
 use std::path::PathBuf;
-use voxpack::Error;
-use voxpack::checkpoint;
-use voxpack::error::Setting;
 use voxpack::export::{self, Data, Format, Request};
-use voxpack::fsio::lock::DirLock;
 use voxpack::plan::human_bytes;
+use voxpack::run::RunFolder;
 use voxpack::stats::{Packing, Region, RegionSpec};
 
 /// A file format.
@@ -73,19 +70,13 @@ pub fn export(args: ExportArgs) -> anyhow::Result<()> {
 
 fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
     let dir = &args.dir;
-    if !dir.is_dir() {
-        return Err(Error::Output {
-            path: dir.clone(),
-            message: "is not a folder (give the --out folder of a `voxpack run`)".into(),
-        }
-        .into());
-    }
+    RunFolder::expect_folder(dir)?;
     let spec = match &args.region {
         Some(text) => Some(RegionSpec::parse("--region", text)?),
         None => None,
     };
-    let lock = DirLock::exclusive(dir)?;
-    let resumed = checkpoint::open_run(dir, &lock)?;
+    let folder = RunFolder::open(dir)?;
+    let resumed = folder.load()?;
     for note in &resumed.notes {
         eprintln!("note: {note}");
     }
@@ -151,8 +142,7 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
         ),
     };
     let start = std::time::Instant::now();
-    let report = export::export(&packing, &req)
-        .map_err(|e| e.for_option(Setting::MemoryBudget, "--memory-mib"))?;
+    let report = export::export(&packing, &req)?;
     let [sx, sy, sz] = region.size();
     say!(
         "exported {} of {} (x {}:{}, y {}:{}, z {}:{}: {sx} x {sy} x {sz} = {} voxels, {} nonzero) as {}, {} per file, \

@@ -4,14 +4,11 @@
 //! (`summary.json`, the CSV tables, the pictures) and prints a short
 //! report.
 
-use super::run::one_line;
+use super::common::one_line;
 use anyhow::Context;
-use std::path::{Path, PathBuf};
-use voxpack::Error;
-use voxpack::checkpoint;
-use voxpack::error::Setting;
-use voxpack::fsio::lock::DirLock;
-use voxpack::output::{self, RunFacts, SUMMARY_JSON};
+use std::path::PathBuf;
+use voxpack::output;
+use voxpack::run::RunFolder;
 use voxpack::stats::{self, BulkChoice, Options, Packing, RegionSpec};
 
 #[derive(clap::Args)]
@@ -42,40 +39,16 @@ pub fn stats(args: StatsArgs) -> anyhow::Result<()> {
     measure_folder(args).map_err(one_line)
 }
 
-/// What the summary already in the folder says that the folder does not
-/// keep elsewhere: the run's thread count, and its wall time when it
-/// measured the same step (the checkpoint's wall time ends before the
-/// results were written).
-fn earlier_summary(dir: &Path, step: u64) -> (Option<usize>, Option<f64>) {
-    let Some(v) = std::fs::read_to_string(dir.join(SUMMARY_JSON))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-    else {
-        return (None, None);
-    };
-    let threads = v["threads"].as_u64().map(|t| t as usize);
-    let wall = (v["steps"].as_u64() == Some(step))
-        .then(|| v["wall_seconds"].as_f64())
-        .flatten();
-    (threads, wall)
-}
-
 fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
     let dir = &args.dir;
-    if !dir.is_dir() {
-        return Err(Error::Output {
-            path: dir.clone(),
-            message: "is not a folder (give the --out folder of a `voxpack run`)".into(),
-        }
-        .into());
-    }
+    RunFolder::expect_folder(dir)?;
     // Parse the options before anything is read.
     let given = match &args.bulk {
         Some(text) => RegionSpec::parse("--bulk", text)?,
         None => RegionSpec::default(),
     };
-    let lock = DirLock::exclusive(dir)?;
-    let resumed = checkpoint::open_run(dir, &lock)?;
+    let folder = RunFolder::open(dir)?;
+    let resumed = folder.load()?;
     for note in &resumed.notes {
         eprintln!("note: {note}");
     }
@@ -93,11 +66,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         opts.memory_bytes = mib.saturating_mul(1 << 20);
     }
     let packing = Packing::of_engine(&engine);
-    // The library names the settings; the options that gave them are ours.
-    let m = stats::measure(&packing, &opts).map_err(|e| {
-        e.for_option(Setting::BulkRegion, "--bulk")
-            .for_option(Setting::MemoryBudget, "--memory-mib")
-    })?;
+    let m = stats::measure(&packing, &opts)?;
     let dims = engine.grid().dims();
     let names: Vec<String> = engine
         .setup()
@@ -141,7 +110,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
     for line in output::sizes::report_lines(&engine) {
         say!("{line}");
     }
-    let o = stats::orientation::of_engine(&engine).all;
+    let o = voxpack::stats::orientation::of_engine(&engine).all;
     match (o.order_parameter_p2, o.mean_angle_deg) {
         (Some(s), Some(a)) => say!(
             "orientation (shape axis to z): {} particles, order parameter S = {s:.3}, mean angle {a:.1}°",
@@ -153,13 +122,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         say!("--no-write: nothing written");
         return Ok(());
     }
-    let (threads, wall) = earlier_summary(dir, engine.step());
-    let facts = RunFacts {
-        wall_seconds: wall.unwrap_or(state.wall_seconds),
-        stop: engine.stop_reason(),
-        backing: state.backing.name().to_string(),
-        threads,
-    };
+    let facts = folder.facts(&engine, &state);
     let written = output::write_measured(dir, &engine, &facts, &m)
         .with_context(|| format!("writing the results into {}", dir.display()))?;
     say!(

@@ -11,11 +11,12 @@
 //! state, so the result is the same on any number of threads.
 
 use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use crate::fixed::Fixed;
 use crate::grid::{Dims, Grid, GridView};
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
+use crate::run::layout::TABLE_FILE;
 use crate::scene::{Scene, Setup};
 use crate::sprite::Sprite;
 use motion::MoveRule;
@@ -213,7 +214,10 @@ impl Engine {
         self.team = None;
         if threads > 1 {
             let team = Team::new(threads).map_err(|e| {
-                Error::option("--threads", format!("cannot start {threads} threads: {e}"))
+                Error::setting(
+                    Setting::Threads,
+                    format!("cannot start {threads} threads: {e}"),
+                )
             })?;
             self.team = Some(team);
         }
@@ -434,8 +438,8 @@ impl Engine {
                 if s.restore(values) {
                     return Ok(());
                 }
-                Err(Error::value(
-                    "particles.sleep",
+                Err(Error::corrupt(
+                    TABLE_FILE,
                     format!(
                         "{} change stamps; the scene's sleeping grid has {}",
                         values.len(),
@@ -443,8 +447,8 @@ impl Engine {
                     ),
                 ))
             }
-            None => Err(Error::value(
-                "particles.sleep",
+            None => Err(Error::corrupt(
+                TABLE_FILE,
                 "change stamps saved, but the scene has no [sleeping]",
             )),
         }

@@ -8,14 +8,14 @@
 //! scene copy at it (with its CRC-32), so a run folder needs nothing outside
 //! itself to resume or verify.
 
-use crate::checkpoint::{bad_file, crc32};
 use crate::error::{Error, Result};
+use crate::fsio::checksum::crc32;
 use crate::grid::Dims;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The name of the stored heights in a run folder.
-pub const BASE_FILE: &str = "base.csv";
+pub use crate::run::layout::BASE_FILE;
 
 /// `[base]`: where the surface comes from and how its values become
 /// heights: `height = round(value · scale + offset)` voxels, at least 0.
@@ -129,7 +129,7 @@ impl BaseSpec {
         if let Some(want) = self.crc32
             && crc32(&bytes) != want
         {
-            return Err(bad_file(
+            return Err(Error::corrupt(
                 path,
                 format!(
                     "CRC-32 {}, but the scene says {want}: the base map was changed since the run stored it; put it back",
@@ -149,7 +149,7 @@ impl BaseSpec {
     pub fn heights(&self, raw: &RawMap, path: &Path, d: &Dims) -> Result<Vec<u32>> {
         let (nx, ny) = (d.nx as usize, d.ny as usize);
         if (raw.width, raw.height) != (nx, ny) && !self.resample {
-            return Err(bad_file(
+            return Err(Error::corrupt(
                 path,
                 format!(
                     "a map of {} x {} columns, but the box has {nx} x {ny}; give a map of that size or set \
@@ -223,7 +223,7 @@ fn extension(path: &Path) -> String {
 
 /// A grey PNG's levels (8 or 16 bits; lower depths are expanded).
 fn read_png(path: &Path, bytes: &[u8]) -> Result<RawMap> {
-    let bad = |why: String| bad_file(path, why);
+    let bad = |why: String| Error::corrupt(path, why);
     let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::EXPAND);
     let mut reader = decoder
@@ -268,7 +268,7 @@ fn read_png(path: &Path, bytes: &[u8]) -> Result<RawMap> {
 
 /// A CSV of numbers: one row per y, the same count in every row.
 fn read_csv(path: &Path, bytes: &[u8]) -> Result<RawMap> {
-    let bad = |why: String| bad_file(path, why);
+    let bad = |why: String| Error::corrupt(path, why);
     let text = std::str::from_utf8(bytes).map_err(|_| bad("not UTF-8 text".into()))?;
     let mut values = Vec::new();
     let (mut width, mut height) = (0, 0);

@@ -277,10 +277,9 @@ pub fn store_base(
     dir: &std::path::Path,
 ) -> Result<BaseSpec> {
     let (stored, text) = spec.stored(heights, nx);
-    let path = dir.join(BASE_FILE);
-    let tmp = dir.join(format!("{BASE_FILE}.tmp"));
-    crate::checkpoint::write_synced(&tmp, text.as_bytes())?;
-    crate::checkpoint::rename(&tmp, &path)?;
+    crate::fsio::atomic::write_atomic(&dir.join(BASE_FILE), |w| {
+        std::io::Write::write_all(w, text.as_bytes())
+    })?;
     Ok(stored)
 }
 

@@ -1,5 +1,6 @@
-//! File-system helpers: the atomic write every writer uses, and the folder
-//! lock.
+//! File-system helpers: the atomic write every writer uses, the CRC-32 of
+//! files and box words, and the folder lock.
 
 pub mod atomic;
+pub mod checksum;
 pub mod lock;
