@@ -45,9 +45,9 @@ pub enum Error {
     #[error(
         "box of {bytes} bytes does not fit: the checkpoints of a box in memory need {} on the disk of {} \
          (two copies of the box while one replaces the other), and only {} is free",
-        crate::plan::human_bytes(*need),
+        crate::human::human_bytes(*need),
         disk.display(),
-        crate::plan::human_bytes(*free)
+        crate::human::human_bytes(*free)
     )]
     CheckpointRoom {
         bytes: u64,

@@ -26,6 +26,7 @@ pub mod export;
 pub mod fixed;
 pub mod fsio;
 pub mod grid;
+pub mod human;
 pub mod limits;
 pub mod orient;
 pub mod output;

@@ -1,5 +1,5 @@
 //! The particle record: everything needed to re-draw a particle from its
-//! metadata alone (DESIGN §1: identities live outside the bit box).
+//! metadata alone (identities live outside the bit box: docs/design.md, §1).
 
 /// One particle. 24 bytes; the budget is 64.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -4,6 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::grid::{Backing, Dims};
+use crate::human::human_bytes;
 use crate::particle::Particle;
 use crate::run::layout::BOX_FILE;
 use crate::scene::{Class, Setup};
@@ -276,21 +277,6 @@ fn available_memory() -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// Bytes in B, KiB, MiB, GiB or TiB.
-pub fn human_bytes(bytes: u64) -> String {
-    let units = ["B", "KiB", "MiB", "GiB", "TiB"];
-    let mut v = bytes as f64;
-    let mut u = 0;
-    while v >= 1024.0 && u + 1 < units.len() {
-        v /= 1024.0;
-        u += 1;
-    }
-    if u == 0 {
-        format!("{bytes} B")
-    } else {
-        format!("{v:.1} {}", units[u])
-    }
-}
 /// The bytes of class `c`'s sprite in a box of `dims`; for a turning class,
 /// which keeps no shells but one turned sprite per orientation it visits,
 /// of one at an oblique orientation (45°, 35°, 20°), about the size of

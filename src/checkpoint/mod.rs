@@ -1,4 +1,4 @@
-//! Run folders as checkpoints (DESIGN §6): the folder of a run holds
+//! Run folders as checkpoints (docs/design.md, §5): the folder of a run holds
 //! everything needed to go on after an interruption or a crash, and to
 //! check that nothing in it was lost or damaged.
 //!

@@ -1,4 +1,4 @@
-//! Writing a checkpoint: complete or absent, never half (DESIGN §6).
+//! Writing a checkpoint: complete or absent, never half (docs/design.md, §5).
 //!
 //! 1. The box: a mapped box is flushed to `box.bits` (and waited for); a box
 //!    in memory is written to `box.bits.tmp`, synced and renamed over
@@ -23,7 +23,7 @@ use super::state::{self, BackingKind, FileSum, RunState};
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::fsio::atomic::{rename, sync_dir, write_synced};
+use crate::fsio::atomic::{rename, sync_dir, tmp_path, write_synced};
 use crate::fsio::checksum::crc32_words;
 use crate::run::layout::BOX_FILE;
 use std::path::Path;
@@ -64,7 +64,7 @@ pub fn save(dir: &Path, engine: &Engine, meta: &RunMeta) -> Result<Saved> {
         grid.save(&box_path)?;
         BackingKind::Mmap
     } else {
-        let tmp = dir.join(format!("{BOX_FILE}.tmp"));
+        let tmp = tmp_path(&box_path);
         write_synced(&tmp, bytemuck::cast_slice(grid.words()))?;
         rename(&tmp, &box_path)?;
         BackingKind::Memory
@@ -103,7 +103,7 @@ pub fn save(dir: &Path, engine: &Engine, meta: &RunMeta) -> Result<Saved> {
         shape_files: meta.shape_files.clone(),
     };
     let state_path = dir.join(STATE_FILE);
-    let state_tmp = dir.join(format!("{STATE_FILE}.tmp"));
+    let state_tmp = tmp_path(&state_path);
     write_synced(&state_tmp, &state::encode(&state))?;
     sync_dir(dir)?;
     rename(&state_tmp, &state_path)?;

@@ -1,5 +1,5 @@
 //! `particles.bin`: the particle table of a checkpoint, everything needed to
-//! re-draw the box (DESIGN §1: identities live outside the bit box).
+//! re-draw the box (identities live outside the bit box: docs/design.md, §1).
 //!
 //! Little-endian throughout. A 32-byte header, then one 24-byte record per
 //! particle, by id, then (version 2, runs with sleeping) the change stamps:

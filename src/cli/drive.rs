@@ -7,7 +7,7 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
-use voxpack::plan::human_bytes;
+use voxpack::human::human_bytes;
 use voxpack::run::{Interrupt, Outcome, Progress, Session, drive};
 
 /// Exit code of a run stopped by Ctrl-C (SIGINT) or SIGTERM after its

@@ -7,7 +7,7 @@ use super::common::one_line;
 use clap::ValueEnum;
 use std::path::PathBuf;
 use voxpack::export::{self, Data, Format, Request};
-use voxpack::plan::human_bytes;
+use voxpack::human::human_bytes;
 use voxpack::run::RunFolder;
 use voxpack::stats::{Packing, Region, RegionSpec};
 

@@ -1,4 +1,4 @@
-//! The movement rule (DESIGN §1) and the trial moves that apply it.
+//! The movement rule (docs/design.md, §1) and the trial moves that apply it.
 //!
 //! Each step a particle draws −1 or +1 on every axis with probability ½;
 //! an upward z part is kept only with the rebound probability, otherwise it

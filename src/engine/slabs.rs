@@ -1,4 +1,4 @@
-//! Slab borders for the parallel sweep (DESIGN §5).
+//! Slab borders for the parallel sweep (docs/design.md, §4).
 //!
 //! A step has two parallel phases. Phase A cuts the box into horizontal
 //! slabs with borders balanced by particle count; phase B uses borders half

@@ -1,4 +1,4 @@
-//! Sleeping particles (issue #7): a coarse grid of change stamps, and who
+//! Sleeping particles: a coarse grid of change stamps, and who
 //! may skip a step.
 //!
 //! The box is cut into cubic cells; a cell's stamp is 1 + the last step in

@@ -1,5 +1,5 @@
 //! Exports of a packed box, or of a region of it, in the formats users'
-//! tools read (DESIGN §8):
+//! tools read (docs/stats-and-export.md):
 //!
 //! | format | files | read by |
 //! |---|---|---|

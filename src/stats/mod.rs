@@ -1,4 +1,4 @@
-//! Measurements of a packed box (DESIGN §7), each in its own file:
+//! Measurements of a packed box (docs/stats-and-export.md), each in its own file:
 //!
 //! | file | measures |
 //! |---|---|
