@@ -141,6 +141,12 @@ pub enum Setting {
     BulkRegion,
     /// The memory budget of the label slabs or of an export.
     MemoryBudget,
+    /// The formats of an export.
+    ExportFormat,
+    /// The region of the box an export writes.
+    ExportRegion,
+    /// What an export writes per voxel (occupancy, labels, species).
+    ExportData,
 }
 
 impl std::fmt::Display for Setting {
@@ -151,6 +157,9 @@ impl std::fmt::Display for Setting {
             Setting::Repeats => "repeats",
             Setting::BulkRegion => "bulk region",
             Setting::MemoryBudget => "memory budget",
+            Setting::ExportFormat => "export format",
+            Setting::ExportRegion => "export region",
+            Setting::ExportData => "export data",
         })
     }
 }

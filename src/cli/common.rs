@@ -47,6 +47,9 @@ pub fn with_flags(e: Error) -> anyhow::Error {
                 Setting::Repeats => "--repeats",
                 Setting::BulkRegion => "--bulk",
                 Setting::MemoryBudget => "--memory-mib",
+                Setting::ExportFormat => "--format",
+                Setting::ExportRegion => "--region",
+                Setting::ExportData => "--data",
             };
             return e.for_option(setting, flag).into();
         }

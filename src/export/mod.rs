@@ -279,16 +279,16 @@ fn targets(req: &Request) -> Vec<(PathBuf, Option<Format>)> {
 /// one layer of the region and the fixed costs). Nothing is written.
 pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
     if req.formats.is_empty() {
-        return Err(Error::option(
-            "--format",
+        return Err(Error::setting(
+            Setting::ExportFormat,
             "none given; give raw, npy or vtk",
         ));
     }
     let r = &req.region;
     let d = packing.dims();
     if r.is_empty() || r.x[1] > d.nx || r.y[1] > d.ny || r.z[1] > d.nz {
-        return Err(Error::option(
-            "--region",
+        return Err(Error::setting(
+            Setting::ExportRegion,
             format!(
                 "{} does not lie inside the box ({} x {} x {}) or holds no voxel",
                 r.text(),
@@ -300,8 +300,8 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
     }
     let voxels = r.voxels();
     if req.formats.contains(&Format::Vtk) && voxels > vtk::MAX_VOXELS {
-        return Err(Error::option(
-            "--format",
+        return Err(Error::setting(
+            Setting::ExportFormat,
             format!(
                 "vtk: the region holds {voxels} voxels, more than the {} (2^26) a legacy VTK export allows \
                  (ParaView reads it whole into memory); export a smaller --region, or use raw (with .nhdr and .mhd) or npy",
@@ -312,16 +312,16 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
     // 255 marks the fixed voxels.
     let species = packing.scene_species_count();
     if req.data == Data::Species && species > 254 {
-        return Err(Error::option(
-            "--data",
+        return Err(Error::setting(
+            Setting::ExportData,
             format!(
                 "species: {species} species do not fit the u8 values (at most 254; 255 marks fixed voxels); use labels",
             ),
         ));
     }
     if req.data == Data::Labels && packing.particles.len() >= u32::MAX as usize {
-        return Err(Error::option(
-            "--data",
+        return Err(Error::setting(
+            Setting::ExportData,
             "labels: too many particles for u32 labels",
         ));
     }
