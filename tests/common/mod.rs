@@ -1,18 +1,86 @@
-//! Helpers shared by the end-to-end tests.
+//! Helpers shared by the integration tests: the one place that builds a
+//! scene or an engine from scene text (so that a change of the library's
+//! scene or engine API touches this folder only), the invariants every
+//! packing keeps, temporary folders and a cube mesh. The submodules hold
+//! the CLI runner (`cli`), the scene builder (`builder`), hand-built boxes
+//! (`boxes`), the readers of exported volumes (`readers`) and the counting
+//! allocator (`alloc`).
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+pub mod alloc;
+pub mod boxes;
+pub mod builder;
+pub mod cli;
+pub mod readers;
+
+pub use builder::{SceneBuilder, Species, Value};
+pub use cli::{bin, ok, s, spawn, stderr, text, voxpack, write_file};
+pub use voxpack::{Engine, Error, Grid, Scene};
+
+use std::path::{Path, PathBuf};
 use voxpack::engine::redraw;
-use voxpack::{Engine, Scene};
 
 /// Path of a file in the repository.
 pub fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
+/// A fresh temporary folder, removed when dropped.
+pub fn tempdir() -> tempfile::TempDir {
+    tempfile::tempdir().expect("a temporary folder")
+}
+
+/// The scene of `text`, or the library's error.
+pub fn parse(text: &str) -> voxpack::Result<Scene> {
+    Scene::parse(text)
+}
+
+/// The scene of `text`, which must be valid.
+pub fn scene(text: &str) -> Scene {
+    parse(text).unwrap_or_else(|e| panic!("invalid scene: {e}\n{text}"))
+}
+
+/// The error of a scene that must be refused.
+pub fn scene_error(text: &str) -> Error {
+    match parse(text) {
+        Ok(_) => panic!("scene accepted:\n{text}"),
+        Err(e) => e,
+    }
+}
+
+/// The scene file at `path`, or the library's error.
+pub fn load(path: &Path) -> voxpack::Result<Scene> {
+    Scene::load(path)
+}
+
+/// The scene file at `path`, which must be valid.
+pub fn load_scene(path: &Path) -> Scene {
+    load(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// An in-memory engine for `scene`, not yet stepped.
+pub fn engine_of(scene: Scene) -> Engine {
+    Engine::in_memory(scene).expect("engine")
+}
+
+/// An engine for `scene` on the box `grid` (e.g. a sparse mapped file).
+pub fn engine_on(scene: Scene, grid: Grid) -> Engine {
+    Engine::new(scene, grid).expect("engine")
+}
+
+/// An in-memory engine for the scene of `text`, not yet stepped.
+pub fn engine(text: &str) -> Engine {
+    engine_of(scene(text))
+}
+
+/// An in-memory engine for the scene file at `path`, not yet stepped.
+pub fn engine_at(path: &Path) -> Engine {
+    engine_of(load_scene(path))
+}
+
 /// Runs a scene given as TOML text to its stop.
 pub fn run_scene(text: &str) -> Engine {
-    let mut engine = Engine::in_memory(Scene::parse(text).expect("valid scene")).expect("engine");
+    let mut engine = engine(text);
     engine.run(|_| {});
     engine
 }
@@ -90,4 +158,38 @@ pub fn cube_mesh(side: f64) -> Vec<[[f64; 3]; 3]> {
     .iter()
     .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
     .collect()
+}
+
+/// 120 particles of two species (the spheres in two size classes) in a
+/// walled 70 × 26 × 40 box, stopped at step 250: the scene of the export
+/// and stats tests.
+pub const EXPORT_SCENE: &str = r#"
+seed = 11
+[box]
+nx = 70
+ny = 26
+nz = 40
+x = "wall"
+[stop]
+max_steps = 250
+[output]
+bulk_margin = 3
+[[species]]
+name = "ball"
+shape = "sphere"
+count = 60
+[species.sizes]
+table = [[5.0, 0.5], [7.0, 0.5]]
+[[species]]
+name = "brick"
+shape = "cuboid"
+size = [9, 4, 3]
+count = 60
+"#;
+
+/// Whether `e` is an error about the file `name` (missing, unreadable or
+/// not what it should hold): the one place that knows which variant says
+/// so, today `Error::Io` (a corrupt file is `Io` with `InvalidData`).
+pub fn is_file_error(e: &Error, name: &str) -> bool {
+    matches!(e, Error::Io { path, .. } if path.ends_with(name))
 }

@@ -1,21 +1,9 @@
 //! The `voxpack` binary end to end: a real packing, its files, and the
 //! errors a user can cause.
 
-mod common;
-
+use crate::common::{bin, s, stderr, tempdir, voxpack, write_file};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn voxpack(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_voxpack"))
-        .args(args)
-        .output()
-        .expect("run voxpack")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use std::process::Command;
 
 const SMALL: &str = r#"
 seed = 4
@@ -39,14 +27,12 @@ count = 40
 "#;
 
 fn write_scene(dir: &Path, name: &str, text: &str) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path.to_str().unwrap().to_string()
+    s(&write_file(dir, name, text)).to_string()
 }
 
 #[test]
 fn run_writes_every_result_and_says_where() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let scene = write_scene(dir.path(), "small.toml", SMALL);
     let out = dir.path().join("out");
     let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet"]);
@@ -81,7 +67,7 @@ fn run_writes_every_result_and_says_where() {
 
 #[test]
 fn mmap_and_memory_backings_give_the_same_box() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let scene = write_scene(dir.path(), "small.toml", SMALL);
     let mut boxes = Vec::new();
     for backing in ["memory", "mmap"] {
@@ -107,7 +93,7 @@ fn mmap_and_memory_backings_give_the_same_box() {
 
 #[test]
 fn a_folder_holding_a_run_is_refused_and_left_alone() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let scene = write_scene(dir.path(), "small.toml", SMALL);
     let out = dir.path().join("out");
     assert!(
@@ -132,7 +118,7 @@ fn a_folder_holding_a_run_is_refused_and_left_alone() {
 
 #[test]
 fn a_bad_scene_fails_naming_the_key_and_writes_nothing() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let scene = write_scene(
         dir.path(),
         "bad.toml",
@@ -150,7 +136,7 @@ fn a_bad_scene_fails_naming_the_key_and_writes_nothing() {
 
 #[test]
 fn a_box_too_large_for_memory_or_disk_is_refused_before_anything_is_written() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let huge = SMALL.replace(
         "nx = 48\nny = 40\nnz = 60",
         "nx = 200000\nny = 200000\nnz = 1000",
@@ -183,7 +169,7 @@ fn a_box_too_large_for_memory_or_disk_is_refused_before_anything_is_written() {
 
 #[test]
 fn check_describes_the_scene() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let scene = write_scene(dir.path(), "small.toml", SMALL);
     let o = voxpack(&["check", &scene]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -215,7 +201,7 @@ fn help_is_available_for_every_command() {
 
 #[test]
 fn bench_scaling_interleaves_rounds_and_writes_its_table() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let scene = write_scene(dir.path(), "small.toml", SMALL);
     let out = dir.path().join("scaling");
     let o = voxpack(&[
@@ -249,15 +235,12 @@ fn bench_scaling_interleaves_rounds_and_writes_its_table() {
 
 #[test]
 fn a_reader_that_closes_the_pipe_early_causes_no_panic() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let scene = write_scene(dir.path(), "small.toml", SMALL);
     // `true` exits without reading, long before voxpack writes its report.
     let o = Command::new("sh")
         .arg("-c")
-        .arg(format!(
-            "'{}' check '{scene}' | true",
-            env!("CARGO_BIN_EXE_voxpack")
-        ))
+        .arg(format!("'{}' check '{scene}' | true", bin()))
         .output()
         .expect("run sh");
     assert!(o.status.success(), "{}", stderr(&o));

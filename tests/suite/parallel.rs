@@ -2,42 +2,24 @@
 //! the re-draw invariant after parallel runs, and slabs that really run in
 //! parallel phases.
 
-mod common;
-
-use common::*;
-use voxpack::{Engine, Scene};
+use crate::common::*;
 
 /// A scene deep enough for several slabs: walls in x, mixed shapes.
-const DEEP: &str = r#"
-seed = 21
-rebound = 0.2
-[box]
-nx = 60
-ny = 50
-nz = 160
-x = "wall"
-[insertion]
-per_event = 4
-every = 2
-[stop]
-max_steps = 900
-[[species]]
-shape = "sphere"
-diameter = 7
-count = 300
-[[species]]
-shape = "cuboid"
-size = [9, 5, 3]
-count = 200
-[[species]]
-shape = "cylinder"
-diameter = 5
-length = 8
-count = 100
-"#;
+fn deep() -> SceneBuilder {
+    SceneBuilder::new(21)
+        .rebound(0.2)
+        .box_size(60, 50, 160)
+        .x("wall")
+        .insertion("per_event", 4)
+        .insertion("every", 2)
+        .max_steps(900)
+        .species(Species::sphere(7).count(300))
+        .species(Species::cuboid([9, 5, 3]).count(200))
+        .species(Species::cylinder(5, 8).count(100))
+}
 
 fn run_with(text: &str, threads: usize, slabs: Option<usize>) -> Engine {
-    let mut engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+    let mut engine = engine(text);
     engine.set_threads(threads).unwrap();
     engine.set_slab_limit(slabs);
     engine.run(|_| {});
@@ -69,7 +51,7 @@ fn assert_same_on_any_thread_count(text: &str) -> Engine {
 
 #[test]
 fn one_to_four_threads_give_bit_identical_results() {
-    for text in [DEEP.to_string(), DEEP.replace("\"wall\"", "\"periodic\"")] {
+    for text in [deep().toml(), deep().x("periodic").toml()] {
         let reference = assert_same_on_any_thread_count(&text);
         assert!(reference.particles().len() == 600);
         let moves = reference.moves();
@@ -80,13 +62,16 @@ fn one_to_four_threads_give_bit_identical_results() {
     }
 }
 
-/// DEEP with turning platelets and needles.
+/// `deep()` with turning platelets and needles.
 fn deep_turning() -> String {
-    DEEP.replace(
-        "size = [9, 5, 3]\ncount = 200",
-        "size = [9, 5, 3]\ncount = 200\n[species.rotation]\nstep = 10\nmax_change = 20\ninitial = \"random\"",
-    )
-    .replace("length = 8\ncount = 100", "length = 8\ncount = 100\n[species.rotation]\nstep = 15\nmax_deviation = [45, 45, 0]")
+    deep()
+        .edit_species(1, |s| {
+            s.rotation("step", 10)
+                .rotation("max_change", 20)
+                .rotation("initial", "random")
+        })
+        .edit_species(2, |s| s.turning(15, [45, 45, 0]))
+        .toml()
 }
 
 #[test]
@@ -105,7 +90,7 @@ fn with_rotation_one_to_four_threads_give_bit_identical_results() {
 #[test]
 fn parallel_runs_keep_the_redraw_invariant() {
     for threads in [1, 3] {
-        let e = run_with(DEEP, threads, None);
+        let e = run_with(&deep().toml(), threads, None);
         assert_redraw_invariant(&e);
         assert_inside_walls(&e);
     }
@@ -113,11 +98,11 @@ fn parallel_runs_keep_the_redraw_invariant() {
 
 #[test]
 fn the_serial_reference_sweep_is_valid_and_counts_as_serial() {
-    let serial = run_with(DEEP, 2, Some(1));
+    let serial = run_with(&deep().toml(), 2, Some(1));
     assert_redraw_invariant(&serial);
     let m = serial.moves();
     assert_eq!(m.serial, m.trials, "one slab: every move is serial");
-    let parallel = run_with(DEEP, 2, None);
+    let parallel = run_with(&deep().toml(), 2, None);
     // Another order of moves gives another, equally valid packing.
     assert!(serial.grid().words() != parallel.grid().words());
 }

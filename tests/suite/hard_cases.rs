@@ -1,25 +1,23 @@
 //! Hard cases that must stay stable: each asserts the re-draw invariant (no
 //! overlap, nothing lost) and a property of its own.
 
-mod common;
-
-use common::*;
+use crate::common::*;
+use voxpack::StopReason;
 use voxpack::engine::scene_dims;
 use voxpack::rng::entry_stream;
-use voxpack::{Engine, Grid, Scene, StopReason};
 
-/// A scene of one or more `[[species]]` blocks in a box.
-fn scene(box_: &str, extra: &str, species: &str) -> String {
-    format!("seed = 9\nrebound = 0.2\n[box]\n{box_}\n{extra}\n{species}")
+/// A scene in an `nx` × `ny` × `nz` box, without species yet.
+fn hard(nx: u32, ny: u32, nz: u32) -> SceneBuilder {
+    SceneBuilder::new(9).rebound(0.2).box_size(nx, ny, nz)
 }
 
 #[test]
 fn one_voxel_particles() {
-    let text = scene(
-        "nx = 20\nny = 20\nnz = 24",
-        "[insertion]\nper_event = 5\n[stop]\nmax_steps = 600",
-        "[[species]]\nshape = \"cuboid\"\nsize = [1, 1, 1]\ncount = 800",
-    );
+    let text = hard(20, 20, 24)
+        .insertion("per_event", 5)
+        .max_steps(600)
+        .species(Species::cuboid([1, 1, 1]).count(800))
+        .toml();
     let e = run_scene(&text);
     assert_eq!(e.particles().len(), 800);
     assert_eq!(e.grid().count_solid(), 800);
@@ -30,11 +28,12 @@ fn one_voxel_particles() {
 #[test]
 fn particles_almost_as_wide_as_the_box() {
     // 38 of 40 voxels between walls: two x positions to move between.
-    let text = scene(
-        "nx = 40\nny = 41\nnz = 30\nx = \"wall\"\ny = \"wall\"",
-        "[insertion]\nevery = 10\n[stop]\nmax_steps = 500",
-        "[[species]]\nshape = \"cuboid\"\nsize = [38, 39, 2]\ncount = 6",
-    );
+    let text = hard(40, 41, 30)
+        .walled()
+        .insertion("every", 10)
+        .max_steps(500)
+        .species(Species::cuboid([38, 39, 2]).count(6))
+        .toml();
     let e = run_scene(&text);
     assert_eq!(e.particles().len(), 6);
     assert!(
@@ -47,12 +46,12 @@ fn particles_almost_as_wide_as_the_box() {
 
 #[test]
 fn a_size_ratio_of_1_to_20_in_one_bed() {
-    let text = scene(
-        "nx = 90\nny = 90\nnz = 120",
-        "[insertion]\nper_event = 4\n[stop]\nmax_steps = 900",
-        "[[species]]\nshape = \"sphere\"\ndiameter = 2\ncount = 600\n\
-         [[species]]\nshape = \"sphere\"\ndiameter = 40\ncount = 6",
-    );
+    let text = hard(90, 90, 120)
+        .insertion("per_event", 4)
+        .max_steps(900)
+        .species(Species::sphere(2).count(600))
+        .species(Species::sphere(40).count(6))
+        .toml();
     let e = run_scene(&text);
     assert_eq!(e.particles().len(), 606);
     assert_redraw_invariant(&e);
@@ -61,15 +60,26 @@ fn a_size_ratio_of_1_to_20_in_one_bed() {
 
 #[test]
 fn needles_and_platelets_turning_over_a_long_run_keep_their_limits() {
-    let text = scene(
-        "nx = 60\nny = 60\nnz = 70",
-        "[insertion]\nper_event = 2\nevery = 5\n[stop]\nmax_steps = 6000\nsettle_window = 1000000",
-        "[[species]]\nshape = \"cuboid\"\nsize = [2, 2, 20]\ncount = 25\n\
-         [species.rotation]\nstep = 15\nmax_deviation = [45, 30, 180]\nmax_change = 15\ninitial = \"random\"\n\
-         [[species]]\nshape = \"cuboid\"\nsize = [16, 16, 2]\ncount = 25\n\
-         [species.rotation]\nstep = 10\nmax_deviation = [20, 20, 180]\nmax_change = 10",
-    );
-    let mut e = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
+    let text = hard(60, 60, 70)
+        .insertion("per_event", 2)
+        .insertion("every", 5)
+        .max_steps(6000)
+        .stop("settle_window", 1_000_000)
+        .species(
+            Species::cuboid([2, 2, 20])
+                .count(25)
+                .turning(15, [45, 30, 180])
+                .rotation("max_change", 15)
+                .rotation("initial", "random"),
+        )
+        .species(
+            Species::cuboid([16, 16, 2])
+                .count(25)
+                .turning(10, [20, 20, 180])
+                .rotation("max_change", 10),
+        )
+        .toml();
+    let mut e = engine(&text);
     let seed = e.scene().seed;
     e.run(|e| {
         if e.step() % 100 == 0 {
@@ -93,12 +103,17 @@ fn needles_and_platelets_turning_over_a_long_run_keep_their_limits() {
 
 #[test]
 fn prime_sides_and_rows_that_are_not_whole_words() {
-    for boundaries in ["", "x = \"wall\"\ny = \"wall\""] {
-        let text = scene(
-            &format!("nx = 67\nny = 53\nnz = 71\n{boundaries}"),
-            "[insertion]\nper_event = 3\n[stop]\nmax_steps = 500",
-            "[[species]]\nshape = \"ellipsoid\"\nsize = [9, 7, 5]\ncount = 150",
-        );
+    let periodic = hard(67, 53, 71);
+    for b in [periodic.clone(), periodic.walled()] {
+        let text = b
+            .insertion("per_event", 3)
+            .max_steps(500)
+            .species(
+                Species::shape("ellipsoid")
+                    .set("size", vec![9, 7, 5])
+                    .count(150),
+            )
+            .toml();
         let e = run_scene(&text);
         assert_eq!(e.particles().len(), 150);
         assert_redraw_invariant(&e);
@@ -108,11 +123,11 @@ fn prime_sides_and_rows_that_are_not_whole_words() {
 
 #[test]
 fn particles_straddle_both_periodic_edges_at_once() {
-    let text = scene(
-        "nx = 37\nny = 29\nnz = 40",
-        "[insertion]\nper_event = 2\n[stop]\nmax_steps = 400",
-        "[[species]]\nshape = \"cuboid\"\nsize = [12, 10, 4]\ncount = 60",
-    );
+    let text = hard(37, 29, 40)
+        .insertion("per_event", 2)
+        .max_steps(400)
+        .species(Species::cuboid([12, 10, 4]).count(60))
+        .toml();
     let e = run_scene(&text);
     let d = e.grid().dims();
     let straddling = e
@@ -134,11 +149,11 @@ fn particles_straddle_both_periodic_edges_at_once() {
 
 #[test]
 fn a_box_that_fills_to_the_top_stops_with_box_full() {
-    let text = scene(
-        "nx = 24\nny = 24\nnz = 30",
-        "[insertion]\nper_event = 4\ngive_up_after = 50",
-        "[[species]]\nshape = \"sphere\"\ndiameter = 6\ncount = 2000",
-    );
+    let text = hard(24, 24, 30)
+        .insertion("per_event", 4)
+        .insertion("give_up_after", 50)
+        .species(Species::sphere(6).count(2000))
+        .toml();
     let e = run_scene(&text);
     match e.stop_reason() {
         Some(StopReason::BoxFull { placed, total }) => {
@@ -155,15 +170,15 @@ fn a_box_that_fills_to_the_top_stops_with_box_full() {
 
 #[test]
 fn rebound_0_never_moves_up_and_rebound_1_stays_valid() {
-    let text = |rebound: &str| {
-        scene(
-            "nx = 40\nny = 40\nnz = 50",
-            "[insertion]\nper_event = 2\n[stop]\nmax_steps = 600",
-            "[[species]]\nshape = \"sphere\"\ndiameter = 7\ncount = 80",
-        )
-        .replace("rebound = 0.2", &format!("rebound = {rebound}"))
+    let text = |rebound: f64| {
+        hard(40, 40, 50)
+            .rebound(rebound)
+            .insertion("per_event", 2)
+            .max_steps(600)
+            .species(Species::sphere(7).count(80))
+            .toml()
     };
-    let mut e = Engine::in_memory(Scene::parse(&text("0.0")).unwrap()).unwrap();
+    let mut e = engine(&text(0.0));
     let mut heights: Vec<i32> = Vec::new();
     e.run(|e| {
         heights.resize(e.particles().len(), i32::MAX);
@@ -179,21 +194,26 @@ fn rebound_0_never_moves_up_and_rebound_1_stays_valid() {
         }
     });
     assert_redraw_invariant(&e);
-    let up = run_scene(&text("1.0"));
+    let up = run_scene(&text(1.0));
     assert_redraw_invariant(&up);
     assert_inside_walls(&up);
 }
 
 #[test]
 fn a_million_steps_of_a_small_scene_stay_in_the_box() {
-    let text = scene(
-        "nx = 16\nny = 16\nnz = 16",
-        "[stop]\nmax_steps = 1000000\nsettle_window = 1000000",
-        "[[species]]\nshape = \"cuboid\"\nsize = [4, 3, 2]\ncount = 4\n\
-         [species.rotation]\nstep = 30\nmax_deviation = [60, 30, 90]\nmax_change = 30\ninitial = \"random\"",
-    )
-    .replace("rebound = 0.2", "rebound = 0.9");
-    let mut e = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
+    let text = hard(16, 16, 16)
+        .rebound(0.9)
+        .max_steps(1_000_000)
+        .stop("settle_window", 1_000_000)
+        .species(
+            Species::cuboid([4, 3, 2])
+                .count(4)
+                .turning(30, [60, 30, 90])
+                .rotation("max_change", 30)
+                .rotation("initial", "random"),
+        )
+        .toml();
+    let mut e = engine(&text);
     let seed = e.scene().seed;
     e.run(|e| {
         if e.step() % 1000 == 0 {
@@ -218,18 +238,18 @@ fn a_box_of_more_than_2_to_the_32_voxels_packs_correctly() {
     // MB of address space; only the pages touched take disk).
     // Rebound 1: no drift, so the spheres stay near the top, where voxel
     // indices pass 2^32 (layer 1024 starts at 1024 · 2048² = 2^32).
-    let text = scene(
-        "nx = 2048\nny = 2048\nnz = 1060",
-        "[insertion]\nper_event = 10\n[stop]\nmax_steps = 300",
-        "[[species]]\nshape = \"sphere\"\ndiameter = 9\ncount = 40",
-    )
-    .replace("rebound = 0.2", "rebound = 1.0");
-    let scene = Scene::parse(&text).unwrap();
+    let text = hard(2048, 2048, 1060)
+        .rebound(1.0)
+        .insertion("per_event", 10)
+        .max_steps(300)
+        .species(Species::sphere(9).count(40))
+        .toml();
+    let scene = scene(&text);
     let dims = scene_dims(&scene);
     assert!(dims.voxels() > 1 << 32);
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let grid = Grid::create_sparse(dims, &dir.path().join("box.bits")).unwrap();
-    let mut e = Engine::new(scene, grid).unwrap();
+    let mut e = engine_on(scene, grid);
     e.run(|_| {});
     assert_eq!(e.particles().len(), 40);
     // Every voxel of every particle is set, and nothing else is.

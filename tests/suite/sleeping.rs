@@ -2,37 +2,28 @@
 //! skip their trials until a move wakes them; the run stays deterministic on
 //! any thread count, resumable bit for bit, and a valid packing.
 
-mod common;
+use crate::common::*;
 
-use common::*;
-use voxpack::{Engine, Scene};
+/// Spheres entering one at a time, without `[sleeping]`.
+fn awake() -> SceneBuilder {
+    SceneBuilder::new(21)
+        .rebound(0.1)
+        .box_size(48, 48, 90)
+        .insertion("per_event", 1)
+        .insertion("every", 8)
+        .max_steps(1400)
+        .stop("settle_window", 1_000_000)
+        .species(Species::sphere(8).count(120))
+}
 
-/// Spheres entering one at a time: the bed below sleeps while newcomers
-/// land on it and wake its top.
-const ONE_BY_ONE: &str = r#"
-seed = 21
-rebound = 0.1
-[box]
-nx = 48
-ny = 48
-nz = 90
-[insertion]
-per_event = 1
-every = 8
-[stop]
-max_steps = 1400
-settle_window = 1000000
-[sleeping]
-after = 10
-cell = 4
-[[species]]
-shape = "sphere"
-diameter = 8
-count = 120
-"#;
+/// The same with sleeping: the bed below sleeps while newcomers land on it
+/// and wake its top.
+fn one_by_one() -> SceneBuilder {
+    awake().sleeping("after", 10).sleeping("cell", 4)
+}
 
-fn engine(text: &str, threads: usize) -> Engine {
-    let mut e = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+fn engine_on_threads(text: &str, threads: usize) -> Engine {
+    let mut e = engine(text);
     e.set_threads(threads).unwrap();
     e
 }
@@ -41,7 +32,7 @@ fn engine(text: &str, threads: usize) -> Engine {
 fn sleeping_runs_are_identical_on_any_thread_count_and_valid() {
     let mut runs = Vec::new();
     for threads in [1, 2, 3] {
-        let mut e = engine(ONE_BY_ONE, threads);
+        let mut e = engine_on_threads(&one_by_one().toml(), threads);
         e.run(|_| {});
         assert_redraw_invariant(&e);
         assert_inside_walls(&e);
@@ -56,7 +47,7 @@ fn sleeping_runs_are_identical_on_any_thread_count_and_valid() {
     // Some particle-steps of a bed at rest are skipped (few: beds of this
     // rule rattle, see runs/effects).
     assert!(m.slept > m.trials / 100, "{m:?}");
-    let awake = run_scene(&ONE_BY_ONE.replace("[sleeping]\nafter = 10\ncell = 4\n", ""));
+    let awake = run_scene(&awake().toml());
     assert_eq!(awake.moves().slept, 0);
     assert_eq!(
         m.trials + m.slept,
@@ -68,7 +59,7 @@ fn sleeping_runs_are_identical_on_any_thread_count_and_valid() {
 #[test]
 fn sleepers_stay_put_and_wake_when_something_near_moves() {
     use std::collections::HashMap;
-    let mut e = engine(ONE_BY_ONE, 1);
+    let mut e = engine_on_threads(&one_by_one().toml(), 1);
     let mut sleepers: HashMap<u32, [i32; 3]> = HashMap::new();
     let (mut slept, mut woke, mut moved_asleep) = (0, 0, 0);
     e.run(|e| {
@@ -94,11 +85,13 @@ fn sleepers_stay_put_and_wake_when_something_near_moves() {
 
 #[test]
 fn shaking_wakes_everyone() {
-    let text = ONE_BY_ONE.replace(
-        "[sleeping]",
-        "[vibration]\nevery = 400\nduration = 100\nstart = 1100\nkick = 0.1\n[sleeping]",
-    );
-    let mut e = engine(&text, 1);
+    let text = one_by_one()
+        .vibration("every", 400)
+        .vibration("duration", 100)
+        .vibration("start", 1100)
+        .vibration("kick", 0.1)
+        .toml();
+    let mut e = engine_on_threads(&text, 1);
     let mut slept = Vec::new();
     e.run(|e| {
         if [1100, 1200].contains(&e.step()) {
@@ -111,29 +104,31 @@ fn shaking_wakes_everyone() {
 
 #[test]
 fn bad_sleeping_values_are_named() {
+    // A value out of range: a value error on the key.
     for (block, needle) in [
-        ("after = 0", "sleeping.after"),
-        ("cell = 2", "sleeping.cell"),
-        ("every = 3", "unknown field `every`"),
+        (awake().sleeping("after", 0), "sleeping.after"),
+        (awake().sleeping("cell", 2), "sleeping.cell"),
     ] {
-        let text = ONE_BY_ONE.replace("after = 10\ncell = 4", block);
-        let err = Scene::parse(&text).unwrap_err().to_string();
-        assert!(err.contains(needle), "{block}: {err}");
+        let err = scene_error(&block.toml());
+        assert!(
+            matches!(&err, Error::SceneValue { key, .. } if key == needle),
+            "{needle}: {err:?}"
+        );
+        assert!(err.to_string().contains(needle), "{needle}: {err}");
     }
+    // An unknown key: a syntax error naming it.
+    let err = scene_error(&awake().sleeping("every", 3).toml());
+    assert!(matches!(err, Error::SceneSyntax { .. }), "{err:?}");
+    let err = err.to_string();
+    assert!(err.contains("unknown field `every`"), "every: {err}");
 }
 
 #[test]
 fn a_sleeping_run_stopped_and_resumed_equals_the_straight_run() {
-    use std::process::Command;
-    let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("s.toml");
-    std::fs::write(&scene, ONE_BY_ONE).unwrap();
+    let dir = tempdir();
+    let scene = one_by_one().write(dir.path(), "s.toml");
     let voxpack = |args: &[&str]| {
-        let o = Command::new(env!("CARGO_BIN_EXE_voxpack"))
-            .args(args)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        ok(voxpack(args));
     };
     let (straight, stopped) = (dir.path().join("straight"), dir.path().join("stopped"));
     let path = |p: &std::path::Path| p.to_str().unwrap().to_string();

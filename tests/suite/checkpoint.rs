@@ -5,49 +5,15 @@
 //! anything being overwritten; and a box of more than 2^32 voxels addresses
 //! the right bits.
 
-mod common;
-
+use crate::common::{cube_mesh, ok, s, spawn, tempdir, text, voxpack, write_file};
 use std::collections::BTreeMap;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 use voxpack::grid::Dims;
 use voxpack::shape::stl;
 use voxpack::{Grid, ShapeSpec, Sprite};
-
-fn voxpack(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_voxpack"))
-        .args(args)
-        .output()
-        .expect("run voxpack")
-}
-
-fn spawn(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_voxpack"))
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start voxpack")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn ok(o: Output) -> Output {
-    assert!(o.status.success(), "voxpack failed:\n{}", text(&o));
-    o
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 /// 140 particles in a small walled box, the cuboids turning; the settle
 /// window is longer than the runs, so every run here ends at its step limit.
@@ -88,12 +54,6 @@ fn long_scene() -> String {
     SCENE
         .replace("max_steps = 360", "max_steps = 2500")
         .replace("count = 80", "count = 160")
-}
-
-fn scene_file(dir: &Path, name: &str, body: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, body).unwrap();
-    p
 }
 
 /// The files that must agree bit for bit between two runs.
@@ -156,8 +116,8 @@ fn signal(child: &Child, name: &str) {
 
 #[test]
 fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = scene_file(dir.path(), "s.toml", SCENE);
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "s.toml", SCENE);
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -237,8 +197,8 @@ fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
 
 #[test]
 fn ctrl_c_and_sigterm_checkpoint_and_say_how_to_resume() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = scene_file(dir.path(), "long.toml", &long_scene());
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "long.toml", &long_scene());
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -305,8 +265,8 @@ impl Lcg {
 
 #[test]
 fn killed_with_sigkill_at_random_moments_it_always_resumes_to_the_same_result() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = scene_file(dir.path(), "long.toml", &long_scene());
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "long.toml", &long_scene());
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -374,7 +334,7 @@ fn killed_with_sigkill_at_random_moments_it_always_resumes_to_the_same_result() 
 
 /// A finished run's folder.
 fn finished_run(dir: &Path, name: &str, backing: &str) -> PathBuf {
-    let scene = scene_file(dir, "s.toml", SCENE);
+    let scene = write_file(dir, "s.toml", SCENE);
     let out = dir.join(name);
     ok(voxpack(&[
         "run",
@@ -421,7 +381,7 @@ fn assert_refused(good: &Path, name: &str, damage: impl Fn(&Path), expected: &[&
 
 #[test]
 fn verify_passes_good_runs_and_names_what_is_wrong_in_bad_ones() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let good = finished_run(dir.path(), "good", "memory");
     let o = ok(voxpack(&["verify", s(&good)]));
     let msg = text(&o);
@@ -549,8 +509,8 @@ fn verify_passes_good_runs_and_names_what_is_wrong_in_bad_ones() {
 
 #[test]
 fn extensions_finished_runs_and_interrupted_checkpoints() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = scene_file(dir.path(), "s.toml", SCENE);
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "s.toml", SCENE);
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -630,7 +590,7 @@ fn extensions_finished_runs_and_interrupted_checkpoints() {
 #[test]
 fn a_mapped_run_reserves_the_blocks_of_its_box() {
     use std::os::unix::fs::MetadataExt;
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let out = finished_run(dir.path(), "mapped", "mmap");
     let meta = std::fs::metadata(out.join("box.bits")).unwrap();
     assert_eq!(meta.len(), 36 * 70 * 8);
@@ -660,7 +620,7 @@ fn a_box_of_more_than_2_pow_32_voxels_reads_and_writes_the_right_bits() {
     let (nx, ny, nz) = (2048u32, 2048u32, 1025u32);
     let dims = Dims::new(nx, ny, nz, true, true);
     assert!(dims.voxels() > 1 << 32);
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let path = dir.path().join("box.bits");
     let mut grid = Grid::create_sparse(dims, &path).unwrap();
     let corners = [
@@ -733,8 +693,8 @@ fn a_box_of_more_than_2_pow_32_voxels_reads_and_writes_the_right_bits() {
 
 #[test]
 fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
-    let dir = tempfile::tempdir().unwrap();
-    let bad = scene_file(
+    let dir = tempdir();
+    let bad = write_file(
         dir.path(),
         "bad.toml",
         &format!("{SCENE}\n[checkpoint]\nevery_seconds = -1\n"),
@@ -746,7 +706,7 @@ fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
         "{}",
         text(&o)
     );
-    let typo = scene_file(
+    let typo = write_file(
         dir.path(),
         "typo.toml",
         &format!("{SCENE}\n[checkpoint]\nevery_step = 5\n"),
@@ -754,7 +714,7 @@ fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
     let o = voxpack(&["check", s(&typo)]);
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).contains("every_step"), "{}", text(&o));
-    let good = scene_file(dir.path(), "good.toml", SCENE);
+    let good = write_file(dir.path(), "good.toml", SCENE);
     let out = dir.path().join("out");
     let o = voxpack(&["run", s(&good), "--out", s(&out), "--checkpoint-seconds=-5"]);
     assert_eq!(o.status.code(), Some(1));
@@ -788,10 +748,10 @@ fn resume_and_verify_have_help() {
 
 #[test]
 fn a_changed_shape_file_stops_resume_and_verify_and_names_the_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let mesh = dir.path().join("grain.stl");
-    std::fs::write(&mesh, stl::to_ascii(&common::cube_mesh(5.0))).unwrap();
-    let scene = scene_file(
+    std::fs::write(&mesh, stl::to_ascii(&cube_mesh(5.0))).unwrap();
+    let scene = write_file(
         dir.path(),
         "s.toml",
         "seed = 3\n[box]\nnx = 30\nny = 30\nnz = 40\n[stop]\nmax_steps = 120\n\
@@ -806,7 +766,7 @@ fn a_changed_shape_file_stops_resume_and_verify_and_names_the_file() {
     assert!(text(&o).contains("1 shape file(s)"), "{}", text(&o));
     ok(voxpack(&["resume", s(&out), "--steps", "5", "-q"]));
     // A cube of another size under the same name.
-    std::fs::write(&mesh, stl::to_ascii(&common::cube_mesh(6.0))).unwrap();
+    std::fs::write(&mesh, stl::to_ascii(&cube_mesh(6.0))).unwrap();
     let before = snapshot(&out);
     let o = voxpack(&["resume", s(&out), "--steps", "5", "-q"]);
     let msg = text(&o);

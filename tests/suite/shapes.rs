@@ -3,12 +3,12 @@
 //! sizes follow the requested distribution, and broken files give errors
 //! that name the file and the problem.
 
-mod common;
-
-use common::cube_mesh;
+use crate::common::scene as valid_scene;
+use crate::common::{
+    Error, Scene, bin, cube_mesh, engine_of, is_file_error, load_scene, parse, tempdir,
+};
 use std::f64::consts::PI;
 use std::path::Path;
-use voxpack::Scene;
 use voxpack::shape::{ShapeSpec, npy, nrrd, stl};
 use voxpack::sizes::report;
 
@@ -95,7 +95,7 @@ fn count_centres(n: i64, f: impl Fn(f64, f64, f64) -> bool) -> u64 {
 
 #[test]
 fn stl_cube_sphere_and_torus_voxelise_to_their_counts() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     // Cube: exact, from binary and ASCII files alike.
     let bin = write(dir.path(), "cube.stl", &stl::to_binary(&cube_mesh(10.0)));
     let txt = write(
@@ -150,7 +150,7 @@ fn stl_cube_sphere_and_torus_voxelise_to_their_counts() {
 
 #[test]
 fn voxel_maps_written_and_read_back_are_identical() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let map = ShapeSpec::Superellipsoid {
         size: [9.0, 7.0, 5.0],
         exponents: [0.5, 2.5],
@@ -169,12 +169,12 @@ fn voxel_maps_written_and_read_back_are_identical() {
         "[box]\nnx = 20\nny = 20\nnz = 20\n[[species]]\nshape = \"voxels\"\nfile = \"grain.npy\"\ncount = 1\n",
     )
     .unwrap();
-    let scene = Scene::load(&scene_path).unwrap();
+    let scene = load_scene(&scene_path);
     assert_eq!(scene.shape_spec(0).unwrap().voxelise(), map);
 }
 
-fn scene_with(species: &str) -> Result<Scene, voxpack::Error> {
-    Scene::parse(&format!(
+fn scene_with(species: &str) -> Result<Scene, Error> {
+    parse(&format!(
         "seed = 3\n[box]\nnx = 80\nny = 80\nnz = 80\n{species}"
     ))
 }
@@ -235,12 +235,11 @@ fn tables_and_mixtures_get_their_shares() {
     assert!((e - 9.0).abs() < 1e-9);
     // A mixture by volume of two sphere sizes: 30 % by volume of d = 10
     // among d = 5 spheres.
-    let scene = Scene::parse(
+    let scene = valid_scene(
         "[box]\nnx = 40\nny = 40\nnz = 40\n[mixture]\nparticles = 1000\nby = \"volume\"\n\
          [[species]]\nshape = \"sphere\"\ndiameter = 10\nfraction = 0.3\n\
          [[species]]\nshape = \"sphere\"\ndiameter = 5\nfraction = 0.7\n",
-    )
-    .unwrap();
+    );
     let rows = report::mixture(&scene, &[0, 0]).unwrap();
     assert_eq!(rows[0].drawn + rows[1].drawn, 1000);
     assert!(
@@ -249,54 +248,90 @@ fn tables_and_mixtures_get_their_shares() {
     );
 }
 
-fn error_of(r: Result<impl std::fmt::Debug, voxpack::Error>) -> String {
-    r.unwrap_err().to_string()
+/// The error of `r`, which must have failed.
+fn error_of(r: Result<impl std::fmt::Debug, Error>) -> Error {
+    r.unwrap_err()
+}
+
+/// The message of an error about the file `name`.
+fn file_error(r: Result<impl std::fmt::Debug, Error>, name: &str) -> String {
+    let e = error_of(r);
+    assert!(is_file_error(&e, name), "not an error on {name}: {e:?}");
+    e.to_string()
+}
+
+/// The message of a scene value error on `key`.
+fn value_error(r: Result<Scene, Error>, want: &str) -> String {
+    let e = error_of(r);
+    assert!(
+        matches!(&e, Error::SceneValue { key, .. } if key == want),
+        "not a value error on {want}: {e:?}"
+    );
+    e.to_string()
 }
 
 #[test]
 fn broken_files_name_the_file_and_the_problem() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let d = dir.path();
     let mut bin = stl::to_binary(&cube_mesh(4.0));
     bin.truncate(bin.len() - 7);
-    let e = error_of(stl::read(&write(d, "cut.stl", &bin)));
+    let e = file_error(stl::read(&write(d, "cut.stl", &bin)), "cut.stl");
     assert!(e.contains("cut.stl") && e.contains("truncated"), "{e}");
-    let e = error_of(stl::read(&write(
-        d,
+    let e = file_error(
+        stl::read(&write(
+            d,
+            "bad.stl",
+            b"solid x\nfacet normal 0 0 0\nouter loop\nvertex 1 2 zz\n",
+        )),
         "bad.stl",
-        b"solid x\nfacet normal 0 0 0\nouter loop\nvertex 1 2 zz\n",
-    )));
+    );
     assert!(
         e.contains("bad.stl") && e.contains("line 4") && e.contains("`zz`"),
         "{e}"
     );
     let mut open = cube_mesh(4.0);
     open.pop();
-    let e = error_of(stl::read(&write(d, "open.stl", &stl::to_binary(&open))));
+    let e = file_error(
+        stl::read(&write(d, "open.stl", &stl::to_binary(&open))),
+        "open.stl",
+    );
     assert!(e.contains("open.stl") && e.contains("not closed"), "{e}");
-    let e = error_of(npy::read(&write(d, "bad.npy", b"PK\x03\x04 not numpy")));
+    let e = file_error(
+        npy::read(&write(d, "bad.npy", b"PK\x03\x04 not numpy")),
+        "bad.npy",
+    );
     assert!(e.contains("bad.npy") && e.contains("magic"), "{e}");
     let mut f = npy::to_bytes(&ShapeSpec::Cuboid { size: [2.0; 3] }.voxelise());
     let at = f.windows(3).position(|w| w == b"|u1").unwrap();
     f[at..at + 3].copy_from_slice(b"<f8");
-    let e = error_of(npy::read(&write(d, "float.npy", &f)));
+    let e = file_error(npy::read(&write(d, "float.npy", &f)), "float.npy");
     assert!(e.contains("float.npy") && e.contains("<f8"), "{e}");
-    let e = error_of(nrrd::read(&write(
-        d,
-        "lost.nhdr",
-        b"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: lost.raw\n",
-    )));
+    let e = file_error(
+        nrrd::read(&write(
+            d,
+            "lost.nhdr",
+            b"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: lost.raw\n",
+        )),
+        "lost.raw",
+    );
     assert!(e.contains("lost.raw"), "{e}");
-    let e = error_of(nrrd::read(&write(
-        d,
+    let e = file_error(
+        nrrd::read(&write(
+            d,
+            "wide.nhdr",
+            b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: x.raw\n",
+        )),
         "wide.nhdr",
-        b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: x.raw\n",
-    )));
+    );
     assert!(e.contains("wide.nhdr") && e.contains("float"), "{e}");
     // A scene naming a missing file, and a voxel map in two pieces.
-    let e = error_of(scene_with(
-        "[[species]]\nshape = \"stl\"\nfile = \"/nonexistent/grain.stl\"\nscale = 2\ncount = 1\n",
-    ));
+    let e = file_error(
+        scene_with(
+            "[[species]]\nshape = \"stl\"\nfile = \"/nonexistent/grain.stl\"\nscale = 2\ncount = 1\n",
+        ),
+        "grain.stl",
+    );
     assert!(e.contains("/nonexistent/grain.stl"), "{e}");
     let mut apart = voxpack::VoxelMap::empty([5, 1, 1]);
     apart.set(0, 0, 0);
@@ -307,7 +342,7 @@ fn broken_files_name_the_file_and_the_problem() {
         "[[species]]\nshape = \"voxels\"\nfile = \"{}\"\ncount = 1\n",
         p.display()
     );
-    let e = error_of(scene_with(&species));
+    let e = value_error(scene_with(&species), "species[0].pieces");
     assert!(
         e.contains("apart.npy") && e.contains("not one connected piece"),
         "{e}"
@@ -318,7 +353,7 @@ fn broken_files_name_the_file_and_the_problem() {
 
 #[test]
 fn a_mixture_of_an_stl_shape_and_sized_spheres_packs_and_survives_its_scene_copy() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     write(
         dir.path(),
         "ring.stl",
@@ -335,17 +370,17 @@ fn a_mixture_of_an_stl_shape_and_sized_spheres_packs_and_survives_its_scene_copy
          [species.sizes]\nlognormal = { median = 5.0, gsd = 1.2 }\nresolution = 0.05\n",
     )
     .unwrap();
-    let scene = Scene::load(&scene_path).unwrap();
+    let scene = load_scene(&scene_path);
     // The copy a run folder keeps names the mesh by its absolute path and
     // expands into the same classes, so a resumed run packs the same.
-    let copy = Scene::parse(&toml::to_string_pretty(&scene).unwrap()).unwrap();
+    let copy = valid_scene(&toml::to_string_pretty(&scene).unwrap());
     assert!(copy.requested[0].file.as_ref().unwrap().is_absolute());
     assert_eq!(copy.species.len(), scene.species.len());
     for i in 0..scene.species.len() {
         assert_eq!(copy.species[i].count, scene.species[i].count);
         assert_eq!(copy.shape_spec(i).unwrap(), scene.shape_spec(i).unwrap());
     }
-    let mut engine = voxpack::Engine::in_memory(scene).unwrap();
+    let mut engine = engine_of(scene);
     engine.run(|_| {});
     assert_eq!(engine.particles().len(), 120);
     let (sizes, mixture) = voxpack::output::sizes::reports(&engine);
@@ -362,24 +397,30 @@ fn a_mixture_of_an_stl_shape_and_sized_spheres_packs_and_survives_its_scene_copy
 
 #[test]
 fn analytic_shapes_check_their_keys() {
-    let e = error_of(scene_with(
-        "[[species]]\nshape = \"rhombohedron\"\nedge = 8\nangle = 130\ncount = 1\n",
-    ));
+    let e = value_error(
+        scene_with("[[species]]\nshape = \"rhombohedron\"\nedge = 8\nangle = 130\ncount = 1\n"),
+        "species[0].angle",
+    );
     assert!(e.contains("species[0].angle") && e.contains("130"), "{e}");
-    let e = error_of(scene_with(
-        "[[species]]\nshape = \"superellipsoid\"\nsize = [8, 8, 8]\ncount = 1\n",
-    ));
+    let e = value_error(
+        scene_with("[[species]]\nshape = \"superellipsoid\"\nsize = [8, 8, 8]\ncount = 1\n"),
+        "species[0].exponents",
+    );
     assert!(
         e.contains("species[0].exponents") && e.contains("missing"),
         "{e}"
     );
-    let e = error_of(scene_with(
-        "[[species]]\nshape = \"union\"\nparts = [{ shape = \"stl\" }]\ncount = 1\n",
-    ));
+    let e = value_error(
+        scene_with("[[species]]\nshape = \"union\"\nparts = [{ shape = \"stl\" }]\ncount = 1\n"),
+        "species[0].parts[0].shape",
+    );
     assert!(e.contains("species[0].parts[0].shape"), "{e}");
-    let e = error_of(scene_with(
-        "[[species]]\nshape = \"sphere\"\ndiameter = 6\ncount = 10\n[species.sizes]\nlognormal = { median = 8.0, gsd = 1.3 }\n",
-    ));
+    let e = value_error(
+        scene_with(
+            "[[species]]\nshape = \"sphere\"\ndiameter = 6\ncount = 10\n[species.sizes]\nlognormal = { median = 8.0, gsd = 1.3 }\n",
+        ),
+        "species[0].diameter",
+    );
     assert!(
         e.contains("species[0].diameter") && e.contains("sizes"),
         "{e}"
@@ -393,10 +434,9 @@ fn analytic_shapes_check_their_keys() {
         "shape = \"superellipsoid\"\nsize = [40, 40, 24]\nexponents = [0.3, 0.3]\n",
         "shape = \"superellipsoid\"\nsize = [40, 40, 40]\nexponents = [3.0, 3.0]\n",
     ] {
-        let scene = Scene::parse(&format!(
+        let scene = valid_scene(&format!(
             "[box]\nnx = 128\nny = 128\nnz = 128\n[[species]]\n{keys}count = 1\n"
-        ))
-        .unwrap();
+        ));
         let shape = scene.shape_spec(0).unwrap();
         let ratio = shape.voxelise().count() as f64 / shape.nominal_volume();
         assert!((ratio - 1.0).abs() < 0.015, "{keys}: {ratio}");
@@ -405,9 +445,9 @@ fn analytic_shapes_check_their_keys() {
 
 #[test]
 fn the_shape_command_prints_measures_and_draws_projections() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let png = dir.path().join("dumbbell.png");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voxpack"))
+    let out = std::process::Command::new(bin())
         .args([
             "shape",
             "shape = \"union\", parts = [{shape = \"sphere\", diameter = 8, at = [0, 0, -5]}, \
@@ -448,7 +488,7 @@ fn a_turned_box_mesh_is_the_turned_cuboid() {
         .into_iter()
         .map(|t| t.map(|v| [v[0] * a, v[1] * b, v[2] * c]))
         .collect();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let p = write(dir.path(), "box.stl", &stl::to_binary(&tris));
     let mesh = mesh_shape(&p, 1.0);
     let cuboid = ShapeSpec::Cuboid { size: [a, b, c] };
@@ -462,7 +502,7 @@ fn a_turned_box_mesh_is_the_turned_cuboid() {
 
 #[test]
 fn a_run_with_a_size_distribution_writes_its_reports_and_verifies() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     write(
         dir.path(),
         "ring.stl",
@@ -478,7 +518,7 @@ fn a_run_with_a_size_distribution_writes_its_reports_and_verifies() {
           [species.sizes]\ntable = [[4.0, 0.5], [6.0, 0.5]]\n",
     );
     let out = dir.path().join("run");
-    let bin = env!("CARGO_BIN_EXE_voxpack");
+    let bin = bin();
     let run = std::process::Command::new(bin)
         .arg("run")
         .arg(&scene)

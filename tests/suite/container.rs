@@ -5,66 +5,29 @@
 //! its base itself; bad inputs are one-line errors; and a scene without
 //! either section packs exactly as before.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use std::ops::ControlFlow;
-use std::path::Path;
-use std::process::{Command, Output};
 use voxpack::checkpoint::crc32_words;
 use voxpack::fixed::{BASE_FILE, Fixed};
 use voxpack::stats::packing::for_each_row;
 use voxpack::stats::{BulkChoice, Options, Packing};
-use voxpack::{Engine, Scene};
-
-fn voxpack(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_voxpack"))
-        .args(args)
-        .output()
-        .expect("run voxpack")
-}
-
-fn ok(o: Output) -> Output {
-    assert!(
-        o.status.success(),
-        "voxpack failed:\n{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 /// 90 spheres of d = 5 in a walled 40 × 40 box: the plain scene.
-const PLAIN: &str = r#"
-seed = 5
-rebound = 0.2
-[box]
-nx = 40
-ny = 40
-nz = 44
-x = "wall"
-y = "wall"
-[insertion]
-per_event = 2
-every = 3
-[stop]
-max_steps = 500
-[[species]]
-shape = "sphere"
-diameter = 5
-count = 90
-"#;
-
-/// `PLAIN` with `section` before its species.
-fn with(section: &str) -> String {
-    PLAIN.replace("[[species]]", &format!("{section}\n[[species]]"))
+fn plain_scene() -> SceneBuilder {
+    SceneBuilder::new(5)
+        .rebound(0.2)
+        .box_size(40, 40, 44)
+        .walled()
+        .insertion("per_event", 2)
+        .insertion("every", 3)
+        .max_steps(500)
+        .species(Species::sphere(5).count(90))
 }
 
-const CYLINDER: &str = "[container]\nshape = \"cylinder\"\ndiameter = 26\n";
+/// A base from the height map `file`, beside the scene.
+fn map_base(file: &str) -> SceneBuilder {
+    plain_scene().base("height_map", file)
+}
 
 /// Calls `f(x, y, z)` for every voxel of every particle of `engine`.
 fn each_voxel(engine: &Engine, mut f: impl FnMut(u32, u32, u32)) {
@@ -103,7 +66,7 @@ fn hills(nx: u32, ny: u32) -> String {
 
 #[test]
 fn a_cylinder_keeps_every_particle_inside_it() {
-    let engine = run_scene(&with(CYLINDER));
+    let engine = run_scene(&plain_scene().cylinder(26).toml());
     assert_eq!(engine.particles().len(), 90, "all enter the cylinder");
     let fixed = engine.fixed().unwrap();
     let c = fixed.cylinder().unwrap();
@@ -125,12 +88,12 @@ fn a_cylinder_keeps_every_particle_inside_it() {
 
 #[test]
 fn a_base_from_a_height_map_lies_below_every_particle() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     std::fs::write(dir.path().join("hills.csv"), hills(40, 40)).unwrap();
-    let text = with("[base]\nheight_map = \"hills.csv\"\nscale = 1.5\n");
+    let text = map_base("hills.csv").base("scale", 1.5).toml();
     let scene_path = dir.path().join("scene.toml");
     std::fs::write(&scene_path, &text).unwrap();
-    let mut engine = Engine::in_memory(Scene::load(&scene_path).unwrap()).unwrap();
+    let mut engine = engine_at(&scene_path);
     engine.run(|_| {});
     let fixed = engine.fixed().unwrap();
     assert_eq!(fixed.top(0, 0), (1.5f64 * 9.0).round() as u32);
@@ -163,14 +126,10 @@ fn a_base_from_a_height_map_lies_below_every_particle() {
 
 #[test]
 fn a_resumed_run_rebuilds_the_same_fixed_voxels() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     std::fs::write(dir.path().join("hills.csv"), hills(40, 40)).unwrap();
     let scene = dir.path().join("scene.toml");
-    std::fs::write(
-        &scene,
-        with(&format!("{CYLINDER}[base]\nheight_map = \"hills.csv\"\n")),
-    )
-    .unwrap();
+    std::fs::write(&scene, map_base("hills.csv").cylinder(26).toml()).unwrap();
     let (whole, part) = (dir.path().join("whole"), dir.path().join("part"));
     ok(voxpack(&["run", s(&scene), "--out", s(&whole), "--quiet"]));
     ok(voxpack(&[
@@ -234,8 +193,8 @@ fn a_resumed_run_rebuilds_the_same_fixed_voxels() {
     bits[0] |= 1;
     std::fs::write(part.join("box.bits"), &bits).unwrap();
     // The folder's scene rebuilds exactly the fixed voxels of the original.
-    let copy = Scene::load(&part.join("scene.toml")).unwrap();
-    let original = Engine::in_memory(copy.clone()).unwrap();
+    let copy = load_scene(&part.join("scene.toml"));
+    let original = engine_of(copy.clone());
     let fixed = Fixed::of_scene(&copy).unwrap().unwrap();
     assert_eq!(original.fixed(), Some(&fixed));
     let bits = std::fs::read(part.join("box.bits")).unwrap();
@@ -249,21 +208,22 @@ fn a_resumed_run_rebuilds_the_same_fixed_voxels() {
 
 #[test]
 fn a_coating_packs_onto_an_earlier_run() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let first = dir.path().join("bed");
     let plain = dir.path().join("plain.toml");
-    std::fs::write(&plain, PLAIN).unwrap();
+    std::fs::write(&plain, plain_scene().toml()).unwrap();
     ok(voxpack(&["run", s(&plain), "--out", s(&first), "--quiet"]));
-    let coating = with("[base]\nfrom_run = \"bed\"\n")
-        .replace("diameter = 5", "diameter = 3")
-        .replace("count = 90", "count = 120")
-        .replace("nz = 44", "nz = 50");
+    let coating = plain_scene()
+        .base("from_run", "bed")
+        .edit_species(0, |_| Species::sphere(3).count(120))
+        .set("box.nz", 50)
+        .toml();
     let scene = dir.path().join("coating.toml");
     std::fs::write(&scene, coating).unwrap();
     let out = dir.path().join("coat");
     ok(voxpack(&["run", s(&scene), "--out", s(&out), "--quiet"]));
     // The base is the bed's top surface: per column its highest voxel + 1.
-    let bed = Scene::load(&first.join("scene.toml")).unwrap();
+    let bed = load_scene(&first.join("scene.toml"));
     let dims = voxpack::engine::scene_dims(&bed);
     let mut g = voxpack::Grid::in_memory(dims);
     let bits = std::fs::read(first.join("box.bits")).unwrap();
@@ -274,8 +234,8 @@ fn a_coating_packs_onto_an_earlier_run() {
     std::fs::remove_dir_all(&first).unwrap();
     let copy = std::fs::read_to_string(out.join("scene.toml")).unwrap();
     assert!(copy.contains("height_map = \"base.csv\""), "{copy}");
-    let scene = Scene::load(&out.join("scene.toml")).unwrap();
-    let mut engine = Engine::in_memory(scene).unwrap();
+    let scene = load_scene(&out.join("scene.toml"));
+    let mut engine = engine_of(scene);
     assert_eq!(engine.fixed().unwrap().tops(), &top[..]);
     engine.run(|_| {});
     each_voxel(&engine, |x, y, z| {
@@ -285,58 +245,81 @@ fn a_coating_packs_onto_an_earlier_run() {
     ok(voxpack(&["verify", s(&out)]));
 }
 
-/// The error of loading `scene` (with `files` beside it), as one line.
-fn load_error(scene: &str, files: &[(&str, &[u8])]) -> String {
-    let dir = tempfile::tempdir().unwrap();
+/// The error of loading `scene` (with `files` beside it), whose message is
+/// one line.
+fn load_error(scene: &str, files: &[(&str, &[u8])]) -> Error {
+    let dir = tempdir();
     for (name, bytes) in files {
         std::fs::write(dir.path().join(name), bytes).unwrap();
     }
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, scene).unwrap();
-    let e = Scene::load(&path).unwrap_err().to_string();
-    assert!(!e.contains('\n'), "{e}");
+    let e = load(&path).unwrap_err();
+    assert!(!e.to_string().contains('\n'), "{e}");
     e
 }
 
 #[test]
 fn bad_containers_and_bases_are_one_line_errors() {
-    let map = "[base]\nheight_map = \"m.csv\"\n";
-    let e = load_error(&with(map), &[]);
+    let map = map_base("m.csv").toml();
+    let err = load_error(&map, &[]);
+    assert!(is_file_error(&err, "m.csv"), "{err:?}");
+    let e = err.to_string();
     assert!(e.contains("m.csv") && e.contains("No such file"), "{e}");
-    let e = load_error(&with(map), &[("m.csv", hills(30, 40).as_bytes())]);
+    let err = load_error(&map, &[("m.csv", hills(30, 40).as_bytes())]);
+    assert!(is_file_error(&err, "m.csv"), "{err:?}");
+    let e = err.to_string();
     assert!(
         e.contains("m.csv") && e.contains("30 x 40") && e.contains("40 x 40"),
         "{e}"
     );
     let bad = hills(40, 40).replacen("9.00", "nine", 1);
-    let e = load_error(&with(map), &[("m.csv", bad.as_bytes())]);
+    let err = load_error(&map, &[("m.csv", bad.as_bytes())]);
+    assert!(is_file_error(&err, "m.csv"), "{err:?}");
+    let e = err.to_string();
     assert!(e.contains("line 1, value 1: `nine` is not a number"), "{e}");
     let bad = hills(40, 40).replacen("9.00", "-2", 1);
-    let e = load_error(&with(map), &[("m.csv", bad.as_bytes())]);
+    let err = load_error(&map, &[("m.csv", bad.as_bytes())]);
+    assert!(is_file_error(&err, "m.csv"), "{err:?}");
+    let e = err.to_string();
     assert!(e.contains("-2; heights must be finite and >= 0"), "{e}");
     // A base that leaves no room above it.
-    let tall = "[base]\nheight_map = \"m.csv\"\nscale = 4\n";
-    let e = load_error(&with(tall), &[("m.csv", hills(40, 40).as_bytes())]);
+    let tall = map_base("m.csv").base("scale", 4).toml();
+    let err = load_error(&tall, &[("m.csv", hills(40, 40).as_bytes())]);
+    assert!(
+        matches!(&err, Error::SceneValue { key, .. } if key == "base"),
+        "{err:?}"
+    );
+    let e = err.to_string();
     assert!(
         e.contains("`base`") && e.contains("box.nz must be at least"),
         "{e}"
     );
-    let e = load_error(&with("[base]\nfrom_run = \"nowhere\"\n"), &[]);
+    let err = load_error(&plain_scene().base("from_run", "nowhere").toml(), &[]);
+    assert!(is_file_error(&err, "scene.toml"), "{err:?}");
+    let e = err.to_string();
     assert!(e.contains("nowhere") && e.contains("scene.toml"), "{e}");
-    let e = load_error(&with(&CYLINDER.replace("26", "41")), &[]);
+    let err = load_error(&plain_scene().cylinder(41).toml(), &[]);
+    assert!(
+        matches!(&err, Error::SceneValue { key, .. } if key == "container.diameter"),
+        "{err:?}"
+    );
+    let e = err.to_string();
     assert!(
         e.contains("container.diameter") && e.contains("41") && e.contains("at most 40"),
         "{e}"
     );
-    let e = load_error(
-        &with("[container]\nshape = \"cylinder\"\ndiameter = 6\n"),
-        &[],
+    let err = load_error(&plain_scene().cylinder(6).toml(), &[]);
+    assert!(
+        matches!(&err, Error::SceneValue { key, .. } if key == "container.diameter"),
+        "{err:?}"
     );
+    let e = err.to_string();
     assert!(e.contains("at least 7"), "{e}");
     // The command line says it in one line, with exit code 1.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let path = dir.path().join("scene.toml");
-    std::fs::write(&path, with(map)).unwrap();
+    std::fs::write(&path, &map).unwrap();
     let o = voxpack(&["run", s(&path), "--out", s(&dir.path().join("out"))]);
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
@@ -346,23 +329,23 @@ fn bad_containers_and_bases_are_one_line_errors() {
 
 #[test]
 fn without_either_section_the_run_is_exactly_the_reference() {
-    // CRC-32 of the box of PLAIN. First recorded with the build before
+    // CRC-32 of the box of `plain_scene()`. First recorded with the build before
     // fixed voxels existed (commit 19cd53b: 2998553471); recorded again when
     // the sweep order became (z, y band, id) (commit fef7439: 4017060396),
     // and when each slab came to visit its particles by bricks of layers;
     // both change every result on purpose. A change of the reference rule
     // fails here.
     const PLAIN_BOX_CRC: u32 = 1_870_012_491;
-    let plain = run_scene(PLAIN);
+    let plain = run_scene(&plain_scene().toml());
     assert!(plain.fixed().is_none());
     assert_eq!(crc32_words(plain.grid().words()), PLAIN_BOX_CRC);
     // A base of height 0 everywhere fixes nothing and changes nothing.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let zeros = vec!["0"; 40].join(",") + "\n";
     std::fs::write(dir.path().join("flat.csv"), zeros.repeat(40)).unwrap();
     let path = dir.path().join("scene.toml");
-    std::fs::write(&path, with("[base]\nheight_map = \"flat.csv\"\n")).unwrap();
-    let mut flat = Engine::in_memory(Scene::load(&path).unwrap()).unwrap();
+    std::fs::write(&path, map_base("flat.csv").toml()).unwrap();
+    let mut flat = engine_at(&path);
     flat.run(|_| {});
     assert_eq!(flat.fixed().unwrap().voxels(), 0);
     assert!(flat.grid().words() == plain.grid().words());
@@ -372,11 +355,14 @@ fn without_either_section_the_run_is_exactly_the_reference() {
 
 #[test]
 fn statistics_count_the_free_volume_and_pictures_show_the_fixed_voxels() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let scene = dir.path().join("scene.toml");
     std::fs::write(
         &scene,
-        with(&format!("{CYLINDER}[output]\nbulk_margin = 4\n")),
+        plain_scene()
+            .cylinder(26)
+            .set("output.bulk_margin", 4)
+            .toml(),
     )
     .unwrap();
     let out = dir.path().join("out");
@@ -463,7 +449,7 @@ fn statistics_count_the_free_volume_and_pictures_show_the_fixed_voxels() {
     assert_eq!(raw.iter().filter(|&&b| b == 1).count() as u64, solid);
     // A plain run says nothing of fixed voxels.
     let plain = dir.path().join("plain.toml");
-    std::fs::write(&plain, PLAIN).unwrap();
+    std::fs::write(&plain, plain_scene().toml()).unwrap();
     let out = dir.path().join("plain");
     ok(voxpack(&["run", s(&plain), "--out", s(&out), "--quiet"]));
     let text = std::fs::read_to_string(out.join("summary.json")).unwrap();

@@ -2,12 +2,10 @@
 //! never drift or leave their limits, and packings with rotation that keep
 //! the re-draw invariant.
 
-mod common;
-
-use common::*;
+use crate::common::*;
+use voxpack::ShapeSpec;
 use voxpack::orient::Lattice;
 use voxpack::sprite::Sprite;
-use voxpack::{Engine, Scene, ShapeSpec};
 
 /// Counts and connectivity of a shape at every orientation of a 30° lattice
 /// (1,728 orientations), against its reference map.
@@ -96,17 +94,28 @@ fn a_moderate_ellipsoid_keeps_its_volume_within_3_percent() {
 #[test]
 fn a_one_voxel_thick_shape_may_not_turn_and_the_error_says_why() {
     for shape in [
-        "shape = \"cuboid\"\nsize = [30, 30, 1]",
-        "shape = \"ellipsoid\"\nsize = [20, 1, 1]",
+        Species::cuboid([30, 30, 1]),
+        Species::shape("ellipsoid").set("size", vec![20, 1, 1]),
     ] {
-        let text = format!(
-            "[box]\nnx = 64\nny = 64\nnz = 64\n[[species]]\n{shape}\ncount = 1\n[species.rotation]\nstep = 15\n"
+        let still = shape.count(1);
+        let scene_of = |s: Species| {
+            SceneBuilder::new(0)
+                .unset("seed")
+                .box_size(64, 64, 64)
+                .species(s)
+                .toml()
+        };
+        let text = scene_of(still.clone().rotation("step", 15));
+        let err = scene_error(&text);
+        assert!(
+            matches!(&err, Error::SceneValue { key, .. } if key == "species[0].rotation"),
+            "{err:?}"
         );
-        let err = Scene::parse(&text).unwrap_err().to_string();
+        let err = err.to_string();
         assert!(err.contains("species[0].rotation"), "{err}");
         assert!(err.contains("at least 2"), "{err}");
         // Without rotation it packs as it is.
-        Scene::parse(&text.replace("[species.rotation]\nstep = 15\n", "")).unwrap();
+        scene(&scene_of(still));
     }
 }
 
@@ -135,9 +144,9 @@ initial = "random"
 
 #[test]
 fn a_million_turns_never_drift_nor_leave_the_limits() {
-    let scene = Scene::parse(NEEDLE).unwrap();
+    let scene = scene(NEEDLE);
     let spec = scene.shape_spec(0).unwrap();
-    let mut engine = Engine::in_memory(scene).unwrap();
+    let mut engine = engine_of(scene);
     let rule = *engine.catalog().rule(0).unwrap();
     let mut initial = None;
     let mut turns = 0u64;
@@ -174,55 +183,41 @@ fn a_million_turns_never_drift_nor_leave_the_limits() {
     );
 }
 
-const MIXED_TURNING: &str = r#"
-seed = 8
-rebound = 0.2
-[box]
-nx = 70
-ny = 60
-nz = 110
-x = "wall"
-[insertion]
-per_event = 2
-every = 3
-[stop]
-max_steps = 800
-[[species]]
-shape = "cuboid"
-size = [12, 12, 2]
-count = 80
-[species.rotation]
-step = 10
-max_deviation = [40, 40, 180]
-max_change = 10
-initial = "random"
-[[species]]
-shape = "ellipsoid"
-size = [14, 5, 5]
-count = 60
-[species.rotation]
-step = 5
-max_change = 10
-[[species]]
-shape = "cylinder"
-diameter = 4
-length = 10
-count = 60
-[species.rotation]
-step = 15
-initial = [90, 0, 0]
-[[species]]
-shape = "sphere"
-diameter = 6
-count = 60
-"#;
+/// Four shapes turning in their own ways (a sphere among them), x walled.
+fn mixed_turning() -> SceneBuilder {
+    SceneBuilder::new(8)
+        .rebound(0.2)
+        .box_size(70, 60, 110)
+        .x("wall")
+        .insertion("per_event", 2)
+        .insertion("every", 3)
+        .max_steps(800)
+        .species(
+            Species::cuboid([12, 12, 2])
+                .count(80)
+                .turning(10, [40, 40, 180])
+                .rotation("max_change", 10)
+                .rotation("initial", "random"),
+        )
+        .species(
+            Species::shape("ellipsoid")
+                .set("size", vec![14, 5, 5])
+                .count(60)
+                .rotation("step", 5)
+                .rotation("max_change", 10),
+        )
+        .species(
+            Species::cylinder(4, 10)
+                .count(60)
+                .rotation("step", 15)
+                .rotation("initial", vec![90, 0, 0]),
+        )
+        .species(Species::sphere(6).count(60))
+}
 
 #[test]
 fn packings_with_rotation_keep_the_redraw_invariant() {
-    for text in [
-        MIXED_TURNING.to_string(),
-        MIXED_TURNING.replace("\"wall\"", "\"periodic\""),
-    ] {
+    for text in [mixed_turning().toml(), mixed_turning().x("periodic").toml()] {
         let engine = run_scene(&text);
         assert_eq!(engine.particles().len(), 260);
         assert!(
@@ -239,9 +234,17 @@ fn packings_with_rotation_keep_the_redraw_invariant() {
 
 #[test]
 fn a_sphere_with_a_rotation_block_packs_exactly_as_without() {
-    let plain = "seed = 2\n[box]\nnx = 40\nny = 40\nnz = 60\n[stop]\nmax_steps = 400\n[[species]]\nshape = \"sphere\"\ndiameter = 7\ncount = 40\n";
-    let turning = format!("{plain}[species.rotation]\nstep = 5\ninitial = \"random\"\n");
-    let a = run_scene(plain);
+    let sphere = Species::sphere(7).count(40);
+    let scene = |s: Species| {
+        SceneBuilder::new(2)
+            .box_size(40, 40, 60)
+            .max_steps(400)
+            .species(s)
+            .toml()
+    };
+    let plain = scene(sphere.clone());
+    let turning = scene(sphere.rotation("step", 5).rotation("initial", "random"));
+    let a = run_scene(&plain);
     let b = run_scene(&turning);
     assert!(
         b.catalog().rule(0).is_none(),
@@ -253,7 +256,7 @@ fn a_sphere_with_a_rotation_block_packs_exactly_as_without() {
 
 #[test]
 fn an_axisymmetric_cylinder_never_turns_about_its_axis() {
-    let engine = run_scene(&MIXED_TURNING.replace("max_steps = 800", "max_steps = 300"));
+    let engine = run_scene(&mixed_turning().max_steps(300).toml());
     let rule = *engine.catalog().rule(2).unwrap();
     assert_eq!(rule.active, [true, true, false]);
     for p in engine.particles().iter().filter(|p| p.species == 2) {
@@ -268,10 +271,10 @@ fn both_ways_of_trying_a_turn_give_the_same_outcome_and_box() {
     // A settled bed and a falling cloud: trials that collide early, late
     // and not at all, with walls and with wrapping.
     for (text, steps) in [
-        (MIXED_TURNING.to_string(), 800),
-        (MIXED_TURNING.replace("\"wall\"", "\"periodic\""), 200),
+        (mixed_turning().toml(), 800),
+        (mixed_turning().x("periodic").toml(), 200),
     ] {
-        let mut engine = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
+        let mut engine = engine(&text);
         engine.set_threads(1).unwrap();
         for _ in 0..steps {
             engine.step_once();

@@ -1,13 +1,11 @@
 //! End-to-end invariants of packing runs: nothing overlaps, nothing is lost,
 //! the shell move equals the naive move, runs repeat exactly.
 
-mod common;
-
-use common::*;
+use crate::common::*;
+use voxpack::Particle;
 use voxpack::engine::redraw;
 use voxpack::motion::{try_naive_move, try_shell_move};
 use voxpack::rng::{below, stream};
-use voxpack::{Engine, Grid, Particle, Scene};
 
 #[test]
 fn every_example_scene_keeps_the_redraw_invariant() {
@@ -18,11 +16,11 @@ fn every_example_scene_keeps_the_redraw_invariant() {
         if path.extension().is_none_or(|e| e != "toml") {
             continue;
         }
-        let mut scene = Scene::load(&path).unwrap();
+        let mut scene = load_scene(&path);
         // Long enough for every species to enter and pile up, short enough
         // for a test.
         scene.stop.max_steps = 400;
-        let mut engine = Engine::in_memory(scene).unwrap();
+        let mut engine = engine_of(scene);
         engine.run(|_| {});
         assert!(engine.particles().len() > 50, "{}", path.display());
         assert_redraw_invariant(&engine);
@@ -32,46 +30,30 @@ fn every_example_scene_keeps_the_redraw_invariant() {
     assert!(seen >= 3, "expected the three example scenes, found {seen}");
 }
 
-const MIXED_WALLS: &str = r#"
-seed = 11
-rebound = 0.3
-[box]
-nx = 70
-ny = 45
-nz = 60
-x = "wall"
-y = "periodic"
-[insertion]
-per_event = 3
-every = 2
-[stop]
-max_steps = 500
-[[species]]
-shape = "sphere"
-diameter = 9
-count = 60
-[[species]]
-shape = "cuboid"
-size = [11, 4, 3]
-count = 60
-[[species]]
-shape = "ellipsoid"
-size = [7.5, 12, 5]
-count = 40
-[[species]]
-shape = "cylinder"
-diameter = 6
-length = 9
-count = 40
-"#;
+/// Four shapes, x walled and y periodic.
+fn mixed_walls() -> SceneBuilder {
+    SceneBuilder::new(11)
+        .rebound(0.3)
+        .box_size(70, 45, 60)
+        .x("wall")
+        .y("periodic")
+        .insertion("per_event", 3)
+        .insertion("every", 2)
+        .max_steps(500)
+        .species(Species::sphere(9).count(60))
+        .species(Species::cuboid([11, 4, 3]).count(60))
+        .species(
+            Species::shape("ellipsoid")
+                .set("size", vec![7.5, 12.0, 5.0])
+                .count(40),
+        )
+        .species(Species::cylinder(6, 9).count(40))
+}
 
 #[test]
 fn shell_move_equals_naive_move_on_random_states() {
-    for text in [
-        MIXED_WALLS,
-        &MIXED_WALLS.replace("\"wall\"", "\"periodic\""),
-    ] {
-        let engine = run_scene(text);
+    for text in [mixed_walls().toml(), mixed_walls().x("periodic").toml()] {
+        let engine = run_scene(&text);
         let dims = engine.grid().dims();
         let catalog = engine.catalog();
         let mut shell_grid = Grid::in_memory(dims);
@@ -119,21 +101,19 @@ fn shell_move_equals_naive_move_on_random_states() {
 
 #[test]
 fn same_seed_repeats_and_another_seed_differs() {
-    let a = run_scene(MIXED_WALLS);
-    let b = run_scene(MIXED_WALLS);
+    let a = run_scene(&mixed_walls().toml());
+    let b = run_scene(&mixed_walls().toml());
     assert!(a.grid().words() == b.grid().words());
     assert_eq!(a.particles(), b.particles());
     assert_eq!(a.moves(), b.moves());
-    let c = run_scene(&MIXED_WALLS.replace("seed = 11", "seed = 12"));
+    let c = run_scene(&mixed_walls().set("seed", 12).toml());
     assert!(a.grid().words() != c.grid().words());
 }
 
 #[test]
 fn walls_and_floor_are_never_entered() {
-    let text = MIXED_WALLS
-        .replace("y = \"periodic\"", "y = \"wall\"")
-        .replace("rebound = 0.3", "rebound = 1.0");
-    let mut engine = Engine::in_memory(Scene::parse(&text).unwrap()).unwrap();
+    let text = mixed_walls().y("wall").rebound(1.0).toml();
+    let mut engine = engine(&text);
     let d = engine.grid().dims();
     let mut touched_floor = false;
     engine.run(|e| {
@@ -175,7 +155,7 @@ shape = "cuboid"
 size = [4, 3, 2]
 count = 1
 "#;
-    let engine = Engine::in_memory(Scene::parse(text).unwrap()).unwrap();
+    let engine = engine(text);
     let sprite = engine.catalog().get(0, 0).clone();
     let dims = engine.grid().dims();
     let mut grid = Grid::in_memory(dims);
@@ -230,10 +210,11 @@ count = 1
 
 #[test]
 fn periodic_runs_with_nx_not_a_multiple_of_64_keep_the_invariant() {
-    let text = MIXED_WALLS
-        .replace("x = \"wall\"", "x = \"periodic\"")
-        .replace("nx = 70", "nx = 100")
-        .replace("ny = 45", "ny = 37");
+    let text = mixed_walls()
+        .x("periodic")
+        .set("box.nx", 100)
+        .set("box.ny", 37)
+        .toml();
     let engine = run_scene(&text);
     assert!(engine.particles().len() > 100);
     assert_redraw_invariant(&engine);

@@ -1,0 +1,171 @@
+//! Independent readers of the exported volumes (NPY, NRRD, MetaImage and
+//! legacy VTK): each parses its header by hand, checks what voxpack must
+//! write, and returns the sizes and values, so that an export is compared
+//! with the box without going through voxpack's own writers.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+/// The values of a file of `u8` or `u32` (`bytes` per value), little- or
+/// big-endian.
+fn values(data: &[u8], bytes: usize, big: bool) -> Vec<u32> {
+    data.chunks_exact(bytes)
+        .map(|c| match (bytes, big) {
+            (1, _) => c[0] as u32,
+            (4, false) => u32::from_le_bytes([c[0], c[1], c[2], c[3]]),
+            (4, true) => u32::from_be_bytes([c[0], c[1], c[2], c[3]]),
+            _ => panic!("{bytes}-byte values"),
+        })
+        .collect()
+}
+
+/// A volume read back: sizes (x, y, z) and values, x fastest.
+#[derive(Debug, PartialEq)]
+pub struct Read {
+    pub size: [usize; 3],
+    pub values: Vec<u32>,
+}
+
+pub fn read_npy(path: &Path) -> Read {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(&b[..6], b"\x93NUMPY", "magic");
+    assert_eq!((b[6], b[7]), (1, 0), "version 1.0");
+    let len = u16::from_le_bytes([b[8], b[9]]) as usize;
+    assert_eq!((10 + len) % 64, 0, "data aligned to 64 bytes");
+    let header = std::str::from_utf8(&b[10..10 + len]).unwrap();
+    assert!(header.ends_with('\n'));
+    let dict = header.trim_end();
+    assert!(dict.starts_with('{') && dict.ends_with('}'), "{dict}");
+    let field = |key: &str| -> String {
+        let at = dict
+            .find(&format!("'{key}':"))
+            .unwrap_or_else(|| panic!("{key} in {dict}"));
+        let rest = dict[at + key.len() + 3..].trim_start();
+        if let Some(r) = rest.strip_prefix('(') {
+            r[..r.find(')').unwrap()].to_string()
+        } else if let Some(r) = rest.strip_prefix('\'') {
+            r[..r.find('\'').unwrap()].to_string()
+        } else {
+            rest[..rest.find(',').unwrap()].trim().to_string()
+        }
+    };
+    assert_eq!(field("fortran_order"), "False");
+    let shape: Vec<usize> = field("shape")
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| s.trim().parse().unwrap())
+        .collect();
+    assert_eq!(shape.len(), 3);
+    let bytes = match field("descr").as_str() {
+        "|u1" => 1,
+        "<u4" => 4,
+        other => panic!("descr {other}"),
+    };
+    let data = &b[10 + len..];
+    assert_eq!(data.len(), shape.iter().product::<usize>() * bytes);
+    // C order (nz, ny, nx): x fastest.
+    Read {
+        size: [shape[2], shape[1], shape[0]],
+        values: values(data, bytes, false),
+    }
+}
+
+pub fn read_nhdr(path: &Path) -> Read {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("NRRD0004"));
+    let mut f = HashMap::new();
+    for line in lines {
+        if line.starts_with('#') || line.is_empty() {
+            continue;
+        }
+        let (k, v) = line.split_once(": ").unwrap_or_else(|| panic!("{line}"));
+        f.insert(k.to_string(), v.to_string());
+    }
+    assert_eq!(f["dimension"], "3");
+    assert_eq!(f["encoding"], "raw");
+    assert_eq!(f["endian"], "little");
+    assert_eq!(f["space directions"], "(1,0,0) (0,1,0) (0,0,1)");
+    let size: Vec<usize> = f["sizes"].split(' ').map(|s| s.parse().unwrap()).collect();
+    let bytes = match f["type"].as_str() {
+        "uint8" => 1,
+        "uint32" => 4,
+        t => panic!("type {t}"),
+    };
+    let data = std::fs::read(path.parent().unwrap().join(&f["data file"])).unwrap();
+    assert_eq!(data.len(), size.iter().product::<usize>() * bytes);
+    Read {
+        size: [size[0], size[1], size[2]],
+        values: values(&data, bytes, false),
+    }
+}
+
+pub fn read_mhd(path: &Path) -> Read {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut f = HashMap::new();
+    let mut keys = Vec::new();
+    for line in text.lines() {
+        let (k, v) = line.split_once(" = ").unwrap_or_else(|| panic!("{line}"));
+        keys.push(k.to_string());
+        f.insert(k.to_string(), v.to_string());
+    }
+    assert_eq!(keys.first().map(String::as_str), Some("ObjectType"));
+    assert_eq!(keys.last().map(String::as_str), Some("ElementDataFile"));
+    assert_eq!(f["NDims"], "3");
+    assert_eq!(f["BinaryDataByteOrderMSB"], "False");
+    assert_eq!(f["ElementSpacing"], "1 1 1");
+    let size: Vec<usize> = f["DimSize"]
+        .split(' ')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let bytes = match f["ElementType"].as_str() {
+        "MET_UCHAR" => 1,
+        "MET_UINT" => 4,
+        t => panic!("type {t}"),
+    };
+    let data = std::fs::read(path.parent().unwrap().join(&f["ElementDataFile"])).unwrap();
+    Read {
+        size: [size[0], size[1], size[2]],
+        values: values(&data, bytes, false),
+    }
+}
+
+pub fn read_vtk(path: &Path) -> Read {
+    let b = std::fs::read(path).unwrap();
+    let mut at = 0;
+    let mut line = || {
+        let end = at + b[at..].iter().position(|&c| c == b'\n').unwrap();
+        let l = String::from_utf8(b[at..end].to_vec()).unwrap();
+        at = end + 1;
+        l
+    };
+    assert_eq!(line(), "# vtk DataFile Version 3.0");
+    let _title = line();
+    assert_eq!(line(), "BINARY");
+    assert_eq!(line(), "DATASET STRUCTURED_POINTS");
+    let dims: Vec<usize> = line()
+        .strip_prefix("DIMENSIONS ")
+        .unwrap()
+        .split(' ')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert!(line().starts_with("ORIGIN "));
+    assert_eq!(line(), "SPACING 1 1 1");
+    let n: usize = line().strip_prefix("POINT_DATA ").unwrap().parse().unwrap();
+    assert_eq!(n, dims.iter().product::<usize>());
+    let scalars = line();
+    let bytes = if scalars.ends_with(" unsigned_char 1") {
+        1
+    } else if scalars.ends_with(" unsigned_int 1") {
+        4
+    } else {
+        panic!("{scalars}")
+    };
+    assert_eq!(line(), "LOOKUP_TABLE default");
+    let data = &b[at..at + n * bytes];
+    assert_eq!(&b[at + n * bytes..], b"\n");
+    Read {
+        size: [dims[0], dims[1], dims[2]],
+        values: values(data, bytes, true),
+    }
+}

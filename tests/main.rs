@@ -1,0 +1,22 @@
+//! The one integration-test binary (after ripgrep's `tests/tests.rs`): the
+//! shared helpers in `common/`, and one module per concern in `suite/`.
+//! Add a test to the module of its concern rather than a new binary.
+
+mod common;
+
+mod suite {
+    mod bad_scenes;
+    mod checkpoint;
+    mod cli;
+    mod container;
+    mod effects;
+    mod export;
+    mod hard_cases;
+    mod invariants;
+    mod parallel;
+    mod rotation;
+    mod shapes;
+    mod sleeping;
+    mod stats;
+    mod stats_cli;
+}
