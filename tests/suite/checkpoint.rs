@@ -198,7 +198,7 @@ fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
 #[test]
 fn ctrl_c_and_sigterm_checkpoint_and_say_how_to_resume() {
     let dir = tempdir();
-    let scene = write_file(dir.path(), "long.toml", &long_scene());
+    let scene = write_file(dir.path(), "long.toml", long_scene());
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -266,7 +266,7 @@ impl Lcg {
 #[test]
 fn killed_with_sigkill_at_random_moments_it_always_resumes_to_the_same_result() {
     let dir = tempdir();
-    let scene = write_file(dir.path(), "long.toml", &long_scene());
+    let scene = write_file(dir.path(), "long.toml", long_scene());
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -697,7 +697,7 @@ fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
     let bad = write_file(
         dir.path(),
         "bad.toml",
-        &format!("{SCENE}\n[checkpoint]\nevery_seconds = -1\n"),
+        format!("{SCENE}\n[checkpoint]\nevery_seconds = -1\n"),
     );
     let o = voxpack(&["check", s(&bad)]);
     assert_eq!(o.status.code(), Some(1));
@@ -709,7 +709,7 @@ fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
     let typo = write_file(
         dir.path(),
         "typo.toml",
-        &format!("{SCENE}\n[checkpoint]\nevery_step = 5\n"),
+        format!("{SCENE}\n[checkpoint]\nevery_step = 5\n"),
     );
     let o = voxpack(&["check", s(&typo)]);
     assert_eq!(o.status.code(), Some(1));
