@@ -5,7 +5,9 @@
 //! anything being overwritten; and a box of more than 2^32 voxels addresses
 //! the right bits.
 
-use crate::common::{cube_mesh, ok, s, spawn, tempdir, text, voxpack, write_file};
+use crate::common::{
+    SceneBuilder, Species, cube_mesh, ok, s, spawn, tempdir, text, voxpack, write_file,
+};
 use std::collections::BTreeMap;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
@@ -17,43 +19,32 @@ use voxpack::{Grid, ShapeSpec, Sprite};
 
 /// 140 particles in a small walled box, the cuboids turning; the settle
 /// window is longer than the runs, so every run here ends at its step limit.
-const SCENE: &str = r#"
-seed = 11
-rebound = 0.15
-[box]
-nx = 40
-ny = 36
-nz = 70
-x = "wall"
-[insertion]
-per_event = 2
-every = 2
-[stop]
-max_steps = 360
-settle_window = 5000
-[[species]]
-name = "ball"
-shape = "sphere"
-diameter = 7
-count = 80
-[[species]]
-shape = "cuboid"
-size = [6, 4, 3]
-count = 40
-rotation = { step = 15, max_deviation = [45, 45, 180], initial = "random" }
-[[species]]
-shape = "cylinder"
-diameter = 5
-length = 7
-count = 20
-"#;
+fn base_scene() -> SceneBuilder {
+    SceneBuilder::new(11)
+        .rebound(0.15)
+        .box_size(40, 36, 70)
+        .x("wall")
+        .insertion("per_event", 2)
+        .insertion("every", 2)
+        .max_steps(360)
+        .stop("settle_window", 5000)
+        .species(Species::sphere(7).name("ball").count(80))
+        .species(
+            Species::cuboid([6, 4, 3])
+                .count(40)
+                .turning(15, [45, 45, 180])
+                .rotation("initial", "random"),
+        )
+        .species(Species::cylinder(5, 7).count(20))
+}
 
 /// The same scene, long enough (a few thousand steps) to be stopped while
 /// it runs.
 fn long_scene() -> String {
-    SCENE
-        .replace("max_steps = 360", "max_steps = 2500")
-        .replace("count = 80", "count = 160")
+    base_scene()
+        .max_steps(2500)
+        .edit_species(0, |s| s.count(160))
+        .toml()
 }
 
 /// The files that must agree bit for bit between two runs.
@@ -117,7 +108,7 @@ fn signal(child: &Child, name: &str) {
 #[test]
 fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
     let dir = tempdir();
-    let scene = write_file(dir.path(), "s.toml", SCENE);
+    let scene = write_file(dir.path(), "s.toml", base_scene().toml());
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -334,7 +325,7 @@ fn killed_with_sigkill_at_random_moments_it_always_resumes_to_the_same_result() 
 
 /// A finished run's folder.
 fn finished_run(dir: &Path, name: &str, backing: &str) -> PathBuf {
-    let scene = write_file(dir, "s.toml", SCENE);
+    let scene = write_file(dir, "s.toml", base_scene().toml());
     let out = dir.join(name);
     ok(voxpack(&[
         "run",
@@ -510,7 +501,7 @@ fn verify_passes_good_runs_and_names_what_is_wrong_in_bad_ones() {
 #[test]
 fn extensions_finished_runs_and_interrupted_checkpoints() {
     let dir = tempdir();
-    let scene = write_file(dir.path(), "s.toml", SCENE);
+    let scene = write_file(dir.path(), "s.toml", base_scene().toml());
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -697,7 +688,7 @@ fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
     let bad = write_file(
         dir.path(),
         "bad.toml",
-        format!("{SCENE}\n[checkpoint]\nevery_seconds = -1\n"),
+        base_scene().checkpoint("every_seconds", -1).toml(),
     );
     let o = voxpack(&["check", s(&bad)]);
     assert_eq!(o.status.code(), Some(1));
@@ -709,12 +700,12 @@ fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
     let typo = write_file(
         dir.path(),
         "typo.toml",
-        format!("{SCENE}\n[checkpoint]\nevery_step = 5\n"),
+        base_scene().checkpoint("every_step", 5).toml(),
     );
     let o = voxpack(&["check", s(&typo)]);
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).contains("every_step"), "{}", text(&o));
-    let good = write_file(dir.path(), "good.toml", SCENE);
+    let good = write_file(dir.path(), "good.toml", base_scene().toml());
     let out = dir.path().join("out");
     let o = voxpack(&["run", s(&good), "--out", s(&out), "--checkpoint-seconds=-5"]);
     assert_eq!(o.status.code(), Some(1));
