@@ -1,30 +1,20 @@
 //! The `voxpack` binary end to end: a real packing, its files, and the
 //! errors a user can cause.
 
-use crate::common::{bin, s, stderr, tempdir, voxpack, write_file};
+use crate::common::{SceneBuilder, Species, bin, s, stderr, tempdir, voxpack, write_file};
 use std::path::Path;
 use std::process::Command;
 
-const SMALL: &str = r#"
-seed = 4
-[box]
-nx = 48
-ny = 40
-nz = 60
-x = "wall"
-[insertion]
-per_event = 2
-every = 2
-[[species]]
-name = "ball"
-shape = "sphere"
-diameter = 7
-count = 60
-[[species]]
-shape = "cuboid"
-size = [6, 4, 3]
-count = 40
-"#;
+/// 100 particles, spheres and cuboids, in a box walled on x.
+fn small() -> SceneBuilder {
+    SceneBuilder::new(4)
+        .box_size(48, 40, 60)
+        .x("wall")
+        .insertion("per_event", 2)
+        .insertion("every", 2)
+        .species(Species::sphere(7).name("ball").count(60))
+        .species(Species::cuboid([6, 4, 3]).count(40))
+}
 
 fn write_scene(dir: &Path, name: &str, text: &str) -> String {
     s(&write_file(dir, name, text)).to_string()
@@ -33,7 +23,7 @@ fn write_scene(dir: &Path, name: &str, text: &str) -> String {
 #[test]
 fn run_writes_every_result_and_says_where() {
     let dir = tempdir();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let out = dir.path().join("out");
     let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -68,7 +58,7 @@ fn run_writes_every_result_and_says_where() {
 #[test]
 fn mmap_and_memory_backings_give_the_same_box() {
     let dir = tempdir();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let mut boxes = Vec::new();
     for backing in ["memory", "mmap"] {
         let out = dir.path().join(backing);
@@ -94,7 +84,7 @@ fn mmap_and_memory_backings_give_the_same_box() {
 #[test]
 fn a_folder_holding_a_run_is_refused_and_left_alone() {
     let dir = tempdir();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let out = dir.path().join("out");
     assert!(
         voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet"])
@@ -119,11 +109,7 @@ fn a_folder_holding_a_run_is_refused_and_left_alone() {
 #[test]
 fn a_bad_scene_fails_naming_the_key_and_writes_nothing() {
     let dir = tempdir();
-    let scene = write_scene(
-        dir.path(),
-        "bad.toml",
-        &SMALL.replace("seed = 4", "seed = 4\nrebound = 2"),
-    );
+    let scene = write_scene(dir.path(), "bad.toml", &small().rebound(2.0).toml());
     let out = dir.path().join("out");
     let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
@@ -137,10 +123,7 @@ fn a_bad_scene_fails_naming_the_key_and_writes_nothing() {
 #[test]
 fn a_box_too_large_for_memory_or_disk_is_refused_before_anything_is_written() {
     let dir = tempdir();
-    let huge = SMALL.replace(
-        "nx = 48\nny = 40\nnz = 60",
-        "nx = 200000\nny = 200000\nnz = 1000",
-    );
+    let huge = small().box_size(200_000, 200_000, 1000).toml();
     let scene = write_scene(dir.path(), "huge.toml", &huge);
     for backing in ["memory", "mmap"] {
         let out = dir.path().join(backing);
@@ -170,7 +153,7 @@ fn a_box_too_large_for_memory_or_disk_is_refused_before_anything_is_written() {
 #[test]
 fn check_describes_the_scene() {
     let dir = tempdir();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let o = voxpack(&["check", &scene]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
@@ -202,7 +185,7 @@ fn help_is_available_for_every_command() {
 #[test]
 fn bench_scaling_interleaves_rounds_and_writes_its_table() {
     let dir = tempdir();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let out = dir.path().join("scaling");
     let o = voxpack(&[
         "bench-scaling",
@@ -236,7 +219,7 @@ fn bench_scaling_interleaves_rounds_and_writes_its_table() {
 #[test]
 fn a_reader_that_closes_the_pipe_early_causes_no_panic() {
     let dir = tempdir();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     // `true` exits without reading, long before voxpack writes its report.
     let o = Command::new("sh")
         .arg("-c")
