@@ -1,53 +1,29 @@
 //! The `voxpack` binary end to end: a real packing, its files, and the
 //! errors a user can cause.
 
-mod common;
-
+use crate::common::{SceneBuilder, Species, bin, s, stderr, tempdir, voxpack, write_file};
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn voxpack(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_voxpack"))
-        .args(args)
-        .output()
-        .expect("run voxpack")
+/// 100 particles, spheres and cuboids, in a box walled on x.
+fn small() -> SceneBuilder {
+    SceneBuilder::new(4)
+        .box_size(48, 40, 60)
+        .x("wall")
+        .insertion("per_event", 2)
+        .insertion("every", 2)
+        .species(Species::sphere(7).name("ball").count(60))
+        .species(Species::cuboid([6, 4, 3]).count(40))
 }
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-const SMALL: &str = r#"
-seed = 4
-[box]
-nx = 48
-ny = 40
-nz = 60
-x = "wall"
-[insertion]
-per_event = 2
-every = 2
-[[species]]
-name = "ball"
-shape = "sphere"
-diameter = 7
-count = 60
-[[species]]
-shape = "cuboid"
-size = [6, 4, 3]
-count = 40
-"#;
 
 fn write_scene(dir: &Path, name: &str, text: &str) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path.to_str().unwrap().to_string()
+    s(&write_file(dir, name, text)).to_string()
 }
 
 #[test]
 fn run_writes_every_result_and_says_where() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let dir = tempdir();
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let out = dir.path().join("out");
     let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -81,8 +57,8 @@ fn run_writes_every_result_and_says_where() {
 
 #[test]
 fn mmap_and_memory_backings_give_the_same_box() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let dir = tempdir();
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let mut boxes = Vec::new();
     for backing in ["memory", "mmap"] {
         let out = dir.path().join(backing);
@@ -107,8 +83,8 @@ fn mmap_and_memory_backings_give_the_same_box() {
 
 #[test]
 fn a_folder_holding_a_run_is_refused_and_left_alone() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let dir = tempdir();
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let out = dir.path().join("out");
     assert!(
         voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet"])
@@ -132,12 +108,8 @@ fn a_folder_holding_a_run_is_refused_and_left_alone() {
 
 #[test]
 fn a_bad_scene_fails_naming_the_key_and_writes_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = write_scene(
-        dir.path(),
-        "bad.toml",
-        &SMALL.replace("seed = 4", "seed = 4\nrebound = 2"),
-    );
+    let dir = tempdir();
+    let scene = write_scene(dir.path(), "bad.toml", &small().rebound(2.0).toml());
     let out = dir.path().join("out");
     let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
@@ -150,11 +122,8 @@ fn a_bad_scene_fails_naming_the_key_and_writes_nothing() {
 
 #[test]
 fn a_box_too_large_for_memory_or_disk_is_refused_before_anything_is_written() {
-    let dir = tempfile::tempdir().unwrap();
-    let huge = SMALL.replace(
-        "nx = 48\nny = 40\nnz = 60",
-        "nx = 200000\nny = 200000\nnz = 1000",
-    );
+    let dir = tempdir();
+    let huge = small().box_size(200_000, 200_000, 1000).toml();
     let scene = write_scene(dir.path(), "huge.toml", &huge);
     for backing in ["memory", "mmap"] {
         let out = dir.path().join(backing);
@@ -183,8 +152,8 @@ fn a_box_too_large_for_memory_or_disk_is_refused_before_anything_is_written() {
 
 #[test]
 fn check_describes_the_scene() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let dir = tempdir();
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let o = voxpack(&["check", &scene]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
@@ -215,8 +184,8 @@ fn help_is_available_for_every_command() {
 
 #[test]
 fn bench_scaling_interleaves_rounds_and_writes_its_table() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let dir = tempdir();
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let out = dir.path().join("scaling");
     let o = voxpack(&[
         "bench-scaling",
@@ -249,15 +218,12 @@ fn bench_scaling_interleaves_rounds_and_writes_its_table() {
 
 #[test]
 fn a_reader_that_closes_the_pipe_early_causes_no_panic() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = write_scene(dir.path(), "small.toml", SMALL);
+    let dir = tempdir();
+    let scene = write_scene(dir.path(), "small.toml", &small().toml());
     // `true` exits without reading, long before voxpack writes its report.
     let o = Command::new("sh")
         .arg("-c")
-        .arg(format!(
-            "'{}' check '{scene}' | true",
-            env!("CARGO_BIN_EXE_voxpack")
-        ))
+        .arg(format!("'{}' check '{scene}' | true", bin()))
         .output()
         .expect("run sh");
     assert!(o.status.success(), "{}", stderr(&o));

@@ -5,96 +5,47 @@
 //! anything being overwritten; and a box of more than 2^32 voxels addresses
 //! the right bits.
 
-mod common;
-
+use crate::common::{
+    SceneBuilder, Species, cube_mesh, ok, s, spawn, tempdir, text, voxpack, write_file,
+};
 use std::collections::BTreeMap;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 use voxpack::fsio::lock::DirLock;
 use voxpack::grid::Dims;
 use voxpack::shape::stl;
 use voxpack::{Grid, ShapeSpec, Sprite};
 
-fn voxpack(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_voxpack"))
-        .args(args)
-        .output()
-        .expect("run voxpack")
-}
-
-fn spawn(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_voxpack"))
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start voxpack")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn ok(o: Output) -> Output {
-    assert!(o.status.success(), "voxpack failed:\n{}", text(&o));
-    o
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// 140 particles in a small walled box, the cuboids turning; the settle
 /// window is longer than the runs, so every run here ends at its step limit.
-const SCENE: &str = r#"
-seed = 11
-rebound = 0.15
-[box]
-nx = 40
-ny = 36
-nz = 70
-x = "wall"
-[insertion]
-per_event = 2
-every = 2
-[stop]
-max_steps = 360
-settle_window = 5000
-[[species]]
-name = "ball"
-shape = "sphere"
-diameter = 7
-count = 80
-[[species]]
-shape = "cuboid"
-size = [6, 4, 3]
-count = 40
-rotation = { step = 15, max_deviation = [45, 45, 180], initial = "random" }
-[[species]]
-shape = "cylinder"
-diameter = 5
-length = 7
-count = 20
-"#;
+fn base_scene() -> SceneBuilder {
+    SceneBuilder::new(11)
+        .rebound(0.15)
+        .box_size(40, 36, 70)
+        .x("wall")
+        .insertion("per_event", 2)
+        .insertion("every", 2)
+        .max_steps(360)
+        .stop("settle_window", 5000)
+        .species(Species::sphere(7).name("ball").count(80))
+        .species(
+            Species::cuboid([6, 4, 3])
+                .count(40)
+                .turning(15, [45, 45, 180])
+                .rotation("initial", "random"),
+        )
+        .species(Species::cylinder(5, 7).count(20))
+}
 
 /// The same scene, long enough (a few thousand steps) to be stopped while
 /// it runs.
 fn long_scene() -> String {
-    SCENE
-        .replace("max_steps = 360", "max_steps = 2500")
-        .replace("count = 80", "count = 160")
-}
-
-fn scene_file(dir: &Path, name: &str, body: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, body).unwrap();
-    p
+    base_scene()
+        .max_steps(2500)
+        .edit_species(0, |s| s.count(160))
+        .toml()
 }
 
 /// The files that must agree bit for bit between two runs.
@@ -157,8 +108,8 @@ fn signal(child: &Child, name: &str) {
 
 #[test]
 fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = scene_file(dir.path(), "s.toml", SCENE);
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "s.toml", base_scene().toml());
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -238,8 +189,8 @@ fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
 
 #[test]
 fn ctrl_c_and_sigterm_checkpoint_and_say_how_to_resume() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = scene_file(dir.path(), "long.toml", &long_scene());
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "long.toml", long_scene());
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -306,8 +257,8 @@ impl Lcg {
 
 #[test]
 fn killed_with_sigkill_at_random_moments_it_always_resumes_to_the_same_result() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = scene_file(dir.path(), "long.toml", &long_scene());
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "long.toml", long_scene());
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -375,7 +326,7 @@ fn killed_with_sigkill_at_random_moments_it_always_resumes_to_the_same_result() 
 
 /// A finished run's folder.
 fn finished_run(dir: &Path, name: &str, backing: &str) -> PathBuf {
-    let scene = scene_file(dir, "s.toml", SCENE);
+    let scene = write_file(dir, "s.toml", base_scene().toml());
     let out = dir.join(name);
     ok(voxpack(&[
         "run",
@@ -422,7 +373,7 @@ fn assert_refused(good: &Path, name: &str, damage: impl Fn(&Path), expected: &[&
 
 #[test]
 fn verify_passes_good_runs_and_names_what_is_wrong_in_bad_ones() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let good = finished_run(dir.path(), "good", "memory");
     let o = ok(voxpack(&["verify", s(&good)]));
     let msg = text(&o);
@@ -550,8 +501,8 @@ fn verify_passes_good_runs_and_names_what_is_wrong_in_bad_ones() {
 
 #[test]
 fn extensions_finished_runs_and_interrupted_checkpoints() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = scene_file(dir.path(), "s.toml", SCENE);
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "s.toml", base_scene().toml());
     let straight = dir.path().join("straight");
     ok(voxpack(&[
         "run",
@@ -631,7 +582,7 @@ fn extensions_finished_runs_and_interrupted_checkpoints() {
 #[test]
 fn a_mapped_run_reserves_the_blocks_of_its_box() {
     use std::os::unix::fs::MetadataExt;
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let out = finished_run(dir.path(), "mapped", "mmap");
     let meta = std::fs::metadata(out.join("box.bits")).unwrap();
     assert_eq!(meta.len(), 36 * 70 * 8);
@@ -661,7 +612,7 @@ fn a_box_of_more_than_2_pow_32_voxels_reads_and_writes_the_right_bits() {
     let (nx, ny, nz) = (2048u32, 2048u32, 1025u32);
     let dims = Dims::new(nx, ny, nz, true, true);
     assert!(dims.voxels() > 1 << 32);
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let path = dir.path().join("box.bits");
     let lock = DirLock::exclusive(dir.path()).unwrap();
     let mut grid = Grid::create_sparse(dims, &path, &lock).unwrap();
@@ -735,11 +686,11 @@ fn a_box_of_more_than_2_pow_32_voxels_reads_and_writes_the_right_bits() {
 
 #[test]
 fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
-    let dir = tempfile::tempdir().unwrap();
-    let bad = scene_file(
+    let dir = tempdir();
+    let bad = write_file(
         dir.path(),
         "bad.toml",
-        &format!("{SCENE}\n[checkpoint]\nevery_seconds = -1\n"),
+        base_scene().checkpoint("every_seconds", -1).toml(),
     );
     let o = voxpack(&["check", s(&bad)]);
     assert_eq!(o.status.code(), Some(1));
@@ -748,15 +699,15 @@ fn checkpoint_settings_are_checked_naming_the_key_or_flag() {
         "{}",
         text(&o)
     );
-    let typo = scene_file(
+    let typo = write_file(
         dir.path(),
         "typo.toml",
-        &format!("{SCENE}\n[checkpoint]\nevery_step = 5\n"),
+        base_scene().checkpoint("every_step", 5).toml(),
     );
     let o = voxpack(&["check", s(&typo)]);
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).contains("every_step"), "{}", text(&o));
-    let good = scene_file(dir.path(), "good.toml", SCENE);
+    let good = write_file(dir.path(), "good.toml", base_scene().toml());
     let out = dir.path().join("out");
     let o = voxpack(&["run", s(&good), "--out", s(&out), "--checkpoint-seconds=-5"]);
     assert_eq!(o.status.code(), Some(1));
@@ -790,10 +741,10 @@ fn resume_and_verify_have_help() {
 
 #[test]
 fn a_changed_shape_file_stops_resume_and_verify_and_names_the_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let mesh = dir.path().join("grain.stl");
-    std::fs::write(&mesh, stl::to_ascii(&common::cube_mesh(5.0))).unwrap();
-    let scene = scene_file(
+    std::fs::write(&mesh, stl::to_ascii(&cube_mesh(5.0))).unwrap();
+    let scene = write_file(
         dir.path(),
         "s.toml",
         "seed = 3\n[box]\nnx = 30\nny = 30\nnz = 40\n[stop]\nmax_steps = 120\n\
@@ -808,7 +759,7 @@ fn a_changed_shape_file_stops_resume_and_verify_and_names_the_file() {
     assert!(text(&o).contains("1 shape file(s)"), "{}", text(&o));
     ok(voxpack(&["resume", s(&out), "--steps", "5", "-q"]));
     // A cube of another size under the same name.
-    std::fs::write(&mesh, stl::to_ascii(&common::cube_mesh(6.0))).unwrap();
+    std::fs::write(&mesh, stl::to_ascii(&cube_mesh(6.0))).unwrap();
     let before = snapshot(&out);
     let o = voxpack(&["resume", s(&out), "--steps", "5", "-q"]);
     let msg = text(&o);
