@@ -70,36 +70,10 @@ pub fn chart(o: &Orientation) -> Chart {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::orient::{Initial, Lattice, RotationRule};
+    use crate::orient::Initial;
     use crate::particle::Particle;
-    use crate::stats::orientation::{Body, measure};
-
-    fn particle(id: u32, species: u16, orient: u32) -> Particle {
-        Particle {
-            id,
-            species,
-            orient,
-            pos: [0; 3],
-        }
-    }
-
-    fn free_rule(step: u32, initial: Initial) -> RotationRule {
-        RotationRule {
-            lattice: Lattice::new(step).unwrap(),
-            active: [true; 3],
-            max_deviation: [180 / step; 3],
-            max_change: [1; 3],
-            initial,
-        }
-    }
-
-    fn body(name: &str, extent: [f64; 3], rule: Option<RotationRule>) -> Body {
-        Body {
-            name: name.into(),
-            rule,
-            extent,
-        }
-    }
+    use crate::stats::orientation::fixtures::{body, free_rule, particle};
+    use crate::stats::orientation::measure;
 
     #[test]
     fn csv_has_a_row_per_bin_and_totals() {

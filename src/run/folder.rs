@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug)]
 pub struct RunFolder {
     dir: PathBuf,
-    _lock: DirLock,
+    lock: DirLock,
 }
 
 impl RunFolder {
@@ -57,7 +57,7 @@ impl RunFolder {
         let lock = DirLock::exclusive(dir)?;
         Ok(RunFolder {
             dir: dir.to_path_buf(),
-            _lock: lock,
+            lock,
         })
     }
 
@@ -68,7 +68,7 @@ impl RunFolder {
         let lock = DirLock::exclusive(dir)?;
         Ok(RunFolder {
             dir: dir.to_path_buf(),
-            _lock: lock,
+            lock,
         })
     }
 
@@ -79,7 +79,7 @@ impl RunFolder {
         let lock = DirLock::shared(dir)?;
         Ok(RunFolder {
             dir: dir.to_path_buf(),
-            _lock: lock,
+            lock,
         })
     }
 
@@ -103,7 +103,7 @@ impl RunFolder {
 
     /// The lock held on the folder (a memory map of its box needs it).
     pub fn lock(&self) -> &DirLock {
-        &self._lock
+        &self.lock
     }
 
     /// Writes the scene copy [`SCENE_FILE`] (whole, then renamed into
@@ -124,7 +124,7 @@ impl RunFolder {
     /// The run at its last complete checkpoint (a box that ran ahead of
     /// it is re-drawn; the notes say what was repaired).
     pub fn load(&self) -> Result<Resumed> {
-        checkpoint::open_run(&self.dir, &self._lock)
+        checkpoint::open_run(&self.dir, &self.lock)
     }
 
     /// Checks the folder without changing it: one finding per check.

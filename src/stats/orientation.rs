@@ -242,13 +242,15 @@ pub fn of_engine(engine: &Engine) -> Orientation {
     measure(&bodies(engine), engine.particles())
 }
 
+/// Particles, rules and bodies for the tests of the statistic and of its
+/// writers (`output::orientation`).
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::orient::{Initial, Lattice, uniform_rotation};
-    use crate::rng::stream;
+pub(crate) mod fixtures {
+    use super::Body;
+    use crate::orient::{Initial, Lattice, RotationRule};
+    use crate::particle::Particle;
 
-    fn particle(id: u32, species: u16, orient: u32) -> Particle {
+    pub(crate) fn particle(id: u32, species: u16, orient: u32) -> Particle {
         Particle {
             id,
             species,
@@ -257,7 +259,7 @@ mod tests {
         }
     }
 
-    fn free_rule(step: u32, initial: Initial) -> RotationRule {
+    pub(crate) fn free_rule(step: u32, initial: Initial) -> RotationRule {
         RotationRule {
             lattice: Lattice::new(step).unwrap(),
             active: [true; 3],
@@ -267,13 +269,21 @@ mod tests {
         }
     }
 
-    fn body(name: &str, extent: [f64; 3], rule: Option<RotationRule>) -> Body {
+    pub(crate) fn body(name: &str, extent: [f64; 3], rule: Option<RotationRule>) -> Body {
         Body {
             name: name.into(),
             rule,
             extent,
         }
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixtures::{body, free_rule, particle};
+    use super::*;
+    use crate::orient::{Initial, uniform_rotation};
+    use crate::rng::stream;
 
     fn close(a: Option<f64>, b: f64, tol: f64) -> bool {
         a.is_some_and(|a| (a - b).abs() <= tol)
