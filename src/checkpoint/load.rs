@@ -9,7 +9,6 @@
 //! `particles.bin.next` by a checkpoint interrupted between its last two
 //! renames is renamed into place.
 
-use super::state::{self, BackingKind, FileSum, RunState};
 use super::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
@@ -19,6 +18,7 @@ use crate::fsio::lock::DirLock;
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
 use crate::run::layout::BOX_FILE;
+use crate::run::state::{self, BackingKind, FileSum, RunState};
 use crate::scene::{Scene, Setup};
 use std::io::Read;
 use std::path::Path;

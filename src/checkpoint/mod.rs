@@ -21,18 +21,15 @@ mod load;
 mod save;
 mod schedule;
 mod shapes;
-pub mod state;
-mod surface;
 pub mod table;
 mod verify;
 
 pub use crate::fsio::checksum::{crc32, crc32_file, crc32_words};
+pub use crate::run::state::{self, BackingKind, FileSum, RunState};
 pub use load::{Resumed, open_run};
 pub use save::{RunMeta, Saved, save};
 pub use schedule::Schedule;
 pub use shapes::shape_sums;
-pub use state::{BackingKind, FileSum, RunState};
-pub use surface::read_run_surface;
 pub use verify::{Check, Report, verify};
 
 /// The checkpoint's file names (kept here too for existing callers).

@@ -19,13 +19,13 @@
 //! `particles.bin.next`; resume finds it by its checksum and completes the
 //! rename.
 
-use super::state::{self, BackingKind, FileSum, RunState};
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::fsio::atomic::{rename, sync_dir, tmp_path, write_synced};
 use crate::fsio::checksum::crc32_words;
 use crate::run::layout::BOX_FILE;
+use crate::run::state::{self, BackingKind, FileSum, RunState};
 use std::path::Path;
 use std::time::Instant;
 

@@ -5,9 +5,9 @@
 //! match its box.
 
 use super::STATE_FILE;
-use super::state::{FileSum, RunState};
 use crate::error::{Error, Result};
 use crate::fsio::checksum::crc32;
+use crate::run::state::{FileSum, RunState};
 use crate::scene::Scene;
 use std::path::Path;
 

@@ -7,7 +7,6 @@
 //! against the checksums of the state.
 
 use super::load::{self, TableSource};
-use super::state::RunState;
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::{Engine, EngineState};
 use crate::error::Result;
@@ -15,6 +14,7 @@ use crate::fsio::checksum::crc32_words;
 use crate::grid::{Backing, Dims, Grid};
 use crate::particle::Particle;
 use crate::run::layout::BOX_FILE;
+use crate::run::state::RunState;
 use std::path::Path;
 
 /// One finding.

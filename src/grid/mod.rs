@@ -20,8 +20,10 @@ pub use crate::raw::join_adjacent;
 use std::path::{Path, PathBuf};
 
 mod segments;
+mod surface;
 
 pub use segments::{Seg, SegList, Uncovered};
+pub use surface::height_map;
 
 /// Box size, row padding and boundaries: everything needed to address a
 /// voxel.

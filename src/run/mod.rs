@@ -4,6 +4,8 @@
 //! driver) builds on.
 //!
 //! - [`layout`]: every file name of a run folder (a leaf).
+//! - [`state`]: the format of `state.json` (below everything but the
+//!   engine's saved counters, so that a scene can read an earlier run's).
 //! - [`folder`]: [`RunFolder`], a folder created for a new run or opened
 //!   for an existing one, with its lock held.
 //! - [`start`]: a new run from a loaded scene (the one place where the
@@ -21,6 +23,7 @@ pub mod folder;
 pub mod layout;
 pub mod session;
 pub mod start;
+pub mod state;
 
 pub use folder::RunFolder;
 pub use session::{Interrupt, Outcome, Progress, Session, drive};

@@ -12,10 +12,12 @@
 //! | [`classes`] | species -> size classes (counts, drawn sizes) |
 //! | [`rotation`] | a rotation block -> [`crate::orient::RotationRule`] |
 //! | [`checks`] | the limits of the scalar keys |
+//! | [`from_run`] | the top surface of an earlier run folder, for a base |
 //! | [`setup`] | the validated [`Setup`] every consumer takes |
 
 pub mod checks;
 pub mod classes;
+pub mod from_run;
 pub mod keys;
 pub mod rotation;
 pub mod setup;

@@ -238,7 +238,7 @@ fn read_base(spec: &BaseSpec, dir: &Path, dims: &Dims) -> Result<Vec<u32>> {
             (path, raw)
         }
         BaseSource::Run(path) => {
-            let raw = crate::checkpoint::read_run_surface(&path)?;
+            let raw = super::from_run::read_run_surface(&path)?;
             (path, raw)
         }
     };

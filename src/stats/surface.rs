@@ -7,48 +7,8 @@
 //! Heights are in voxels; the column (x, y) sits at (x + ½, y + ½). The map
 //! covers every column, empty ones (height 0, the floor) included.
 
-use super::count::mask_below;
-use crate::grid::Grid;
+pub use crate::grid::height_map;
 use serde::Serialize;
-
-/// Height of the top surface of each column (x, y), at index `nx·y + x`:
-/// 1 + z of its highest solid voxel, or 0 for an empty column.
-///
-/// Scans whole layers from the top down, keeping per word the columns not
-/// yet found, and stops once every column has its height: at most one pass
-/// over the words, in memory order within each layer.
-pub fn height_map(grid: &Grid) -> Vec<u32> {
-    let d = grid.dims();
-    let (nx, wpr) = (d.nx as usize, d.wpr);
-    let mut heights = vec![0u32; nx * d.ny as usize];
-    let last = mask_below((d.nx - 1) % 64 + 1);
-    // Columns still to find, per word of a layer.
-    let mut open: Vec<u64> = (0..d.layer_words())
-        .map(|i| if i % wpr == wpr - 1 { last } else { !0 })
-        .collect();
-    let mut left = heights.len() as u64;
-    let words = grid.words();
-    for z in (0..d.nz).rev() {
-        if left == 0 {
-            break;
-        }
-        let layer = &words[z as usize * d.layer_words()..(z as usize + 1) * d.layer_words()];
-        for (i, (w, o)) in layer.iter().zip(open.iter_mut()).enumerate() {
-            let mut hit = *w & *o;
-            if hit == 0 {
-                continue;
-            }
-            *o &= !hit;
-            left -= hit.count_ones() as u64;
-            let base = (i / wpr) * nx + (i % wpr) * 64;
-            while hit != 0 {
-                heights[base + hit.trailing_zeros() as usize] = z + 1;
-                hit &= hit - 1;
-            }
-        }
-    }
-    heights
-}
 
 /// The least-squares plane through a height map.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -199,7 +159,7 @@ pub fn surface_over(heights: &[u32], nx: u32, keep: impl Fn(usize) -> bool) -> S
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::Dims;
+    use crate::grid::{Dims, Grid};
 
     /// A box whose column (x, y) is solid up to height `h(x, y)`.
     fn with_heights(d: Dims, h: impl Fn(u32, u32) -> u32) -> Grid {

@@ -1,15 +1,15 @@
 //! The top surface of an earlier run folder, for a scene whose `[base]`
 //! packs onto it (`from_run`): per column the highest solid voxel + 1 of
-//! the box at the folder's last checkpoint.
+//! the box at the folder's last checkpoint. It reads the earlier scene's
+//! box, the folder's state format and its box file, nothing of the engine.
 
-use super::state;
-use super::{SCENE_FILE, STATE_FILE};
+use super::Scene;
 use crate::error::{Error, Result};
 use crate::fixed::RawMap;
 use crate::fsio::checksum::crc32;
-use crate::grid::{Dims, Grid};
-use crate::run::layout::BOX_FILE;
-use crate::scene::Scene;
+use crate::grid::{Dims, Grid, height_map};
+use crate::run::layout::{BOX_FILE, SCENE_FILE, STATE_FILE};
+use crate::run::state;
 use std::path::{Path, PathBuf};
 
 /// The top surface of the run folder `dir` at its last checkpoint (its own
@@ -39,7 +39,7 @@ pub fn read_run_surface(dir: &Path) -> Result<RawMap> {
     for (w, chunk) in grid.words_mut().iter_mut().zip(bytes.chunks_exact(8)) {
         *w = u64::from_le_bytes(chunk.try_into().expect("chunks of 8"));
     }
-    let heights = crate::stats::surface::height_map(&grid);
+    let heights = height_map(&grid);
     Ok(RawMap {
         width: b.nx as usize,
         height: b.ny as usize,

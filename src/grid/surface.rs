@@ -1,0 +1,49 @@
+//! The top surface of a box: per column the height of its highest solid
+//! voxel, what the bed statistics measure and what a base from an earlier
+//! run is made of.
+
+use super::Grid;
+
+/// The bits below `hi` (at most 64) of a word.
+fn mask_below(hi: u32) -> u64 {
+    if hi >= 64 { !0 } else { (1u64 << hi) - 1 }
+}
+
+/// Height of the top surface of each column (x, y), at index `nx·y + x`:
+/// 1 + z of its highest solid voxel, or 0 for an empty column.
+///
+/// Scans whole layers from the top down, keeping per word the columns not
+/// yet found, and stops once every column has its height: at most one pass
+/// over the words, in memory order within each layer.
+pub fn height_map(grid: &Grid) -> Vec<u32> {
+    let d = grid.dims();
+    let (nx, wpr) = (d.nx as usize, d.wpr);
+    let mut heights = vec![0u32; nx * d.ny as usize];
+    let last = mask_below((d.nx - 1) % 64 + 1);
+    // Columns still to find, per word of a layer.
+    let mut open: Vec<u64> = (0..d.layer_words())
+        .map(|i| if i % wpr == wpr - 1 { last } else { !0 })
+        .collect();
+    let mut left = heights.len() as u64;
+    let words = grid.words();
+    for z in (0..d.nz).rev() {
+        if left == 0 {
+            break;
+        }
+        let layer = &words[z as usize * d.layer_words()..(z as usize + 1) * d.layer_words()];
+        for (i, (w, o)) in layer.iter().zip(open.iter_mut()).enumerate() {
+            let mut hit = *w & *o;
+            if hit == 0 {
+                continue;
+            }
+            *o &= !hit;
+            left -= hit.count_ones() as u64;
+            let base = (i / wpr) * nx + (i % wpr) * 64;
+            while hit != 0 {
+                heights[base + hit.trailing_zeros() as usize] = z + 1;
+                hit &= hit - 1;
+            }
+        }
+    }
+    heights
+}
