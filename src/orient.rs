@@ -28,7 +28,9 @@ pub struct Lattice {
 impl Lattice {
     /// The lattice of `step_deg` degrees, which must divide 360.
     pub fn new(step_deg: u32) -> Option<Lattice> {
-        (step_deg > 0 && 360 % step_deg == 0).then_some(Lattice {
+        // `then`, not `then_some`: the lattice (and its division by the
+        // step) is made only for a step that divides 360.
+        (step_deg > 0 && 360 % step_deg == 0).then(|| Lattice {
             step_deg,
             n: 360 / step_deg,
         })

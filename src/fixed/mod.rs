@@ -112,16 +112,15 @@ impl Fixed {
                     ));
                 }
             }
-            if self.base && self.base_max + e[2] + 1 > self.nz {
+            // In u64: a base height near u32::MAX must not wrap past it.
+            let need = self.base_max as u64 + e[2] as u64 + 1;
+            if self.base && need > self.nz as u64 {
                 return Err(Error::value(
                     "base",
                     format!(
                         "the surface reaches z = {}, and species[{i}] is {} voxels tall: box.nz must be at least {} \
                          (it is {})",
-                        self.base_max,
-                        e[2],
-                        self.base_max + e[2] + 1,
-                        self.nz
+                        self.base_max, e[2], need, self.nz
                     ),
                 ));
             }
@@ -334,6 +333,18 @@ mod tests {
             e.contains("container.diameter")
                 && e.contains("species[0] is 9 voxels wide")
                 && e.contains("at least 11"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_base_near_the_top_of_u32_does_not_wrap_past_the_room_check() {
+        let dims = Dims::new(8, 8, 30, true, true);
+        let heights = vec![u32::MAX; 64];
+        let f = Fixed::new(&dims, None, Some(&heights)).unwrap().unwrap();
+        let e = f.check_room([(0, [4, 4, 4])]).unwrap_err();
+        assert!(
+            matches!(e, Error::SceneValue { ref key, .. } if key == "base"),
             "{e}"
         );
     }

@@ -92,3 +92,19 @@ pub fn rule(
     };
     Ok((rule.rotates() || turned_at_entry).then_some(rule))
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::{Error, Setup};
+
+    #[test]
+    fn a_step_of_zero_is_refused_not_divided_by() {
+        let text = "[box]\nnx = 40\nny = 40\nnz = 40\n[[species]]\nshape = \"cuboid\"\n\
+                    size = [8, 4, 4]\ncount = 10\n[species.rotation]\nstep = 0\n";
+        let e = Setup::parse(text).unwrap_err();
+        assert!(
+            matches!(e, Error::SceneValue { ref key, .. } if key == "species[0].rotation.step"),
+            "{e}"
+        );
+    }
+}

@@ -95,8 +95,10 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<VoxelMap> {
 /// The text between quotes after `'key':` in a header dict.
 fn quoted_value<'a>(header: &'a str, key: &str) -> Option<&'a str> {
     let rest = header.split(&format!("'{key}':")).nth(1)?.trim_start();
-    let q = rest.chars().next()?;
-    let rest = &rest[1..];
+    // The value must be quoted: any other first character (of any width)
+    // is no quoted value.
+    let q = rest.chars().next().filter(|&c| c == '\'' || c == '"')?;
+    let rest = &rest[q.len_utf8()..];
     Some(&rest[..rest.find(q)?])
 }
 
@@ -135,4 +137,25 @@ pub fn to_bytes(map: &VoxelMap) -> Vec<u8> {
 /// Writes `map` to the `.npy` file `path`.
 pub fn write(map: &VoxelMap, path: &Path) -> Result<()> {
     std::fs::write(path, to_bytes(map)).map_err(|e| Error::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_non_ascii_character_in_the_header_is_refused_not_sliced() {
+        let dict = "{'descr': é|u1', 'fortran_order': False, 'shape': (1, 1, 1), }\n";
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&[1, 0]);
+        bytes.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+        bytes.extend_from_slice(dict.as_bytes());
+        bytes.push(1);
+        let e = parse(&bytes, Path::new("bad.npy")).unwrap_err();
+        assert!(
+            matches!(e, Error::Io { ref cause, .. } if cause.kind() == std::io::ErrorKind::InvalidData),
+            "{e}"
+        );
+        assert!(e.to_string().contains("descr"), "{e}");
+    }
 }

@@ -103,14 +103,16 @@ pub fn read(path: &Path) -> Result<VoxelMap> {
                 .to_vec()
         }
     };
+    // Sizes within the extent limit keep `need` in range; a skip may be
+    // any count, so the sum is taken in u128.
     let need = (nx * ny * nz) as usize;
-    if data.len() < skip + need {
+    let end = skip as u128 + need as u128;
+    if (data.len() as u128) < end {
         return Err(bad_file(
             &data_file,
             format!(
-                "holds {} bytes; the header's sizes {nx} {ny} {nz} need {}",
+                "holds {} bytes; the header's `byte skip: {skip}` and sizes {nx} {ny} {nz} need {end}",
                 data.len(),
-                skip + need
             ),
         ));
     }
@@ -134,4 +136,26 @@ pub fn write(map: &VoxelMap, path: &Path) -> Result<()> {
     let data: Vec<u8> = map.voxels().iter().map(|&v| v as u8).collect();
     std::fs::write(&raw, data).map_err(|e| Error::io(&raw, e))?;
     std::fs::write(path, header).map_err(|e| Error::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_byte_skip_past_any_file_is_refused_not_overflowed() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("skip.nrrd");
+        let mut bytes = b"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n\
+                          byte skip: 18446744073709551615\n\n"
+            .to_vec();
+        bytes.extend_from_slice(&[1; 8]);
+        std::fs::write(&path, bytes).unwrap();
+        let e = read(&path).unwrap_err();
+        assert!(
+            matches!(e, Error::Io { ref cause, .. } if cause.kind() == std::io::ErrorKind::InvalidData),
+            "{e}"
+        );
+        assert!(e.to_string().contains("byte skip"), "{e}");
+    }
 }
