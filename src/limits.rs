@@ -13,3 +13,7 @@ pub const MAX_BOX_SIDE: u32 = 1 << 30;
 /// Most size classes a scene may expand into (species indices are `u16`,
 /// and each class keeps its own sprites).
 pub const MAX_CLASSES: usize = 4096;
+
+/// The longest checkpoint interval by time, in seconds (about 31.7 years):
+/// far past any run, and well inside what a `Duration` holds.
+pub const MAX_CHECKPOINT_SECONDS: f64 = 1e9;

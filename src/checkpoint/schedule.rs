@@ -13,10 +13,13 @@ pub struct Schedule {
 
 impl Schedule {
     /// Checkpoints every `every_steps` steps (0: not by steps) and every
-    /// `every_seconds` seconds (0: not by time), counted from now.
+    /// `every_seconds` seconds (0: not by time), counted from now. The
+    /// scene checks bound the interval ([`crate::limits::MAX_CHECKPOINT_SECONDS`]);
+    /// one past what a [`Duration`] holds is never due.
     pub fn new(every_steps: u64, every_seconds: f64) -> Schedule {
-        let every = (every_seconds > 0.0 && every_seconds.is_finite())
-            .then(|| Duration::from_secs_f64(every_seconds));
+        let every = (every_seconds > 0.0)
+            .then(|| Duration::try_from_secs_f64(every_seconds).ok())
+            .flatten();
         Schedule {
             every_steps,
             every,
@@ -55,5 +58,11 @@ mod tests {
         assert!(t.due(1));
         t.written();
         assert!(!t.due(2));
+    }
+
+    #[test]
+    fn an_interval_past_what_a_duration_holds_does_not_panic() {
+        let s = Schedule::new(0, 1e308);
+        assert!(!s.due(1));
     }
 }

@@ -91,12 +91,15 @@ pub fn checkpoint_spec(
         every_steps: flags.checkpoint_steps.unwrap_or(scene.every_steps),
         every_seconds: flags.checkpoint_seconds.unwrap_or(scene.every_seconds),
     };
-    let key = if flags.checkpoint_seconds.is_some() {
-        "--checkpoint-seconds"
+    if flags.checkpoint_seconds.is_some() {
+        // The flag's value: an option error, not a scene key's.
+        spec.check("--checkpoint-seconds").map_err(|e| match e {
+            Error::SceneValue { key, message } => Error::option(key, message),
+            other => other,
+        })?;
     } else {
-        "checkpoint.every_seconds"
-    };
-    spec.check(key)?;
+        spec.check("checkpoint.every_seconds")?;
+    }
     Ok(spec)
 }
 

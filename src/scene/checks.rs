@@ -90,3 +90,25 @@ fn at_least_one(key: &str, n: u64) -> Result<()> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::{Error, Setup};
+
+    const SCENE: &str = "[box]\nnx = 20\nny = 20\nnz = 20\n[[species]]\nshape = \"sphere\"\n\
+                         diameter = 4\ncount = 3\n";
+
+    fn refused_key(text: &str) -> String {
+        match Setup::parse(text) {
+            Err(Error::SceneValue { key, .. }) => key,
+            Err(e) => panic!("not a scene value error: {e}"),
+            Ok(_) => panic!("accepted:\n{text}"),
+        }
+    }
+
+    #[test]
+    fn a_checkpoint_interval_past_the_limit_is_refused() {
+        let text = format!("{SCENE}[checkpoint]\nevery_seconds = 1e308\n");
+        assert_eq!(refused_key(&text), "checkpoint.every_seconds");
+    }
+}

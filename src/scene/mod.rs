@@ -231,11 +231,12 @@ impl CheckpointSpec {
     /// Checks the values (every step count is valid); `seconds_key` names
     /// the interval in the error: the scene key, or the flag that set it.
     pub fn check(&self, seconds_key: &str) -> Result<()> {
-        if !(self.every_seconds.is_finite() && self.every_seconds >= 0.0) {
+        let max = crate::limits::MAX_CHECKPOINT_SECONDS;
+        if !(self.every_seconds.is_finite() && (0.0..=max).contains(&self.every_seconds)) {
             return Err(Error::value(
                 seconds_key,
                 format!(
-                    "{}; a finite number of seconds >= 0 (0 = not by time)",
+                    "{}; a number of seconds from 0 (not by time) to {max:e}",
                     self.every_seconds
                 ),
             ));
