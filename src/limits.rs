@@ -14,6 +14,11 @@ pub const MAX_BOX_SIDE: u32 = 1 << 30;
 /// and each class keeps its own sprites).
 pub const MAX_CLASSES: usize = 4096;
 
+/// Most threads a sweep runs on (`--threads`). The sweep's threads wait by
+/// spinning, so each one past the cores slows it; tens of thousands ran
+/// out of stacks and aborted.
+pub const MAX_THREADS: usize = 1024;
+
 /// The longest checkpoint interval by time, in seconds (about 31.7 years):
 /// far past any run, and well inside what a `Duration` holds.
 pub const MAX_CHECKPOINT_SECONDS: f64 = 1e9;

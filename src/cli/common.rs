@@ -109,6 +109,13 @@ pub fn threads_arg(threads: Option<usize>) -> voxpack::Result<usize> {
     if threads == 0 {
         return Err(Error::option("--threads", "0; at least 1"));
     }
+    let max = voxpack::limits::MAX_THREADS;
+    if threads > max {
+        return Err(Error::option(
+            "--threads",
+            format!("{threads}; at most {max}"),
+        ));
+    }
     let cores = default_threads();
     if threads > cores {
         // The sweep's threads wait by spinning: more of them than cores

@@ -14,6 +14,7 @@ use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
 use crate::error::{Error, Result, Setting};
 use crate::fixed::Fixed;
 use crate::grid::{Dims, Grid, GridView};
+use crate::limits::MAX_THREADS;
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
 use crate::run::layout::TABLE_FILE;
@@ -210,6 +211,12 @@ impl Engine {
     /// Sweeps the slabs on `threads` threads (1 = the calling thread). The
     /// result does not depend on it.
     pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        if !(1..=MAX_THREADS).contains(&threads) {
+            return Err(Error::setting(
+                Setting::Threads,
+                format!("{threads}; at least 1 and at most {MAX_THREADS}"),
+            ));
+        }
         // The old helpers stop first, so they never outnumber the cores.
         self.team = None;
         if threads > 1 {

@@ -73,6 +73,13 @@ pub fn measure(setup: &Setup, req: &Request, progress: &mut dyn FnMut(Event)) ->
             "a list of thread counts >= 1, e.g. 1,2,4",
         ));
     }
+    let max = crate::limits::MAX_THREADS;
+    if let Some(t) = req.threads.iter().find(|&&t| t > max) {
+        return Err(Error::setting(
+            Setting::Threads,
+            format!("{t}; at most {max}"),
+        ));
+    }
     if req.repeats == 0 {
         return Err(Error::setting(Setting::Repeats, "0; at least 1"));
     }
