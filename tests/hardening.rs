@@ -250,7 +250,7 @@ fn threads_past_the_limit_are_refused() {
 #[test]
 fn a_result_path_that_is_not_a_regular_file_is_refused_or_followed() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = "shape = \"sphere\"\ndiameter = 6";
+    let spec = "shape = \"sphere\", diameter = 6";
     let fifo = dir.path().join("fifo");
     assert!(
         Command::new("mkfifo")

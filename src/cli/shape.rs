@@ -31,7 +31,9 @@ pub struct ShapeArgs {
     /// (R = Rx(a)·Ry(b)·Rz(c)), as a particle would be.
     #[arg(long, value_delimiter = ',')]
     pub rotate: Option<Vec<u32>>,
-    /// The picture of its projections.
+    /// The picture of its projections (`none`: no picture). A symbolic
+    /// link is followed; anything else that is not a regular file is
+    /// refused.
     #[arg(long, default_value = "shape.png")]
     pub png: PathBuf,
     /// Also save the voxel map as .npy (or .nhdr with its .raw).
@@ -209,8 +211,12 @@ pub fn shape(args: ShapeArgs) -> anyhow::Result<()> {
         "{name}: {} voxels, d_eq {:.2}",
         m.voxels, m.equivalent_diameter
     );
-    voxpack::output::projection::write_png(&map, &title, &args.png)?;
-    say!("projections: {}", args.png.display());
+    if args.png.as_os_str() == "none" {
+        say!("projections: none (--png none)");
+    } else {
+        voxpack::output::projection::write_png(&map, &title, &args.png)?;
+        say!("projections: {}", args.png.display());
+    }
     if let Some(path) = &args.save {
         match path.extension().and_then(|e| e.to_str()) {
             Some("nhdr") => voxpack::shape::nrrd::write(&map, path)?,

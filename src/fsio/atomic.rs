@@ -11,6 +11,12 @@
 //!
 //! Every error names the file it happened on. A failed write removes its
 //! temporary file, so the file it was to replace is left as it was.
+//!
+//! Only a regular file (or nothing) is ever replaced: a path naming a
+//! symbolic link is followed, and the file it names is written (the link
+//! stays); a path naming (or linking to) anything else, a device such as
+//! `/dev/null`, a FIFO, a socket or a folder, is refused before anything
+//! is created ([`target`]).
 
 use crate::error::{Error, Result};
 use std::fs::File;
@@ -24,21 +30,100 @@ pub fn tmp_path(path: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
+/// Links a path may go through before [`target`] gives up (as Linux's
+/// `ELOOP`).
+const MAX_LINKS: usize = 40;
+
+/// The file that writing `path` replaces: `path` itself when it is a
+/// regular file or nothing; the file a symbolic link names (followed link
+/// by link), when that is a regular file or nothing. Anything else (a
+/// device, a FIFO, a socket, a folder) is refused with an error naming
+/// `path` and what it is.
+pub fn target(path: &Path) -> Result<PathBuf> {
+    let mut at = path.to_path_buf();
+    for _ in 0..=MAX_LINKS {
+        let meta = match std::fs::symlink_metadata(&at) {
+            Ok(m) => m,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(at),
+            Err(e) => return Err(Error::io(path, e)),
+        };
+        let ty = meta.file_type();
+        if ty.is_file() {
+            return Ok(at);
+        }
+        if !ty.is_symlink() {
+            let via = if at == path {
+                String::new()
+            } else {
+                format!(" (the symbolic link leads to {})", at.display())
+            };
+            return Err(Error::io(
+                path,
+                std::io::Error::new(
+                    std::io::ErrorKind::InvalidInput,
+                    format!(
+                        "is not a regular file but {}{via}; only a regular file (or nothing) is replaced",
+                        kind_of(&ty)
+                    ),
+                ),
+            ));
+        }
+        let link = std::fs::read_link(&at).map_err(|e| Error::io(path, e))?;
+        at = match at.parent() {
+            Some(dir) if link.is_relative() => dir.join(link),
+            _ => link,
+        };
+    }
+    Err(Error::io(
+        path,
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("more than {MAX_LINKS} symbolic links in a row"),
+        ),
+    ))
+}
+
+/// What a file that is not a regular file is, in words.
+fn kind_of(ty: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ty.is_char_device() {
+            return "a character device";
+        }
+        if ty.is_block_device() {
+            return "a block device";
+        }
+        if ty.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if ty.is_socket() {
+            return "a socket";
+        }
+    }
+    if ty.is_dir() {
+        "a folder"
+    } else {
+        "a special file"
+    }
+}
+
 /// Writes `path` through `body`: first to `path.tmp` beside it, synced,
 /// then renamed into place. On failure the temporary file is removed and
-/// the error names `path`.
+/// the error names `path`. A symbolic link is followed ([`target`]).
 pub fn write_atomic(
     path: &Path,
     body: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> Result<()> {
-    let tmp = tmp_path(path);
+    let real = target(path)?;
+    let tmp = tmp_path(&real);
     let result = (|| {
         let mut w = BufWriter::new(File::create(&tmp)?);
         body(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
         drop(file);
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, &real)
     })();
     result.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
@@ -57,12 +142,14 @@ pub struct AtomicFile {
 
 impl AtomicFile {
     /// Creates `path.tmp` (truncating it), written through a buffer of
-    /// `capacity` bytes. The error names `path`.
+    /// `capacity` bytes. The error names `path`. A symbolic link is
+    /// followed ([`target`]).
     pub fn create(path: &Path, capacity: usize) -> Result<AtomicFile> {
-        let tmp = tmp_path(path);
+        let real = target(path)?;
+        let tmp = tmp_path(&real);
         let file = File::create(&tmp).map_err(|e| Error::io(path, e))?;
         Ok(AtomicFile {
-            path: path.to_path_buf(),
+            path: real,
             tmp,
             out: Some(BufWriter::with_capacity(capacity, file)),
         })
@@ -114,14 +201,13 @@ pub struct Synced {
 }
 
 impl Synced {
-    /// Writes `bytes` to `path.tmp` and waits until they are on disk.
+    /// Writes `bytes` to `path.tmp` and waits until they are on disk. A
+    /// symbolic link is followed ([`target`]).
     pub fn write(path: &Path, bytes: &[u8]) -> Result<Synced> {
-        let tmp = tmp_path(path);
+        let real = target(path)?;
+        let tmp = tmp_path(&real);
         write_synced(&tmp, bytes)?;
-        Ok(Synced {
-            path: path.to_path_buf(),
-            tmp,
-        })
+        Ok(Synced { path: real, tmp })
     }
 
     /// The final name of the file.
@@ -163,8 +249,28 @@ pub fn write_synced(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// Renames `from` to `to`, replacing `to` in one step.
+/// Renames `from` to `to`, replacing `to` in one step; `to` must be a
+/// regular file or nothing (a run folder's files are never links).
 pub fn rename(from: &Path, to: &Path) -> Result<()> {
+    if let Ok(meta) = std::fs::symlink_metadata(to)
+        && !meta.file_type().is_file()
+    {
+        let _ = std::fs::remove_file(from);
+        return Err(Error::io(
+            to,
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!(
+                    "is not a regular file but {}; it is not replaced",
+                    if meta.file_type().is_symlink() {
+                        "a symbolic link"
+                    } else {
+                        kind_of(&meta.file_type())
+                    }
+                ),
+            ),
+        ));
+    }
     std::fs::rename(from, to).map_err(|e| {
         Error::io(
             to,

@@ -161,9 +161,10 @@ pub fn measure(setup: &Setup, req: &Request, progress: &mut dyn FnMut(Event)) ->
 pub fn write_files(dir: &Path, table: &str, rows: &[Row]) -> Result<(PathBuf, PathBuf)> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let md = dir.join("scaling.md");
-    std::fs::write(&md, table).map_err(|e| Error::io(&md, e))?;
+    use std::io::Write as _;
+    crate::fsio::atomic::write_atomic(&md, |w| w.write_all(table.as_bytes()))?;
     let csv = dir.join("scaling.csv");
-    std::fs::write(&csv, render_csv(rows)).map_err(|e| Error::io(&csv, e))?;
+    crate::fsio::atomic::write_atomic(&csv, |w| w.write_all(render_csv(rows).as_bytes()))?;
     Ok((md, csv))
 }
 

@@ -136,7 +136,8 @@ pub fn to_bytes(map: &VoxelMap) -> Vec<u8> {
 
 /// Writes `map` to the `.npy` file `path`.
 pub fn write(map: &VoxelMap, path: &Path) -> Result<()> {
-    std::fs::write(path, to_bytes(map)).map_err(|e| Error::io(path, e))
+    use std::io::Write as _;
+    crate::fsio::atomic::write_atomic(path, |w| w.write_all(&to_bytes(map)))
 }
 
 #[cfg(test)]

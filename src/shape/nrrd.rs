@@ -134,8 +134,9 @@ pub fn write(map: &VoxelMap, path: &Path) -> Result<()> {
          encoding: raw\ndata file: {name}\n"
     );
     let data: Vec<u8> = map.voxels().iter().map(|&v| v as u8).collect();
-    std::fs::write(&raw, data).map_err(|e| Error::io(&raw, e))?;
-    std::fs::write(path, header).map_err(|e| Error::io(path, e))
+    use std::io::Write as _;
+    crate::fsio::atomic::write_atomic(&raw, |w| w.write_all(&data))?;
+    crate::fsio::atomic::write_atomic(path, |w| w.write_all(header.as_bytes()))
 }
 
 #[cfg(test)]
