@@ -13,7 +13,7 @@ use super::state::{self, BackingKind, FileSum, RunState};
 use super::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::fsio::atomic::{rename, sync_dir};
+use crate::fsio::atomic::{rename, sync_dir, tmp_path, write_synced};
 use crate::fsio::checksum::{crc32, crc32_words};
 use crate::fsio::lock::DirLock;
 use crate::grid::{Backing, Dims, Grid};
@@ -189,8 +189,12 @@ pub struct Resumed {
 }
 
 /// Opens the run folder `dir` at its last complete checkpoint; the caller
-/// holds its exclusive `lock`, which a memory-mapped box needs.
-pub fn open_run(dir: &Path, lock: &DirLock) -> Result<Resumed> {
+/// holds its exclusive `lock`, which a memory-mapped box needs. With
+/// `repair`, the files are made the checkpoint's again: a box that does
+/// not match it is re-drawn into `box.bits` (mapped or not) and a pending
+/// table renamed into place; without, nothing in the folder is changed and
+/// the engine holds the re-drawn box in memory.
+pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
     let state = read_state(dir)?;
     let (text, scene_sum) = read_scene_text(dir)?;
     check_scene_sum(dir, &scene_sum, &state)?;
@@ -267,24 +271,44 @@ pub fn open_run(dir: &Path, lock: &DirLock) -> Result<Resumed> {
         }
         notes.push(format!(
             "{}: its CRC-32 ({box_crc}) is not the last checkpoint's ({}, step {}): the box ran ahead of the \
-             checkpoint (the run was stopped without one, e.g. killed) or was damaged; re-drawn from {TABLE_FILE}, \
-             it matches the checkpoint again",
+             checkpoint (the run was stopped without one, e.g. killed) or was damaged; {}",
             box_path.display(),
             state.box_file.crc32,
-            state.engine.step
+            state.engine.step,
+            if repair {
+                format!("re-drawn from {TABLE_FILE} and written back, it matches the checkpoint again")
+            } else {
+                format!("re-drawn from {TABLE_FILE} in memory for this command; the file is left as it is")
+            }
         ));
         drop(engine);
-        let grid = match state.backing {
-            BackingKind::Mmap => {
+        let grid = match (state.backing, repair) {
+            (BackingKind::Mmap, true) => {
                 let mut grid = Grid::open_mapped(dims, &box_path, lock)?;
                 grid.words_mut().copy_from_slice(redrawn.words());
                 grid
             }
-            BackingKind::Memory => redrawn,
+            (BackingKind::Memory, true) => {
+                // The file itself is repaired, as a checkpoint writes it:
+                // whole beside it, synced, renamed into place.
+                let tmp = tmp_path(&box_path);
+                write_synced(&tmp, bytemuck::cast_slice(redrawn.words()))?;
+                rename(&tmp, &box_path)?;
+                sync_dir(dir)?;
+                redrawn
+            }
+            (_, false) => redrawn,
         };
         engine = resume(grid, particles)?;
     }
-    if source == TableSource::Pending {
+    if source == TableSource::Pending && !repair {
+        notes.push(format!(
+            "{}: the checkpoint of step {} was interrupted between its last two renames; read from {TABLE_NEXT}, \
+             left as it is",
+            dir.join(TABLE_FILE).display(),
+            state.engine.step
+        ));
+    } else if source == TableSource::Pending {
         rename(&dir.join(TABLE_NEXT), &dir.join(TABLE_FILE))?;
         sync_dir(dir)?;
         notes.push(format!(

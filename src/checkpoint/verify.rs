@@ -7,7 +7,7 @@
 //! against the checksums of the state.
 
 use super::load::{self, TableSource};
-use super::state::RunState;
+use super::state::{BackingKind, RunState};
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::{Engine, EngineState};
 use crate::error::Result;
@@ -273,9 +273,19 @@ fn check_box(
                 dims.bytes()
             ));
         } else {
+            // What leaves it ahead depends on where the run kept its box.
+            let why = match s.backing {
+                BackingKind::Mmap => {
+                    "a memory-mapped run that was killed between checkpoints leaves it ahead"
+                }
+                BackingKind::Memory => {
+                    "a run with its box kept in memory that was killed during a checkpoint leaves it ahead, \
+                     since the box is renamed into place before the state"
+                }
+            };
             report.fail(format!(
                 "{}: CRC-32 {actual}, but {STATE_FILE} says {} (step {}): the box was changed after the last \
-                 checkpoint (a memory-mapped run that was killed leaves it ahead; `voxpack resume` re-draws it)",
+                 checkpoint ({why}, or the file was damaged; `voxpack resume` re-draws it)",
                 path.display(),
                 s.box_file.crc32,
                 s.engine.step

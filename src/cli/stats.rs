@@ -48,7 +48,12 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         None => RegionSpec::default(),
     };
     let folder = RunFolder::open(dir)?;
-    let resumed = folder.load()?;
+    // --no-write changes nothing in the folder, not even a repair.
+    let resumed = if args.no_write {
+        folder.load_unchanged()?
+    } else {
+        folder.load()?
+    };
     for note in &resumed.notes {
         eprintln!("note: {note}");
     }

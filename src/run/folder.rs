@@ -124,7 +124,14 @@ impl RunFolder {
     /// The run at its last complete checkpoint (a box that ran ahead of
     /// it is re-drawn; the notes say what was repaired).
     pub fn load(&self) -> Result<Resumed> {
-        checkpoint::open_run(&self.dir, &self._lock)
+        checkpoint::open_run(&self.dir, &self._lock, true)
+    }
+
+    /// The run at its last complete checkpoint, with nothing in the folder
+    /// changed (a box that ran ahead of it is re-drawn in memory only, a
+    /// pending table read where it is; the notes say so).
+    pub fn load_unchanged(&self) -> Result<Resumed> {
+        checkpoint::open_run(&self.dir, &self._lock, false)
     }
 
     /// Checks the folder without changing it: one finding per check.
