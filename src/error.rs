@@ -59,6 +59,15 @@ pub enum Error {
     /// first of [`crate::run::layout::RUN_MARKERS`] found in it.
     #[error("output folder {path}: already holds a run ({file})")]
     UsedFolder { path: PathBuf, file: &'static str },
+    /// A new run was asked for in a folder that holds `file` of a run that
+    /// stopped before its first checkpoint (no state file): there is
+    /// nothing to resume, and nothing is removed for the user.
+    #[error(
+        "output folder {path}: holds {file} of a run stopped before its first checkpoint (no state.json), \
+         so there is no checkpoint to resume; remove the folder (or its files) to start again, or choose \
+         another output folder"
+    )]
+    NoCheckpoint { path: PathBuf, file: &'static str },
     /// The folder of a run is missing or not a folder; `exists` when
     /// something else is in its place.
     #[error("output folder {path}: {}", if *exists { "exists and is not a folder" } else { "is not a folder" })]

@@ -30,8 +30,9 @@ pub fn read_state(dir: &Path) -> Result<RunState> {
     if !path.exists() {
         return Err(Error::corrupt(
             &path,
-            "missing: the folder holds no checkpoint (it is not a voxpack run folder, or its run \
-             was stopped before the first checkpoint was complete: start it again into a new folder)",
+            "missing: the folder holds no checkpoint to resume (it is not a voxpack run folder, or its run \
+             was stopped before the first checkpoint was complete: remove the folder, or choose another, \
+             and start the run again with `voxpack run`)",
         ));
     }
     state::read(&path)

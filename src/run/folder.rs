@@ -3,7 +3,7 @@
 //! exists (refused while another process writes it). `run`, `resume`,
 //! `stats`, `export` and `verify` all reach their folder through it.
 
-use super::layout::{RUN_MARKERS, SCENE_FILE, SUMMARY_JSON};
+use super::layout::{RUN_MARKERS, SCENE_FILE, STATE_FILE, SUMMARY_JSON};
 use crate::checkpoint::{self, FileSum, Report, Resumed, RunState};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
@@ -36,6 +36,12 @@ impl RunFolder {
             });
         }
         match RUN_MARKERS.into_iter().find(|name| dir.join(name).exists()) {
+            // Without a state the folder holds no checkpoint to resume:
+            // saying "resume" would send the user to a dead end.
+            Some(file) if !dir.join(STATE_FILE).exists() => Err(Error::NoCheckpoint {
+                path: dir.to_path_buf(),
+                file,
+            }),
             Some(file) => Err(Error::UsedFolder {
                 path: dir.to_path_buf(),
                 file,
