@@ -351,9 +351,8 @@ fn shape_size_zero_is_refused() {
          [species.sizes]\nlognormal = { median = 8.0, gsd = 1.2 }\n",
     );
     for size in ["0", "-3", "nan"] {
-        let line = refused(&voxpack(&[
-            "shape", &scene, "--size", size, "--png", "none",
-        ]));
+        let flag = format!("--size={size}");
+        let line = refused(&voxpack(&["shape", &scene, &flag, "--png", "none"]));
         assert!(line.starts_with("option `--size`"), "{line}");
     }
 }

@@ -57,6 +57,11 @@ fn spec_of(args: &ShapeArgs) -> anyhow::Result<(ShapeSpec, String)> {
     if !(scale.is_finite() && scale > 0.0) {
         anyhow::bail!("option `--scale`: {scale}; a finite number > 0");
     }
+    if let Some(size) = args.size
+        && !(size.is_finite() && size > 0.0)
+    {
+        anyhow::bail!("option `--size`: {size}; a finite diameter > 0 voxels");
+    }
     match ext.as_deref() {
         Some("toml") => {
             // The whole scene is checked first, as a run would.
@@ -112,7 +117,13 @@ fn spec_of(args: &ShapeArgs) -> anyhow::Result<(ShapeSpec, String)> {
         _ => {
             let text = format!("s = {{ {} }}", args.spec);
             let inline: Inline = toml::from_str(&text).map_err(|e| {
-                anyhow::anyhow!("SPEC is not a scene, a shape file or species keys: {e}")
+                let what = e
+                    .message()
+                    .lines()
+                    .map(str::trim)
+                    .collect::<Vec<_>>()
+                    .join("; ");
+                anyhow::anyhow!("SPEC is not a scene, a shape file or species keys: {what}")
             })?;
             let mut s = inline.s;
             if let Some(f) = &s.file {

@@ -6,6 +6,14 @@ use super::Scene;
 use crate::error::{Error, Result};
 use crate::limits::MAX_BOX_SIDE;
 
+/// Most random positions tried per particle at an insertion event: the
+/// tries of an event run within one step, which an interrupt waits for.
+pub const MAX_ATTEMPTS: u32 = 10_000;
+
+/// Longest species name, in characters: it is written into every table,
+/// picture and report.
+pub const MAX_NAME_CHARS: usize = 200;
+
 /// An error naming the first scalar key of `scene` outside its limits.
 pub fn check_values(scene: &Scene) -> Result<()> {
     probability("rebound", scene.rebound)?;
@@ -25,6 +33,12 @@ pub fn check_values(scene: &Scene) -> Result<()> {
     at_least_one("insertion.per_event", ins.per_event as u64)?;
     at_least_one("insertion.every", ins.every)?;
     at_least_one("insertion.attempts", ins.attempts as u64)?;
+    if ins.attempts > MAX_ATTEMPTS {
+        return Err(Error::value(
+            "insertion.attempts",
+            format!("{}; at most {MAX_ATTEMPTS}", ins.attempts),
+        ));
+    }
     at_least_one("insertion.give_up_after", ins.give_up_after)?;
     at_least_one("stop.max_steps", scene.stop.max_steps)?;
     at_least_one("stop.settle_window", scene.stop.settle_window)?;
@@ -69,6 +83,24 @@ pub fn check_values(scene: &Scene) -> Result<()> {
     if scene.species.is_empty() {
         return Err(Error::value("species", "no species; at least one"));
     }
+    for (i, s) in scene.species.iter().enumerate() {
+        if let Some(name) = &s.name {
+            let chars = name.chars().count();
+            if chars > MAX_NAME_CHARS || name.chars().any(char::is_control) {
+                return Err(Error::value(
+                    format!("species[{i}].name"),
+                    format!(
+                        "{chars} characters{}; at most {MAX_NAME_CHARS}, on one line",
+                        if name.chars().any(char::is_control) {
+                            ", with a control character"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
+        }
+    }
     Ok(())
 }
 
@@ -110,5 +142,21 @@ mod tests {
     fn a_checkpoint_interval_past_the_limit_is_refused() {
         let text = format!("{SCENE}[checkpoint]\nevery_seconds = 1e308\n");
         assert_eq!(refused_key(&text), "checkpoint.every_seconds");
+    }
+
+    #[test]
+    fn attempts_past_the_limit_are_refused() {
+        let text = format!("{SCENE}[insertion]\nattempts = 4000000000\n");
+        assert_eq!(refused_key(&text), "insertion.attempts");
+    }
+
+    #[test]
+    fn a_species_name_past_the_limit_is_refused() {
+        let long = "n".repeat(100_000);
+        let text = SCENE.replace(
+            "[[species]]\n",
+            &format!("[[species]]\nname = \"{long}\"\n"),
+        );
+        assert_eq!(refused_key(&text), "species[0].name");
     }
 }

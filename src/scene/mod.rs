@@ -245,6 +245,28 @@ impl CheckpointSpec {
     }
 }
 
+/// A TOML error in `text` as one line: `line L, column C: what`, without
+/// the excerpt of the file that the error's own display draws over
+/// several lines.
+pub fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
+    let what = e
+        .message()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ");
+    match e.span() {
+        Some(span) => {
+            let before = text.get(..span.start).unwrap_or(text);
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!("line {line}, column {column}: {what}")
+        }
+        None => what,
+    }
+}
+
 /// Options of the results written at the end.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -281,7 +303,7 @@ impl Scene {
     pub fn parse_in(text: &str, dir: &Path) -> Result<Scene> {
         let mut scene: Scene = toml::from_str(text).map_err(|e| Error::SceneSyntax {
             path: "<scene>".into(),
-            message: e.to_string(),
+            message: toml_error_line(text, &e),
         })?;
         scene.dir = dir.to_path_buf();
         for s in &mut scene.species {
