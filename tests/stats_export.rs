@@ -826,7 +826,7 @@ fn vtk_is_refused_for_large_boxes_and_files_are_not_replaced() {
         export::export(&p, &req)
             .unwrap_err()
             .to_string()
-            .contains("--format")
+            .contains("export format")
     );
 }
 
