@@ -59,6 +59,19 @@ pub enum Error {
     /// first of [`crate::run::layout::RUN_MARKERS`] found in it.
     #[error("output folder {path}: already holds a run ({file})")]
     UsedFolder { path: PathBuf, file: &'static str },
+    /// Something other than the box (the particle table, the columns of
+    /// the fixed voxels, the drawn sizes) needs more memory than a run may
+    /// take: 80 % of `avail`, what is available now.
+    #[error(
+        "{what} needs {} of memory; only {} is available (the limit is 80 % of it)",
+        crate::human::human_bytes(*bytes),
+        crate::human::human_bytes(*avail)
+    )]
+    Memory {
+        what: String,
+        bytes: u64,
+        avail: u64,
+    },
     /// A new run was asked for in a folder that holds `file` of a run that
     /// stopped before its first checkpoint (no state file): there is
     /// nothing to resume, and nothing is removed for the user.

@@ -28,6 +28,7 @@ pub mod fsio;
 pub mod grid;
 pub mod human;
 pub mod limits;
+pub mod memory;
 pub mod orient;
 pub mod output;
 pub mod particle;

@@ -10,6 +10,10 @@ pub const MAX_PARTICLE_EXTENT: u32 = 30_000;
 /// a particle's size outside the box.
 pub const MAX_BOX_SIDE: u32 = 1 << 30;
 
+/// Most particles of a scene, all species together: ids are `u32`, and an
+/// export of labels writes id + 1 with `u32::MAX` for a fixed voxel.
+pub const MAX_PARTICLES: u64 = 1 << 31;
+
 /// Most size classes a scene may expand into (species indices are `u16`,
 /// and each class keeps its own sprites).
 pub const MAX_CLASSES: usize = 4096;

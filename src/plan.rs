@@ -60,6 +60,12 @@ impl Plan {
         }
     }
 
+    /// Bytes of memory the particles take once all are in: their table and
+    /// the insertion schedule (one species index each).
+    pub fn table_bytes(&self) -> u64 {
+        crate::memory::particle_bytes(self.particles)
+    }
+
     /// Solid voxels once every particle is in.
     pub fn solid_voxels(&self) -> u64 {
         self.species.iter().map(|s| s.voxels * s.count as u64).sum()
@@ -84,11 +90,17 @@ impl Plan {
     /// (at most 80 % of what is available now), the disk of `dir` for a
     /// mapped one.
     pub fn check_fits(&self, backing: &Backing, dir: &Path) -> Result<()> {
+        // The particle table (and the insertion schedule) is in memory
+        // whatever the backing of the box.
+        crate::memory::check(
+            format!("the particle table of {} particles", self.particles),
+            self.table_bytes(),
+        )?;
         let bytes = self.dims.bytes();
         match backing {
             Backing::Memory => {
-                if let Some(avail) = available_memory()
-                    && bytes > avail / 10 * 8
+                if let Some(avail) = crate::memory::available()
+                    && bytes > crate::memory::limit(avail)
                 {
                     return Err(Error::TooLarge {
                         bytes,
@@ -196,9 +208,15 @@ impl Plan {
                 }
                 continue;
             }
+            let c = setup.class(i);
+            let estimated = if c.rule.is_none() && map_voxels(&c.reference) > EXACT_SPRITE_VOXELS {
+                " (estimated)"
+            } else {
+                ""
+            };
             let _ = write!(
                 s,
-                "  {:<12} {:<9} x{:<7} {} voxels each, extent {} x {} x {}, sprite {}",
+                "  {:<12} {:<9} x{:<7} {} voxels each, extent {} x {} x {}, sprite {}{}",
                 sp.name,
                 sp.shape,
                 sp.count,
@@ -206,7 +224,8 @@ impl Plan {
                 sp.extent[0],
                 sp.extent[1],
                 sp.extent[2],
-                human_bytes(sprite_bytes[i] as u64)
+                human_bytes(sprite_bytes[i] as u64),
+                estimated
             );
             match sp.turning {
                 Some((step, n)) => {
@@ -269,20 +288,17 @@ pub enum BackingChoice {
     Mmap,
 }
 
-/// `MemAvailable` from /proc/meminfo, if the system has it.
-fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
-}
-
 /// The bytes of class `c`'s sprite in a box of `dims`; for a turning class,
 /// which keeps no shells but one turned sprite per orientation it visits,
 /// of one at an oblique orientation (45°, 35°, 20°), about the size of
 /// each.
 fn sprite_bytes(c: &Class, dims: &Dims) -> usize {
     match c.rule {
+        // Building the 78 shell lists scans the map's bounding box 78 times
+        // (53 s for a sphere of d = 600): a large one is estimated instead.
+        None if map_voxels(&c.reference) > EXACT_SPRITE_VOXELS => {
+            estimated_sprite_bytes(&c.reference)
+        }
         None => Sprite::new(&c.reference, dims).bytes(),
         Some(_) => {
             let lattice = crate::orient::Lattice::new(5).expect("5 divides 360");
@@ -290,6 +306,34 @@ fn sprite_bytes(c: &Class, dims: &Dims) -> usize {
             Sprite::from_runs(&c.shape.runs_rotated(&oblique), dims).bytes()
         }
     }
+}
+
+/// The bounding box of a map, in voxels.
+fn map_voxels(map: &crate::shape::VoxelMap) -> u64 {
+    map.extent().iter().map(|&e| e as u64).product()
+}
+
+/// Above this many voxels in its bounding box a sprite's size is estimated
+/// for the report rather than built (a sphere of d = 128 is 2.1 M).
+const EXACT_SPRITE_VOXELS: u64 = 1 << 21;
+
+/// The bytes of a translation-only sprite of `map`, estimated in one scan:
+/// its full list holds a segment per 64 voxels of each row's span, and
+/// each of the 78 shell lists (lead, trail, change for 26 directions)
+/// about one segment per row (the ends a move uncovers or covers; a
+/// sphere of d = 300: 131.6 MiB built, about 132 MiB estimated; d = 130:
+/// 10 % over).
+fn estimated_sprite_bytes(map: &crate::shape::VoxelMap) -> usize {
+    let [nx, ny, nz] = map.extent().map(|e| e as usize);
+    let voxels = map.voxels();
+    let (mut rows, mut full) = (0usize, 0usize);
+    for row in voxels.chunks(nx.max(1)).take(ny * nz) {
+        if let (Some(lo), Some(hi)) = (row.iter().position(|&v| v), row.iter().rposition(|&v| v)) {
+            rows += 1;
+            full += (hi - lo + 1).div_ceil(64);
+        }
+    }
+    (full + 78 * rows) * std::mem::size_of::<crate::grid::Seg>()
 }
 
 /// One line per scene species with a size distribution or a mixture
@@ -338,4 +382,57 @@ fn distributions(setup: &Setup) -> Vec<String> {
         ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sphere(d: u32) -> Setup {
+        Setup::parse(&format!(
+            "[box]\nnx = {n}\nny = {n}\nnz = {n}\n[[species]]\nshape = \"sphere\"\ndiameter = {d}\ncount = 1\n",
+            n = d + 10
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn a_large_sprite_is_estimated_for_the_report_not_built() {
+        // Just above the exact limit: the estimate is close to the sprite.
+        let setup = sphere(130);
+        let c = setup.class(0);
+        assert!(map_voxels(&c.reference) > EXACT_SPRITE_VOXELS);
+        let exact = Sprite::new(&c.reference, &setup.dims()).bytes() as f64;
+        let estimate = sprite_bytes(c, &setup.dims()) as f64;
+        assert!(
+            (estimate / exact - 1.0).abs() < 0.25,
+            "{estimate} vs {exact}"
+        );
+        let report = Plan::new(&setup).report(&setup);
+        assert!(report.contains("(estimated)"), "{report}");
+        // A small one is still exact.
+        let small = sphere(16);
+        assert!(!Plan::new(&small).report(&small).contains("(estimated)"));
+    }
+
+    #[test]
+    fn the_particle_table_is_checked_against_memory_whatever_the_backing() {
+        let setup = sphere(16);
+        let mut plan = Plan::new(&setup);
+        // 2^40 particles: 26 TiB of table, whatever holds the box.
+        plan.particles = 1 << 40;
+        let dir = tempfile::tempdir().unwrap();
+        for backing in [
+            Backing::Memory,
+            Backing::Mapped(dir.path().join("box.bits")),
+        ] {
+            let e = plan.check_fits(&backing, dir.path()).unwrap_err();
+            assert!(matches!(e, Error::Memory { .. }), "{e}");
+            assert!(
+                e.to_string()
+                    .starts_with("the particle table of 1099511627776 particles needs"),
+                "{e}"
+            );
+        }
+    }
 }

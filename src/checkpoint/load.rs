@@ -277,7 +277,7 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
             state.box_file.crc32,
             state.engine.step,
             if repair {
-                format!("re-drawn from {TABLE_FILE} and written back, it matches the checkpoint again")
+                format!("re-drawn from {TABLE_FILE}, it matches the checkpoint again")
             } else {
                 format!("re-drawn from {TABLE_FILE} in memory for this command; the file is left as it is")
             }

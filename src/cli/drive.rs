@@ -14,6 +14,11 @@ use voxpack::run::{Interrupt, Outcome, Progress, Session, drive};
 /// checkpoint: 128 + SIGINT, as shells report an interrupted command.
 pub const EXIT_INTERRUPTED: i32 = 130;
 
+/// Exit code of a run that stopped because the box was full, before all
+/// its particles were in: its results are written, but it did not do what
+/// the scene asked.
+pub const EXIT_BOX_FULL: i32 = 3;
+
 /// Installs the handler of Ctrl-C (SIGINT), SIGTERM and SIGHUP (once per
 /// process). The first asks the session to finish its step, write a
 /// checkpoint and stop; the second stops at once (the last complete
@@ -36,7 +41,8 @@ pub fn install_interrupt() -> anyhow::Result<Interrupt> {
 }
 
 /// Drives `session` with a progress bar (none when `quiet`) and prints how
-/// it ended; an interrupted run exits with [`EXIT_INTERRUPTED`].
+/// it ended; an interrupted run exits with [`EXIT_INTERRUPTED`], one that
+/// stopped with a full box (its results written) with [`EXIT_BOX_FULL`].
 pub fn drive_and_report(
     mut session: Session,
     interrupt: &Interrupt,
@@ -78,6 +84,14 @@ pub fn drive_and_report(
     say!("{}", cost_line(s));
     for line in voxpack::output::sizes::report_lines(e) {
         say!("{line}");
+    }
+    if let voxpack::StopReason::BoxFull { .. } = stop {
+        eprintln!(
+            "box full: not every particle is in (exit code {EXIT_BOX_FULL}); the results are written"
+        );
+        // The folder's lock goes with the session.
+        drop(session);
+        std::process::exit(EXIT_BOX_FULL);
     }
     Ok(())
 }

@@ -68,7 +68,28 @@ impl Fixed {
                 ),
             ));
         }
-        let mut tops = vec![0u32; nx * ny];
+        // One height per column: checked against the memory before it is
+        // allocated (a box of 2^30 x 72 columns asked for 309 GB).
+        let columns = b.nx as u64 * b.ny as u64;
+        let what = if container.is_some() {
+            "container"
+        } else {
+            "base"
+        };
+        let bytes = columns.saturating_mul(4);
+        crate::memory::check(
+            format!("the column heights of the fixed voxels ({columns} columns of 4 bytes)"),
+            bytes,
+        )
+        .map_err(|e| Error::value(what, e.to_string()))?;
+        let mut tops = Vec::new();
+        tops.try_reserve_exact(nx * ny).map_err(|_| {
+            Error::value(
+                what,
+                format!("cannot allocate the column heights of the fixed voxels ({bytes} bytes)"),
+            )
+        })?;
+        tops.resize(nx * ny, 0u32);
         let mut base_max = 0;
         for y in 0..b.ny {
             for x in 0..b.nx {
@@ -347,5 +368,18 @@ mod tests {
             matches!(e, Error::SceneValue { ref key, .. } if key == "base"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_container_over_more_columns_than_memory_is_refused_before_allocating() {
+        // 72 x 2^30 columns: 309 GB of column heights.
+        let text = "[box]\nnx = 72\nny = 1073741824\nnz = 40\n[container]\nshape = \"cylinder\"\ndiameter = 40\n\
+                    [[species]]\nshape = \"sphere\"\ndiameter = 4\ncount = 1\n";
+        let e = setup(text).unwrap_err();
+        assert!(
+            matches!(e, Error::SceneValue { ref key, .. } if key == "container"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("of memory"), "{e}");
     }
 }

@@ -8,7 +8,7 @@
 use super::keys::shape_of;
 use super::{Scene, Species};
 use crate::error::{Error, Result};
-use crate::limits::{MAX_CLASSES, MAX_PARTICLE_EXTENT};
+use crate::limits::{MAX_CLASSES, MAX_PARTICLE_EXTENT, MAX_PARTICLES};
 use crate::rng::{SIZE_STREAM, stream};
 use crate::shape::ShapeSpec;
 use crate::sizes::{Distribution, Sizes, Weight, largest_remainder};
@@ -125,6 +125,7 @@ pub fn expand(scene: &Scene) -> Result<Vec<Drawn>> {
         .map(|(i, s)| base(s, i))
         .collect::<Result<_>>()?;
     let counts = counts(scene, &bases)?;
+    check_total(scene, &bases, &counts)?;
     let mut out = Vec::new();
     for (i, ((shape, sizes), &n)) in bases.into_iter().zip(&counts).enumerate() {
         let class = |shape: ShapeSpec, size: Option<f64>, count: u32| Drawn {
@@ -154,6 +155,52 @@ pub fn expand(scene: &Scene) -> Result<Vec<Drawn>> {
         }
     }
     Ok(out)
+}
+
+/// An error unless the particles of all species together (`counts`) are
+/// within [`MAX_PARTICLES`], no more than the box has voxels (each takes
+/// one at least), and their table, with the sizes drawn for them, fits the
+/// memory available: checked before anything per particle is allocated.
+fn check_total(scene: &Scene, bases: &[(ShapeSpec, Option<Sizes>)], counts: &[u32]) -> Result<()> {
+    let total: u64 = counts.iter().map(|&n| n as u64).sum();
+    let key = match (&scene.mixture, counts.len()) {
+        (Some(_), _) => "mixture.particles".to_string(),
+        (None, 1) => "species[0].count".to_string(),
+        (None, _) => "species.count".to_string(),
+    };
+    let what = if counts.len() > 1 && scene.mixture.is_none() {
+        format!("{total} particles in all species together")
+    } else {
+        format!("{total} particles")
+    };
+    if total > MAX_PARTICLES {
+        return Err(Error::value(
+            key,
+            format!("{what}; at most {MAX_PARTICLES}"),
+        ));
+    }
+    let b = &scene.box_;
+    let voxels = b.nx as u64 * b.ny as u64 * b.nz as u64;
+    if total > voxels {
+        return Err(Error::value(
+            key,
+            format!(
+                "{what}, but the box has {voxels} voxels and each particle takes one at least; at most {voxels}"
+            ),
+        ));
+    }
+    // Drawn sizes take one f64 per particle while the classes are made.
+    let drawn: u64 = bases
+        .iter()
+        .zip(counts)
+        .filter(|((_, sizes), _)| sizes.is_some())
+        .map(|(_, &n)| n as u64 * 8)
+        .sum();
+    crate::memory::check(
+        format!("the particle table of {what}"),
+        crate::memory::particle_bytes(total).saturating_add(drawn),
+    )
+    .map_err(|e| Error::value(key, e.to_string()))
 }
 
 /// An error unless `shape` (of scene species `i`, at `size`) fits the box
@@ -231,5 +278,41 @@ pub fn class_edges(sizes: &Sizes, size: f64) -> (f64, f64) {
             let half = (1.0 + sizes.resolution).sqrt();
             (size / half, size * half)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Error, Setup};
+
+    fn refused_key(text: &str) -> String {
+        match Setup::parse(text) {
+            Err(Error::SceneValue { key, .. }) => key,
+            Err(e) => panic!("not a scene value error: {e}"),
+            Ok(_) => panic!("accepted:\n{text}"),
+        }
+    }
+
+    #[test]
+    fn a_mixture_of_more_particles_than_the_box_has_voxels_is_refused_before_drawing() {
+        let text = "[box]\nnx = 40\nny = 40\nnz = 40\n[mixture]\nparticles = 2147483647\nby = \"number\"\n\
+                    [[species]]\nshape = \"sphere\"\nfraction = 1.0\n\
+                    [species.sizes]\nlognormal = { median = 8.0, gsd = 1.2 }\n";
+        assert_eq!(refused_key(text), "mixture.particles");
+    }
+
+    #[test]
+    fn counts_past_the_box_or_the_limit_are_refused() {
+        let one = |count: &str| {
+            format!(
+                "[box]\nnx = 40\nny = 40\nnz = 40\n[[species]]\nshape = \"sphere\"\ndiameter = 6\ncount = {count}\n"
+            )
+        };
+        assert_eq!(refused_key(&one("1073741825")), "species[0].count");
+        let two = String::from(
+            "[box]\nnx = 1048576\nny = 1048576\nnz = 40\n[[species]]\nshape = \"sphere\"\ndiameter = 6\n\
+             count = 4294967295\n[[species]]\nshape = \"sphere\"\ndiameter = 4\ncount = 4294967295\n",
+        );
+        assert_eq!(refused_key(&two), "species.count");
     }
 }

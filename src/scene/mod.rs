@@ -245,9 +245,9 @@ impl CheckpointSpec {
     }
 }
 
-/// A TOML error in `text` as one line: `line L, column C: what`, without
-/// the excerpt of the file that the error's own display draws over
-/// several lines.
+/// A TOML error in `text` as one line: ``line L, column C (`the line`):
+/// what``, the line shortened to 80 characters, instead of the excerpt
+/// that the error's own display draws over several lines.
 pub fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
     let what = e
         .message()
@@ -261,7 +261,12 @@ pub fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
             let before = text.get(..span.start).unwrap_or(text);
             let line = before.matches('\n').count() + 1;
             let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-            format!("line {line}, column {column}: {what}")
+            let text_line = text.lines().nth(line - 1).unwrap_or("").trim();
+            let mut shown: String = text_line.chars().take(80).collect();
+            if shown.len() < text_line.len() {
+                shown.push('…');
+            }
+            format!("line {line}, column {column} (`{shown}`): {what}")
         }
         None => what,
     }

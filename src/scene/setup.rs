@@ -141,6 +141,9 @@ impl Setup {
         if let Some(f) = &fixed {
             f.check_room(classes.iter().map(|c| (c.owner, c.reach())))?;
         }
+        if let Some(w) = overfilled(&classes, &dims, fixed.as_ref()) {
+            warnings.push(w);
+        }
         Ok(Setup {
             scene,
             dims,
@@ -227,6 +230,24 @@ impl Setup {
         self.scene.base = Some(crate::fixed::store_base(spec, heights, self.dims.nx, dir)?);
         Ok(())
     }
+}
+
+/// A warning when the particles of `classes` hold more voxels than the box
+/// `dims` has free (not fixed): they cannot all fit, and the run will stop
+/// with "box full".
+fn overfilled(classes: &[Class], dims: &Dims, fixed: Option<&Fixed>) -> Option<String> {
+    let solid: u128 = classes
+        .iter()
+        .map(|c| c.count as u128 * c.reference.count() as u128)
+        .sum();
+    let free = dims.voxels() - fixed.map_or(0, Fixed::voxels);
+    (solid > free as u128).then(|| {
+        format!(
+            "the particles hold {solid} voxels, {:.1} times the {free} free voxels of the box: they cannot all fit, \
+             and the run will stop with \"box full\" (exit code 3) before all are in",
+            solid as f64 / free.max(1) as f64
+        )
+    })
 }
 
 /// The heights of the base `spec` over the box `dims`, its paths relative
