@@ -10,6 +10,19 @@ pub const MAX_PARTICLE_EXTENT: u32 = 30_000;
 /// a particle's size outside the box.
 pub const MAX_BOX_SIDE: u32 = 1 << 30;
 
+/// Most particles of a scene, all species together: ids are `u32`, and an
+/// export of labels writes id + 1 with `u32::MAX` for a fixed voxel.
+pub const MAX_PARTICLES: u64 = 1 << 31;
+
 /// Most size classes a scene may expand into (species indices are `u16`,
 /// and each class keeps its own sprites).
 pub const MAX_CLASSES: usize = 4096;
+
+/// Most threads a sweep runs on (`--threads`). The sweep's threads wait by
+/// spinning, so each one past the cores slows it; tens of thousands ran
+/// out of stacks and aborted.
+pub const MAX_THREADS: usize = 1024;
+
+/// The longest checkpoint interval by time, in seconds (about 31.7 years):
+/// far past any run, and well inside what a `Duration` holds.
+pub const MAX_CHECKPOINT_SECONDS: f64 = 1e9;

@@ -12,6 +12,7 @@ mod suite {
     mod effects;
     mod export;
     mod hard_cases;
+    mod hardening;
     mod invariants;
     mod parallel;
     mod rotation;

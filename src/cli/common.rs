@@ -91,12 +91,15 @@ pub fn checkpoint_spec(
         every_steps: flags.checkpoint_steps.unwrap_or(scene.every_steps),
         every_seconds: flags.checkpoint_seconds.unwrap_or(scene.every_seconds),
     };
-    let key = if flags.checkpoint_seconds.is_some() {
-        "--checkpoint-seconds"
+    if flags.checkpoint_seconds.is_some() {
+        // The flag's value: an option error, not a scene key's.
+        spec.check("--checkpoint-seconds").map_err(|e| match e {
+            Error::SceneValue { key, message } => Error::option(key, message),
+            other => other,
+        })?;
     } else {
-        "checkpoint.every_seconds"
-    };
-    spec.check(key)?;
+        spec.check("checkpoint.every_seconds")?;
+    }
     Ok(spec)
 }
 
@@ -105,6 +108,13 @@ pub fn threads_arg(threads: Option<usize>) -> voxpack::Result<usize> {
     let threads = threads.unwrap_or_else(default_threads);
     if threads == 0 {
         return Err(Error::option("--threads", "0; at least 1"));
+    }
+    let max = voxpack::limits::MAX_THREADS;
+    if threads > max {
+        return Err(Error::option(
+            "--threads",
+            format!("{threads}; at most {max}"),
+        ));
     }
     let cores = default_threads();
     if threads > cores {

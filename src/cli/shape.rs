@@ -31,7 +31,9 @@ pub struct ShapeArgs {
     /// (R = Rx(a)·Ry(b)·Rz(c)), as a particle would be.
     #[arg(long, value_delimiter = ',')]
     pub rotate: Option<Vec<u32>>,
-    /// The picture of its projections.
+    /// The picture of its projections (`none`: no picture). A symbolic
+    /// link is followed; anything else that is not a regular file is
+    /// refused.
     #[arg(long, default_value = "shape.png")]
     pub png: PathBuf,
     /// Also save the voxel map as .npy (or .nhdr with its .raw).
@@ -54,6 +56,11 @@ fn spec_of(args: &ShapeArgs) -> anyhow::Result<(ShapeSpec, String)> {
     let scale = args.scale;
     if !(scale.is_finite() && scale > 0.0) {
         anyhow::bail!("option `--scale`: {scale}; a finite number > 0");
+    }
+    if let Some(size) = args.size
+        && !(size.is_finite() && size > 0.0)
+    {
+        anyhow::bail!("option `--size`: {size}; a finite diameter > 0 voxels");
     }
     match ext.as_deref() {
         Some("toml") => {
@@ -110,7 +117,13 @@ fn spec_of(args: &ShapeArgs) -> anyhow::Result<(ShapeSpec, String)> {
         _ => {
             let text = format!("s = {{ {} }}", args.spec);
             let inline: Inline = toml::from_str(&text).map_err(|e| {
-                anyhow::anyhow!("SPEC is not a scene, a shape file or species keys: {e}")
+                let what = e
+                    .message()
+                    .lines()
+                    .map(str::trim)
+                    .collect::<Vec<_>>()
+                    .join("; ");
+                anyhow::anyhow!("SPEC is not a scene, a shape file or species keys: {what}")
             })?;
             let mut s = inline.s;
             if let Some(f) = &s.file {
@@ -209,8 +222,12 @@ pub fn shape(args: ShapeArgs) -> anyhow::Result<()> {
         "{name}: {} voxels, d_eq {:.2}",
         m.voxels, m.equivalent_diameter
     );
-    voxpack::output::projection::write_png(&map, &title, &args.png)?;
-    say!("projections: {}", args.png.display());
+    if args.png.as_os_str() == "none" {
+        say!("projections: none (--png none)");
+    } else {
+        voxpack::output::projection::write_png(&map, &title, &args.png)?;
+        say!("projections: {}", args.png.display());
+    }
     if let Some(path) = &args.save {
         match path.extension().and_then(|e| e.to_str()) {
             Some("nhdr") => voxpack::shape::nrrd::write(&map, path)?,

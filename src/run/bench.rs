@@ -73,6 +73,13 @@ pub fn measure(setup: &Setup, req: &Request, progress: &mut dyn FnMut(Event)) ->
             "a list of thread counts >= 1, e.g. 1,2,4",
         ));
     }
+    let max = crate::limits::MAX_THREADS;
+    if let Some(t) = req.threads.iter().find(|&&t| t > max) {
+        return Err(Error::setting(
+            Setting::Threads,
+            format!("{t}; at most {max}"),
+        ));
+    }
     if req.repeats == 0 {
         return Err(Error::setting(Setting::Repeats, "0; at least 1"));
     }
@@ -154,9 +161,10 @@ pub fn measure(setup: &Setup, req: &Request, progress: &mut dyn FnMut(Event)) ->
 pub fn write_files(dir: &Path, table: &str, rows: &[Row]) -> Result<(PathBuf, PathBuf)> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let md = dir.join("scaling.md");
-    std::fs::write(&md, table).map_err(|e| Error::io(&md, e))?;
+    use std::io::Write as _;
+    crate::fsio::atomic::write_atomic(&md, |w| w.write_all(table.as_bytes()))?;
     let csv = dir.join("scaling.csv");
-    std::fs::write(&csv, render_csv(rows)).map_err(|e| Error::io(&csv, e))?;
+    crate::fsio::atomic::write_atomic(&csv, |w| w.write_all(render_csv(rows).as_bytes()))?;
     Ok((md, csv))
 }
 

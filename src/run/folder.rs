@@ -3,7 +3,7 @@
 //! exists (refused while another process writes it). `run`, `resume`,
 //! `stats`, `export` and `verify` all reach their folder through it.
 
-use super::layout::{RUN_MARKERS, SCENE_FILE, SUMMARY_JSON};
+use super::layout::{RUN_MARKERS, SCENE_FILE, STATE_FILE, SUMMARY_JSON};
 use crate::checkpoint::{self, FileSum, Report, Resumed, RunState};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
@@ -36,6 +36,12 @@ impl RunFolder {
             });
         }
         match RUN_MARKERS.into_iter().find(|name| dir.join(name).exists()) {
+            // Without a state the folder holds no checkpoint to resume:
+            // saying "resume" would send the user to a dead end.
+            Some(file) if !dir.join(STATE_FILE).exists() => Err(Error::NoCheckpoint {
+                path: dir.to_path_buf(),
+                file,
+            }),
             Some(file) => Err(Error::UsedFolder {
                 path: dir.to_path_buf(),
                 file,
@@ -124,7 +130,14 @@ impl RunFolder {
     /// The run at its last complete checkpoint (a box that ran ahead of
     /// it is re-drawn; the notes say what was repaired).
     pub fn load(&self) -> Result<Resumed> {
-        checkpoint::open_run(&self.dir, &self.lock)
+        checkpoint::open_run(&self.dir, &self.lock, true)
+    }
+
+    /// The run at its last complete checkpoint, with nothing in the folder
+    /// changed (a box that ran ahead of it is re-drawn in memory only, a
+    /// pending table read where it is; the notes say so).
+    pub fn load_unchanged(&self) -> Result<Resumed> {
+        checkpoint::open_run(&self.dir, &self.lock, false)
     }
 
     /// Checks the folder without changing it: one finding per check.

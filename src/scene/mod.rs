@@ -233,16 +233,44 @@ impl CheckpointSpec {
     /// Checks the values (every step count is valid); `seconds_key` names
     /// the interval in the error: the scene key, or the flag that set it.
     pub fn check(&self, seconds_key: &str) -> Result<()> {
-        if !(self.every_seconds.is_finite() && self.every_seconds >= 0.0) {
+        let max = crate::limits::MAX_CHECKPOINT_SECONDS;
+        if !(self.every_seconds.is_finite() && (0.0..=max).contains(&self.every_seconds)) {
             return Err(Error::value(
                 seconds_key,
                 format!(
-                    "{}; a finite number of seconds >= 0 (0 = not by time)",
+                    "{}; a number of seconds from 0 (not by time) to {max:e}",
                     self.every_seconds
                 ),
             ));
         }
         Ok(())
+    }
+}
+
+/// A TOML error in `text` as one line: ``line L, column C (`the line`):
+/// what``, the line shortened to 80 characters, instead of the excerpt
+/// that the error's own display draws over several lines.
+pub fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
+    let what = e
+        .message()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ");
+    match e.span() {
+        Some(span) => {
+            let before = text.get(..span.start).unwrap_or(text);
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            let text_line = text.lines().nth(line - 1).unwrap_or("").trim();
+            let mut shown: String = text_line.chars().take(80).collect();
+            if shown.len() < text_line.len() {
+                shown.push('…');
+            }
+            format!("line {line}, column {column} (`{shown}`): {what}")
+        }
+        None => what,
     }
 }
 
@@ -282,7 +310,7 @@ impl Scene {
     pub fn parse_in(text: &str, dir: &Path) -> Result<Scene> {
         let mut scene: Scene = toml::from_str(text).map_err(|e| Error::SceneSyntax {
             path: "<scene>".into(),
-            message: e.to_string(),
+            message: toml_error_line(text, &e),
         })?;
         scene.dir = dir.to_path_buf();
         for s in &mut scene.species {
