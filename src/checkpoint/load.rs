@@ -233,7 +233,6 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
         }
     };
     let grid = open_box()?;
-    let box_crc = crc32_words(grid.words());
     // The stamps of a run with sleeping go back with the table they came in.
     let resume = |grid: Grid, particles: Vec<Particle>| {
         let mut engine = Engine::resume(setup.clone(), grid, particles, state.engine.clone())?;
@@ -255,6 +254,9 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
         resume(grid, particles).map_err(|e| name_the_file(dir, e))
     };
     let mut engine = resume(grid, particles)?;
+    // Checked here, the sums of the box's layers are kept for the next
+    // checkpoint, which then reads only the layers that change.
+    let box_crc = engine.box_crc();
     let mut notes = Vec::new();
     if box_crc != state.box_file.crc32 {
         let particles = engine.particles().to_vec();

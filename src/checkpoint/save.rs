@@ -23,7 +23,6 @@ use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::fsio::atomic::{rename, sync_dir, tmp_path, write_synced};
-use crate::fsio::checksum::crc32_words;
 use crate::run::layout::BOX_FILE;
 use crate::run::state::{self, BackingKind, FileSum, RunState};
 use std::path::Path;
@@ -55,11 +54,12 @@ pub struct Saved {
 }
 
 /// Writes a checkpoint of `engine` into its run folder `dir`.
-pub fn save(dir: &Path, engine: &Engine, meta: &RunMeta) -> Result<Saved> {
+pub fn save(dir: &Path, engine: &mut Engine, meta: &RunMeta) -> Result<Saved> {
     let start = Instant::now();
+    // Only the layers changed since the last checkpoint are read.
+    let box_crc = engine.box_crc();
     let grid = engine.grid();
     let box_path = dir.join(BOX_FILE);
-    let box_crc = crc32_words(grid.words());
     let backing = if grid.is_mapped() {
         grid.save(&box_path)?;
         BackingKind::Mmap

@@ -22,6 +22,7 @@ use crate::scene::{Scene, Setup};
 use crate::sprite::Sprite;
 use motion::MoveRule;
 
+mod box_sums;
 mod costs;
 pub(crate) mod kernel;
 pub(crate) mod motion;
@@ -131,6 +132,8 @@ pub struct Engine {
     job_costs: [costs::JobCosts; 2],
     /// The sweep's step-start heights and moved flags, reused each step.
     step_buffers: (Vec<i32>, Vec<bool>),
+    /// The box's checksum per chunk of layers, for checkpoints.
+    box_sums: box_sums::BoxSums,
 }
 
 /// Where a run's time went, for the scaling report.
@@ -205,6 +208,7 @@ impl Engine {
             falling: Vec::new(),
             job_costs: Default::default(),
             step_buffers: (Vec::new(), Vec::new()),
+            box_sums: box_sums::BoxSums::new(dims),
         })
     }
 
@@ -279,6 +283,17 @@ impl Engine {
     pub fn set_cache_budget(&mut self, bytes: usize) -> Result<()> {
         self.catalog = Catalog::new(&self.setup, bytes);
         Ok(())
+    }
+    /// The CRC-32 of the box as `box.bits` holds it. Only the layers that
+    /// particles changed since the last call are read (all, the first
+    /// time): see `engine/box_sums.rs`.
+    pub fn box_crc(&mut self) -> u32 {
+        self.box_sums
+            .crc(&self.grid, &self.particles, &self.catalog)
+    }
+    /// Bytes of the box the last [`Engine::box_crc`] read.
+    pub fn box_crc_read_bytes(&self) -> u64 {
+        self.box_sums.read_bytes()
     }
     /// Particles in the box, in sweep order (not by id).
     pub fn particles(&self) -> &[Particle] {

@@ -1,6 +1,8 @@
 //! File-system helpers: the atomic write every writer uses, the CRC-32 of
-//! files and box words, and the folder lock.
+//! files and box words (whole, or kept per chunk of layers), and the folder
+//! lock.
 
 pub mod atomic;
 pub mod checksum;
+pub mod layer_sums;
 pub mod lock;

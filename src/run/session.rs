@@ -189,7 +189,7 @@ impl Session {
     pub fn checkpoint(&mut self) -> Result<()> {
         self.meta.wall_seconds = self.wall();
         let step = self.engine.step();
-        match checkpoint::save(self.folder.path(), &self.engine, &self.meta) {
+        match checkpoint::save(self.folder.path(), &mut self.engine, &self.meta) {
             Ok(saved) => {
                 self.meta.checkpoints = saved.state.checkpoints;
                 self.costs.push(saved.seconds);

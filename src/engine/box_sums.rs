@@ -1,0 +1,132 @@
+//! The checksum of the engine's box, recomputed at a checkpoint only for
+//! the layers that changed since the last one (issue 22).
+//!
+//! The box's bits are the fixed voxels and the union of the particles'
+//! sprites, so a layer can have changed only where a particle was or is:
+//! a particle whose orientation or anchor differs from the last sum's, or
+//! that entered since, wrote within its reach (every layer any orientation
+//! can touch, one voxel of translation included) at both places. Finding
+//! them is one pass over the table (16 bytes of memory per particle), no
+//! work in the sweep; the layers are checksummed by
+//! [`crate::fsio::layer_sums`]. The first sum, and any after the engine was
+//! made, reads the whole box.
+
+use crate::catalog::Catalog;
+use crate::fsio::layer_sums::LayerSums;
+use crate::grid::{Dims, Grid};
+use crate::particle::Particle;
+
+/// Where a particle's voxels were at the last sum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Place {
+    orient: u32,
+    pos: [i32; 3],
+}
+
+impl Place {
+    fn of(p: &Particle) -> Place {
+        Place {
+            orient: p.orient,
+            pos: p.pos,
+        }
+    }
+}
+
+/// The per-layer sums of a box and the particles' places they belong to.
+#[derive(Debug, Clone)]
+pub struct BoxSums {
+    layers: LayerSums,
+    /// By particle id; `None` for one not in the box at the last sum.
+    places: Vec<Option<Place>>,
+    /// Bytes the last sum read.
+    last_read: u64,
+}
+
+impl BoxSums {
+    /// Sums of a box of `dims`, none known.
+    pub fn new(dims: Dims) -> BoxSums {
+        BoxSums::of_layers(LayerSums::new(dims.layer_words(), dims.nz))
+    }
+
+    fn of_layers(layers: LayerSums) -> BoxSums {
+        BoxSums {
+            layers,
+            places: Vec::new(),
+            last_read: 0,
+        }
+    }
+
+    /// The CRC-32 of `grid` as `box.bits` holds it, after the particles
+    /// moved to `particles` since the last call.
+    pub fn crc(&mut self, grid: &Grid, particles: &[Particle], catalog: &Catalog) -> u32 {
+        for p in particles {
+            let id = p.id as usize;
+            if id >= self.places.len() {
+                self.places.resize(id + 1, None);
+            }
+            let now = Place::of(p);
+            let (lo, hi) = catalog.reach(p.species);
+            match self.places[id] {
+                Some(was) if was == now => continue,
+                Some(was) => {
+                    let z = was.pos[2] as i64;
+                    self.layers.forget_layers(z + lo, z + hi);
+                }
+                None => {}
+            }
+            let z = now.pos[2] as i64;
+            self.layers.forget_layers(z + lo, z + hi);
+            self.places[id] = Some(now);
+        }
+        self.last_read = self.layers.stale_bytes();
+        self.layers.crc(grid.words())
+    }
+
+    /// Bytes of the box the last [`BoxSums::crc`] read.
+    pub fn read_bytes(&self) -> u64 {
+        self.last_read
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::Engine;
+    use crate::fsio::checksum::crc32_words;
+    use crate::scene::Setup;
+
+    /// Every sum equals a whole pass over the box, while particles enter,
+    /// fall, turn (platelets on a lattice) and settle, and the sums after
+    /// the first read less than the box.
+    #[test]
+    fn the_kept_sum_is_the_whole_box_checksum_at_every_step() {
+        let setup = Setup::parse(
+            "seed = 5\n[box]\nnx = 40\nny = 40\nnz = 300\n[insertion]\nper_event = 2\nevery = 3\n\
+             [[species]]\nshape = \"sphere\"\ndiameter = 7\ncount = 40\n\
+             [[species]]\nshape = \"cuboid\"\nsize = [9, 9, 2]\ncount = 20\n\
+             [species.rotation]\nstep = 10\nmax_change = 10\ninitial = \"random\"\n",
+        )
+        .unwrap();
+        let mut engine = Engine::in_memory(setup).unwrap();
+        let dims = engine.grid().dims();
+        // Chunks of 10 layers (this box is 320 bytes a layer), as a large
+        // box has at the default size.
+        let mut sums = BoxSums::of_layers(LayerSums::with_chunk_bytes(
+            dims.layer_words(),
+            dims.nz,
+            3200,
+        ));
+        let mut partial = 0;
+        for step in 0..400 {
+            engine.step_once();
+            if step % 7 == 0 || step > 390 {
+                let crc = sums.crc(engine.grid(), engine.particles(), engine.catalog());
+                assert_eq!(crc, crc32_words(engine.grid().words()), "step {step}");
+                partial += usize::from(sums.read_bytes() < dims.bytes());
+            }
+        }
+        assert_eq!(engine.box_crc(), crc32_words(engine.grid().words()));
+        assert!(engine.particles().len() == 60, "all in");
+        assert!(partial > 40, "only {partial} sums read less than the box");
+    }
+}
