@@ -4,7 +4,7 @@
 //!
 //! | file | what |
 //! |---|---|
-//! | `box.bits` | the box words (memory-mapped, or written whole at each checkpoint) |
+//! | `box.bits` | the box words (memory-mapped; or, for a box in memory, written whole at the first checkpoint and then in place, the layers that changed) |
 //! | `particles.bin` | the particle table ([`table`]) |
 //! | `scene.toml` | the scene as run (its shape files stay where they are; their checksums are in the state, [`shapes`]) |
 //! | `state.json` | step, counters, settings and checksums of the others ([`state`]) |

@@ -1,8 +1,11 @@
 //! Writing a checkpoint: complete or absent, never half (docs/design.md, §5).
 //!
-//! 1. The box: a mapped box is flushed to `box.bits` (and waited for); a box
-//!    in memory is written to `box.bits.tmp`, synced and renamed over
-//!    `box.bits`.
+//! 1. The box: its CRC-32 is taken, reading only the layers particles
+//!    changed since the last checkpoint (`engine/box_sums.rs`). A mapped box
+//!    is flushed to `box.bits` (and waited for); a box in memory has those
+//!    layers written into `box.bits` in place and synced, or, the first time
+//!    (or when the file is not the last checkpoint's size), is written whole
+//!    to `box.bits.tmp`, synced and renamed over `box.bits`.
 //! 2. The particle table is written to `particles.bin.next` and synced.
 //! 3. The state, naming the box, the table and the scene by size and
 //!    CRC-32, is written to `state.json.tmp` and synced; the folder is
@@ -13,8 +16,9 @@
 //!    synced.
 //!
 //! A crash before the rename of step 3 leaves the previous checkpoint in
-//! force: its table is untouched, and a box that ran ahead of it no longer
-//! matches its checksum, so resume re-draws the box from the table. A crash
+//! force: its table is untouched, and a box that ran ahead of it (mapped,
+//! or patched in place) no longer matches its checksum, so resume re-draws
+//! the box from the table. A crash
 //! between the renames of steps 3 and 4 leaves a state whose table is
 //! `particles.bin.next`; resume finds it by its checksum and completes the
 //! rename.
@@ -23,6 +27,7 @@ use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::fsio::atomic::{rename, sync_dir, tmp_path, write_synced};
+use crate::fsio::patch::{patch_synced, patchable};
 use crate::run::layout::BOX_FILE;
 use crate::run::state::{self, BackingKind, FileSum, RunState};
 use std::path::Path;
@@ -64,9 +69,20 @@ pub fn save(dir: &Path, engine: &mut Engine, meta: &RunMeta) -> Result<Saved> {
         grid.save(&box_path)?;
         BackingKind::Mmap
     } else {
-        let tmp = tmp_path(&box_path);
-        write_synced(&tmp, bytemuck::cast_slice(grid.words()))?;
-        rename(&tmp, &box_path)?;
+        let bytes: &[u8] = bytemuck::cast_slice(grid.words());
+        let changed = engine.box_crc_ranges();
+        let read: usize = changed.iter().map(|r| r.len()).sum();
+        if read < bytes.len() && patchable(&box_path, bytes.len() as u64) {
+            // The file holds the box of the last checkpoint (or the one
+            // resumed from) but for the layers read again: those are written
+            // in place. A crash during it leaves a box that matches no
+            // checksum, which resume re-draws, as for a mapped box.
+            patch_synced(&box_path, bytes, changed)?;
+        } else {
+            let tmp = tmp_path(&box_path);
+            write_synced(&tmp, bytes)?;
+            rename(&tmp, &box_path)?;
+        }
         BackingKind::Memory
     };
 

@@ -15,6 +15,7 @@ use crate::catalog::Catalog;
 use crate::fsio::layer_sums::LayerSums;
 use crate::grid::{Dims, Grid};
 use crate::particle::Particle;
+use std::ops::Range;
 
 /// Where a particle's voxels were at the last sum.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,8 +39,8 @@ pub struct BoxSums {
     layers: LayerSums,
     /// By particle id; `None` for one not in the box at the last sum.
     places: Vec<Option<Place>>,
-    /// Bytes the last sum read.
-    last_read: u64,
+    /// Byte ranges of the box the last sum read.
+    last_read: Vec<Range<usize>>,
 }
 
 impl BoxSums {
@@ -52,7 +53,7 @@ impl BoxSums {
         BoxSums {
             layers,
             places: Vec::new(),
-            last_read: 0,
+            last_read: Vec::new(),
         }
     }
 
@@ -78,13 +79,20 @@ impl BoxSums {
             self.layers.forget_layers(z + lo, z + hi);
             self.places[id] = Some(now);
         }
-        self.last_read = self.layers.stale_bytes();
+        self.last_read = self.layers.stale_ranges();
         self.layers.crc(grid.words())
     }
 
-    /// Bytes of the box the last [`BoxSums::crc`] read.
-    pub fn read_bytes(&self) -> u64 {
-        self.last_read
+    /// Byte ranges of the box the last [`BoxSums::crc`] read, in order:
+    /// every byte that changed since the sum before it lies in one.
+    pub fn read_ranges(&self) -> &[Range<usize>] {
+        &self.last_read
+    }
+
+    /// Forgets every sum: the next reads the whole box (after a checkpoint
+    /// that failed, whose file may not hold what the sums say).
+    pub fn forget(&mut self) {
+        self.layers.forget_all();
     }
 }
 
@@ -122,7 +130,8 @@ mod tests {
             if step % 7 == 0 || step > 390 {
                 let crc = sums.crc(engine.grid(), engine.particles(), engine.catalog());
                 assert_eq!(crc, crc32_words(engine.grid().words()), "step {step}");
-                partial += usize::from(sums.read_bytes() < dims.bytes());
+                let read: usize = sums.read_ranges().iter().map(|r| r.len()).sum();
+                partial += usize::from((read as u64) < dims.bytes());
             }
         }
         assert_eq!(engine.box_crc(), crc32_words(engine.grid().words()));

@@ -291,9 +291,14 @@ impl Engine {
         self.box_sums
             .crc(&self.grid, &self.particles, &self.catalog)
     }
-    /// Bytes of the box the last [`Engine::box_crc`] read.
-    pub fn box_crc_read_bytes(&self) -> u64 {
-        self.box_sums.read_bytes()
+    /// Byte ranges of the box the last [`Engine::box_crc`] read: every
+    /// byte written since the call before it lies in one.
+    pub fn box_crc_ranges(&self) -> &[std::ops::Range<usize>] {
+        self.box_sums.read_ranges()
+    }
+    /// Makes the next [`Engine::box_crc`] read the whole box.
+    pub fn forget_box_crc(&mut self) {
+        self.box_sums.forget();
     }
     /// Particles in the box, in sweep order (not by id).
     pub fn particles(&self) -> &[Particle] {

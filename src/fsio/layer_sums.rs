@@ -11,6 +11,7 @@
 
 use super::checksum::crc32_words;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// Bytes of a chunk, rounded to whole layers (at least one): small enough
 /// that a shallow region of change costs little, large enough that the
@@ -66,23 +67,25 @@ impl LayerSums {
         self.chunks.iter_mut().for_each(|c| *c = None);
     }
 
+    /// Byte ranges of the box the next [`LayerSums::crc`] will read: the
+    /// chunks not known, adjacent ones joined, in order.
+    pub fn stale_ranges(&self) -> Vec<Range<usize>> {
+        let chunk_bytes = self.layers_per_chunk * self.layer_words * 8;
+        let box_bytes = self.nz * self.layer_words * 8;
+        let mut ranges: Vec<Range<usize>> = Vec::new();
+        for (i, _) in self.chunks.iter().enumerate().filter(|(_, c)| c.is_none()) {
+            let r = i * chunk_bytes..((i + 1) * chunk_bytes).min(box_bytes);
+            match ranges.last_mut() {
+                Some(last) if last.end == r.start => last.end = r.end,
+                _ => ranges.push(r),
+            }
+        }
+        ranges
+    }
+
     /// Bytes the next [`LayerSums::crc`] will read.
     pub fn stale_bytes(&self) -> u64 {
-        let chunk_bytes = (self.layers_per_chunk * self.layer_words * 8) as u64;
-        let last_bytes =
-            (self.nz - (self.chunks.len() - 1) * self.layers_per_chunk) * self.layer_words * 8;
-        self.chunks
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.is_none())
-            .map(|(i, _)| {
-                if i + 1 == self.chunks.len() {
-                    last_bytes as u64
-                } else {
-                    chunk_bytes
-                }
-            })
-            .sum()
+        self.stale_ranges().iter().map(|r| r.len() as u64).sum()
     }
 
     /// The CRC-32 of `words`, the box these sums belong to, recomputing
@@ -154,6 +157,8 @@ mod tests {
         box_words[140 * layer_words + 7] ^= 1 << 40;
         sums.forget_layers(140, 141);
         assert_eq!(sums.stale_bytes(), (131 * layer_words * 8) as u64);
+        let chunk = 131 * layer_words * 8;
+        assert_eq!(sums.stale_ranges(), vec![chunk..2 * chunk]);
         assert_eq!(
             sums.crc(&box_words),
             crc32(bytemuck::cast_slice(&box_words))
@@ -162,6 +167,9 @@ mod tests {
         // A write in the short last chunk, told with a range past the top.
         box_words[299 * layer_words] ^= 1;
         sums.forget_layers(290, 400);
+        sums.forget_layers(0, 1);
+        let box_bytes = layer_words * nz * 8;
+        assert_eq!(sums.stale_ranges(), vec![0..chunk, 2 * chunk..box_bytes]);
         assert_eq!(
             sums.crc(&box_words),
             crc32(bytemuck::cast_slice(&box_words))

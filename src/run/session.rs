@@ -197,12 +197,17 @@ impl Session {
                 self.schedule.written();
                 Ok(())
             }
-            Err(e) => Err(Error::Checkpoint {
-                step,
-                last: self.saved_step,
-                dir: self.folder.path().to_path_buf(),
-                cause: Box::new(e),
-            }),
+            Err(e) => {
+                // box.bits may not hold what the sums say: the next
+                // checkpoint reads and writes the whole box.
+                self.engine.forget_box_crc();
+                Err(Error::Checkpoint {
+                    step,
+                    last: self.saved_step,
+                    dir: self.folder.path().to_path_buf(),
+                    cause: Box::new(e),
+                })
+            }
         }
     }
 }

@@ -777,3 +777,58 @@ fn a_changed_shape_file_stops_resume_and_verify_and_names_the_file() {
     );
     assert!(snapshot(&out) == before, "a file of the run was changed");
 }
+
+#[test]
+fn a_box_in_memory_is_patched_in_place_and_resumes_to_the_straight_run() {
+    use std::os::unix::fs::MetadataExt;
+    // 1024 x 1024 layers of 128 KiB: the box's sums are kept per 8 layers,
+    // so a checkpoint reads and writes only the layers the particles
+    // changed.
+    let scene = SceneBuilder::new(5)
+        .rebound(0.1)
+        .box_size(1024, 1024, 64)
+        .insertion("per_event", 20)
+        .insertion("every", 2)
+        .max_steps(240)
+        .stop("settle_window", 5000)
+        .species(Species::sphere(7).count(60))
+        .toml();
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "s.toml", scene);
+    let straight = dir.path().join("straight");
+    ok(voxpack(&["run", s(&scene), "--out", s(&straight), "-q"]));
+    let out = dir.path().join("patched");
+    let every = ["--checkpoint-steps", "10", "-q"];
+    ok(voxpack(
+        &[
+            &[
+                "run",
+                s(&scene),
+                "--out",
+                s(&out),
+                "--max-steps",
+                "120",
+                "-j",
+                "1",
+            ][..],
+            &every,
+        ]
+        .concat(),
+    ));
+    let inode = std::fs::metadata(out.join("box.bits")).unwrap().ino();
+    ok(voxpack(
+        &[
+            &["resume", s(&out), "--until", "240", "-j", "2"][..],
+            &every,
+        ]
+        .concat(),
+    ));
+    // Written in place (a whole write renames a new file over it).
+    assert_eq!(
+        std::fs::metadata(out.join("box.bits")).unwrap().ino(),
+        inode
+    );
+    assert_same_results(&straight, &out);
+    let o = ok(voxpack(&["verify", s(&out)]));
+    assert!(text(&o).contains("all 6 checks passed"), "{}", text(&o));
+}
