@@ -3,35 +3,54 @@
 //! run is made of.
 
 use super::Grid;
+use rayon::prelude::*;
 
 /// The bits below `hi` (at most 64) of a word.
 fn mask_below(hi: u32) -> u64 {
     if hi >= 64 { !0 } else { (1u64 << hi) - 1 }
 }
 
+/// Rows of the columns one task of [`height_map`] finds.
+const BAND_ROWS: usize = 16;
+
 /// Height of the top surface of each column (x, y), at index `nx·y + x`:
 /// 1 + z of its highest solid voxel, or 0 for an empty column.
 ///
-/// Scans whole layers from the top down, keeping per word the columns not
-/// yet found, and stops once every column has its height: at most one pass
-/// over the words, in memory order within each layer.
+/// Bands of rows are done on every core, each independent of the others.
+/// A band scans its rows of whole layers from the top down, keeping per
+/// word the columns not yet found, and stops once every column has its
+/// height: at most one pass over its words, in memory order within each
+/// layer.
 pub fn height_map(grid: &Grid) -> Vec<u32> {
     let d = grid.dims();
-    let (nx, wpr) = (d.nx as usize, d.wpr);
+    let nx = d.nx as usize;
     let mut heights = vec![0u32; nx * d.ny as usize];
+    heights
+        .par_chunks_mut(nx * BAND_ROWS)
+        .enumerate()
+        .for_each(|(band, out)| band_heights(grid, band * BAND_ROWS, out));
+    heights
+}
+
+/// The heights of the rows from `y0` on that `out` holds (`nx` each).
+fn band_heights(grid: &Grid, y0: usize, out: &mut [u32]) {
+    let d = grid.dims();
+    let (nx, wpr) = (d.nx as usize, d.wpr);
+    let rows = out.len() / nx;
     let last = mask_below((d.nx - 1) % 64 + 1);
-    // Columns still to find, per word of a layer.
-    let mut open: Vec<u64> = (0..d.layer_words())
+    // Columns still to find, per word of the band's rows.
+    let mut open: Vec<u64> = (0..rows * wpr)
         .map(|i| if i % wpr == wpr - 1 { last } else { !0 })
         .collect();
-    let mut left = heights.len() as u64;
+    let mut left = out.len() as u64;
     let words = grid.words();
     for z in (0..d.nz).rev() {
         if left == 0 {
             break;
         }
-        let layer = &words[z as usize * d.layer_words()..(z as usize + 1) * d.layer_words()];
-        for (i, (w, o)) in layer.iter().zip(open.iter_mut()).enumerate() {
+        let start = z as usize * d.layer_words() + y0 * wpr;
+        let band = &words[start..start + rows * wpr];
+        for (i, (w, o)) in band.iter().zip(open.iter_mut()).enumerate() {
             let mut hit = *w & *o;
             if hit == 0 {
                 continue;
@@ -40,10 +59,9 @@ pub fn height_map(grid: &Grid) -> Vec<u32> {
             left -= hit.count_ones() as u64;
             let base = (i / wpr) * nx + (i % wpr) * 64;
             while hit != 0 {
-                heights[base + hit.trailing_zeros() as usize] = z + 1;
+                out[base + hit.trailing_zeros() as usize] = z + 1;
                 hit &= hit - 1;
             }
         }
     }
-    heights
 }

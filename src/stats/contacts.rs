@@ -9,12 +9,13 @@
 //! one layer more on top for the contacts across the slab's upper face: the
 //! memory is the slab's, bounded by the budget given, whatever the box.
 
+use super::count;
 use super::labels::{self, ZIndex};
 use super::packing::Packing;
 use super::region::Region;
 use crate::error::{Error, Result, Setting};
+use rayon::prelude::*;
 use serde::Serialize;
-use std::collections::HashSet;
 
 /// What [`Contacts`] counts, in words (also written to `summary.json`).
 pub const DEFINITION: &str = "particles touch when a voxel of one shares a face with a voxel of the other (periodic boundaries included); \
@@ -92,20 +93,11 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
     let mut buf = vec![0u32; held * layer];
     let mut floor = vec![false; n];
     let mut wall = vec![false; n];
-    let mut pairs: HashSet<u64> = HashSet::new();
-    let mut last = u64::MAX;
-    let mut add = |a: u32, b: u32| {
-        if b != 0 && b != a {
-            let key = ((a.min(b) as u64) << 32) | a.max(b) as u64;
-            if key != last {
-                pairs.insert(key);
-                last = key;
-            }
-        }
-    };
-    let wall_x = !d.periodic_x;
-    let wall_y = !d.periodic_y;
-    for z0 in (0..nz).step_by(k) {
+    let mut keys: Vec<u64> = Vec::new();
+    let walls = [!d.periodic_x, !d.periodic_y];
+    // No particle reaches the layers at and above `top`: no contact there.
+    let top_layer = index.top().clamp(0, nz as i64) as usize;
+    for z0 in (0..top_layer).step_by(k) {
         let z1 = (z0 + k).min(nz);
         let top = (z1 + 1).min(nz);
         let cells = (top - z0) * layer;
@@ -118,50 +110,27 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
         };
         labels::draw(packing, index, &block, slab, |i, _| i as u32 + 1);
         let slab = &buf[..cells];
-        for zl in 0..z1 - z0 {
-            let z = z0 + zl;
-            for y in 0..ny {
-                let row = (zl * ny + y) * nx;
-                let next_row = if y + 1 < ny {
-                    Some(row + nx)
-                } else if !wall_y && ny > 1 {
-                    Some(zl * ny * nx)
-                } else {
-                    None
-                };
-                let edge_y = wall_y && (y == 0 || y == ny - 1);
-                for x in 0..nx {
-                    let a = slab[row + x];
-                    if a == 0 {
-                        continue;
-                    }
-                    let ai = (a - 1) as usize;
-                    if z == 0 {
-                        floor[ai] = true;
-                    }
-                    if edge_y || (wall_x && (x == 0 || x == nx - 1)) {
-                        wall[ai] = true;
-                    }
-                    if x + 1 < nx {
-                        add(a, slab[row + x + 1]);
-                    } else if !wall_x && nx > 1 {
-                        add(a, slab[row]);
-                    }
-                    if let Some(r) = next_row {
-                        add(a, slab[r + x]);
-                    }
-                    if z + 1 < top {
-                        add(a, slab[row + layer + x]);
-                    }
-                }
-            }
+        let grid = packing.grid;
+        // The layers of a slab are scanned on every core, each on its own
+        // list; the lists are joined in layer order.
+        let found: Vec<LayerContacts> = (0..z1 - z0)
+            .into_par_iter()
+            .map(|zl| scan_layer(grid, slab, zl, z0, top, walls))
+            .collect();
+        for f in found {
+            keys.extend_from_slice(&f.keys);
+            f.floor.iter().for_each(|&i| floor[i as usize] = true);
+            f.wall.iter().for_each(|&i| wall[i as usize] = true);
         }
+        keys.sort_unstable();
+        keys.dedup();
     }
-    let mut pair_list: Vec<(u32, u32)> = pairs
+    let pairs = keys;
+    // Sorted and unique: the keys order as the pairs do.
+    let pair_list: Vec<(u32, u32)> = pairs
         .iter()
         .map(|&k| ((k >> 32) as u32 - 1, (k & 0xffff_ffff) as u32 - 1))
         .collect();
-    pair_list.sort_unstable();
     let mut coordination = vec![0u32; n];
     for &(a, b) in &pair_list {
         coordination[a as usize] += 1;
@@ -191,6 +160,91 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
         wall,
         pair_list,
     })
+}
+
+/// What one layer of a label slab shows: touching pairs (as keys
+/// `min << 32 | max` of labels), and the table indices of the particles on
+/// the floor and against a wall, each possibly more than once.
+struct LayerContacts {
+    keys: Vec<u64>,
+    floor: Vec<u32>,
+    wall: Vec<u32>,
+}
+
+/// The contacts of layer `zl` of `slab` (the labels of layers `z0..top` of
+/// the box, x fastest) with its neighbours at +x, +y and +z, periodic axes
+/// wrapping; `walls` says whether x and y have walls. Only the voxels set
+/// in the box are visited: a label is drawn only where a particle's voxel
+/// is.
+fn scan_layer(
+    grid: &crate::grid::Grid,
+    slab: &[u32],
+    zl: usize,
+    z0: usize,
+    top: usize,
+    walls: [bool; 2],
+) -> LayerContacts {
+    let d = grid.dims();
+    let (nx, ny) = (d.nx as usize, d.ny as usize);
+    let layer = nx * ny;
+    let [wall_x, wall_y] = walls;
+    let z = z0 + zl;
+    let mut out = LayerContacts {
+        keys: Vec::new(),
+        floor: Vec::new(),
+        wall: Vec::new(),
+    };
+    let mut last = u64::MAX;
+    let mut add = |keys: &mut Vec<u64>, a: u32, b: u32| {
+        if b != 0 && b != a {
+            let key = ((a.min(b) as u64) << 32) | a.max(b) as u64;
+            if key != last {
+                keys.push(key);
+                last = key;
+            }
+        }
+    };
+    for y in 0..ny {
+        let row = (zl * ny + y) * nx;
+        let next_row = if y + 1 < ny {
+            Some(row + nx)
+        } else if !wall_y && ny > 1 {
+            Some(zl * ny * nx)
+        } else {
+            None
+        };
+        let edge_y = wall_y && (y == 0 || y == ny - 1);
+        for (wi, &word) in count::row(grid, y as u32, z as u32).iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let x = wi * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let a = slab[row + x];
+                if a == 0 {
+                    continue;
+                }
+                let ai = a - 1;
+                if z == 0 {
+                    out.floor.push(ai);
+                }
+                if edge_y || (wall_x && (x == 0 || x == nx - 1)) {
+                    out.wall.push(ai);
+                }
+                if x + 1 < nx {
+                    add(&mut out.keys, a, slab[row + x + 1]);
+                } else if !wall_x && nx > 1 {
+                    add(&mut out.keys, a, slab[row]);
+                }
+                if let Some(r) = next_row {
+                    add(&mut out.keys, a, slab[r + x]);
+                }
+                if z + 1 < top {
+                    add(&mut out.keys, a, slab[row + layer + x]);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Mean coordination number of the particles for which `select` holds,

@@ -2,6 +2,7 @@
 //! masks for partial rows and the row padding, never voxel by voxel.
 
 use crate::grid::Grid;
+use rayon::prelude::*;
 
 /// Mask of the bits `lo..64` of a word.
 pub fn mask_from(lo: u32) -> u64 {
@@ -35,15 +36,27 @@ pub fn row(grid: &Grid, y: u32, z: u32) -> &[u64] {
     &grid.words()[start..start + d.wpr]
 }
 
-/// Solid voxels in the region `x`, `y`, `z` (each a half-open range).
+/// Regions of more voxels than this are counted on every core.
+const PARALLEL_VOXELS: u64 = 1 << 22;
+
+/// Solid voxels in the region `x`, `y`, `z` (each a half-open range); a
+/// large region is counted layer by layer on every core (the sum of
+/// integers is the same in any order).
 pub fn count_region(grid: &Grid, x: [u32; 2], y: [u32; 2], z: [u32; 2]) -> u64 {
-    let mut n = 0;
-    for zz in z[0]..z[1] {
-        for yy in y[0]..y[1] {
-            n += count_row(row(grid, yy, zz), x[0], x[1]);
-        }
+    let layer = |zz: u32| -> u64 {
+        (y[0]..y[1])
+            .map(|yy| count_row(row(grid, yy, zz), x[0], x[1]))
+            .sum()
+    };
+    let voxels = [x, y, z]
+        .iter()
+        .map(|r| r[1].saturating_sub(r[0]) as u64)
+        .product::<u64>();
+    if voxels > PARALLEL_VOXELS {
+        (z[0]..z[1]).into_par_iter().map(layer).sum()
+    } else {
+        (z[0]..z[1]).map(layer).sum()
     }
-    n
 }
 
 /// Solid voxels in layers `z0..z1`, whole rows.

@@ -21,6 +21,8 @@ pub struct ZIndex {
     keyed: Vec<(i32, u32)>,
     /// The most layers any particle covers.
     tallest: i64,
+    /// One above the highest layer any particle covers (0 without any).
+    top: i64,
 }
 
 impl ZIndex {
@@ -32,15 +34,26 @@ impl ZIndex {
     /// The index of `packing`'s particles.
     pub fn new(packing: &Packing) -> ZIndex {
         let mut keyed: Vec<(i32, u32)> = Vec::with_capacity(packing.particles.len());
-        let mut tallest = 0;
+        let (mut tallest, mut top) = (0, 0);
         for (i, p) in packing.particles.iter().enumerate() {
             let segs = &packing.sprite(p).full;
             let lo = p.pos[2] as i64 + segs.lo[2];
             tallest = tallest.max(segs.hi[2] - segs.lo[2]);
+            top = top.max(p.pos[2] as i64 + segs.hi[2]);
             keyed.push((lo.clamp(i32::MIN as i64, i32::MAX as i64) as i32, i as u32));
         }
         keyed.sort_unstable();
-        ZIndex { keyed, tallest }
+        ZIndex {
+            keyed,
+            tallest,
+            top,
+        }
+    }
+
+    /// One above the highest layer any particle covers (0 without
+    /// particles): the layers from it up hold no particle voxel.
+    pub fn top(&self) -> i64 {
+        self.top
     }
 
     /// Bytes the index holds (it lives as long as a whole pass).
