@@ -59,9 +59,11 @@ pub struct Contacts {
     pub pair_list: Vec<(u32, u32)>,
 }
 
-/// Counts the contacts of `packing`, with label slabs of at most
-/// `budget_bytes` (at least two layers of `u32` labels, else an
-/// [`Error::Setting`] of the memory budget).
+/// Counts the contacts of `packing`, with label blocks of at most
+/// `budget_bytes`: slabs of whole layers when two layers of `u32` labels
+/// fit, else bands of rows of one layer (and the one above), at least two
+/// rows of two layers, else an [`Error::Setting`] of the memory budget.
+/// The result does not depend on the budget.
 pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<Contacts> {
     let d = packing.dims();
     let n = packing.particles.len();
@@ -72,25 +74,35 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
         ));
     }
     let (nx, ny, nz) = (d.nx as usize, d.ny as usize, d.nz as usize);
-    let layer = nx * ny;
-    let layer_bytes = layer as u64 * 4;
+    let row_bytes = nx as u64 * 4;
+    let layer_bytes = row_bytes * ny as u64;
     let fit = budget_bytes / layer_bytes;
-    if fit < 2 {
-        return Err(Error::setting(
-            Setting::MemoryBudget,
-            format!(
-                "{:.1} MiB is too small: counting contacts needs two layers of u32 labels, {:.1} MiB for a box of {} x {} voxels per layer",
-                budget_bytes as f64 / (1 << 20) as f64,
-                (2 * layer_bytes) as f64 / (1 << 20) as f64,
-                d.nx,
-                d.ny
-            ),
-        ));
-    }
-    // Layers per slab, plus one on top.
-    let k = ((fit - 1) as usize).min(nz).max(1);
+    // Layers per slab (plus one on top) and rows per band (plus one, and
+    // row 0 again for a periodic y when the band does not hold it).
+    let (k, band) = if fit >= 2 {
+        (((fit - 1) as usize).min(nz).max(1), ny)
+    } else {
+        let rows = (budget_bytes / (2 * row_bytes)).saturating_sub(2) as usize;
+        if rows < 1 {
+            return Err(Error::setting(
+                Setting::MemoryBudget,
+                format!(
+                    "{:.1} MiB is too small: counting contacts needs two layers of u32 labels ({:.1} MiB for a box of {} x {} voxels per layer), or three rows of two of them ({:.3} MiB)",
+                    budget_bytes as f64 / (1 << 20) as f64,
+                    (2 * layer_bytes) as f64 / (1 << 20) as f64,
+                    d.nx,
+                    d.ny,
+                    (6 * row_bytes) as f64 / (1 << 20) as f64,
+                ),
+            ));
+        }
+        (1, rows.min(ny))
+    };
     let held = (k + 1).min(nz);
-    let mut buf = vec![0u32; held * layer];
+    let held_rows = if band == ny { ny } else { band + 1 };
+    let wrap_rows = usize::from(band < ny && d.periodic_y);
+    let mut buf = vec![0u32; held * held_rows * nx];
+    let mut wrap = vec![0u32; held * wrap_rows * nx];
     let mut floor = vec![false; n];
     let mut wall = vec![false; n];
     let mut keys: Vec<u64> = Vec::new();
@@ -100,31 +112,58 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
     for z0 in (0..top_layer).step_by(k) {
         let z1 = (z0 + k).min(nz);
         let top = (z1 + 1).min(nz);
-        let cells = (top - z0) * layer;
-        let slab = &mut buf[..cells];
-        slab.fill(0);
-        let block = Region {
-            x: [0, d.nx],
-            y: [0, d.ny],
-            z: [z0 as u32, top as u32],
-        };
-        labels::draw(packing, index, &block, slab, |i, _| i as u32 + 1);
-        let slab = &buf[..cells];
-        let grid = packing.grid;
-        // The layers of a slab are scanned on every core, each on its own
-        // list; the lists are joined in layer order.
-        let found: Vec<LayerContacts> = (0..z1 - z0)
-            .into_par_iter()
-            .map(|zl| scan_layer(grid, slab, zl, z0, top, walls))
-            .collect();
-        for f in found {
-            keys.extend_from_slice(&f.keys);
-            f.floor.iter().for_each(|&i| floor[i as usize] = true);
-            f.wall.iter().for_each(|&i| wall[i as usize] = true);
+        for y0 in (0..ny).step_by(band) {
+            let y1 = (y0 + band).min(ny);
+            let rows = if band == ny {
+                ny
+            } else {
+                (y1 + 1).min(ny) - y0
+            };
+            let cells = (top - z0) * rows * nx;
+            let labels_of = |buf: &mut [u32], y: [usize; 2]| {
+                buf.fill(0);
+                let block = Region {
+                    x: [0, d.nx],
+                    y: [y[0] as u32, y[1] as u32],
+                    z: [z0 as u32, top as u32],
+                };
+                labels::draw(packing, index, &block, buf, |i, _| i as u32 + 1);
+            };
+            labels_of(&mut buf[..cells], [y0, y0 + rows]);
+            // Row 0, the +y neighbour of the last row on a periodic axis.
+            let wrapped = (y1 == ny && y0 > 0 && wrap_rows > 0).then(|| {
+                let cells = (top - z0) * nx;
+                labels_of(&mut wrap[..cells], [0, 1]);
+                &wrap[..cells]
+            });
+            let block = Block {
+                labels: &buf[..cells],
+                wrap: wrapped,
+                z0,
+                top,
+                y0,
+                rows,
+            };
+            let grid = packing.grid;
+            // Runs of rows are scanned on every core, each on its own
+            // list; the lists are joined in order.
+            let tasks: Vec<(usize, usize)> = (0..z1 - z0)
+                .flat_map(|zl| (y0..y1).step_by(SCAN_ROWS).map(move |y| (zl, y)))
+                .collect();
+            let found: Vec<LayerContacts> = tasks
+                .into_par_iter()
+                .map(|(zl, y)| scan_rows(grid, &block, zl, [y, (y + SCAN_ROWS).min(y1)], walls))
+                .collect();
+            for f in found {
+                keys.extend_from_slice(&f.keys);
+                f.floor.iter().for_each(|&i| floor[i as usize] = true);
+                f.wall.iter().for_each(|&i| wall[i as usize] = true);
+            }
+            keys.sort_unstable();
+            keys.dedup();
         }
-        keys.sort_unstable();
-        keys.dedup();
     }
+    let slab_bytes = ((buf.len() + wrap.len()) * 4) as u64;
     let pairs = keys;
     // Sorted and unique: the keys order as the pairs do.
     let pair_list: Vec<(u32, u32)> = pairs
@@ -154,7 +193,7 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
         touching_floor: floor.iter().filter(|&&f| f).count() as u64,
         touching_wall: wall.iter().filter(|&&f| f).count() as u64,
         slab_layers: k as u32,
-        slab_bytes: (held * layer * 4) as u64,
+        slab_bytes,
         coordination,
         floor,
         wall,
@@ -162,7 +201,7 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
     })
 }
 
-/// What one layer of a label slab shows: touching pairs (as keys
+/// What rows of a label block show: touching pairs (as keys
 /// `min << 32 | max` of labels), and the table indices of the particles on
 /// the floor and against a wall, each possibly more than once.
 struct LayerContacts {
@@ -171,24 +210,38 @@ struct LayerContacts {
     wall: Vec<u32>,
 }
 
-/// The contacts of layer `zl` of `slab` (the labels of layers `z0..top` of
-/// the box, x fastest) with its neighbours at +x, +y and +z, periodic axes
-/// wrapping; `walls` says whether x and y have walls. Only the voxels set
-/// in the box are visited: a label is drawn only where a particle's voxel
-/// is.
-fn scan_layer(
-    grid: &crate::grid::Grid,
-    slab: &[u32],
-    zl: usize,
+/// Rows scanned by one task.
+const SCAN_ROWS: usize = 64;
+
+/// A block of labels: layers `z0..top` of the box, rows `y0..y0 + rows`,
+/// all of x (x fastest), and, when the block is a band that does not hold
+/// row 0 of a periodic y, that row of the same layers.
+struct Block<'a> {
+    labels: &'a [u32],
+    wrap: Option<&'a [u32]>,
     z0: usize,
     top: usize,
+    y0: usize,
+    rows: usize,
+}
+
+/// The contacts of rows `y[0]..y[1]` of layer `z0 + zl` of `block` with
+/// their neighbours at +x, +y and +z, periodic axes wrapping; `walls` says
+/// whether x and y have walls. Only the voxels set in the box are visited:
+/// a label is drawn only where a particle's voxel is.
+fn scan_rows(
+    grid: &crate::grid::Grid,
+    block: &Block,
+    zl: usize,
+    y: [usize; 2],
     walls: [bool; 2],
 ) -> LayerContacts {
     let d = grid.dims();
     let (nx, ny) = (d.nx as usize, d.ny as usize);
-    let layer = nx * ny;
+    let labels = block.labels;
+    let layer = block.rows * nx;
     let [wall_x, wall_y] = walls;
-    let z = z0 + zl;
+    let z = block.z0 + zl;
     let mut out = LayerContacts {
         keys: Vec::new(),
         floor: Vec::new(),
@@ -204,12 +257,19 @@ fn scan_layer(
             }
         }
     };
-    for y in 0..ny {
-        let row = (zl * ny + y) * nx;
-        let next_row = if y + 1 < ny {
-            Some(row + nx)
+    for y in y[0]..y[1] {
+        let row = (zl * block.rows + (y - block.y0)) * nx;
+        // The labels of the +y neighbour row, if it is not a wall.
+        let next_row: Option<&[u32]> = if y + 1 < ny {
+            Some(&labels[row + nx..row + 2 * nx])
         } else if !wall_y && ny > 1 {
-            Some(zl * ny * nx)
+            match block.wrap {
+                Some(w) => Some(&w[zl * nx..(zl + 1) * nx]),
+                None => {
+                    let r0 = zl * block.rows * nx;
+                    Some(&labels[r0..r0 + nx])
+                }
+            }
         } else {
             None
         };
@@ -219,7 +279,7 @@ fn scan_layer(
             while bits != 0 {
                 let x = wi * 64 + bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                let a = slab[row + x];
+                let a = labels[row + x];
                 if a == 0 {
                     continue;
                 }
@@ -231,15 +291,15 @@ fn scan_layer(
                     out.wall.push(ai);
                 }
                 if x + 1 < nx {
-                    add(&mut out.keys, a, slab[row + x + 1]);
+                    add(&mut out.keys, a, labels[row + x + 1]);
                 } else if !wall_x && nx > 1 {
-                    add(&mut out.keys, a, slab[row]);
+                    add(&mut out.keys, a, labels[row]);
                 }
                 if let Some(r) = next_row {
-                    add(&mut out.keys, a, slab[r + x]);
+                    add(&mut out.keys, a, r[x]);
                 }
-                if z + 1 < top {
-                    add(&mut out.keys, a, slab[row + layer + x]);
+                if z + 1 < block.top {
+                    add(&mut out.keys, a, labels[row + layer + x]);
                 }
             }
         }
@@ -272,4 +332,41 @@ pub fn coordination_counts(packing: &Packing, m: &super::Measures) -> (Vec<Vec<u
         }
     }
     (species, bulk)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::Engine;
+    use crate::scene::Setup;
+
+    /// Bands of rows find the contacts whole layers find, across the
+    /// periodic y border too, in a settled bed (walls on x, periodic y).
+    #[test]
+    fn bands_of_rows_find_what_whole_layers_find() {
+        let setup = Setup::parse(
+            "seed = 3\n[box]\nnx = 48\nny = 40\nnz = 40\nx = \"wall\"\ny = \"periodic\"\n\
+             [insertion]\nper_event = 8\nevery = 2\n\
+             [[species]]\nshape = \"sphere\"\ndiameter = 7\ncount = 150\n\
+             [stop]\nmax_steps = 600\n",
+        )
+        .unwrap();
+        let mut engine = Engine::in_memory(setup).unwrap();
+        engine.run(|_| {});
+        let packing = Packing::of_engine(&engine);
+        let index = ZIndex::new(&packing);
+        let whole = contacts(&packing, &index, 1 << 24).unwrap();
+        assert!(whole.pairs > 30, "{} pairs", whole.pairs);
+        let row = 48 * 4;
+        for rows in [1, 2, 3, 7, 39] {
+            // Two layers of the band, its extra row and row 0 again.
+            let budget = 2 * (rows + 2) * row;
+            let c = contacts(&packing, &index, budget as u64).unwrap();
+            assert_eq!(c.slab_layers, 1);
+            assert!(c.slab_bytes <= budget as u64);
+            assert_eq!(c.pair_list, whole.pair_list, "{rows} rows");
+            assert_eq!(c.floor, whole.floor, "{rows} rows");
+            assert_eq!(c.wall, whole.wall, "{rows} rows");
+        }
+    }
 }

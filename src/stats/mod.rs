@@ -20,8 +20,9 @@
 //! [`crate::output::write_results`]) and `voxpack stats` both call it.
 //! Fractions count voxels, not nominal particle volumes. Memory: the box
 //! itself, a height map (4 bytes per column), a few bytes per particle, and
-//! label slabs within [`Options::memory_bytes`]; never a whole-box label
-//! array.
+//! label blocks (slabs of layers, or bands of rows of a layer when two
+//! layers do not fit) within [`Options::memory_bytes`]; never a whole-box
+//! label array.
 
 pub mod bed;
 pub mod bulk;
@@ -68,14 +69,14 @@ pub struct Options {
 impl Options {
     /// The options a run's results use: the scene's bulk margin (or twice
     /// the largest reference extent) and the default memory budget, raised
-    /// to the two layers of labels the contact count needs at least, so
-    /// that the results of a run never fail for the budget.
+    /// to the three rows of two layers of labels the contact count needs at
+    /// least, so that the results of a run never fail for the budget.
     pub fn for_engine(engine: &Engine) -> Options {
         let d = engine.grid().dims();
-        let two_layers = 2 * 4 * d.nx as u64 * d.ny as u64;
+        let least = 2 * 3 * 4 * d.nx as u64;
         Options {
             bulk: BulkChoice::margin(bulk_margin(engine.scene(), engine.setup().largest_extent())),
-            memory_bytes: (DEFAULT_MEMORY_MIB << 20).max(two_layers),
+            memory_bytes: (DEFAULT_MEMORY_MIB << 20).max(least),
         }
     }
 }
@@ -158,7 +159,8 @@ pub fn surface_ring(packing: &Packing) -> f64 {
 }
 
 /// Measures `packing`. Errors only on options that do not fit the box (a
-/// bulk region outside it, a memory budget below two layers of labels), as
+/// bulk region outside it, a memory budget below three rows of two layers
+/// of labels), as
 /// [`crate::Error::Setting`]s.
 pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
     let grid = packing.grid;

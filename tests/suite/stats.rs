@@ -182,15 +182,25 @@ fn touching_and_separated_particles() {
         c[10] = true;
         c
     });
-    // Label slabs of one layer (the least budget: two layers) find the same
-    // contacts, I–J across a slab border included.
+    // Label slabs of one layer (two layers' budget) find the same contacts,
+    // I–J across a slab border included; and so do bands of rows of one
+    // layer, down to the least budget: three rows of two layers.
     let two_layers = 2 * 30 * 20 * 4;
     let c = stats::contacts::contacts(&p, &stats::ZIndex::new(&p), two_layers).unwrap();
     assert_eq!(c.slab_layers, 1);
     assert_eq!(c.pair_list, m.contacts.pair_list);
-    let e = stats::contacts::contacts(&p, &stats::ZIndex::new(&p), two_layers - 1).unwrap_err();
+    let row = 30 * 4;
+    for budget in [two_layers - 1, 2 * 7 * row, 2 * 4 * row, 2 * 3 * row] {
+        let c = stats::contacts::contacts(&p, &stats::ZIndex::new(&p), budget).unwrap();
+        assert!(c.slab_bytes <= budget, "{budget}: {}", c.slab_bytes);
+        assert_eq!(c.pair_list, m.contacts.pair_list, "budget {budget}");
+        assert_eq!(c.coordination, m.contacts.coordination, "budget {budget}");
+        assert_eq!(c.floor, m.contacts.floor, "budget {budget}");
+        assert_eq!(c.wall, m.contacts.wall, "budget {budget}");
+    }
+    let e = stats::contacts::contacts(&p, &stats::ZIndex::new(&p), 2 * 3 * row - 1).unwrap_err();
     assert!(
-        matches!(&e, Error::Setting { setting: Setting::MemoryBudget, message } if message.contains("two layers")),
+        matches!(&e, Error::Setting { setting: Setting::MemoryBudget, message } if message.contains("three rows of two")),
         "{e}"
     );
 }
