@@ -28,6 +28,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+pub use csv::{ParticleRow, particle_rows};
 pub use summary::Summary;
 
 /// What the caller knows about the run besides the engine's state.

@@ -184,6 +184,13 @@ impl Session {
         }
     }
 
+    /// The folder (its lock still held) and the engine, for a caller that
+    /// keeps the packed box after the session (the Python package's
+    /// `Packing`): a memory-mapped box is sound only while the lock is.
+    pub fn into_parts(self) -> (RunFolder, Engine) {
+        (self.folder, self.engine)
+    }
+
     /// Writes a checkpoint now. On failure ([`Error::Checkpoint`]) the
     /// last complete checkpoint is intact.
     pub fn checkpoint(&mut self) -> Result<()> {
