@@ -141,6 +141,19 @@ impl Error {
         }
     }
 
+    /// What a failed checkpoint ([`Error::Checkpoint`]) at `step` leaves,
+    /// in words, before its cause: `resume` is how the caller's user goes
+    /// on from the last complete checkpoint (a command, a call).
+    pub fn checkpoint_words(step: u64, last: Option<u64>, resume: &str) -> String {
+        match last {
+            Some(s) => format!(
+                "checkpoint at step {step} failed; the last complete checkpoint (step {s}) is intact: \
+                 fix the cause and go on with {resume}"
+            ),
+            None => format!("checkpoint at step {step} failed; no checkpoint was complete yet"),
+        }
+    }
+
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>, cause: std::io::Error) -> Self {
         Error::Io {

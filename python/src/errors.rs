@@ -32,17 +32,8 @@ fn class_and_message(e: &Error) -> (&'static str, String) {
             dir,
             cause,
         } => {
-            let last = match last {
-                Some(s) => format!(
-                    "the last complete checkpoint (step {s}) is intact: fix the cause and go on with {}",
-                    resume_call(dir)
-                ),
-                None => "no checkpoint was complete yet".to_string(),
-            };
-            return (
-                class,
-                format!("checkpoint at step {step} failed; {last}: {cause}"),
-            );
+            let words = Error::checkpoint_words(*step, *last, &resume_call(dir));
+            return (class, format!("{words}: {cause}"));
         }
         Error::UsedFolder { path, .. } => format!(
             "; choose another out= or remove it (to go on with it: {})",
@@ -52,6 +43,14 @@ fn class_and_message(e: &Error) -> (&'static str, String) {
             " (give the out= folder of a voxpack.run)".to_string()
         }
         Error::CheckpointRoom { .. } => "; use another out=, or out=None to pack in memory".into(),
+        // The plan's advice names the command line's flag.
+        Error::TooLarge { .. } => {
+            let line = e.to_string().replace(
+                "; use --backing mmap",
+                "; give out=FOLDER, where a box over 1 GiB is memory-mapped from the folder",
+            );
+            return (class, line);
+        }
         _ => String::new(),
     };
     (class, format!("{e}{hint}"))

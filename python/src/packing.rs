@@ -10,7 +10,7 @@ use pyo3::types::{PyByteArray, PyDict};
 use std::path::PathBuf;
 use voxpack::export::Data;
 use voxpack::export::source::fill;
-use voxpack::output::{RunFacts, Summary, particle_rows};
+use voxpack::output::{ParticleRow, RunFacts, Summary, particle_rows};
 use voxpack::run::RunFolder;
 use voxpack::run::layout::SUMMARY_JSON;
 use voxpack::stats::{self, Packing, Region, ZIndex};
@@ -35,13 +35,16 @@ impl RawPacking {
     /// A packing of `engine`; the lock of `folder` is kept only while the
     /// box is mapped from it.
     pub fn new(
-        engine: Engine,
+        mut engine: Engine,
         dir: Option<PathBuf>,
         folder: Option<RunFolder>,
         scene_text: String,
         facts: RunFacts,
     ) -> RawPacking {
         let lock = folder.filter(|_| engine.grid().is_mapped());
+        // A packing is not stepped again: its sweep's helper threads go
+        // (one thread needs none, so this cannot fail).
+        let _ = engine.set_threads(1);
         RawPacking {
             engine,
             dir,
@@ -202,47 +205,33 @@ impl RawPacking {
     /// name of each species index.
     fn particles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let rows = particle_rows(&self.engine);
-        let col = |v: Vec<u8>| PyByteArray::new(py, &v);
         let out = PyDict::new(py);
-        let bytes_of = |f: &dyn Fn(&voxpack::output::ParticleRow, &mut Vec<u8>)| {
-            let mut v = Vec::new();
-            for r in &rows {
-                f(r, &mut v);
-            }
-            v
-        };
-        out.set_item("id", col(bytes_of(&|r, v| v.extend(r.id.to_ne_bytes()))))?;
-        out.set_item(
+        // One column: N values of type T per particle, as native bytes.
+        fn column<T: bytemuck::Pod, const N: usize>(
+            rows: &[ParticleRow<'_>],
+            f: impl Fn(&ParticleRow<'_>) -> [T; N],
+        ) -> Vec<T> {
+            rows.iter().flat_map(f).collect()
+        }
+        let put = |name: &str, bytes: &[u8]| out.set_item(name, PyByteArray::new(py, bytes));
+        put("id", bytemuck::cast_slice(&column(&rows, |r| [r.id])))?;
+        put(
             "species",
-            col(bytes_of(&|r, v| v.extend(r.species.to_ne_bytes()))),
+            bytemuck::cast_slice(&column(&rows, |r| [r.species])),
         )?;
-        out.set_item(
+        put(
             "anchor",
-            col(bytes_of(&|r, v| {
-                for c in [r.x, r.y, r.z] {
-                    v.extend(c.to_ne_bytes());
-                }
-            })),
+            bytemuck::cast_slice(&column(&rows, |r| [r.x, r.y, r.z])),
         )?;
-        out.set_item(
+        put(
             "centroid",
-            col(bytes_of(&|r, v| {
-                for c in [r.cx, r.cy, r.cz] {
-                    v.extend(c.to_ne_bytes());
-                }
-            })),
+            bytemuck::cast_slice(&column(&rows, |r| [r.cx, r.cy, r.cz])),
         )?;
-        out.set_item(
-            "quaternion",
-            col(bytes_of(&|r, v| {
-                for c in [r.qw, r.qx, r.qy, r.qz] {
-                    v.extend(c.to_ne_bytes());
-                }
-            })),
-        )?;
-        out.set_item(
+        let quaternion = column(&rows, |r| [r.qw, r.qx, r.qy, r.qz]);
+        put("quaternion", bytemuck::cast_slice(&quaternion))?;
+        put(
             "voxels",
-            col(bytes_of(&|r, v| v.extend(r.voxels.to_ne_bytes()))),
+            bytemuck::cast_slice(&column(&rows, |r| [r.voxels])),
         )?;
         let names: Vec<&str> = self
             .engine

@@ -40,14 +40,16 @@ fn threads_of(threads: Option<usize>) -> voxpack::Result<usize> {
     }
 }
 
-/// Passes each warning to Python's `warnings.warn`.
+/// Passes each warning to Python's `warnings.warn`, said of the line that
+/// called `voxpack.run` (or `load`, `resume`): level 1 is the package's
+/// own function.
 fn warn_all(py: Python<'_>, lines: &[String]) -> PyResult<()> {
     let warn = py.import("warnings")?.getattr("warn")?;
     for line in lines {
         warn.call1((
             line.as_str(),
             py.get_type::<pyo3::exceptions::PyUserWarning>(),
-            3,
+            2,
         ))?;
     }
     Ok(())

@@ -12,7 +12,7 @@ import numpy as np
 
 import voxpack
 
-# Slow enough (a few seconds) that SIGINT lands mid-run: many particles,
+# Slow enough (about a second on one thread) that SIGINT lands mid-run: many particles,
 # and no settling before max_steps.
 LONG_SCENE = """\
 seed = 9
@@ -24,7 +24,7 @@ nz = 96
 per_event = 4
 every = 2
 [stop]
-max_steps = 6000
+max_steps = 2500
 settle_tolerance = 0
 [[species]]
 shape = "sphere"
@@ -37,7 +37,10 @@ def test_sigint_writes_a_checkpoint_and_resume_ends_as_an_unbroken_run(tmp_path)
     out = tmp_path / "run"
     script = textwrap.dedent(
         f"""
-        import voxpack
+        import signal, voxpack
+        # As a terminal or a notebook has it, even where this test's parent
+        # ignores SIGINT (a shell starts background jobs so).
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         try:
             voxpack.run({LONG_SCENE!r}, {str(out)!r}, threads=1, progress=False)
         except KeyboardInterrupt as e:
@@ -62,10 +65,10 @@ def test_sigint_writes_a_checkpoint_and_resume_ends_as_an_unbroken_run(tmp_path)
     assert f"voxpack.resume('{out}')" in stdout
     # The folder holds a checkpoint before the end.
     p = voxpack.load(out)
-    assert p.stop is None and 0 < p.step < 6000
+    assert p.stop is None and 0 < p.step < 2500
     assert voxpack.verify(out)
     resumed = voxpack.resume(out, threads=2, progress=False)
-    assert resumed.step == 6000
+    assert resumed.step == 2500
     whole = voxpack.run(LONG_SCENE, progress=False)
     assert np.array_equal(resumed.solid, whole.solid)
 
@@ -74,6 +77,7 @@ def test_an_interrupt_of_a_packing_in_memory_says_nothing_was_kept():
     script = textwrap.dedent(
         f"""
         import os, signal, threading, voxpack
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
         try:
             voxpack.run({LONG_SCENE!r}, progress=False)

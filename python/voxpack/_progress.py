@@ -11,7 +11,8 @@ import time
 
 
 class _Bar:
-    """A tqdm bar over the steps, with the particles in as its postfix."""
+    """A tqdm bar of the particles in (as the command line's bar), the
+    step as its postfix; tqdm itself limits how often it is drawn."""
 
     def __init__(self, tqdm):
         self._tqdm = tqdm
@@ -19,10 +20,11 @@ class _Bar:
 
     def update(self, step, inserted, total, max_steps):
         if self._bar is None:
-            self._bar = self._tqdm(total=max_steps, unit="step", desc="voxpack", leave=False)
-        self._bar.n = step
-        self._bar.set_postfix_str(f"{inserted}/{total} particles in", refresh=False)
-        self._bar.refresh()
+            self._bar = self._tqdm(
+                total=total, unit="particle", desc="voxpack", leave=False, mininterval=0.5
+            )
+        self._bar.set_postfix_str(f"step {step} (at most {max_steps})", refresh=False)
+        self._bar.update(inserted - self._bar.n)
 
     def close(self):
         if self._bar is not None:

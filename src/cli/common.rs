@@ -59,15 +59,9 @@ pub fn with_flags(e: Error) -> anyhow::Error {
             dir,
             cause,
         } => {
-            let last = match last {
-                Some(s) => format!(
-                    "the last complete checkpoint (step {s}) is intact: fix the cause and go on with `voxpack resume {}`",
-                    shell_word(&dir)
-                ),
-                None => "no checkpoint was complete yet".to_string(),
-            };
+            let resume = format!("`voxpack resume {}`", shell_word(&dir));
             return anyhow::Error::new(*cause)
-                .context(format!("checkpoint at step {step} failed; {last}"));
+                .context(Error::checkpoint_words(step, last, &resume));
         }
         Error::UsedFolder { ref path, .. } => format!(
             "; choose another --out or remove it (to go on with it: voxpack resume {})",
