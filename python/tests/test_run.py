@@ -127,3 +127,22 @@ def test_progress_goes_to_the_reporter_given():
 def test_progress_with_true_works_with_or_without_tqdm(capsys):
     p = voxpack.run(SMALL_SCENE, max_steps=30, progress=True)
     assert p.step == 30
+
+
+def test_fixed_voxels_are_solid_and_marked_in_labels_and_species():
+    scene = {
+        "seed": 4,
+        "box": {"nx": 24, "ny": 24, "nz": 30},
+        "stop": {"max_steps": 400},
+        "container": {"shape": "cylinder", "diameter": 20},
+        "species": [{"shape": "sphere", "diameter": 5, "count": 15}],
+    }
+    p = voxpack.run(scene, progress=False)
+    labels, species, solid = p.labels(), p.species(), p.solid
+    fixed = labels == np.iinfo(np.uint32).max
+    assert fixed.any() and np.array_equal(fixed, species == 255)
+    # Outside the cylinder every column is fixed from floor to top.
+    assert fixed[:, 0, 0].all() and not fixed[:, 12, 12].any()
+    particle_voxels = int(np.asarray(p.particles["voxels"]).sum())
+    assert int(solid.sum()) == particle_voxels + int(fixed.sum())
+    assert not (p.pores & fixed).any()
