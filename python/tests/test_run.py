@@ -146,3 +146,12 @@ def test_fixed_voxels_are_solid_and_marked_in_labels_and_species():
     particle_voxels = int(np.asarray(p.particles["voxels"]).sum())
     assert int(solid.sum()) == particle_voxels + int(fixed.sum())
     assert not (p.pores & fixed).any()
+
+
+def test_with_pandas_the_particles_are_a_dataframe_of_particles_csvs_columns(packed):
+    pytest.importorskip("pandas")
+    df = packed.particles
+    assert list(df.columns) == (
+        "id species name x y z cx cy cz qw qx qy qz voxels".split()
+    )
+    assert int(df["voxels"].sum()) == int(packed.solid.sum())
