@@ -33,6 +33,7 @@ pub mod orient;
 pub mod output;
 pub mod particle;
 pub mod plan;
+pub mod provenance;
 #[allow(unsafe_code)]
 mod raw;
 pub mod rng;

@@ -15,6 +15,7 @@ mod suite {
     mod hardening;
     mod invariants;
     mod parallel;
+    mod provenance;
     mod rotation;
     mod shapes;
     mod sleeping;

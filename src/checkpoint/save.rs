@@ -44,6 +44,9 @@ pub struct RunMeta {
     pub wall_seconds: f64,
     /// Checkpoints written before this one.
     pub checkpoints: u64,
+    /// The builds that wrote the run's earlier checkpoints (this one is
+    /// added when it differs from the last).
+    pub builds: Vec<crate::provenance::Build>,
 }
 
 /// A checkpoint just written.
@@ -101,6 +104,7 @@ pub fn save(dir: &Path, engine: &Engine, meta: &RunMeta) -> Result<Saved> {
         },
         scene_file: meta.scene_file.clone(),
         shape_files: meta.shape_files.clone(),
+        builds: crate::provenance::with_this(&meta.builds),
     };
     let state_path = dir.join(STATE_FILE);
     let state_tmp = tmp_path(&state_path);

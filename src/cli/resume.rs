@@ -23,8 +23,13 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
     let dir = &args.dir;
     let folder = RunFolder::open(dir)?;
     let resumed = folder.load()?;
+    // Printed under --quiet too: they say what was done to the folder's
+    // files, and what its result may differ by.
     for note in &resumed.notes {
         eprintln!("note: {note}");
+    }
+    if let Some(w) = voxpack::provenance::resume_warning(&resumed.state.builds) {
+        eprintln!("warning: {}: {w}", dir.display());
     }
     let (state, mut engine) = (resumed.state, resumed.engine);
     engine.set_threads(threads)?;

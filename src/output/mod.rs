@@ -41,6 +41,8 @@ pub struct RunInfo {
     pub backing: String,
     /// Threads the run used.
     pub threads: usize,
+    /// The builds that wrote the run's checkpoints, oldest first.
+    pub builds: Vec<crate::provenance::Build>,
 }
 
 /// What the summary says of a run, finished or not: [`RunInfo`] where the
@@ -53,6 +55,9 @@ pub struct RunFacts {
     pub stop: Option<StopReason>,
     pub backing: String,
     pub threads: Option<usize>,
+    /// The builds that wrote the run's checkpoints, oldest first (empty
+    /// for a folder of a build that did not record them).
+    pub builds: Vec<crate::provenance::Build>,
 }
 
 impl From<&RunInfo> for RunFacts {
@@ -62,6 +67,7 @@ impl From<&RunInfo> for RunFacts {
             stop: Some(i.stop),
             backing: i.backing.clone(),
             threads: Some(i.threads),
+            builds: i.builds.clone(),
         }
     }
 }
@@ -230,6 +236,7 @@ count = 20
             stop,
             backing: "memory".into(),
             threads: 1,
+            builds: Vec::new(),
         };
         (engine, info)
     }

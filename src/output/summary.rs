@@ -3,6 +3,7 @@
 
 use super::RunFacts;
 use crate::engine::Engine;
+use crate::provenance::Build;
 use crate::scene::Boundary;
 use crate::stats::orientation::{self, Orientation};
 use crate::stats::{BedStats, BulkCoordination, Contacts, Measures, Surface, contacts};
@@ -48,6 +49,18 @@ pub struct Summary {
     /// The angle of each particle's shape axis to z: per species and over
     /// all particles (see [`super::orientation`]).
     pub orientation: Orientation,
+    /// Which voxpack measured the run and which stepped it.
+    pub provenance: Provenance,
+}
+
+/// The builds of voxpack behind a summary (see [`crate::provenance`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct Provenance {
+    /// The build that wrote this summary.
+    pub written_by: Build,
+    /// The builds that wrote the run's checkpoints, oldest first; empty
+    /// for a run folder of a build that did not record them.
+    pub run_by: Vec<Build>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -293,6 +306,10 @@ impl Summary {
                 bulk: m.bulk_coordination.clone(),
             },
             orientation: orientation::of_engine(engine),
+            provenance: Provenance {
+                written_by: Build::this(),
+                run_by: info.builds.clone(),
+            },
         }
     }
 }

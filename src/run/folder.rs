@@ -158,6 +158,7 @@ impl RunFolder {
             stop: engine.stop_reason(),
             backing: state.backing.name().to_string(),
             threads,
+            builds: state.builds.clone(),
         }
     }
 

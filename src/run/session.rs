@@ -135,6 +135,7 @@ impl Session {
             shape_files: state.shape_files.clone(),
             wall_seconds: state.wall_seconds,
             checkpoints: state.checkpoints,
+            builds: state.builds.clone(),
         };
         let schedule = Schedule::new(spec.every_steps, spec.every_seconds);
         Session::new(folder, engine, meta, schedule, threads, Some(step))
@@ -192,6 +193,7 @@ impl Session {
         match checkpoint::save(self.folder.path(), &self.engine, &self.meta) {
             Ok(saved) => {
                 self.meta.checkpoints = saved.state.checkpoints;
+                self.meta.builds = saved.state.builds;
                 self.costs.push(saved.seconds);
                 self.saved_step = Some(step);
                 self.schedule.written();
@@ -243,6 +245,7 @@ pub fn drive(
         stop,
         backing: s.backing_name().to_string(),
         threads: s.threads,
+        builds: s.meta.builds.clone(),
     };
     write_results(s.folder.path(), &s.engine, &info)?;
     Ok(Outcome::Finished { stop, wall })

@@ -117,6 +117,7 @@ pub fn begin(mut setup: Setup, opts: &RunOptions, warn: &mut dyn FnMut(&str)) ->
         shape_files,
         wall_seconds: 0.0,
         checkpoints: 0,
+        builds: Vec::new(),
     };
     let mut session = Session::new(folder, engine, meta, schedule, opts.threads, None);
     // The folder is a checkpoint from the start.

@@ -4,21 +4,29 @@
 //! of the box, the particle table and the scene copy, so that together they
 //! name one consistent set. It is renamed into place last.
 //!
-//! The file is JSON: `{"format": "voxpack run state", "version": 1,
+//! The file is JSON: `{"format": "voxpack run state", "version": 2,
 //! "crc32": N, "state": {...}}`, where `crc32` is the CRC-32 of the compact
 //! JSON of `state` as this build writes it: an edited or corrupted file is
 //! caught even where it still parses.
+//!
+//! Versions: 2 added `builds` (which voxpack wrote the checkpoints, see
+//! [`crate::provenance`]); a version 1 file is read as one without it, and
+//! its CRC is unchanged since an empty list is not written.
 
 use crate::engine::saved::EngineState;
 use crate::error::{Error, Result};
 use crate::fsio::checksum::crc32;
+use crate::provenance::Build;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The `format` of every state file.
 pub const FORMAT: &str = "voxpack run state";
-/// The state format this build writes and reads.
-pub const VERSION: u32 = 1;
+/// The state format this build writes; it reads this one and every
+/// earlier one back to [`OLDEST_VERSION`].
+pub const VERSION: u32 = 2;
+/// The oldest state format this build reads.
+pub const OLDEST_VERSION: u32 = 1;
 
 /// Size and CRC-32 of one file of the run folder.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -79,6 +87,10 @@ pub struct RunState {
     /// and from folders of builds before they were recorded.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub shape_files: Vec<FileSum>,
+    /// The builds of voxpack that wrote the run's checkpoints, oldest
+    /// first, each once in a row; empty in a version 1 folder.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub builds: Vec<Build>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -123,11 +135,13 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<RunState> {
         ));
     }
     match value.get("version").and_then(|v| v.as_u64()) {
-        Some(v) if v == VERSION as u64 => {}
+        Some(v) if (OLDEST_VERSION as u64..=VERSION as u64).contains(&v) => {}
         Some(v) => {
             return Err(Error::corrupt(
                 path,
-                format!("run state format version {v}; this voxpack reads version {VERSION}"),
+                format!(
+                    "run state format version {v}; this voxpack reads versions {OLDEST_VERSION} to {VERSION}"
+                ),
             ));
         }
         None => {
@@ -191,6 +205,7 @@ mod tests {
             table_file: sum("particles.bin"),
             scene_file: sum("scene.toml"),
             shape_files: vec![sum("/shapes/grain.stl")],
+            builds: vec![Build::this()],
         }
     }
 
@@ -219,14 +234,26 @@ mod tests {
     }
 
     #[test]
+    fn a_version_1_file_without_builds_is_read_with_its_checksum() {
+        let mut old = sample(Some(2.5));
+        old.builds.clear();
+        // A version 1 file: the same envelope, no `builds`.
+        let text = String::from_utf8(encode(&old))
+            .unwrap()
+            .replace("\"version\": 2", "\"version\": 1");
+        assert!(!text.contains("builds"), "{text}");
+        assert_eq!(decode(Path::new("s"), text.as_bytes()).unwrap(), old);
+    }
+
+    #[test]
     fn bad_state_files_say_what_is_wrong() {
         let good = String::from_utf8(encode(&sample(Some(1.5)))).unwrap();
         let m = message(&good.as_bytes()[..good.len() / 2]);
         assert!(m.starts_with("run/state.json: not valid JSON"), "{m}");
         assert!(message(b"{\"hello\": 1}").contains("not a voxpack run state"));
-        let m = message(good.replace("\"version\": 1", "\"version\": 2").as_bytes());
+        let m = message(good.replace("\"version\": 2", "\"version\": 3").as_bytes());
         assert!(
-            m.contains("format version 2; this voxpack reads version 1"),
+            m.contains("format version 3; this voxpack reads versions 1 to 2"),
             "{m}"
         );
         let m = message(

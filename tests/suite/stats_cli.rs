@@ -141,6 +141,7 @@ fn stats_of_a_run_stopped_at_a_checkpoint() {
         shape_files: Vec::new(),
         wall_seconds: 0.25,
         checkpoints: 0,
+        builds: Vec::new(),
     };
     checkpoint::save(&out, &engine, &meta).unwrap();
     let o = voxpack(&["stats", s(&out)]);

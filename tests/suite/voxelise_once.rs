@@ -40,6 +40,7 @@ fn each_shape_is_voxelised_once_per_orientation_a_run_needs() {
         stop,
         backing: "memory".into(),
         threads: 1,
+        builds: Vec::new(),
     };
     write_results(&out, &engine, &info).unwrap();
     let turned = engine.catalog().stats().built;
