@@ -9,8 +9,8 @@ use clap::Parser;
 
 fn main() {
     let args = cli::Cli::parse();
+    let json = args.json();
     if let Err(e) = cli::dispatch(args) {
-        eprintln!("error: {e:#}");
-        std::process::exit(1);
+        std::process::exit(cli::report_error(&e, json));
     }
 }

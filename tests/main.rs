@@ -16,6 +16,7 @@ mod suite {
     mod invariants;
     mod parallel;
     mod provenance;
+    mod reporting;
     mod rotation;
     mod shapes;
     mod sleeping;

@@ -1,23 +1,19 @@
 //! The terminal side of a session that `voxpack run` and `voxpack resume`
-//! share: the Ctrl-C handler, the progress bar fed by the session loop,
-//! and the lines printed when the loop ends.
+//! share: the Ctrl-C handler, the progress ([`super::progress`]) fed by the
+//! session loop, and how the loop's end is reported: lines, one JSON
+//! document (`--json`), or nothing (`--quiet`), and the exit code.
 
+use super::ReportArgs;
 use super::common::shell_word;
+use super::exit::{EXIT_BOX_FULL, EXIT_INTERRUPTED};
+use super::progress::{Reporter, Show};
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use voxpack::human::human_bytes;
-use voxpack::run::{Interrupt, Outcome, Progress, Session, drive};
-
-/// Exit code of a run stopped by Ctrl-C (SIGINT) or SIGTERM after its
-/// checkpoint: 128 + SIGINT, as shells report an interrupted command.
-pub const EXIT_INTERRUPTED: i32 = 130;
-
-/// Exit code of a run that stopped because the box was full, before all
-/// its particles were in: its results are written, but it did not do what
-/// the scene asked.
-pub const EXIT_BOX_FULL: i32 = 3;
+use voxpack::output::Fractions;
+use voxpack::run::{Interrupt, Outcome, Session, drive};
 
 /// Installs the handler of Ctrl-C (SIGINT), SIGTERM and SIGHUP (once per
 /// process). The first asks the session to finish its step, write a
@@ -40,60 +36,196 @@ pub fn install_interrupt() -> anyhow::Result<Interrupt> {
     Ok(interrupt)
 }
 
-/// Drives `session` with a progress bar (none when `quiet`) and prints how
+/// How a run or resume reports, from its flags.
+#[derive(Debug, Clone, Copy)]
+pub struct Reporting {
+    pub quiet: bool,
+    pub json: bool,
+    pub show: Show,
+}
+
+impl Reporting {
+    /// The flags checked: `--log-every` a positive number of seconds.
+    pub fn from_args(args: &ReportArgs) -> voxpack::Result<Reporting> {
+        let every = args.log_every;
+        if !(every > 0.0 && every <= 1e9) {
+            return Err(voxpack::Error::option(
+                "--log-every",
+                format!("{every}; give seconds, more than 0 and at most 1e9"),
+            ));
+        }
+        let show = if args.quiet || args.json {
+            Show::Nothing
+        } else {
+            Show::for_stderr(Duration::from_secs_f64(every))
+        };
+        Ok(Reporting {
+            quiet: args.quiet,
+            json: args.json,
+            show,
+        })
+    }
+
+    /// Whether lines for a reader go out (neither `--quiet` nor `--json`).
+    pub fn talks(&self) -> bool {
+        !self.quiet && !self.json
+    }
+}
+
+/// What `--json` prints when a run or resume ends.
+#[derive(Serialize)]
+struct RunReport<'a> {
+    command: &'a str,
+    dir: String,
+    /// `finished`, `box_full` or `interrupted`.
+    outcome: &'static str,
+    /// The stop rule's kind and words; absent when interrupted.
+    stop: Option<StopJson>,
+    step: u64,
+    particles_inserted: u64,
+    particles_total: u64,
+    wall_seconds: f64,
+    threads: usize,
+    threads_reason: Option<String>,
+    trial_moves_per_second: f64,
+    serialised_fraction: f64,
+    /// The packing fractions of `summary.json`; absent when interrupted.
+    fractions: Option<Fractions>,
+    box_bytes: u64,
+    backing: &'static str,
+    checkpoints_this_session: usize,
+    checkpoint_mean_seconds: Option<f64>,
+    checkpoint_max_seconds: Option<f64>,
+    exit_code: i32,
+}
+
+#[derive(Serialize)]
+struct StopJson {
+    kind: &'static str,
+    reason: String,
+}
+
+/// Drives `session` with its progress shown as `how` says and reports how
 /// it ended; an interrupted run exits with [`EXIT_INTERRUPTED`], one that
 /// stopped with a full box (its results written) with [`EXIT_BOX_FULL`].
+/// `command` names the command in the JSON report and `threads_reason`
+/// says why the thread count was chosen, when it was.
 pub fn drive_and_report(
     mut session: Session,
     interrupt: &Interrupt,
-    quiet: bool,
+    how: Reporting,
+    command: &str,
+    threads_reason: Option<String>,
 ) -> anyhow::Result<()> {
-    let total = session.engine().setup().total_particles();
-    let mut bar = Bar::new(quiet, total, &session);
-    let outcome = drive(&mut session, interrupt, &mut bar)?;
+    let mut reporter = Reporter::new(how.show, &session);
+    let outcome = drive(&mut session, interrupt, &mut reporter)?;
     let s = &session;
-    let (stop, wall) = match outcome {
-        Outcome::Interrupted { step } => {
-            eprintln!(
-                "stopped at step {step}: checkpoint written in {:.3} s; go on with:\n  voxpack resume {}",
-                s.checkpoint_seconds().last().copied().unwrap_or(0.0),
-                shell_word(s.dir())
-            );
-            eprintln!("{}", cost_line(s));
-            // The session, and with it the folder's lock, is held to the end.
-            std::process::exit(EXIT_INTERRUPTED);
-        }
-        Outcome::Finished { stop, wall } => (stop, wall),
-    };
     let e = s.engine();
     let moves = e.moves();
-    say!(
-        "packed {} of {} particles in {} steps ({}) in {:.1} s on {} thread(s), {:.0} trial moves/s ({:.2} % serialised), box {} ({}); results in {}",
-        e.particles().len(),
-        total,
-        e.step(),
-        stop,
-        wall,
-        s.threads(),
-        moves.trials as f64 / wall.max(1e-9),
-        100.0 * moves.serial as f64 / moves.trials.max(1) as f64,
-        human_bytes(e.grid().dims().bytes()),
-        s.backing_name(),
-        s.dir().display()
-    );
-    say!("{}", cost_line(s));
-    for line in voxpack::output::sizes::report_lines(e) {
-        say!("{line}");
-    }
-    if let voxpack::StopReason::BoxFull { .. } = stop {
+    let (stop, wall, fractions) = match outcome {
+        Outcome::Interrupted { .. } => (None, s.wall(), None),
+        Outcome::Finished {
+            stop,
+            wall,
+            fractions,
+        } => (Some(stop), wall, Some(fractions)),
+    };
+    let box_full = matches!(stop, Some(voxpack::StopReason::BoxFull { .. }));
+    let code = match (stop, box_full) {
+        (None, _) => EXIT_INTERRUPTED,
+        (_, true) => EXIT_BOX_FULL,
+        _ => 0,
+    };
+    let costs = s.checkpoint_seconds();
+    let serialised = moves.serial as f64 / moves.trials.max(1) as f64;
+    if how.json {
+        let report = RunReport {
+            command,
+            dir: s.dir().display().to_string(),
+            outcome: match (stop, box_full) {
+                (None, _) => "interrupted",
+                (_, true) => "box_full",
+                _ => "finished",
+            },
+            stop: stop.map(|r| StopJson {
+                kind: r.kind(),
+                reason: r.to_string(),
+            }),
+            step: e.step(),
+            particles_inserted: e.particles().len() as u64,
+            particles_total: e.setup().total_particles(),
+            wall_seconds: wall,
+            threads: s.threads(),
+            threads_reason,
+            trial_moves_per_second: moves.trials as f64 / wall.max(1e-9),
+            serialised_fraction: serialised,
+            fractions,
+            box_bytes: e.grid().dims().bytes(),
+            backing: s.backing_name(),
+            checkpoints_this_session: costs.len(),
+            checkpoint_mean_seconds: (!costs.is_empty())
+                .then(|| costs.iter().sum::<f64>() / costs.len() as f64),
+            checkpoint_max_seconds: costs.iter().cloned().reduce(f64::max),
+            exit_code: code,
+        };
+        super::json::print(&report)?;
+    } else if let (Some(stop), Some(f)) = (stop, fractions) {
+        if how.talks() {
+            say!("{}", cost_line(s));
+            for line in voxpack::output::sizes::report_lines(e) {
+                say!("{line}");
+            }
+            // Last, so that a log's last line has the result.
+            say!(
+                "packed {} of {} particles in {} steps ({}) in {:.1} s on {} thread(s), {:.0} trial moves/s ({:.2} % serialised), box {} ({}); {}; results in {}",
+                e.particles().len(),
+                e.setup().total_particles(),
+                e.step(),
+                stop,
+                wall,
+                s.threads(),
+                moves.trials as f64 / wall.max(1e-9),
+                100.0 * serialised,
+                human_bytes(e.grid().dims().bytes()),
+                s.backing_name(),
+                fractions_text(&f),
+                s.dir().display()
+            );
+        }
+        if box_full {
+            eprintln!(
+                "box full: not every particle is in (exit code {EXIT_BOX_FULL}); the results are written"
+            );
+        }
+    } else {
         eprintln!(
-            "box full: not every particle is in (exit code {EXIT_BOX_FULL}); the results are written"
+            "stopped at step {}: checkpoint written in {:.3} s; go on with:\n  voxpack resume {}",
+            e.step(),
+            costs.last().copied().unwrap_or(0.0),
+            shell_word(s.dir())
         );
+        if how.talks() {
+            eprintln!("{}", cost_line(s));
+        }
+    }
+    if code != 0 {
         // The folder's lock goes with the session.
         drop(session);
-        std::process::exit(EXIT_BOX_FULL);
+        std::process::exit(code);
     }
     Ok(())
+}
+
+/// The packing fractions in words, the bulk's first.
+fn fractions_text(f: &Fractions) -> String {
+    let bulk = match f.bulk_fraction {
+        Some(b) => format!("bulk packing fraction {b:.4}"),
+        None => "no bulk region (the bed is thinner than twice the margin)".to_string(),
+    };
+    format!(
+        "{bulk} (bed {:.4}, box {:.4})",
+        f.bed_fraction, f.box_fraction
+    )
 }
 
 /// Mean and largest seconds per checkpoint, in words.
@@ -112,66 +244,4 @@ fn cost_line(s: &Session) -> String {
         human_bytes(s.engine().grid().dims().bytes()),
         s.backing_name()
     )
-}
-
-/// The progress bar: particles in, the step, the packing fraction and the
-/// last checkpoint.
-struct Bar {
-    bar: ProgressBar,
-    last_draw: Instant,
-    draw_every: Duration,
-    footprint: f64,
-}
-
-impl Bar {
-    fn new(quiet: bool, total: u64, session: &Session) -> Bar {
-        let bar = if quiet {
-            ProgressBar::hidden()
-        } else {
-            let bar = ProgressBar::new(total);
-            let style = ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {pos}/{len} particles in  {msg}",
-            )
-            .expect("the template is valid")
-            .progress_chars("=> ");
-            bar.set_style(style);
-            bar
-        };
-        let dims = session.engine().grid().dims();
-        Bar {
-            bar,
-            last_draw: Instant::now(),
-            draw_every: Duration::from_millis(200),
-            footprint: dims.nx as f64 * dims.ny as f64,
-        }
-    }
-}
-
-impl Progress for Bar {
-    fn stepped(&mut self, s: &Session) {
-        // The bar's figures read the whole table: skipped when no one sees
-        // them, and drawn at most once per 50 times what they cost, so that
-        // a million particles do not hold up the step.
-        if self.bar.is_hidden() || self.last_draw.elapsed() < self.draw_every {
-            return;
-        }
-        let t = Instant::now();
-        let e = s.engine();
-        let inserted = e.particles().len() as u64;
-        let solid: u64 = e.particles().iter().map(|p| e.sprite(p).voxels).sum();
-        // A uniform bed of height H has its mean centroid at H / 2.
-        let phi = solid as f64 / (self.footprint * 2.0 * e.mean_height()).max(1.0);
-        self.bar.set_position(inserted);
-        let saved = s.saved_step().map_or("-".to_string(), |k| k.to_string());
-        self.bar.set_message(format!(
-            "step {}  phi~{phi:.3}  checkpoint@{saved}",
-            e.step()
-        ));
-        self.draw_every = (t.elapsed() * 50).max(Duration::from_millis(200));
-        self.last_draw = Instant::now();
-    }
-
-    fn ended(&mut self) {
-        self.bar.finish_and_clear();
-    }
 }

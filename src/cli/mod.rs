@@ -23,7 +23,10 @@ mod bench_scaling;
 mod check;
 mod common;
 mod drive;
+mod exit;
 mod export;
+mod json;
+mod progress;
 mod resume;
 mod run;
 mod shape;
@@ -163,9 +166,25 @@ pub struct RunArgs {
     /// cache is emptied between steps and refills on demand.
     #[arg(long, default_value_t = 1024)]
     pub sprite_cache_mib: usize,
-    /// No progress bar; only the final line.
+    #[command(flatten)]
+    pub report: ReportArgs,
+}
+
+/// How `run` and `resume` report.
+#[derive(clap::Args)]
+pub struct ReportArgs {
+    /// Print nothing but errors (and, on stderr, warnings and notes of
+    /// repairs to the folder): no progress, no report. The exit code says
+    /// how the run ended.
     #[arg(long, short)]
     pub quiet: bool,
+    /// With stderr not a terminal (a batch job's log), one status line
+    /// every S seconds instead of the bar, and one at the end.
+    #[arg(long, value_name = "S", default_value_t = 60.0)]
+    pub log_every: f64,
+    /// Print the report as one JSON document on stdout (no progress).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// How often a run writes a checkpoint; each flag overrides the scene's
@@ -202,21 +221,26 @@ pub struct ResumeArgs {
     /// is).
     #[command(flatten)]
     pub checkpoints: CheckpointArgs,
-    /// No progress bar; only the final line.
-    #[arg(long, short)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub report: ReportArgs,
 }
 
 #[derive(clap::Args)]
 pub struct VerifyArgs {
     /// The run folder.
     pub dir: PathBuf,
+    /// Print the checks as one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(clap::Args)]
 pub struct CheckArgs {
     /// The scene file (TOML).
     pub scene: PathBuf,
+    /// Print the plan as one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(clap::Args)]
@@ -242,6 +266,36 @@ pub struct BenchScalingArgs {
     /// Folder to write scaling.md and scaling.csv into.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
+}
+
+impl Cli {
+    /// Whether the command prints its report as JSON (`--json`), and so
+    /// its error too.
+    pub fn json(&self) -> bool {
+        match &self.command {
+            Command::Run(a) => a.report.json,
+            Command::Resume(a) => a.report.json,
+            Command::Verify(a) => a.json,
+            Command::Check(a) => a.json,
+            Command::Stats(a) => a.json,
+            Command::Shape(a) => a.json,
+            Command::BenchScaling(_) | Command::Export(_) => false,
+        }
+    }
+}
+
+/// Reports the error `e` that ends the command: one line on stderr, and
+/// with `--json` also a JSON document on stdout.
+pub fn report_error(e: &anyhow::Error, json: bool) -> i32 {
+    let line = format!("{e:#}");
+    eprintln!("error: {line}");
+    if json {
+        let _ = json::print(&json::ErrorReport {
+            error: &line,
+            exit_code: exit::EXIT_FAILURE,
+        });
+    }
+    exit::EXIT_FAILURE
 }
 
 /// Runs the parsed command line.

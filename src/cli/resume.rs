@@ -5,7 +5,7 @@
 
 use super::ResumeArgs;
 use super::common::{checkpoint_spec, one_line, shell_word, threads_arg};
-use super::drive::{drive_and_report, install_interrupt};
+use super::drive::{Reporting, drive_and_report, install_interrupt};
 use anyhow::bail;
 use voxpack::StopReason;
 use voxpack::run::{RunFolder, Session};
@@ -15,6 +15,7 @@ pub fn resume(args: ResumeArgs) -> anyhow::Result<()> {
 }
 
 fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
+    let how = Reporting::from_args(&args.report)?;
     let interrupt = install_interrupt()?;
     let threads = threads_arg(args.threads)?;
     if args.steps == Some(0) {
@@ -55,18 +56,30 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
     } else if let Some(stop) = engine.stop_reason()
         && folder.has_results()
     {
-        say!(
-            "{}: the run finished at step {step} ({stop}); nothing to do, its results are in the folder. \
-             To go on, add --steps N or --until N.",
-            dir.display()
-        );
+        if how.json {
+            return super::json::print(&serde_json::json!({
+                "command": "resume",
+                "dir": dir.display().to_string(),
+                "outcome": "already_finished",
+                "stop": {"kind": stop.kind(), "reason": stop.to_string()},
+                "step": step,
+                "exit_code": 0,
+            }));
+        }
+        if how.talks() {
+            say!(
+                "{}: the run finished at step {step} ({stop}); nothing to do, its results are in the folder. \
+                 To go on, add --steps N or --until N.",
+                dir.display()
+            );
+        }
         return Ok(());
     }
     // A finished run stopped before its results were written goes on to
     // write them (no step is done).
     let mut session = Session::resume(folder, engine, &state, threads, &spec, target);
     let e = session.engine();
-    if e.stop_reason().is_none() && !args.quiet {
+    if e.stop_reason().is_none() && how.talks() {
         eprintln!(
             "resuming {} at step {step} ({} of {} particles in) on {threads} thread(s), to at most step {}{}",
             shell_word(dir),
@@ -84,5 +97,5 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
         // Record the new limit at once, so that a later resume goes on to it.
         session.checkpoint()?;
     }
-    drive_and_report(session, &interrupt, args.quiet)
+    drive_and_report(session, &interrupt, how, "resume", None)
 }

@@ -2,7 +2,7 @@
 //! checkpointing into DIR, and write the results.
 
 use super::common::{checkpoint_spec, one_line, threads_arg};
-use super::drive::{drive_and_report, install_interrupt};
+use super::drive::{Reporting, drive_and_report, install_interrupt};
 use super::{BackingArg, RunArgs};
 use voxpack::plan::BackingChoice;
 use voxpack::run::start::{self, Overrides, RunOptions};
@@ -13,6 +13,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 }
 
 fn run_scene(args: RunArgs) -> anyhow::Result<()> {
+    let how = Reporting::from_args(&args.report)?;
     let interrupt = install_interrupt()?;
     let scene = Scene::load(&args.scene)?;
     let overrides = Overrides {
@@ -38,5 +39,5 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         cache_bytes: args.sprite_cache_mib.saturating_mul(1 << 20),
     };
     let session = start::begin(setup, &opts, &mut |w| eprintln!("warning: {w}"))?;
-    drive_and_report(session, &interrupt, args.quiet)
+    drive_and_report(session, &interrupt, how, "run", None)
 }

@@ -39,6 +39,34 @@ pub struct ShapeArgs {
     /// Also save the voxel map as .npy (or .nhdr with its .raw).
     #[arg(long)]
     pub save: Option<PathBuf>,
+    /// Print the measures as one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What `shape --json` prints.
+#[derive(serde::Serialize)]
+struct ShapeReport {
+    name: String,
+    shape: String,
+    voxels: u64,
+    nominal_volume: f64,
+    voxels_over_nominal: f64,
+    equivalent_diameter: f64,
+    extent: [u32; 3],
+    principal_lengths: [f64; 3],
+    elongation: f64,
+    flatness: f64,
+    short_over_long: f64,
+    surface_area: f64,
+    sphericity: f64,
+    one_piece: bool,
+    /// The projections' picture; `null` under `--png none`.
+    png: Option<String>,
+    /// The saved voxel map, if any.
+    saved: Option<String>,
+    voxelise_seconds: f64,
+    seconds: f64,
 }
 
 /// Wraps inline keys as a species table.
@@ -222,11 +250,12 @@ pub fn shape(args: ShapeArgs) -> anyhow::Result<()> {
         "{name}: {} voxels, d_eq {:.2}",
         m.voxels, m.equivalent_diameter
     );
-    if args.png.as_os_str() == "none" {
-        say!("projections: none (--png none)");
-    } else {
+    let png = args.png.as_os_str() != "none";
+    if png {
         voxpack::output::projection::write_png(&map, &title, &args.png)?;
         say!("projections: {}", args.png.display());
+    } else {
+        say!("projections: none (--png none)");
     }
     if let Some(path) = &args.save {
         match path.extension().and_then(|e| e.to_str()) {
@@ -234,6 +263,28 @@ pub fn shape(args: ShapeArgs) -> anyhow::Result<()> {
             _ => voxpack::shape::npy::write(&map, path)?,
         }
         say!("voxel map: {}", path.display());
+    }
+    if args.json {
+        return super::json::print(&ShapeReport {
+            name,
+            shape: shape.kind().to_string(),
+            voxels: m.voxels,
+            nominal_volume: shape.nominal_volume(),
+            voxels_over_nominal: m.voxels as f64 / shape.nominal_volume(),
+            equivalent_diameter: m.equivalent_diameter,
+            extent: m.extent,
+            principal_lengths: m.principal_lengths,
+            elongation: m.elongation,
+            flatness: m.flatness,
+            short_over_long: if l > 0.0 { s / l } else { 0.0 },
+            surface_area: m.surface_area,
+            sphericity: m.sphericity,
+            one_piece: map.is_connected(false),
+            png: png.then(|| args.png.display().to_string()),
+            saved: args.save.as_ref().map(|p| p.display().to_string()),
+            voxelise_seconds: voxelised,
+            seconds: started.elapsed().as_secs_f64(),
+        });
     }
     say!(
         "time: {:.3} s to voxelise, {:.3} s in all",

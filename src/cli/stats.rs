@@ -33,6 +33,21 @@ pub struct StatsArgs {
     /// Measure and print the report, but write no file.
     #[arg(long)]
     pub no_write: bool,
+    /// Print the measures as one JSON document on stdout (the summary that
+    /// `summary.json` holds, and the files written).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What `stats --json` prints.
+#[derive(serde::Serialize)]
+struct StatsReport<'a> {
+    dir: String,
+    step: u64,
+    finished: bool,
+    /// The files written, in order; `null` under `--no-write`.
+    written: Option<Vec<String>>,
+    summary: &'a output::Summary,
 }
 
 pub fn stats(args: StatsArgs) -> anyhow::Result<()> {
@@ -79,6 +94,23 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         .iter()
         .map(|c| c.name.clone())
         .collect();
+    if args.json {
+        let facts = folder.facts(&engine, &state);
+        let written = if args.no_write {
+            None
+        } else {
+            let w = output::write_measured(dir, &engine, &facts, &m)
+                .with_context(|| format!("writing the results into {}", dir.display()))?;
+            Some(w.files.iter().map(|f| f.display().to_string()).collect())
+        };
+        return super::json::print(&StatsReport {
+            dir: dir.display().to_string(),
+            step: engine.step(),
+            finished: engine.stop_reason().is_some(),
+            written,
+            summary: &output::Summary::new(&engine, &facts, &m),
+        });
+    }
     let status = match engine.stop_reason() {
         Some(stop) => format!("finished: {stop}"),
         None => "not finished: measured at its last checkpoint".to_string(),

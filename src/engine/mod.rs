@@ -111,6 +111,10 @@ pub struct Engine {
     failed_events: u64,
     /// Mean centre height at the last settle sample, if all had entered.
     last_sample: Option<f64>,
+    /// How far the mean height fell over the last settle window (the
+    /// settled rule's test), for progress only: not saved, so `None` after
+    /// a resume until the next two samples.
+    last_creep: Option<f64>,
     stop: Option<StopReason>,
     /// Cap on the slab count (1 = the serial reference sweep).
     slab_limit: Option<usize>,
@@ -195,6 +199,7 @@ impl Engine {
             moves: MoveCounts::default(),
             failed_events: 0,
             last_sample: None,
+            last_creep: None,
             stop: None,
             slab_limit: None,
             team: None,
@@ -302,6 +307,14 @@ impl Engine {
     /// Why the run ended, once it has.
     pub fn stop_reason(&self) -> Option<StopReason> {
         self.stop
+    }
+
+    /// How far the bed's mean centroid height fell over the last settle
+    /// window (the settled rule stops the run when it is below the
+    /// tolerance, all particles in); `None` before two samples with every
+    /// particle in, and after a resume until then.
+    pub fn last_creep(&self) -> Option<f64> {
+        self.last_creep
     }
 
     /// Runs steps until the stop rule holds, calling `progress` after each.
@@ -508,6 +521,7 @@ impl Engine {
         } else if self.step.is_multiple_of(stop.settle_window) {
             let h = self.mean_height();
             if self.waiting() == 0 {
+                self.last_creep = self.last_sample.map(|prev| prev - h);
                 if let Some(prev) = self.last_sample
                     && prev - h < stop.settle_tolerance
                     && !self.ignore_settled

@@ -72,10 +72,35 @@ impl From<&RunInfo> for RunFacts {
     }
 }
 
-/// The files a call of [`write_results`] wrote, in the order written.
+/// The files a call of [`write_results`] wrote, in the order written, and
+/// the packing fractions of its summary (for the caller's last line).
 #[derive(Debug, Clone, Default)]
 pub struct Written {
     pub files: Vec<PathBuf>,
+    pub fractions: Fractions,
+}
+
+/// The packing fractions a run reports at its end (see
+/// [`crate::stats::BedStats`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Fractions {
+    /// Solid over the voxels of the box (not fixed).
+    pub box_fraction: f64,
+    /// Solid fraction of the layers below the mean surface.
+    pub bed_fraction: f64,
+    /// Solid fraction of the bulk region; `None` when the margin leaves no
+    /// region.
+    pub bulk_fraction: Option<f64>,
+}
+
+impl Fractions {
+    pub fn of(m: &Measures) -> Fractions {
+        Fractions {
+            box_fraction: m.bed.box_fraction,
+            bed_fraction: m.bed.bed_fraction,
+            bulk_fraction: m.bed.bulk.as_ref().map(|b| b.fraction),
+        }
+    }
 }
 
 /// File names of the results.
@@ -193,6 +218,7 @@ pub fn write_measured(
         w.write_all(b"\n")
     })?;
     atomic::sync_dir(dir)?;
+    written.fractions = Fractions::of(m);
     Ok(written)
 }
 

@@ -13,6 +13,7 @@
 //! - [`session`]: [`Session`] and [`drive`], the loop that steps a run,
 //!   writes its checkpoints, stops on an [`Interrupt`] and writes the
 //!   results; progress goes to a [`Progress`] the caller supplies.
+//! - [`status`]: what a session's progress shows ([`Status`], [`Rate`]).
 //! - [`bench`]: the scaling benchmark over thread counts.
 //!
 //! Nothing here prints or exits the process: what a user should see comes
@@ -24,6 +25,8 @@ pub mod layout;
 pub mod session;
 pub mod start;
 pub mod state;
+pub mod status;
 
 pub use folder::RunFolder;
 pub use session::{Interrupt, Outcome, Progress, Session, drive};
+pub use status::{Rate, Settle, Status};

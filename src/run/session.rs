@@ -9,7 +9,7 @@ use super::folder::RunFolder;
 use crate::checkpoint::{self, RunMeta, RunState, Schedule};
 use crate::engine::{Engine, StopReason};
 use crate::error::{Error, Result};
-use crate::output::{RunInfo, write_results};
+use crate::output::{Fractions, RunInfo, write_results};
 use crate::scene::CheckpointSpec;
 use std::path::Path;
 use std::sync::Arc;
@@ -48,7 +48,7 @@ pub trait Progress {
     fn stepped(&mut self, _session: &Session) {}
     /// The stepping is over (the run stopped or was interrupted); called
     /// before the last checkpoint is written.
-    fn ended(&mut self) {}
+    fn ended(&mut self, _session: &Session) {}
 }
 
 /// A [`Progress`] that shows nothing.
@@ -59,8 +59,12 @@ impl Progress for () {}
 pub enum Outcome {
     /// The run reached its stop rule; the final checkpoint and the results
     /// are written. `wall` is the run's wall-clock seconds over all its
-    /// sessions, up to the results.
-    Finished { stop: StopReason, wall: f64 },
+    /// sessions, up to the results; `fractions` those of its summary.
+    Finished {
+        stop: StopReason,
+        wall: f64,
+        fractions: Fractions,
+    },
     /// An [`Interrupt`] stopped it after `step`, whose checkpoint is
     /// written.
     Interrupted { step: u64 },
@@ -222,7 +226,7 @@ pub fn drive(
         s.engine.step_once();
         let step = s.engine.step();
         if interrupt.requested() {
-            progress.ended();
+            progress.ended(s);
             s.checkpoint()?;
             return Ok(Outcome::Interrupted { step });
         }
@@ -231,7 +235,7 @@ pub fn drive(
         }
         progress.stepped(s);
     }
-    progress.ended();
+    progress.ended(s);
     let stop = s
         .engine
         .stop_reason()
@@ -247,6 +251,10 @@ pub fn drive(
         threads: s.threads,
         builds: s.meta.builds.clone(),
     };
-    write_results(s.folder.path(), &s.engine, &info)?;
-    Ok(Outcome::Finished { stop, wall })
+    let written = write_results(s.folder.path(), &s.engine, &info)?;
+    Ok(Outcome::Finished {
+        stop,
+        wall,
+        fractions: written.fractions,
+    })
 }

@@ -139,7 +139,6 @@ fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
             s(&out),
             "--until",
             "360",
-            "-q",
             "-j",
             second,
         ]));

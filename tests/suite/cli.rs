@@ -25,7 +25,7 @@ fn run_writes_every_result_and_says_where() {
     let dir = tempdir();
     let scene = write_scene(dir.path(), "small.toml", &small().toml());
     let out = dir.path().join("out");
-    let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet"]);
+    let o = voxpack(&["run", &scene, "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("packed 100 of 100 particles"), "{stdout}");
@@ -67,7 +67,6 @@ fn mmap_and_memory_backings_give_the_same_box() {
             &scene,
             "--out",
             out.to_str().unwrap(),
-            "--quiet",
             "--backing",
             backing,
         ]);

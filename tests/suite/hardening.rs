@@ -288,7 +288,7 @@ fn a_box_full_run_exits_with_its_own_code_and_check_warns_of_it() {
                 [[species]]\nshape = \"sphere\"\ndiameter = 6\ncount = 1000\n";
     let scene = write(dir.path(), "full.toml", text);
     let out = dir.path().join("out");
-    let o = voxpack(&["run", &scene, "--out", s(&out), "--quiet", "-j", "1"]);
+    let o = voxpack(&["run", &scene, "--out", s(&out), "-j", "1"]);
     assert_eq!(o.status.code(), Some(3), "{}{}", stdout(&o), stderr(&o));
     assert!(stdout(&o).contains("box full after"), "{}", stdout(&o));
     let c = voxpack(&["check", &scene]);
