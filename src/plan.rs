@@ -66,6 +66,20 @@ impl Plan {
         crate::memory::particle_bytes(self.particles)
     }
 
+    /// Layers a bed of every particle would fill at a packing fraction of
+    /// 0.60, over the container's columns only (above the base).
+    pub fn bed_depth(&self, setup: &Setup) -> f64 {
+        let d = &self.dims;
+        let floor = match setup.fixed() {
+            Some(f) => (0..d.ny)
+                .flat_map(|y| (0..d.nx).map(move |x| (x, y)))
+                .filter(|&(x, y)| f.open(x, y))
+                .count() as f64,
+            _ => d.nx as f64 * d.ny as f64,
+        };
+        self.solid_voxels() as f64 / 0.6 / floor.max(1.0)
+    }
+
     /// Solid voxels once every particle is in.
     pub fn solid_voxels(&self) -> u64 {
         self.species.iter().map(|s| s.voxels * s.count as u64).sum()
@@ -245,20 +259,12 @@ impl Plan {
             let _ = writeln!(s, "warning    {w}");
         }
         let solid = self.solid_voxels();
-        // A bed fills the container's columns only, above the base.
-        let floor = match setup.fixed() {
-            Some(f) => (0..d.ny)
-                .flat_map(|y| (0..d.nx).map(move |x| (x, y)))
-                .filter(|&(x, y)| f.open(x, y))
-                .count() as f64,
-            _ => d.nx as f64 * d.ny as f64,
-        };
         let _ = writeln!(
             s,
             "solid      {} voxels = {:.3} of the box; a bed at 0.60 would be {:.0} layers deep",
             solid,
             solid as f64 / d.voxels() as f64,
-            solid as f64 / 0.6 / floor.max(1.0)
+            self.bed_depth(setup)
         );
         let ins = &scene.insertion;
         let _ = writeln!(

@@ -103,9 +103,12 @@ pub fn checkpoint_spec(
     Ok(spec)
 }
 
-/// `--threads`, or all cores; 0 is an error.
-pub fn threads_arg(threads: Option<usize>) -> voxpack::Result<usize> {
-    let threads = threads.unwrap_or_else(default_threads);
+/// `--threads` checked (0 is an error), or `None` when not given: then
+/// the run picks its own ([`pick_threads`]).
+pub fn threads_arg(threads: Option<usize>) -> voxpack::Result<Option<usize>> {
+    let Some(threads) = threads else {
+        return Ok(None);
+    };
     if threads == 0 {
         return Err(Error::option("--threads", "0; at least 1"));
     }
@@ -125,7 +128,29 @@ pub fn threads_arg(threads: Option<usize>) -> voxpack::Result<usize> {
              the sweep will be slower than with {cores}"
         );
     }
-    Ok(threads)
+    Ok(Some(threads))
+}
+
+/// Without `--threads`, sets the threads the scene runs fastest on
+/// ([`voxpack::run::threads::choose`]) and says why on stderr when `talk`;
+/// returns the reason (for `--json`), or `None` when the flag was given.
+pub fn pick_threads(
+    session: &mut voxpack::run::Session,
+    given: Option<usize>,
+    talk: bool,
+) -> voxpack::Result<Option<String>> {
+    if given.is_some() {
+        return Ok(None);
+    }
+    let choice = voxpack::run::threads::choose(session.engine(), default_threads());
+    session.set_threads(choice.threads)?;
+    if talk {
+        eprintln!(
+            "threads: {} (no --threads given: {})",
+            choice.threads, choice.reason
+        );
+    }
+    Ok(Some(choice.reason))
 }
 
 /// All cores the system reports.

@@ -151,7 +151,9 @@ pub struct RunArgs {
     /// Under --backing auto, boxes larger than this many MiB are mapped.
     #[arg(long, default_value_t = 1024)]
     pub mmap_above_mib: u64,
-    /// Worker threads for the slab sweep (default: all cores). The result
+    /// Worker threads for the slab sweep (default: as many as the slabs the
+    /// bed can hold, at most all cores; one when nearly every move would
+    /// be serialised; `run` says what it chose and why). The result
     /// does not depend on it. Waiting threads spin, so more threads than
     /// cores run slower.
     #[arg(long, short = 'j')]
@@ -205,7 +207,7 @@ pub struct CheckpointArgs {
 pub struct ResumeArgs {
     /// The run folder (the --out of `voxpack run`).
     pub dir: PathBuf,
-    /// Worker threads (default: all cores). The result does not depend on
+    /// Worker threads (default: chosen as for `run`). The result does not depend on
     /// it. Waiting threads spin, so more threads than cores run slower.
     #[arg(long, short = 'j')]
     pub threads: Option<usize>,

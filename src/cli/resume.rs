@@ -4,7 +4,7 @@
 //! run (finished or not) to more steps.
 
 use super::ResumeArgs;
-use super::common::{checkpoint_spec, one_line, shell_word, threads_arg};
+use super::common::{checkpoint_spec, one_line, pick_threads, shell_word, threads_arg};
 use super::drive::{Reporting, drive_and_report, install_interrupt};
 use anyhow::bail;
 use voxpack::StopReason;
@@ -17,7 +17,9 @@ pub fn resume(args: ResumeArgs) -> anyhow::Result<()> {
 fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
     let how = Reporting::from_args(&args.report)?;
     let interrupt = install_interrupt()?;
-    let threads = threads_arg(args.threads)?;
+    let given = threads_arg(args.threads)?;
+    // Without --threads, one until the engine's slabs are known.
+    let threads = given.unwrap_or(1);
     if args.steps == Some(0) {
         bail!("--steps 0: give at least 1");
     }
@@ -78,6 +80,9 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
     // A finished run stopped before its results were written goes on to
     // write them (no step is done).
     let mut session = Session::resume(folder, engine, &state, threads, &spec, target);
+    let talk = how.talks() && session.engine().stop_reason().is_none();
+    let reason = pick_threads(&mut session, given, talk)?;
+    let threads = session.threads();
     let e = session.engine();
     if e.stop_reason().is_none() && how.talks() {
         eprintln!(
@@ -97,5 +102,5 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
         // Record the new limit at once, so that a later resume goes on to it.
         session.checkpoint()?;
     }
-    drive_and_report(session, &interrupt, how, "resume", None)
+    drive_and_report(session, &interrupt, how, "resume", reason)
 }

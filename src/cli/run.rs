@@ -1,7 +1,7 @@
 //! `voxpack run SCENE --out DIR`: pack a scene with a progress bar,
 //! checkpointing into DIR, and write the results.
 
-use super::common::{checkpoint_spec, one_line, threads_arg};
+use super::common::{checkpoint_spec, default_threads, one_line, pick_threads, threads_arg};
 use super::drive::{Reporting, drive_and_report, install_interrupt};
 use super::{BackingArg, RunArgs};
 use voxpack::plan::BackingChoice;
@@ -34,10 +34,12 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
             BackingArg::Mmap => BackingChoice::Mmap,
         },
         mmap_above: args.mmap_above_mib.saturating_mul(1 << 20),
-        threads,
+        // Without --threads, all cores until the engine's slabs are known.
+        threads: threads.unwrap_or_else(default_threads),
         slab_limit: args.slabs,
         cache_bytes: args.sprite_cache_mib.saturating_mul(1 << 20),
     };
-    let session = start::begin(setup, &opts, &mut |w| eprintln!("warning: {w}"))?;
-    drive_and_report(session, &interrupt, how, "run", None)
+    let mut session = start::begin(setup, &opts, &mut |w| eprintln!("warning: {w}"))?;
+    let reason = pick_threads(&mut session, threads, how.talks())?;
+    drive_and_report(session, &interrupt, how, "run", reason)
 }

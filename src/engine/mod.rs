@@ -243,6 +243,17 @@ impl Engine {
 
     /// Caps the number of slabs per phase; `Some(1)` gives the serial
     /// reference sweep. This changes the result (the order of moves).
+    /// The most slabs a phase can have in a bed whose particles reach up
+    /// to layer `height` (1: every move is serialised), and the thinnest
+    /// slab, in layers (see `engine/slabs.rs`).
+    pub fn slab_room(&self, height: u32) -> (usize, u32) {
+        let n = self.schedule.len();
+        (
+            slabs::most_slabs(&self.catalog, height, n, self.slab_limit),
+            slabs::min_thickness(&self.catalog),
+        )
+    }
+
     pub fn set_slab_limit(&mut self, limit: Option<usize>) {
         self.slab_limit = limit;
     }

@@ -44,9 +44,9 @@ fn slab_holding(borders: &[u32], (lo, hi): (u32, u32)) -> Option<usize> {
     (hi <= borders[k + 1]).then_some(k)
 }
 
-/// Plans the slabs of a step for `particles` sorted by `Particle::sweep_order` (by z
-/// first). `limit` caps the number of A slabs (1 = the serial reference).
-pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<usize>) -> SlabPlan {
+/// The thinnest a slab may be: twice the largest reach in z of any
+/// species, so that a particle cut by an A border sits inside a B slab.
+pub fn min_thickness(catalog: &Catalog) -> u32 {
     let max_reach = (0..catalog.species() as u16)
         .map(|s| {
             let (lo, hi) = catalog.reach(s);
@@ -54,7 +54,25 @@ pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<us
         })
         .max()
         .unwrap_or(2);
-    let min_thickness = 2 * max_reach;
+    2 * max_reach
+}
+
+/// The most A slabs of a step whose particles (`particles` of them) reach
+/// up to layer `height`, under the cap `limit`: 1 means the whole step is
+/// serial.
+pub fn most_slabs(catalog: &Catalog, height: u32, particles: usize, limit: Option<usize>) -> usize {
+    let by_height = (height / min_thickness(catalog)) as usize;
+    let by_count = particles / MIN_PARTICLES_PER_SLAB;
+    by_height
+        .min(by_count)
+        .min(limit.unwrap_or(MAX_SLABS))
+        .clamp(1, MAX_SLABS)
+}
+
+/// Plans the slabs of a step for `particles` sorted by `Particle::sweep_order` (by z
+/// first). `limit` caps the number of A slabs (1 = the serial reference).
+pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<usize>) -> SlabPlan {
+    let min_thickness = min_thickness(catalog);
     // The highest reach: sorted by z, only the particles within the largest
     // upward reach of the top one can hold it, so the scan stops early.
     let max_hi = (0..catalog.species() as u16)
@@ -68,12 +86,7 @@ pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<us
         }
         top = top.max(reach(p, catalog, nz).1);
     }
-    let by_height = (top / min_thickness) as usize;
-    let by_count = particles.len() / MIN_PARTICLES_PER_SLAB;
-    let slabs = by_height
-        .min(by_count)
-        .min(limit.unwrap_or(MAX_SLABS))
-        .clamp(1, MAX_SLABS);
+    let slabs = most_slabs(catalog, top, particles.len(), limit);
     let mut a = vec![0u32];
     for k in 1..slabs {
         let z = particles[k * particles.len() / slabs].pos[2].max(0) as u32;

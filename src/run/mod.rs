@@ -14,6 +14,7 @@
 //!   writes its checkpoints, stops on an [`Interrupt`] and writes the
 //!   results; progress goes to a [`Progress`] the caller supplies.
 //! - [`status`]: what a session's progress shows ([`Status`], [`Rate`]).
+//! - [`threads`]: the thread count a run takes when none is given.
 //! - [`bench`]: the scaling benchmark over thread counts.
 //!
 //! Nothing here prints or exits the process: what a user should see comes
@@ -26,6 +27,7 @@ pub mod session;
 pub mod start;
 pub mod state;
 pub mod status;
+pub mod threads;
 
 pub use folder::RunFolder;
 pub use session::{Interrupt, Outcome, Progress, Session, drive};

@@ -160,6 +160,14 @@ impl Session {
         self.threads
     }
 
+    /// Runs the sweep on `threads` threads from the next step (the result
+    /// does not depend on it).
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.engine.set_threads(threads)?;
+        self.threads = threads;
+        Ok(())
+    }
+
     /// Whether the settled rule can stop the run.
     pub fn settle_rule(&self) -> bool {
         self.meta.settle_rule

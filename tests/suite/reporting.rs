@@ -187,3 +187,44 @@ fn a_json_command_that_fails_says_so_in_json_too() {
         (Some(false), Some(1))
     );
 }
+
+#[test]
+fn without_threads_run_picks_one_for_a_shallow_bed_and_says_why() {
+    let dir = tempdir();
+    // 20 spheres of d = 8 make a bed of about 5 layers of 30 x 30: one slab.
+    let sc = SceneBuilder::new(1)
+        .box_size(30, 30, 40)
+        .max_steps(40)
+        .species(Species::sphere(8).count(20))
+        .write(dir.path(), "shallow.toml");
+    let o = ok(voxpack(&["run", s(&sc), "--out", s(&dir.path().join("a"))]));
+    let err = stderr(&o);
+    assert!(
+        err.contains("threads: 1 (no --threads given: ") && err.contains("serialised"),
+        "{err}"
+    );
+    assert!(stdout(&o).contains("on 1 thread(s)"), "{}", stdout(&o));
+    let v = document(&ok(voxpack(&[
+        "resume",
+        s(&dir.path().join("a")),
+        "--steps",
+        "5",
+        "--json",
+    ])));
+    assert_eq!(v["threads"], 1);
+    assert!(
+        v["threads_reason"].as_str().unwrap().contains("one slab"),
+        "{v}"
+    );
+    // A given count is kept, without a word.
+    let o = ok(voxpack(&[
+        "run",
+        s(&sc),
+        "--out",
+        s(&dir.path().join("b")),
+        "-j",
+        "2",
+    ]));
+    assert!(!stderr(&o).contains("threads:"), "{}", stderr(&o));
+    assert!(stdout(&o).contains("on 2 thread(s)"), "{}", stdout(&o));
+}
