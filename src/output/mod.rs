@@ -155,6 +155,9 @@ pub fn write_measured(
         Some((gm, gnames, groups)) => (gm, gnames, Some(groups.as_slice())),
         None => (m, &names, None),
     };
+    // The pictures' length unit: voxels. A scene's physical unit plugs in
+    // here (chart::LengthUnit's name and length per voxel).
+    let unit = chart::LengthUnit::default();
     let mut written = Written::default();
     let mut put = |name: &str,
                    body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>|
@@ -193,15 +196,16 @@ pub fn write_measured(
         };
         let sampled = picture::sample(&packing, &index, plane, picture::fit(w, h).1);
         for (name, by) in [(by_id, ColourBy::Id), (by_species, ColourBy::Species)] {
-            let figure = picture::slice_figure_grouped(&packing, &sampled, by, gnames, groups);
+            let figure =
+                picture::slice_figure_grouped(&packing, &sampled, by, gnames, groups, &unit);
             put(name, &mut |w| figure.write_png(w))?;
         }
     }
     drop(index);
     let open = |x, y| packing.fixed.is_none_or(|f| f.open(x, y));
-    let figure = picture::height_figure_over(d, &m.heights, &m.surface, &open);
+    let figure = picture::height_figure_over(d, &m.heights, &m.surface, &open, &unit);
     put(HEIGHTMAP_PNG, &mut |w| figure.write_png(w))?;
-    let chart = picture::profile_chart(gm, gnames, d);
+    let chart = picture::profile_chart(gm, gnames, d, &unit);
     put(PROFILE_PNG, &mut |w| chart.write(w))?;
     let (_, bulk) = stats::contacts::coordination_counts(&packing, m);
     let chart = picture::coordination_chart(m, &bulk);

@@ -39,6 +39,18 @@ pub fn chart(o: &Orientation) -> Chart {
     };
     let present: Vec<&SpeciesOrientation> =
         o.species.iter().filter(|s| s.stats.particles > 0).collect();
+    if o.all.particles == 0 {
+        // No bars of zeros: the chart says why it is empty.
+        return Chart::new(
+            title,
+            "angle between shape axis and z (°)",
+            "particles (count)",
+        )
+        .x_range(0.0, 90.0)
+        .x_tick_step(10.0)
+        .y_range(0.0, 1.0)
+        .note("no particle has a shape axis: spheres and cubes have none to measure");
+    }
     let mut chart = Chart::new(
         title,
         "angle between shape axis and z (°)",
@@ -95,5 +107,23 @@ mod tests {
         // The chart renders.
         let c = chart(&o).render();
         assert_eq!((c.width, c.height), (640, 400));
+        assert!(chart(&o).note.is_none());
+    }
+
+    #[test]
+    fn without_an_axis_the_chart_has_no_bars_and_says_why() {
+        // Cubes have no shape axis.
+        let o = measure(&[body("cube", [4.0, 4.0, 4.0], None)], &[particle(0, 0, 0)]);
+        assert_eq!(o.all.particles, 0);
+        let c = chart(&o);
+        assert!(
+            c.note
+                .as_deref()
+                .unwrap()
+                .contains("no particle has a shape axis")
+        );
+        let with_bars = chart(&o).render();
+        // Nothing of the bars' grey is drawn.
+        assert!(!with_bars.pixels.contains(&[160, 174, 192]));
     }
 }

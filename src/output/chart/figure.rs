@@ -20,14 +20,40 @@ pub struct ColourBar {
     pub map: fn(f64) -> Rgb,
 }
 
-/// A picture of `cols × rows` cells (each `scale` px square) with axes in
-/// voxels over `size`, a title, and a legend or a colour bar on the right.
+/// The edges of a figure's image that are walls (solid), drawn as dark
+/// bars along them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Walls {
+    pub left: bool,
+    pub right: bool,
+    pub bottom: bool,
+    pub top: bool,
+}
+
+impl Walls {
+    pub fn any(&self) -> bool {
+        self.left || self.right || self.bottom || self.top
+    }
+}
+
+/// The colour of a wall on a figure: light, against the black void and
+/// the mid grey of fixed voxels.
+pub const WALL: Rgb = [225, 225, 225];
+
+/// Thickness of a wall's bar, in px: thin, since it lies over the edge
+/// cells (at most half a cell of a scale of 6 px and more).
+const WALL_W: i64 = 3;
+
+/// A picture of `cols × rows` cells (each `scale` px square) with axes
+/// over `span`, a title, and a legend or a colour bar on the right.
 pub struct Figure<'a> {
     pub title: String,
     pub x_label: String,
     pub y_label: String,
-    /// Voxels across and up that the image spans.
-    pub size: [u32; 2],
+    /// Lengths across and up that the image spans, in the axes' unit.
+    pub span: [f64; 2],
+    /// Edges drawn as walls.
+    pub walls: Walls,
     pub cols: u32,
     pub rows: u32,
     pub scale: u32,
@@ -47,14 +73,14 @@ impl Figure<'_> {
         );
         let x_ticks = Ticks::new(
             0.0,
-            self.size[0] as f64,
+            self.span[0],
             (img_w / 80).clamp(2, 10) as usize,
             None,
             false,
         );
         let y_ticks = Ticks::new(
             0.0,
-            self.size[1] as f64,
+            self.span[1],
             (img_h / 60).clamp(2, 10) as usize,
             None,
             false,
@@ -103,10 +129,24 @@ impl Figure<'_> {
                 c.set(left + i, top + j, (self.pixel)(i as u32 / self.scale, row));
             }
         }
+        // Walls over the image's edge cells, inside the axes.
+        let (right, bottom) = (left + img_w, top + img_h);
+        let w = WALL_W.min(self.scale as i64 / 2).max(1);
+        let walls = &self.walls;
+        for (on, x0, y0, x1, y1) in [
+            (walls.left, left, top, left + w, bottom),
+            (walls.right, right - w, top, right, bottom),
+            (walls.bottom, left, bottom - w, right, bottom),
+            (walls.top, left, top, right, top + w),
+        ] {
+            if on {
+                c.fill_rect(x0, y0, x1, y1, WALL);
+            }
+        }
         // Axes, ticks, labels, titles.
-        let px = |v: f64| left + (v / self.size[0].max(1) as f64 * img_w as f64).round() as i64;
-        let py =
-            |v: f64| top + img_h - (v / self.size[1].max(1) as f64 * img_h as f64).round() as i64;
+        let span = |k: usize| self.span[k].max(f64::MIN_POSITIVE);
+        let px = |v: f64| left + (v / span(0) * img_w as f64).round() as i64;
+        let py = |v: f64| top + img_h - (v / span(1) * img_h as f64).round() as i64;
         let x_axis: Vec<Tick> = x_ticks
             .values()
             .into_iter()

@@ -11,7 +11,8 @@
 //! | [`ticks`] | round tick steps over a range and their labels |
 //! | [`layout`] | the borders around the plot area and the axes with their ticks and titles |
 //! | [`plot`] | [`Chart`]: bar, line and step charts of data series, with a legend |
-//! | [`figure`] | an image of cells in axes with a legend or a colour bar |
+//! | [`figure`] | an image of cells in axes with a legend or a colour bar, walls drawn on its edges |
+//! | [`units`] | the length unit of the axes (voxels unless given) |
 
 pub mod canvas;
 pub mod figure;
@@ -19,9 +20,11 @@ pub mod layout;
 pub mod plot;
 pub mod style;
 pub mod ticks;
+pub mod units;
 
 pub use canvas::{Anchor, Canvas, text_width};
-pub use figure::{ColourBar, Figure};
+pub use figure::{ColourBar, Figure, Walls};
 pub use plot::{Chart, Frame};
 pub use style::{BLACK, GRID, INK, LABEL_FONT, PALETTE, Rgb, TICK_FONT, TITLE_FONT, WHITE};
 pub use ticks::Ticks;
+pub use units::LengthUnit;

@@ -50,6 +50,8 @@ pub struct Chart {
     pub y_range: Option<(f64, f64)>,
     pub x_tick_step: Option<f64>,
     pub y_tick_step: Option<f64>,
+    /// A line in the middle of the plot area: why a chart shows no data.
+    pub note: Option<String>,
     series: Vec<Series>,
 }
 
@@ -125,8 +127,16 @@ impl Chart {
             y_range: None,
             x_tick_step: None,
             y_tick_step: None,
+            note: None,
             series: Vec::new(),
         }
+    }
+
+    /// Writes `text` in the middle of the plot area: a chart without data
+    /// says why it has none.
+    pub fn note(mut self, text: impl Into<String>) -> Chart {
+        self.note = Some(text.into());
+        self
     }
 
     /// Sets the picture's size in px.
@@ -385,6 +395,17 @@ impl Chart {
         draw_axes(&mut c, &f.area(), &x_ticks, &y_ticks, &self.titles());
 
         self.legend(&mut c, &f);
+        if let Some(note) = &self.note {
+            let y = f.top + (f.height - LABEL_FONT.character_size.height as i64) / 2;
+            c.text(
+                note,
+                &LABEL_FONT,
+                f.left + f.width / 2,
+                y,
+                Anchor::Centre,
+                INK,
+            );
+        }
         c
     }
 

@@ -3,15 +3,15 @@
 
 use super::colours::species_colour;
 use crate::grid::Dims;
-use crate::output::chart::{Chart, INK, PALETTE};
+use crate::output::chart::{Chart, INK, LengthUnit, PALETTE};
 use crate::stats::Measures;
 
 /// The chart of the solid fraction per layer along z: all particles, each
 /// species when there are several, the bulk region's z bounds and the mean
-/// surface height.
-pub fn profile_chart(m: &Measures, names: &[String], d: Dims) -> Chart {
+/// surface height; heights in `unit`.
+pub fn profile_chart(m: &Measures, names: &[String], d: Dims, unit: &LengthUnit) -> Chart {
     let nz = m.profile.len();
-    let edges: Vec<f64> = (0..=nz).map(|z| z as f64).collect();
+    let edges: Vec<f64> = (0..=nz).map(|z| unit.length(z as f64)).collect();
     let mut chart = Chart::new(
         format!(
             "Solid fraction along z: box {:.3}, bulk {}",
@@ -21,10 +21,10 @@ pub fn profile_chart(m: &Measures, names: &[String], d: Dims) -> Chart {
                 .as_ref()
                 .map_or("-".to_string(), |b| format!("{:.3}", b.fraction))
         ),
-        "height z (voxels above the floor)",
+        unit.axis("height z", "above the floor"),
         "solid fraction of the layer",
     )
-    .x_range(0.0, nz as f64)
+    .x_range(0.0, unit.length(nz as f64))
     .y_range(0.0, 1.0)
     .y_tick_step(0.1)
     .steps(&edges, &m.profile)
@@ -46,15 +46,14 @@ pub fn profile_chart(m: &Measures, names: &[String], d: Dims) -> Chart {
     }
     if let Some(b) = &m.bed.bulk {
         for (k, z) in b.z.iter().enumerate() {
-            chart = chart
-                .line(&[[*z as f64, 0.0], [*z as f64, 1.0]])
-                .colour([150, 150, 150]);
+            let z = unit.length(*z as f64);
+            chart = chart.line(&[[z, 0.0], [z, 1.0]]).colour([150, 150, 150]);
             if k == 0 {
                 chart = chart.name(format!("bulk region z {}:{}", b.z[0], b.z[1]));
             }
         }
     }
-    let s = m.surface.mean;
+    let s = unit.length(m.surface.mean);
     chart
         .line(&[[s, 0.0], [s, 1.0]])
         .colour([214, 39, 40])

@@ -5,7 +5,8 @@
 use super::colours::{FIXED, VOID, colour, species_colour, viridis};
 use super::slice::{Plane, Sampled, fit};
 use crate::grid::Dims;
-use crate::output::chart::{Canvas, ColourBar, Figure, Rgb};
+use crate::output::chart::figure::WALL;
+use crate::output::chart::{Canvas, ColourBar, Figure, LengthUnit, Rgb, Walls};
 use crate::stats::{Packing, Surface};
 
 /// How a slice colours its particles.
@@ -20,29 +21,45 @@ pub enum ColourBy {
 /// The figure of the slice `s` of `packing`; `names` are the species'
 /// names.
 pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[String]) -> Canvas {
-    slice_figure_grouped(packing, s, by, names, None)
+    slice_figure_grouped(packing, s, by, names, None, &LengthUnit::default())
 }
 
 /// [`slice_figure`] with the species coloured by group: `group[species]`
-/// indexes `names` (the size classes of one scene species share its colour).
+/// indexes `names` (the size classes of one scene species share its
+/// colour); axes in `unit`. The box's walls are drawn on the slice's
+/// edges, and the solid floor on a vertical slice's bottom edge.
 pub fn slice_figure_grouped(
     packing: &Packing,
     s: &Sampled,
     by: ColourBy,
     names: &[String],
     group: Option<&[u16]>,
+    unit: &LengthUnit,
 ) -> Canvas {
     let (scale, _) = fit(s.cols, s.rows);
-    let (what, x_label, y_label) = match s.plane {
+    let d = packing.dims();
+    let (what, x_label, y_label, walls) = match s.plane {
         Plane::Xz { y } => (
             format!("Vertical slice at y = {y}"),
-            "x (voxels)",
-            "z (voxels, up)",
+            unit.axis("x", ""),
+            unit.axis("z", "up"),
+            Walls {
+                left: !d.periodic_x,
+                right: !d.periodic_x,
+                bottom: true,
+                top: false,
+            },
         ),
         Plane::Xy { z } => (
             format!("Horizontal slice at z = {z}"),
-            "x (voxels)",
-            "y (voxels)",
+            unit.axis("x", ""),
+            unit.axis("y", ""),
+            Walls {
+                left: !d.periodic_x,
+                right: !d.periodic_x,
+                bottom: !d.periodic_y,
+                top: !d.periodic_y,
+            },
         ),
     };
     let particles = packing.particles;
@@ -67,7 +84,7 @@ pub fn slice_figure_grouped(
             }
         }
     };
-    let legend = match by {
+    let mut legend = match by {
         ColourBy::Id => Vec::new(),
         ColourBy::Species => {
             let mut l: Vec<(Rgb, String)> = names
@@ -82,6 +99,9 @@ pub fn slice_figure_grouped(
             l
         }
     };
+    if walls.any() {
+        legend.push((WALL, wall_words(&walls)));
+    }
     let sub = if s.stride > 1 {
         format!(", every {}th voxel", s.stride)
     } else {
@@ -92,9 +112,10 @@ pub fn slice_figure_grouped(
             "{what}: particles by {}{sub}",
             if by == ColourBy::Id { "id" } else { "species" }
         ),
-        x_label: x_label.into(),
-        y_label: y_label.into(),
-        size: s.size,
+        x_label,
+        y_label,
+        span: s.size.map(|v| unit.length(v as f64)),
+        walls,
         cols: s.cols,
         rows: s.rows,
         scale,
@@ -108,7 +129,20 @@ pub fn slice_figure_grouped(
 /// The figure of the height map `heights` of a box of `d`, coloured from
 /// its lowest to its highest column.
 pub fn height_figure(d: Dims, heights: &[u32], surface: &Surface) -> Canvas {
-    height_figure_over(d, heights, surface, &|_, _| true)
+    height_figure_over(d, heights, surface, &|_, _| true, &LengthUnit::default())
+}
+
+/// What the dark bars of `walls` are, for the legend.
+fn wall_words(walls: &Walls) -> String {
+    if walls.bottom && !walls.top && walls.left == walls.right {
+        if walls.left {
+            "walls, floor".into()
+        } else {
+            "floor".into()
+        }
+    } else {
+        "wall".into()
+    }
 }
 
 /// [`height_figure`] with the columns that `open` refuses (outside a
@@ -118,6 +152,7 @@ pub fn height_figure_over(
     heights: &[u32],
     surface: &Surface,
     open: &dyn Fn(u32, u32) -> bool,
+    unit: &LengthUnit,
 ) -> Canvas {
     let (scale, stride) = fit(d.nx, d.ny);
     let (cols, rows) = (d.nx.div_ceil(stride), d.ny.div_ceil(stride));
@@ -135,21 +170,30 @@ pub fn height_figure_over(
     };
     Figure {
         title: format!(
-            "Top surface: mean height {:.1}, Sq {:.2} (about a plane {:.2}) voxels",
-            surface.mean, surface.sq, surface.sq_plane
+            "Top surface: mean height {:.1}, Sq {:.2} (about a plane {:.2}) {}",
+            unit.length(surface.mean),
+            unit.length(surface.sq),
+            unit.length(surface.sq_plane),
+            unit.name
         ),
-        x_label: "x (voxels)".into(),
-        y_label: "y (voxels)".into(),
-        size: [d.nx, d.ny],
+        x_label: unit.axis("x", ""),
+        y_label: unit.axis("y", ""),
+        span: [unit.length(d.nx as f64), unit.length(d.ny as f64)],
+        walls: Walls {
+            left: !d.periodic_x,
+            right: !d.periodic_x,
+            bottom: !d.periodic_y,
+            top: !d.periodic_y,
+        },
         cols,
         rows,
         scale,
         pixel: &pixel,
         legend: Vec::new(),
         bar: Some(ColourBar {
-            lo,
-            hi,
-            label: "height of the highest solid voxel (voxels)".into(),
+            lo: unit.length(lo),
+            hi: unit.length(hi),
+            label: format!("height of the highest solid voxel ({})", unit.name),
             map: viridis,
         }),
     }
@@ -191,5 +235,42 @@ mod tests {
         let sf = crate::stats::surface::surface(&h, 30);
         let c = height_figure(engine.grid().dims(), &h, &sf);
         assert!(c.pixels.contains(&viridis(1.0)));
+    }
+
+    /// Rows of `c` holding at least `n` pixels of the wall colour in a
+    /// run, and columns likewise.
+    fn wall_lines(c: &Canvas, n: usize) -> (usize, usize) {
+        let at = |x: u32, y: u32| c.pixels[(y * c.width + x) as usize] == WALL;
+        let rows = (0..c.height)
+            .filter(|&y| (0..c.width).filter(|&x| at(x, y)).count() >= n)
+            .count();
+        let cols = (0..c.width)
+            .filter(|&x| (0..c.height).filter(|&y| at(x, y)).count() >= n)
+            .count();
+        (rows, cols)
+    }
+
+    #[test]
+    fn walls_and_the_floor_are_drawn_on_slices_and_periodic_sides_are_not() {
+        for (x, walled) in [("periodic", false), ("wall", true)] {
+            let text = format!(
+                "seed = 3\n[box]\nnx = 30\nny = 20\nnz = 30\nx = \"{x}\"\n[stop]\nmax_steps = 50\n\
+                 [[species]]\nshape = \"sphere\"\ndiameter = 5\ncount = 10\n"
+            );
+            let mut engine = Engine::in_memory(Setup::parse(&text).unwrap()).unwrap();
+            engine.run(|_| {});
+            let packing = Packing::of_engine(&engine);
+            let index = ZIndex::new(&packing);
+            let s = sample(&packing, &index, Plane::Xz { y: 10 }, 1);
+            let c = slice_figure(&packing, &s, ColourBy::Id, &[]);
+            let (rows, cols) = wall_lines(&c, 300);
+            // The floor: a bar across the bottom (3 px); the walls: a bar
+            // up each side, only when x is walled.
+            assert_eq!(rows, 3, "{x}");
+            assert_eq!(cols, if walled { 6 } else { 0 }, "{x}");
+            let s = sample(&packing, &index, Plane::Xy { z: 2 }, 1);
+            let c = slice_figure(&packing, &s, ColourBy::Id, &[]);
+            assert_eq!(wall_lines(&c, 300), (0, if walled { 6 } else { 0 }), "{x}");
+        }
     }
 }
