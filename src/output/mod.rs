@@ -388,16 +388,16 @@ count = 20
         ] {
             let (w, h, c) = png_size(&out.join(f));
             assert!(
-                w > 600 && h > 600 && c == png::ColorType::Rgb,
+                w >= 1200 && h >= 1200 && c == png::ColorType::Rgb,
                 "{f}: {w} x {h}"
             );
         }
         for f in [PROFILE_PNG, COORDINATION_PNG] {
-            assert_eq!(png_size(&out.join(f)), (640, 400, png::ColorType::Rgb));
+            assert_eq!(png_size(&out.join(f)), (1280, 800, png::ColorType::Rgb));
         }
         assert_eq!(
             png_size(&out.join(ORIENTATION_PNG)),
-            (640, 400, png::ColorType::Rgb)
+            (1280, 800, png::ColorType::Rgb)
         );
 
         // No temporary file is left.
@@ -531,7 +531,7 @@ count = 10
         // orientation.png decodes.
         assert_eq!(
             png_size(&out.join(ORIENTATION_PNG)),
-            (640, 400, png::ColorType::Rgb)
+            (1280, 800, png::ColorType::Rgb)
         );
     }
 

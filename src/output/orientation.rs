@@ -106,7 +106,7 @@ mod tests {
         assert_eq!(lines[BINS], "85,90,0,3,3");
         // The chart renders.
         let c = chart(&o).render();
-        assert_eq!((c.width, c.height), (640, 400));
+        assert_eq!((c.width, c.height), (1280, 800));
         assert!(chart(&o).note.is_none());
     }
 

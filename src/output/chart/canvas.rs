@@ -203,7 +203,9 @@ mod tests {
         assert!(c.pixels.iter().all(|&p| p == WHITE));
         c.text("57.3°", &LABEL_FONT, 100, 10, Anchor::Centre, BLACK);
         let w = text_width("57.3°", &LABEL_FONT) as i64;
-        assert_eq!(w, 5 * 7);
+        let cw = LABEL_FONT.character_size.width as i64;
+        let ch = LABEL_FONT.character_size.height as i64;
+        assert_eq!(w, 5 * cw);
         let inked: Vec<(i64, i64)> = (0..60)
             .flat_map(|y| (0..200).map(move |x| (x, y)))
             .filter(|&(x, y)| c.get(x, y) == Some(BLACK))
@@ -211,7 +213,7 @@ mod tests {
         assert!(inked.len() > 20, "{}", inked.len());
         for (x, y) in inked {
             assert!(
-                (100 - w / 2..100 + w / 2 + 1).contains(&x) && (10..23).contains(&y),
+                (100 - w / 2..100 + w / 2 + 1).contains(&x) && (10..10 + ch).contains(&y),
                 "({x}, {y})"
             );
         }

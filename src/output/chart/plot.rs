@@ -111,7 +111,7 @@ impl Frame {
 }
 
 impl Chart {
-    /// An empty chart of 640 × 400 px.
+    /// An empty chart of 1280 × 800 px.
     pub fn new(
         title: impl Into<String>,
         x_label: impl Into<String>,
@@ -121,8 +121,8 @@ impl Chart {
             title: title.into(),
             x_label: x_label.into(),
             y_label: y_label.into(),
-            width: 640,
-            height: 400,
+            width: 1280,
+            height: 800,
             x_range: None,
             y_range: None,
             x_tick_step: None,
@@ -359,7 +359,7 @@ impl Chart {
                         if w.iter().all(|p| p[0].is_finite() && p[1].is_finite()) {
                             let a = [f.px(w[0][0]), f.py(w[0][1])];
                             let b = [f.px(w[1][0]), f.py(w[1][1])];
-                            c.line(a, b, 2, s.colour, clip);
+                            c.line(a, b, 3, s.colour, clip);
                         }
                     }
                     if let [p] = points.as_slice() {

@@ -31,16 +31,18 @@ pub const PALETTE: [Rgb; 10] = [
     [23, 190, 207],
 ];
 
+// The largest of the crate's fonts, for pictures of 1200 px and more
+// that stay readable when a paper shrinks them to a column.
 /// The title's font.
-pub const TITLE_FONT: MonoFont<'static> = iso_8859_1::FONT_9X15_BOLD;
+pub const TITLE_FONT: MonoFont<'static> = iso_8859_1::FONT_10X20;
 /// The axis titles' and the legend's font.
-pub const LABEL_FONT: MonoFont<'static> = iso_8859_1::FONT_7X13;
+pub const LABEL_FONT: MonoFont<'static> = iso_8859_1::FONT_9X18;
 /// The tick labels' font.
-pub const TICK_FONT: MonoFont<'static> = iso_8859_1::FONT_6X10;
+pub const TICK_FONT: MonoFont<'static> = iso_8859_1::FONT_8X13;
 
 /// Length of a tick mark outside the axis, in px.
-pub const TICK_LEN: i64 = 5;
+pub const TICK_LEN: i64 = 7;
 /// Empty border around everything, in px.
-pub const PAD: i64 = 10;
+pub const PAD: i64 = 16;
 /// Space between neighbouring pieces (tick label and axis title, …), in px.
-pub const GAP: i64 = 6;
+pub const GAP: i64 = 8;

@@ -7,7 +7,7 @@ use crate::stats::labels::{self, ZIndex};
 use crate::stats::{Packing, Region};
 
 /// Long side, in px, that a small box's image is scaled up to (at most).
-pub const TARGET: u32 = 600;
+pub const TARGET: u32 = 1200;
 /// Longest side, in voxels, shown voxel for voxel; longer ones are
 /// subsampled.
 pub const MAX_SIDE: u32 = 1200;
@@ -107,8 +107,8 @@ mod tests {
 
     #[test]
     fn fit_scales_small_boxes_and_subsamples_large_ones() {
-        assert_eq!(fit(40, 40), (15, 1));
-        assert_eq!(fit(160, 260), (2, 1));
+        assert_eq!(fit(40, 40), (30, 1));
+        assert_eq!(fit(160, 260), (4, 1));
         assert_eq!(fit(700, 20), (1, 1));
         assert_eq!(fit(1200, 5), (1, 1));
         assert_eq!(fit(1201, 5), (1, 2));
