@@ -18,6 +18,13 @@ pub fn voxpack(args: &[&str]) -> Output {
         .expect("run voxpack")
 }
 
+/// `voxpack run SCENE --out OUT -q EXTRA...`, which must succeed.
+pub fn run_quiet(scene: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["run", s(scene), "--out", s(out), "-q"];
+    args.extend_from_slice(extra);
+    ok(voxpack(&args))
+}
+
 /// Starts `voxpack args` without waiting: stdout discarded, stderr piped.
 pub fn spawn(args: &[&str]) -> Child {
     Command::new(bin())

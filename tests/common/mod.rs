@@ -14,7 +14,7 @@ pub mod cli;
 pub mod readers;
 
 pub use builder::{SceneBuilder, Species, Value};
-pub use cli::{bin, ok, s, spawn, stderr, stdout, text, voxpack, write_file};
+pub use cli::{bin, ok, run_quiet, s, spawn, stderr, stdout, text, voxpack, write_file};
 pub use voxpack::{Engine, Error, Grid, Scene, Setup};
 
 use std::path::{Path, PathBuf};

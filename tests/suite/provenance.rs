@@ -3,7 +3,7 @@
 //! version 1) is still resumed, to the same bits, with a warning; a folder
 //! last written by another version is resumed with a warning naming both.
 
-use crate::common::{SceneBuilder, Species, ok, s, stderr, tempdir, voxpack};
+use crate::common::{SceneBuilder, Species, ok, run_quiet, s, stderr, tempdir, voxpack};
 use std::path::Path;
 use voxpack::provenance::Build;
 use voxpack::run::state;
@@ -33,13 +33,7 @@ fn rewrite_state(dir: &Path, version: u32, edit: impl FnOnce(&mut state::RunStat
 fn state_and_summary_name_this_build() {
     let dir = tempdir();
     let out = dir.path().join("run");
-    ok(voxpack(&[
-        "run",
-        s(&scene(dir.path())),
-        "--out",
-        s(&out),
-        "-q",
-    ]));
+    run_quiet(&scene(dir.path()), &out, &[]);
     let st = state::read(&out.join("state.json")).unwrap();
     assert_eq!(st.builds, vec![Build::this()]);
     let v: serde_json::Value =
@@ -60,17 +54,9 @@ fn an_old_folder_resumes_to_the_same_bits_with_a_warning() {
     let dir = tempdir();
     let sc = scene(dir.path());
     let whole = dir.path().join("whole");
-    ok(voxpack(&["run", s(&sc), "--out", s(&whole), "-q"]));
+    run_quiet(&sc, &whole, &[]);
     let old = dir.path().join("old");
-    ok(voxpack(&[
-        "run",
-        s(&sc),
-        "--out",
-        s(&old),
-        "-q",
-        "--max-steps",
-        "60",
-    ]));
+    run_quiet(&sc, &old, &["--max-steps", "60"]);
     rewrite_state(&old, 1, |st| st.builds.clear());
     let o = ok(voxpack(&["resume", s(&old), "--until", "120"]));
     let err = stderr(&o);
@@ -98,15 +84,7 @@ fn an_old_folder_resumes_to_the_same_bits_with_a_warning() {
 fn another_version_is_named_on_resume_and_kept_in_the_list() {
     let dir = tempdir();
     let out = dir.path().join("run");
-    ok(voxpack(&[
-        "run",
-        s(&scene(dir.path())),
-        "--out",
-        s(&out),
-        "-q",
-        "--max-steps",
-        "30",
-    ]));
+    run_quiet(&scene(dir.path()), &out, &["--max-steps", "30"]);
     rewrite_state(&out, state::VERSION, |st| {
         st.builds[0].version = "0.0.1".into()
     });

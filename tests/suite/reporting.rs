@@ -4,7 +4,7 @@
 //! errors; `--json` prints one JSON document on stdout and nothing else,
 //! on success and on error.
 
-use crate::common::{SceneBuilder, Species, ok, s, stderr, stdout, tempdir, voxpack};
+use crate::common::{SceneBuilder, Species, ok, run_quiet, s, stderr, stdout, tempdir, voxpack};
 use std::path::{Path, PathBuf};
 
 fn scene(dir: &Path) -> PathBuf {
@@ -167,15 +167,7 @@ fn a_json_command_that_fails_says_so_in_json_too() {
     assert!(stderr(&o).starts_with("error: "), "{}", stderr(&o));
     // A failed check is one document, with the exit code.
     let out = dir.path().join("run");
-    ok(voxpack(&[
-        "run",
-        s(&scene(dir.path())),
-        "--out",
-        s(&out),
-        "-q",
-        "--max-steps",
-        "50",
-    ]));
+    run_quiet(&scene(dir.path()), &out, &["--max-steps", "50"]);
     let mut bits = std::fs::read(out.join("box.bits")).unwrap();
     bits[7] ^= 1;
     std::fs::write(out.join("box.bits"), bits).unwrap();
