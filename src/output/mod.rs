@@ -448,7 +448,11 @@ count = 10
         let mut rdr = ::csv::Reader::from_path(out.join(PARTICLES_CSV)).unwrap();
         let rows: Vec<::csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
         assert_eq!(rows.len(), n);
-        let mut from_table = [0u64; orientation::BINS];
+        let bins = orientation::Bins::for_steps(
+            (0..engine.setup().classes().len() as u16)
+                .filter_map(|s| engine.catalog().rule(s).map(|r| r.lattice.step_deg)),
+        );
+        let mut from_table = vec![0u64; bins.len()];
         let mut turned = 0;
         for r in &rows {
             let [w, x, y, z]: [f64; 4] = std::array::from_fn(|k| r[9 + k].parse().unwrap());
@@ -460,7 +464,7 @@ count = 10
             if &r[2] == "plates" {
                 // Row z of the rotation's column z: 1 − 2(x² + y²).
                 let cos = (1.0 - 2.0 * (x * x + y * y)).abs().min(1.0);
-                from_table[orientation::bin(cos.acos().to_degrees())] += 1;
+                from_table[bins.index(cos.acos().to_degrees())] += 1;
                 turned += usize::from(w < 1.0 - 1e-12);
             } else {
                 assert_eq!([w, x, y, z], [1.0, 0.0, 0.0, 0.0]);
@@ -468,34 +472,38 @@ count = 10
         }
         assert!(turned > plates / 2, "{turned} of {plates} plates turned");
 
-        // orientation.csv: a row per 5° bin; the species columns add up to
+        // orientation.csv: a row per bin; the species columns add up to
         // the total, and the totals to the particle count.
         let mut rdr = ::csv::Reader::from_path(out.join(ORIENTATION_CSV)).unwrap();
         assert_eq!(
             rdr.headers().unwrap(),
             vec!["angle_lo_deg", "angle_hi_deg", "plates", "beads", "total"]
         );
-        let bins: Vec<Vec<f64>> = rdr
+        let rows_of_bins: Vec<Vec<f64>> = rdr
             .records()
             .map(|r| r.unwrap().iter().map(|c| c.parse().unwrap()).collect())
             .collect();
-        assert_eq!(bins.len(), orientation::BINS);
+        assert_eq!(rows_of_bins.len(), bins.len());
+        let edges = bins.edges();
         let mut total = 0.0;
-        for (k, b) in bins.iter().enumerate() {
-            assert_eq!((b[0], b[1]), (5.0 * k as f64, 5.0 * (k + 1) as f64));
+        for (k, b) in rows_of_bins.iter().enumerate() {
+            assert_eq!((b[0], b[1]), (edges[k], edges[k + 1]));
             assert_eq!(b[2] + b[3], b[4]);
             assert_eq!(b[2], from_table[k] as f64, "bin {k}");
             total += b[4];
         }
         // Beads are spheres: no shape axis, never counted.
         assert_eq!(total, plates as f64);
-        assert!(bins.iter().all(|b| b[3] == 0.0));
+        assert!(rows_of_bins.iter().all(|b| b[3] == 0.0));
 
         // summary.json: the orientation block.
         let text = std::fs::read_to_string(out.join(SUMMARY_JSON)).unwrap();
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
         let o = &v["orientation"];
-        assert_eq!(o["bin_deg"], 5.0);
+        // The plates turn on a 15 degree lattice: bins of 15 degrees.
+        assert_eq!(o["bin_deg"], 15.0);
+        assert_eq!(bins.width, 15.0);
+        assert_eq!(o["bin_edges"].as_array().unwrap().len(), bins.len() + 1);
         assert_eq!(o["all"]["particles"].as_u64().unwrap(), plates as u64);
         let (sp, sb) = (&o["species"][0], &o["species"][1]);
         assert_eq!(

@@ -1,9 +1,9 @@
 //! Writing the orientation statistics ([`crate::stats::orientation`]):
-//! `orientation.csv`, a row per 5° bin, and the histogram chart of
-//! `orientation.png`.
+//! `orientation.csv`, a row per bin (centred on the orientation lattice),
+//! and the histogram chart of `orientation.png`.
 
 use super::chart::{Chart, PALETTE};
-use crate::stats::orientation::{BIN_DEG, BINS, Orientation, SpeciesOrientation, bin_edges};
+use crate::stats::orientation::{Orientation, SpeciesOrientation};
 use std::io::{self, Write};
 
 /// Writes `orientation.csv`: `angle_lo_deg,angle_hi_deg`, one count column
@@ -14,8 +14,8 @@ pub fn write_csv(w: &mut impl Write, o: &Orientation) -> io::Result<()> {
     header.extend(o.species.iter().map(|s| s.name.clone()));
     header.push("total".into());
     out.write_record(&header)?;
-    let edges = bin_edges();
-    for k in 0..BINS {
+    let edges = &o.bin_edges;
+    for k in 0..edges.len() - 1 {
         let mut row = vec![edges[k].to_string(), edges[k + 1].to_string()];
         row.extend(o.species.iter().map(|s| s.stats.histogram[k].to_string()));
         row.push(o.all.histogram[k].to_string());
@@ -28,8 +28,8 @@ pub fn write_csv(w: &mut impl Write, o: &Orientation) -> io::Result<()> {
 /// when several species have particles, each one's histogram as a step
 /// outline.
 pub fn chart(o: &Orientation) -> Chart {
-    let edges = bin_edges();
-    let counts = |h: &[u64; BINS]| h.map(|c| c as f64);
+    let edges = &o.bin_edges;
+    let counts = |h: &[u64]| h.iter().map(|&c| c as f64).collect::<Vec<f64>>();
     let title = match (o.all.order_parameter_p2, o.all.mean_angle_deg) {
         (Some(s), Some(m)) => format!(
             "Shape axis to z: {} particles, S = {s:.3}, mean {m:.1}°",
@@ -54,11 +54,18 @@ pub fn chart(o: &Orientation) -> Chart {
     let mut chart = Chart::new(
         title,
         "angle between shape axis and z (°)",
-        format!("particles per {BIN_DEG}° bin (count)"),
+        format!(
+            "particles per {}° bin, centred on the lattice (count)",
+            o.bin_deg
+        ),
     )
     .x_range(0.0, 90.0)
-    .x_tick_step(10.0)
-    .bars(&edges, &counts(&o.all.histogram))
+    .x_tick_step(if o.bin_deg == 15.0 || o.bin_deg == 45.0 {
+        15.0
+    } else {
+        10.0
+    })
+    .bars(edges, &counts(&o.all.histogram))
     .colour([160, 174, 192]);
     if present.len() > 1 {
         chart = chart.name("all");
@@ -69,7 +76,7 @@ pub fn chart(o: &Orientation) -> Chart {
                 s.stats.order_parameter_p2.unwrap_or(0.0)
             );
             chart = chart
-                .steps(&edges, &counts(&s.stats.histogram))
+                .steps(edges, &counts(&s.stats.histogram))
                 .name(label)
                 .colour(PALETTE[k % PALETTE.len()]);
         }
@@ -100,10 +107,11 @@ mod tests {
         write_csv(&mut buf, &o).unwrap();
         let text = String::from_utf8(buf).unwrap();
         let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines.len(), 1 + BINS);
+        // 15 degree bins centred on 0, 15, ..., 90.
+        assert_eq!(lines.len(), 1 + 7);
         assert_eq!(lines[0], "angle_lo_deg,angle_hi_deg,a,b,total");
-        assert_eq!(lines[1], "0,5,4,0,4");
-        assert_eq!(lines[BINS], "85,90,0,3,3");
+        assert_eq!(lines[1], "0,7.5,4,0,4");
+        assert_eq!(lines[7], "82.5,90,0,3,3");
         // The chart renders.
         let c = chart(&o).render();
         assert_eq!((c.width, c.height), (1280, 800));

@@ -1,7 +1,8 @@
 //! Orientation statistics: the angle θ between each particle's shape axis
 //! and the box z axis, per species and over all particles, with its mean,
 //! the order parameter S = ⟨P2(cos θ)⟩ = ⟨(3 cos²θ − 1) / 2⟩ and a
-//! histogram in 5° bins. `crate::output` writes them to `summary.json`,
+//! histogram in bins centred on the orientation lattice ([`Bins`]).
+//! `crate::output` writes them to `summary.json`,
 //! `orientation.csv` and `orientation.png`.
 //!
 //! The shape axis is the body axis (x, y, z of the reference shape) whose
@@ -22,17 +23,72 @@ use crate::orient::{IDENTITY, Matrix, RotationRule};
 use crate::particle::Particle;
 use serde::Serialize;
 
-/// Width of a histogram bin, in degrees.
+/// Width of the histogram's bins, in degrees, when no species turns (or
+/// the finest lattice is finer than this).
 pub const BIN_DEG: f64 = 5.0;
 
-/// Bins of the histogram over 0..=90°: `[5k, 5k + 5)`, the last one
-/// closed, `[85, 90]`.
-pub const BINS: usize = 18;
-
 /// Angles within this many degrees below a bin edge count in the bin above
-/// it, so that lattice angles (30°, 45°, …) that `acos` returns a hair short
-/// land in the bin they name.
+/// it, so that an angle `acos` returns a hair short lands in the bin that
+/// holds it.
 const EDGE_SLACK_DEG: f64 = 1e-9;
+
+/// The histogram's bins over 0..=90°: `width` degrees wide and centred on
+/// the multiples of `width`, the first `[0, width/2)` and the last closed
+/// at 90°. With `width` an odd multiple of the orientation lattice's step,
+/// no tilt a lattice rotation about one axis gives (a multiple of the
+/// step) falls on an edge, so such tilts never leave alternate bins empty.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bins {
+    pub width: f64,
+}
+
+impl Bins {
+    /// The bins for lattice steps `steps` (in degrees) of the turning
+    /// species: the finest step's smallest odd multiple of at least
+    /// [`BIN_DEG`], at most 90°; [`BIN_DEG`] when none turns.
+    pub fn for_steps(steps: impl IntoIterator<Item = u32>) -> Bins {
+        let width = match steps.into_iter().min() {
+            None => BIN_DEG,
+            Some(step) => {
+                let step = step.max(1) as f64;
+                let mut m = 1.0;
+                while step * m < BIN_DEG {
+                    m += 2.0;
+                }
+                (step * m).min(90.0)
+            }
+        };
+        Bins { width }
+    }
+
+    /// The edges, from 0 to 90.
+    pub fn edges(&self) -> Vec<f64> {
+        let mut e = vec![0.0];
+        let mut k = 1.0;
+        while (k - 0.5) * self.width < 90.0 {
+            e.push((k - 0.5) * self.width);
+            k += 1.0;
+        }
+        e.push(90.0);
+        e
+    }
+
+    /// The number of bins.
+    pub fn len(&self) -> usize {
+        self.edges().len() - 1
+    }
+
+    /// Always false: there is at least one bin.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The bin of an angle in degrees (clamped to 0..=90).
+    pub fn index(&self, theta_deg: f64) -> usize {
+        let k = ((theta_deg.max(0.0) + EDGE_SLACK_DEG) / self.width + 0.5).floor();
+        (k as usize).min(self.len() - 1)
+    }
+}
 
 /// Names of the body axes.
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -80,18 +136,6 @@ pub fn abs_cos_to_z(r: &Matrix, axis: usize) -> f64 {
     r[2][axis].abs().min(1.0)
 }
 
-/// The histogram bin of an angle in degrees (clamped to 0..=90).
-pub fn bin(theta_deg: f64) -> usize {
-    ((theta_deg.max(0.0) + EDGE_SLACK_DEG) / BIN_DEG)
-        .floor()
-        .min((BINS - 1) as f64) as usize
-}
-
-/// The lower and upper edge of each bin, in degrees.
-pub fn bin_edges() -> [f64; BINS + 1] {
-    std::array::from_fn(|i| i as f64 * BIN_DEG)
-}
-
 /// Statistics of a set of axis angles.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AngleStats {
@@ -100,20 +144,32 @@ pub struct AngleStats {
     pub mean_angle_deg: Option<f64>,
     /// Mean of P2(cos θ); `null` without particles.
     pub order_parameter_p2: Option<f64>,
-    /// Particles per bin of [`BIN_DEG`] degrees from 0.
-    pub histogram: [u64; BINS],
+    /// Particles per bin (see [`Bins`] and `bin_edges`).
+    pub histogram: Vec<u64>,
 }
 
 /// Sums towards an [`AngleStats`].
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone)]
 pub struct Accumulator {
     n: u64,
     sum_theta_deg: f64,
     sum_p2: f64,
-    histogram: [u64; BINS],
+    bins: Bins,
+    histogram: Vec<u64>,
 }
 
 impl Accumulator {
+    /// Nothing added yet, histogram in `bins`.
+    pub fn new(bins: Bins) -> Accumulator {
+        Accumulator {
+            n: 0,
+            sum_theta_deg: 0.0,
+            sum_p2: 0.0,
+            bins,
+            histogram: vec![0; bins.len()],
+        }
+    }
+
     /// Adds one axis of |cos θ| = `abs_cos` to z.
     pub fn add(&mut self, abs_cos: f64) {
         let c = abs_cos.abs().min(1.0);
@@ -121,7 +177,7 @@ impl Accumulator {
         self.n += 1;
         self.sum_theta_deg += theta;
         self.sum_p2 += 1.5 * c * c - 0.5;
-        self.histogram[bin(theta)] += 1;
+        self.histogram[self.bins.index(theta)] += 1;
     }
 
     /// Adds the shape axis `axis` of a body turned by `r`.
@@ -134,7 +190,7 @@ impl Accumulator {
         self.n += other.n;
         self.sum_theta_deg += other.sum_theta_deg;
         self.sum_p2 += other.sum_p2;
-        for (a, b) in self.histogram.iter_mut().zip(other.histogram) {
+        for (a, b) in self.histogram.iter_mut().zip(&other.histogram) {
             *a += b;
         }
     }
@@ -146,7 +202,7 @@ impl Accumulator {
             particles: self.n,
             mean_angle_deg: mean(self.sum_theta_deg),
             order_parameter_p2: mean(self.sum_p2),
-            histogram: self.histogram,
+            histogram: self.histogram.clone(),
         }
     }
 }
@@ -182,8 +238,10 @@ pub struct SpeciesOrientation {
 pub struct Orientation {
     /// What the angle is measured between.
     pub angle: &'static str,
-    /// Width of the histogram bins, in degrees, from 0.
+    /// Width of the histogram bins, in degrees (see [`Bins`]).
     pub bin_deg: f64,
+    /// Their edges, from 0 to 90 degrees.
+    pub bin_edges: Vec<f64>,
     /// Per species, in scene order.
     pub species: Vec<SpeciesOrientation>,
     /// Over all particles together.
@@ -195,18 +253,27 @@ pub struct Orientation {
 pub fn measure(bodies: &[Body], particles: &[Particle]) -> Orientation {
     let axes: Vec<Option<(usize, AxisKind)>> =
         bodies.iter().map(|b| shape_axis(b.extent)).collect();
-    let mut acc = vec![Accumulator::default(); bodies.len()];
+    // Bins aligned to the finest lattice of a species with an axis.
+    let bins = Bins::for_steps(
+        bodies
+            .iter()
+            .zip(&axes)
+            .filter(|(_, a)| a.is_some())
+            .filter_map(|(b, _)| b.rule.map(|r| r.lattice.step_deg)),
+    );
+    let mut acc = vec![Accumulator::new(bins); bodies.len()];
     for p in particles {
         let s = p.species as usize;
         if let Some((axis, _)) = axes[s] {
             acc[s].add_rotation(&rotation(bodies[s].rule.as_ref(), p.orient), axis);
         }
     }
-    let mut all = Accumulator::default();
+    let mut all = Accumulator::new(bins);
     acc.iter().for_each(|a| all.merge(a));
     Orientation {
         angle: "between each particle's shape axis (the long axis of a needle or rod, the normal of a platelet; spheres and cubes have none) and the box z axis, 0..90 degrees",
-        bin_deg: BIN_DEG,
+        bin_deg: bins.width,
+        bin_edges: bins.edges(),
         species: bodies
             .iter()
             .zip(&acc)
@@ -300,14 +367,37 @@ mod tests {
     }
 
     #[test]
-    fn bins_are_five_degrees_and_edges_go_up() {
-        assert_eq!(bin(0.0), 0);
-        assert_eq!(bin(4.99), 0);
-        assert_eq!(bin(5.0), 1);
-        assert_eq!(bin(45.0 - 1e-12), 9);
-        assert_eq!(bin(89.9), 17);
-        assert_eq!(bin(90.0), 17);
-        assert_eq!(bin_edges()[BINS], 90.0);
+    fn bins_are_centred_on_the_lattice_and_edges_go_up() {
+        let five = Bins::for_steps([]);
+        assert_eq!(five.width, 5.0);
+        let e = five.edges();
+        assert_eq!(
+            (e[0], e[1], e[2], *e.last().unwrap()),
+            (0.0, 2.5, 7.5, 90.0)
+        );
+        assert_eq!(five.len(), 19);
+        assert_eq!(five.index(0.0), 0);
+        assert_eq!(five.index(2.49), 0);
+        assert_eq!(five.index(2.5), 1);
+        assert_eq!(five.index(90.0), 18);
+        // A 10 degree lattice: bins centred on 0, 10, ..., 90.
+        let ten = Bins::for_steps([15, 10]);
+        assert_eq!((ten.width, ten.len()), (10.0, 10));
+        for k in 0..=9 {
+            assert_eq!(ten.index(10.0 * k as f64 - 1e-12), k);
+            assert_eq!(ten.index(10.0 * k as f64 + 4.9), k);
+        }
+        // Finer steps: an odd multiple of at least 5 degrees, whose edges
+        // are never multiples of the step.
+        for step in [1u32, 2, 3, 4, 6, 8, 9, 12, 45, 120] {
+            let b = Bins::for_steps([step]);
+            assert!(b.width >= 5.0 && b.width <= 90.0, "{step}: {b:?}");
+            let e = b.edges();
+            assert!(e.windows(2).all(|w| w[0] < w[1]), "{step}: {e:?}");
+            for edge in &e[1..e.len() - 1] {
+                assert!(edge % step as f64 != 0.0, "{step}: edge {edge}");
+            }
+        }
     }
 
     #[test]
@@ -354,7 +444,7 @@ mod tests {
         for s in o.species.iter().map(|s| &s.stats).chain([&o.all]) {
             assert!(close(s.order_parameter_p2, -0.5, 1e-12), "{s:?}");
             assert!(close(s.mean_angle_deg, 90.0, 1e-9), "{s:?}");
-            assert_eq!(s.histogram[BINS - 1], s.particles);
+            assert_eq!(*s.histogram.last().unwrap(), s.particles);
         }
         assert_eq!(o.species[0].axis, Some("x"));
         assert_eq!(o.species[0].axis_kind, Some(AxisKind::Long));
@@ -373,8 +463,10 @@ mod tests {
             .map(|(i, &a)| particle(i as u32, 0, lat.index([a, 0, 0])))
             .collect();
         let o = measure(&bodies, &ps);
-        let h = o.all.histogram;
-        assert_eq!((h[0], h[6], h[9], h[12]), (1, 1, 1, 1), "{h:?}");
+        // 15 degree bins centred on 0, 15, 30, ...
+        assert_eq!(o.bin_deg, 15.0);
+        let h = &o.all.histogram;
+        assert_eq!((h[0], h[2], h[3], h[4]), (1, 1, 1, 1), "{h:?}");
         let p2 = |deg: f64| 1.5 * deg.to_radians().cos().powi(2) - 0.5;
         let want = (p2(0.0) + p2(30.0) + p2(45.0) + p2(60.0)) / 4.0;
         assert!(close(o.all.order_parameter_p2, want, 1e-12));
@@ -386,10 +478,12 @@ mod tests {
         // Exact uniform rotations: |cos θ| is uniform on 0..1, so
         // S = 0 (standard deviation of P2 is 1/√5, so the standard error
         // over 100 000 is 0.0014), mean θ = 1 rad, and bin k holds the
-        // fraction cos(5k°) − cos(5k° + 5°).
+        // fraction cos(lo) − cos(hi) of its edges.
         let n = 100_000;
         let mut rng = stream(11, 12, 13);
-        let mut acc = Accumulator::default();
+        let bins = Bins::for_steps([]);
+        let edges = bins.edges();
+        let mut acc = Accumulator::new(bins);
         for _ in 0..n {
             acc.add_rotation(&uniform_rotation(&mut rng), 0);
         }
@@ -397,10 +491,7 @@ mod tests {
         assert!(close(s.order_parameter_p2, 0.0, 0.01), "{s:?}");
         assert!(close(s.mean_angle_deg, 1f64.to_degrees(), 0.3), "{s:?}");
         for (k, &c) in s.histogram.iter().enumerate() {
-            let (lo, hi) = (
-                (k as f64 * BIN_DEG).to_radians(),
-                ((k + 1) as f64 * BIN_DEG).to_radians(),
-            );
+            let (lo, hi) = (edges[k].to_radians(), edges[k + 1].to_radians());
             let expect = n as f64 * (lo.cos() - hi.cos());
             let sigma = expect.sqrt();
             assert!(
@@ -446,7 +537,8 @@ mod tests {
         assert_eq!(json["species"][0]["particles"], 0);
         assert_eq!(
             json["species"][0]["histogram"].as_array().unwrap().len(),
-            BINS
+            Bins::for_steps([]).len()
         );
+        assert_eq!(json["bin_edges"].as_array().unwrap().len(), 20);
     }
 }
