@@ -15,6 +15,8 @@ mod suite {
     mod hardening;
     mod invariants;
     mod parallel;
+    mod provenance;
+    mod reporting;
     mod rotation;
     mod shapes;
     mod sleeping;

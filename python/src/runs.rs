@@ -162,6 +162,7 @@ fn run_in_memory(
         stop: engine.stop_reason(),
         backing: "memory".into(),
         threads: Some(threads),
+        builds: vec![voxpack::provenance::Build::this()],
     };
     let packing = RawPacking::new(engine, None, None, text, facts);
     box_full_warning(py, &packing)?;
@@ -198,12 +199,13 @@ fn drive_session(
                 resume_call(&dir)
             ),
         )),
-        Outcome::Finished { stop, wall } => {
+        Outcome::Finished { stop, wall, .. } => {
             let facts = RunFacts {
                 wall_seconds: wall,
                 stop: Some(stop),
                 backing: session.backing_name().into(),
                 threads: Some(session.threads()),
+                builds: session.builds().to_vec(),
             };
             let (folder, engine) = session.into_parts();
             let packing = RawPacking::new(engine, Some(dir), Some(folder), text, facts);
@@ -241,6 +243,7 @@ fn facts_of(state: &voxpack::checkpoint::RunState) -> RunFacts {
         }
         .into(),
         threads: None,
+        builds: state.builds.clone(),
     }
 }
 

@@ -79,7 +79,7 @@ impl Progress for Watch {
         self.tick(s.engine());
     }
 
-    fn ended(&mut self) {
+    fn ended(&mut self, _: &Session) {
         self.close();
     }
 }

@@ -4,8 +4,8 @@
 //! run (finished or not) to more steps.
 
 use super::ResumeArgs;
-use super::common::{checkpoint_spec, one_line, shell_word, threads_arg};
-use super::drive::{drive_and_report, install_interrupt};
+use super::common::{checkpoint_spec, one_line, pick_threads, shell_word, threads_arg};
+use super::drive::{Reporting, drive_and_report, install_interrupt};
 use anyhow::bail;
 use voxpack::StopReason;
 use voxpack::run::{RunFolder, Session};
@@ -15,16 +15,24 @@ pub fn resume(args: ResumeArgs) -> anyhow::Result<()> {
 }
 
 fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
+    let how = Reporting::from_args(&args.report)?;
     let interrupt = install_interrupt()?;
-    let threads = threads_arg(args.threads)?;
+    let given = threads_arg(args.threads)?;
+    // Without --threads, one until the engine's slabs are known.
+    let threads = given.unwrap_or(1);
     if args.steps == Some(0) {
         bail!("--steps 0: give at least 1");
     }
     let dir = &args.dir;
     let folder = RunFolder::open(dir)?;
     let resumed = folder.load()?;
+    // Printed under --quiet too: they say what was done to the folder's
+    // files, and what its result may differ by.
     for note in &resumed.notes {
         eprintln!("note: {note}");
+    }
+    if let Some(w) = voxpack::provenance::resume_warning(&resumed.state.builds) {
+        eprintln!("warning: {}: {w}", dir.display());
     }
     let (state, mut engine) = (resumed.state, resumed.engine);
     engine.set_threads(threads)?;
@@ -50,18 +58,33 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
     } else if let Some(stop) = engine.stop_reason()
         && folder.has_results()
     {
-        say!(
-            "{}: the run finished at step {step} ({stop}); nothing to do, its results are in the folder. \
-             To go on, add --steps N or --until N.",
-            dir.display()
-        );
+        if how.json {
+            return super::json::print(&serde_json::json!({
+                "command": "resume",
+                "dir": dir.display().to_string(),
+                "outcome": "already_finished",
+                "stop": {"kind": stop.kind(), "reason": stop.to_string()},
+                "step": step,
+                "exit_code": 0,
+            }));
+        }
+        if how.talks() {
+            say!(
+                "{}: the run finished at step {step} ({stop}); nothing to do, its results are in the folder. \
+                 To go on, add --steps N or --until N.",
+                dir.display()
+            );
+        }
         return Ok(());
     }
     // A finished run stopped before its results were written goes on to
     // write them (no step is done).
     let mut session = Session::resume(folder, engine, &state, threads, &spec, target);
+    let talk = how.talks() && session.engine().stop_reason().is_none();
+    let reason = pick_threads(&mut session, given, talk)?;
+    let threads = session.threads();
     let e = session.engine();
-    if e.stop_reason().is_none() && !args.quiet {
+    if e.stop_reason().is_none() && how.talks() {
         eprintln!(
             "resuming {} at step {step} ({} of {} particles in) on {threads} thread(s), to at most step {}{}",
             shell_word(dir),
@@ -79,5 +102,5 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
         // Record the new limit at once, so that a later resume goes on to it.
         session.checkpoint()?;
     }
-    drive_and_report(session, &interrupt, args.quiet)
+    drive_and_report(session, &interrupt, how, "resume", reason)
 }

@@ -42,6 +42,8 @@ pub struct RunInfo {
     pub backing: String,
     /// Threads the run used.
     pub threads: usize,
+    /// The builds that wrote the run's checkpoints, oldest first.
+    pub builds: Vec<crate::provenance::Build>,
 }
 
 /// What the summary says of a run, finished or not: [`RunInfo`] where the
@@ -54,6 +56,9 @@ pub struct RunFacts {
     pub stop: Option<StopReason>,
     pub backing: String,
     pub threads: Option<usize>,
+    /// The builds that wrote the run's checkpoints, oldest first (empty
+    /// for a folder of a build that did not record them).
+    pub builds: Vec<crate::provenance::Build>,
 }
 
 impl From<&RunInfo> for RunFacts {
@@ -63,14 +68,40 @@ impl From<&RunInfo> for RunFacts {
             stop: Some(i.stop),
             backing: i.backing.clone(),
             threads: Some(i.threads),
+            builds: i.builds.clone(),
         }
     }
 }
 
-/// The files a call of [`write_results`] wrote, in the order written.
+/// The files a call of [`write_results`] wrote, in the order written, and
+/// the packing fractions of its summary (for the caller's last line).
 #[derive(Debug, Clone, Default)]
 pub struct Written {
     pub files: Vec<PathBuf>,
+    pub fractions: Fractions,
+}
+
+/// The packing fractions a run reports at its end (see
+/// [`crate::stats::BedStats`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Fractions {
+    /// Solid over the voxels of the box (not fixed).
+    pub box_fraction: f64,
+    /// Solid fraction of the layers below the mean surface.
+    pub bed_fraction: f64,
+    /// Solid fraction of the bulk region; `None` when the margin leaves no
+    /// region.
+    pub bulk_fraction: Option<f64>,
+}
+
+impl Fractions {
+    pub fn of(m: &Measures) -> Fractions {
+        Fractions {
+            box_fraction: m.bed.box_fraction,
+            bed_fraction: m.bed.bed_fraction,
+            bulk_fraction: m.bed.bulk.as_ref().map(|b| b.fraction),
+        }
+    }
 }
 
 /// File names of the results.
@@ -125,6 +156,9 @@ pub fn write_measured(
         Some((gm, gnames, groups)) => (gm, gnames, Some(groups.as_slice())),
         None => (m, &names, None),
     };
+    // The pictures' length unit: voxels. A scene's physical unit plugs in
+    // here (chart::LengthUnit's name and length per voxel).
+    let unit = chart::LengthUnit::default();
     let mut written = Written::default();
     let mut put = |name: &str,
                    body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>|
@@ -163,15 +197,16 @@ pub fn write_measured(
         };
         let sampled = picture::sample(&packing, &index, plane, picture::fit(w, h).1);
         for (name, by) in [(by_id, ColourBy::Id), (by_species, ColourBy::Species)] {
-            let figure = picture::slice_figure_grouped(&packing, &sampled, by, gnames, groups);
+            let figure =
+                picture::slice_figure_grouped(&packing, &sampled, by, gnames, groups, &unit);
             put(name, &mut |w| figure.write_png(w))?;
         }
     }
     drop(index);
     let open = |x, y| packing.fixed.is_none_or(|f| f.open(x, y));
-    let figure = picture::height_figure_over(d, &m.heights, &m.surface, &open);
+    let figure = picture::height_figure_over(d, &m.heights, &m.surface, &open, &unit);
     put(HEIGHTMAP_PNG, &mut |w| figure.write_png(w))?;
-    let chart = picture::profile_chart(gm, gnames, d);
+    let chart = picture::profile_chart(gm, gnames, d, &unit);
     put(PROFILE_PNG, &mut |w| chart.write(w))?;
     let (_, bulk) = stats::contacts::coordination_counts(&packing, m);
     let chart = picture::coordination_chart(m, &bulk);
@@ -188,6 +223,7 @@ pub fn write_measured(
         w.write_all(b"\n")
     })?;
     atomic::sync_dir(dir)?;
+    written.fractions = Fractions::of(m);
     Ok(written)
 }
 
@@ -231,6 +267,7 @@ count = 20
             stop,
             backing: "memory".into(),
             threads: 1,
+            builds: Vec::new(),
         };
         (engine, info)
     }
@@ -352,16 +389,16 @@ count = 20
         ] {
             let (w, h, c) = png_size(&out.join(f));
             assert!(
-                w > 600 && h > 600 && c == png::ColorType::Rgb,
+                w >= 1200 && h >= 1200 && c == png::ColorType::Rgb,
                 "{f}: {w} x {h}"
             );
         }
         for f in [PROFILE_PNG, COORDINATION_PNG] {
-            assert_eq!(png_size(&out.join(f)), (640, 400, png::ColorType::Rgb));
+            assert_eq!(png_size(&out.join(f)), (1280, 800, png::ColorType::Rgb));
         }
         assert_eq!(
             png_size(&out.join(ORIENTATION_PNG)),
-            (640, 400, png::ColorType::Rgb)
+            (1280, 800, png::ColorType::Rgb)
         );
 
         // No temporary file is left.
@@ -412,7 +449,11 @@ count = 10
         let mut rdr = ::csv::Reader::from_path(out.join(PARTICLES_CSV)).unwrap();
         let rows: Vec<::csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
         assert_eq!(rows.len(), n);
-        let mut from_table = [0u64; orientation::BINS];
+        let bins = orientation::Bins::for_steps(
+            (0..engine.setup().classes().len() as u16)
+                .filter_map(|s| engine.catalog().rule(s).map(|r| r.lattice.step_deg)),
+        );
+        let mut from_table = vec![0u64; bins.len()];
         let mut turned = 0;
         for r in &rows {
             let [w, x, y, z]: [f64; 4] = std::array::from_fn(|k| r[9 + k].parse().unwrap());
@@ -424,7 +465,7 @@ count = 10
             if &r[2] == "plates" {
                 // Row z of the rotation's column z: 1 − 2(x² + y²).
                 let cos = (1.0 - 2.0 * (x * x + y * y)).abs().min(1.0);
-                from_table[orientation::bin(cos.acos().to_degrees())] += 1;
+                from_table[bins.index(cos.acos().to_degrees())] += 1;
                 turned += usize::from(w < 1.0 - 1e-12);
             } else {
                 assert_eq!([w, x, y, z], [1.0, 0.0, 0.0, 0.0]);
@@ -432,34 +473,38 @@ count = 10
         }
         assert!(turned > plates / 2, "{turned} of {plates} plates turned");
 
-        // orientation.csv: a row per 5° bin; the species columns add up to
+        // orientation.csv: a row per bin; the species columns add up to
         // the total, and the totals to the particle count.
         let mut rdr = ::csv::Reader::from_path(out.join(ORIENTATION_CSV)).unwrap();
         assert_eq!(
             rdr.headers().unwrap(),
             vec!["angle_lo_deg", "angle_hi_deg", "plates", "beads", "total"]
         );
-        let bins: Vec<Vec<f64>> = rdr
+        let rows_of_bins: Vec<Vec<f64>> = rdr
             .records()
             .map(|r| r.unwrap().iter().map(|c| c.parse().unwrap()).collect())
             .collect();
-        assert_eq!(bins.len(), orientation::BINS);
+        assert_eq!(rows_of_bins.len(), bins.len());
+        let edges = bins.edges();
         let mut total = 0.0;
-        for (k, b) in bins.iter().enumerate() {
-            assert_eq!((b[0], b[1]), (5.0 * k as f64, 5.0 * (k + 1) as f64));
+        for (k, b) in rows_of_bins.iter().enumerate() {
+            assert_eq!((b[0], b[1]), (edges[k], edges[k + 1]));
             assert_eq!(b[2] + b[3], b[4]);
             assert_eq!(b[2], from_table[k] as f64, "bin {k}");
             total += b[4];
         }
         // Beads are spheres: no shape axis, never counted.
         assert_eq!(total, plates as f64);
-        assert!(bins.iter().all(|b| b[3] == 0.0));
+        assert!(rows_of_bins.iter().all(|b| b[3] == 0.0));
 
         // summary.json: the orientation block.
         let text = std::fs::read_to_string(out.join(SUMMARY_JSON)).unwrap();
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
         let o = &v["orientation"];
-        assert_eq!(o["bin_deg"], 5.0);
+        // The plates turn on a 15 degree lattice: bins of 15 degrees.
+        assert_eq!(o["bin_deg"], 15.0);
+        assert_eq!(bins.width, 15.0);
+        assert_eq!(o["bin_edges"].as_array().unwrap().len(), bins.len() + 1);
         assert_eq!(o["all"]["particles"].as_u64().unwrap(), plates as u64);
         let (sp, sb) = (&o["species"][0], &o["species"][1]);
         assert_eq!(
@@ -495,7 +540,7 @@ count = 10
         // orientation.png decodes.
         assert_eq!(
             png_size(&out.join(ORIENTATION_PNG)),
-            (640, 400, png::ColorType::Rgb)
+            (1280, 800, png::ColorType::Rgb)
         );
     }
 

@@ -9,7 +9,7 @@ use super::folder::RunFolder;
 use crate::checkpoint::{self, RunMeta, RunState, Schedule};
 use crate::engine::{Engine, StopReason};
 use crate::error::{Error, Result};
-use crate::output::{RunInfo, write_results};
+use crate::output::{Fractions, RunInfo, write_results};
 use crate::scene::CheckpointSpec;
 use std::path::Path;
 use std::sync::Arc;
@@ -48,7 +48,7 @@ pub trait Progress {
     fn stepped(&mut self, _session: &Session) {}
     /// The stepping is over (the run stopped or was interrupted); called
     /// before the last checkpoint is written.
-    fn ended(&mut self) {}
+    fn ended(&mut self, _session: &Session) {}
 }
 
 /// A [`Progress`] that shows nothing.
@@ -59,8 +59,12 @@ impl Progress for () {}
 pub enum Outcome {
     /// The run reached its stop rule; the final checkpoint and the results
     /// are written. `wall` is the run's wall-clock seconds over all its
-    /// sessions, up to the results.
-    Finished { stop: StopReason, wall: f64 },
+    /// sessions, up to the results; `fractions` those of its summary.
+    Finished {
+        stop: StopReason,
+        wall: f64,
+        fractions: Fractions,
+    },
     /// An [`Interrupt`] stopped it after `step`, whose checkpoint is
     /// written.
     Interrupted { step: u64 },
@@ -135,6 +139,7 @@ impl Session {
             shape_files: state.shape_files.clone(),
             wall_seconds: state.wall_seconds,
             checkpoints: state.checkpoints,
+            builds: state.builds.clone(),
         };
         let schedule = Schedule::new(spec.every_steps, spec.every_seconds);
         Session::new(folder, engine, meta, schedule, threads, Some(step))
@@ -155,6 +160,14 @@ impl Session {
         self.threads
     }
 
+    /// Runs the sweep on `threads` threads from the next step (the result
+    /// does not depend on it).
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.engine.set_threads(threads)?;
+        self.threads = threads;
+        Ok(())
+    }
+
     /// Whether the settled rule can stop the run.
     pub fn settle_rule(&self) -> bool {
         self.meta.settle_rule
@@ -173,6 +186,12 @@ impl Session {
     /// The run's wall-clock seconds so far, over all its sessions.
     pub fn wall(&self) -> f64 {
         self.wall_before + self.start.elapsed().as_secs_f64()
+    }
+
+    /// The builds of voxpack that wrote the run's checkpoints, oldest
+    /// first.
+    pub fn builds(&self) -> &[crate::provenance::Build] {
+        &self.meta.builds
     }
 
     /// Where the box lives: `"mmap"` or `"memory"`.
@@ -199,6 +218,7 @@ impl Session {
         match checkpoint::save(self.folder.path(), &mut self.engine, &self.meta) {
             Ok(saved) => {
                 self.meta.checkpoints = saved.state.checkpoints;
+                self.meta.builds = saved.state.builds;
                 self.costs.push(saved.seconds);
                 self.saved_step = Some(step);
                 self.schedule.written();
@@ -232,7 +252,7 @@ pub fn drive(
         s.engine.step_once();
         let step = s.engine.step();
         if interrupt.requested() {
-            progress.ended();
+            progress.ended(s);
             s.checkpoint()?;
             return Ok(Outcome::Interrupted { step });
         }
@@ -241,7 +261,7 @@ pub fn drive(
         }
         progress.stepped(s);
     }
-    progress.ended();
+    progress.ended(s);
     let stop = s
         .engine
         .stop_reason()
@@ -255,7 +275,12 @@ pub fn drive(
         stop,
         backing: s.backing_name().to_string(),
         threads: s.threads,
+        builds: s.meta.builds.clone(),
     };
-    write_results(s.folder.path(), &s.engine, &info)?;
-    Ok(Outcome::Finished { stop, wall })
+    let written = write_results(s.folder.path(), &s.engine, &info)?;
+    Ok(Outcome::Finished {
+        stop,
+        wall,
+        fractions: written.fractions,
+    })
 }

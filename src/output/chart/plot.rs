@@ -50,6 +50,8 @@ pub struct Chart {
     pub y_range: Option<(f64, f64)>,
     pub x_tick_step: Option<f64>,
     pub y_tick_step: Option<f64>,
+    /// A line in the middle of the plot area: why a chart shows no data.
+    pub note: Option<String>,
     series: Vec<Series>,
 }
 
@@ -109,7 +111,7 @@ impl Frame {
 }
 
 impl Chart {
-    /// An empty chart of 640 × 400 px.
+    /// An empty chart of 1280 × 800 px.
     pub fn new(
         title: impl Into<String>,
         x_label: impl Into<String>,
@@ -119,14 +121,22 @@ impl Chart {
             title: title.into(),
             x_label: x_label.into(),
             y_label: y_label.into(),
-            width: 640,
-            height: 400,
+            width: 1280,
+            height: 800,
             x_range: None,
             y_range: None,
             x_tick_step: None,
             y_tick_step: None,
+            note: None,
             series: Vec::new(),
         }
+    }
+
+    /// Writes `text` in the middle of the plot area: a chart without data
+    /// says why it has none.
+    pub fn note(mut self, text: impl Into<String>) -> Chart {
+        self.note = Some(text.into());
+        self
     }
 
     /// Sets the picture's size in px.
@@ -349,7 +359,7 @@ impl Chart {
                         if w.iter().all(|p| p[0].is_finite() && p[1].is_finite()) {
                             let a = [f.px(w[0][0]), f.py(w[0][1])];
                             let b = [f.px(w[1][0]), f.py(w[1][1])];
-                            c.line(a, b, 2, s.colour, clip);
+                            c.line(a, b, 3, s.colour, clip);
                         }
                     }
                     if let [p] = points.as_slice() {
@@ -385,6 +395,17 @@ impl Chart {
         draw_axes(&mut c, &f.area(), &x_ticks, &y_ticks, &self.titles());
 
         self.legend(&mut c, &f);
+        if let Some(note) = &self.note {
+            let y = f.top + (f.height - LABEL_FONT.character_size.height as i64) / 2;
+            c.text(
+                note,
+                &LABEL_FONT,
+                f.left + f.width / 2,
+                y,
+                Anchor::Centre,
+                INK,
+            );
+        }
         c
     }
 
