@@ -42,6 +42,7 @@ pub mod shape;
 pub mod sizes;
 pub mod sprite;
 pub mod stats;
+pub mod units;
 
 pub use engine::{Engine, MoveCounts, StopReason, Timing};
 pub use error::{Error, Result};
@@ -50,6 +51,7 @@ pub use particle::Particle;
 pub use scene::{Scene, Setup};
 pub use shape::{ShapeSpec, VoxelMap};
 pub use sprite::Sprite;
+pub use units::Units;
 
 /// The engine internals that benches and tests drive directly: the sweep
 /// kernel of one slab and the trial moves. Not a supported interface: it

@@ -26,3 +26,13 @@ pub const MAX_THREADS: usize = 1024;
 /// The longest checkpoint interval by time, in seconds (about 31.7 years):
 /// far past any run, and well inside what a `Duration` holds.
 pub const MAX_CHECKPOINT_SECONDS: f64 = 1e9;
+
+/// The smallest and the largest `[box] voxel_size`: every length written
+/// (a box side of up to [`MAX_BOX_SIDE`] voxels times the size) stays a
+/// finite, normal number in every header.
+pub const MIN_VOXEL_SIZE: f64 = 1e-30;
+pub const MAX_VOXEL_SIZE: f64 = 1e30;
+
+/// The longest `[box] unit`, in characters (ASCII letters, digits, `_`,
+/// `.`, `-`): it is written unquoted into headers and file comments.
+pub const MAX_UNIT_CHARS: usize = 16;

@@ -20,5 +20,6 @@ mod suite {
     mod sleeping;
     mod stats;
     mod stats_cli;
+    mod units;
     mod voxelise_once;
 }

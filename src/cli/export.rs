@@ -1,11 +1,12 @@
 //! `voxpack export DIR`: writes the box of a run folder, or a region of
-//! it, as raw + `.nhdr` + `.mhd`, `.npy` or legacy `.vtk`, as occupancy,
-//! particle labels or species, streamed slab by slab within a memory
-//! budget.
+//! it, as raw + `.nhdr` + `.mhd`, `.npy`, `.vti` or legacy `.vtk`, as
+//! occupancy, pore space, particle labels or species, streamed slab by
+//! slab within a memory budget.
 
 use super::common::one_line;
 use clap::ValueEnum;
 use std::path::PathBuf;
+use voxpack::export::particles::ParticleFormat;
 use voxpack::export::{self, Data, Format, Request};
 use voxpack::human::human_bytes;
 use voxpack::run::RunFolder;
@@ -16,10 +17,18 @@ use voxpack::stats::{Packing, Region, RegionSpec};
 pub enum FormatArg {
     /// STEM.raw with the headers STEM.nhdr (NRRD) and STEM.mhd (MetaImage).
     Raw,
-    /// STEM.npy (NumPy).
+    /// STEM.npy (NumPy), shape (nz, ny, nx): a[z, y, x].
     Npy,
+    /// STEM.npy, the same bytes in Fortran order, shape (nx, ny, nz): a[x, y, z].
+    NpyXyz,
+    /// STEM.vti, VTK XML ImageData (ParaView, PyVista), one cell per voxel.
+    Vti,
     /// STEM.vtk, legacy VTK structured points (at most 2^26 voxels).
     Vtk,
+    /// STEM.xyz (default STEM: DIR/particles): the particles as extended XYZ (OVITO, ASE).
+    Xyz,
+    /// STEM.lammpstrj (default STEM: DIR/particles): the particles as a LAMMPS dump.
+    Lammps,
 }
 
 /// What each voxel holds.
@@ -27,6 +36,8 @@ pub enum FormatArg {
 pub enum DataArg {
     /// u8: 1 solid, 0 void.
     Occupancy,
+    /// bool (u8 0/1): 1 void (pore space), 0 solid; PoreSpy's convention.
+    Pores,
     /// u32: particle id + 1 (the id of particles.csv), 0 void.
     Labels,
     /// u8: species index + 1 (scene order), 0 void.
@@ -90,6 +101,7 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
     };
     let data = match args.data {
         DataArg::Occupancy => Data::Occupancy,
+        DataArg::Pores => Data::Pores,
         DataArg::Labels => Data::Labels,
         DataArg::Species => Data::Species,
     };
@@ -110,15 +122,38 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
         };
         dir.join(name)
     });
-    let formats = args
-        .format
-        .iter()
-        .map(|f| match f {
-            FormatArg::Raw => Format::Raw,
-            FormatArg::Npy => Format::Npy,
-            FormatArg::Vtk => Format::Vtk,
-        })
-        .collect();
+    let (mut formats, mut particle_formats) = (Vec::new(), Vec::new());
+    for f in &args.format {
+        match f {
+            FormatArg::Raw => formats.push(Format::Raw),
+            FormatArg::Npy => formats.push(Format::Npy),
+            FormatArg::NpyXyz => formats.push(Format::NpyXyz),
+            FormatArg::Vti => formats.push(Format::Vti),
+            FormatArg::Vtk => formats.push(Format::Vtk),
+            FormatArg::Xyz => particle_formats.push(ParticleFormat::Xyz),
+            FormatArg::Lammps => particle_formats.push(ParticleFormat::Lammps),
+        }
+    }
+    let particles_stem = args.out.clone().unwrap_or_else(|| dir.join("particles"));
+    if !particle_formats.is_empty() {
+        let start = std::time::Instant::now();
+        let files =
+            export::particles::write(&engine, &particles_stem, &particle_formats, args.overwrite)?;
+        say!(
+            "exported {} particle(s) of {} (lengths in {}, {}) in {:.2} s:",
+            engine.particles().len(),
+            dir.display(),
+            engine.setup().units().unit,
+            engine.setup().units().describe(),
+            start.elapsed().as_secs_f64()
+        );
+        for f in &files {
+            say!("  {}", f.display());
+        }
+        if formats.is_empty() {
+            return Ok(());
+        }
+    }
     let req = Request {
         stem,
         formats,

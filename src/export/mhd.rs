@@ -1,7 +1,9 @@
 //! The MetaImage header (`.mhd`) of a raw volume: read by ParaView, ITK,
 //! 3D Slicer and Fiji/ImageJ. `ObjectType` comes first (readers look for
 //! it to recognise the format) and `ElementDataFile`, naming the raw file
-//! relative to the header, last, as MetaImage requires.
+//! relative to the header, last, as MetaImage requires. MetaImage has no
+//! field for a unit: `ElementSpacing` is the voxel size and a comment line
+//! names its unit.
 
 use super::Volume;
 
@@ -9,6 +11,7 @@ use super::Volume;
 pub fn header(v: &Volume, data_file: &str) -> String {
     let [nx, ny, nz] = v.size;
     let [ox, oy, oz] = v.origin_centre();
+    let s = v.spacing();
     let mut out = String::from("ObjectType = Image\nNDims = 3\n");
     for line in v.comment_lines() {
         out.push_str(&format!("Comment = {line}\n"));
@@ -16,7 +19,7 @@ pub fn header(v: &Volume, data_file: &str) -> String {
     out.push_str(&format!(
         "BinaryData = True\nBinaryDataByteOrderMSB = False\n\
          CompressedData = False\nTransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = {ox} {oy} {oz}\n\
-         CenterOfRotation = 0 0 0\nElementSpacing = 1 1 1\nDimSize = {nx} {ny} {nz}\n\
+         CenterOfRotation = 0 0 0\nElementSpacing = {s} {s} {s}\nDimSize = {nx} {ny} {nz}\n\
          ElementType = {}\nElementDataFile = {data_file}\n",
         v.element.met_type()
     ));

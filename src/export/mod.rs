@@ -4,21 +4,27 @@
 //! | format | files | read by |
 //! |---|---|---|
 //! | `raw` | `STEM.raw` + `STEM.nhdr` ([`nrrd`]) + `STEM.mhd` ([`mhd`]) | ParaView, 3D Slicer, Fiji/ImageJ, ITK |
-//! | `npy` | `STEM.npy` ([`npy`]) | NumPy, so PoreSpy, OpenPNM, scikit-image |
+//! | `npy` | `STEM.npy` ([`npy`], shape (nz, ny, nx)) | NumPy, so PoreSpy, OpenPNM, scikit-image |
+//! | `npy-xyz` | `STEM.npy` (the same bytes, Fortran order, shape (nx, ny, nz)) | NumPy users who index `a[x, y, z]` |
+//! | `vti` | `STEM.vti` ([`vti`], VTK XML ImageData, cell data, appended raw) | ParaView, VisIt, PyVista |
 //! | `vtk` | `STEM.vtk` ([`vtk`], legacy structured points, at most [`vtk::MAX_VOXELS`]) | ParaView, VisIt |
+//! | `xyz`, `lammps` | `STEM.xyz`, `STEM.lammpstrj`: the particles, not the voxels ([`particles`]) | OVITO, ASE; LAMMPS |
 //!
-//! The values ([`Data`]) are occupancy (`u8`: 1 solid, 0 void), particle
-//! labels (`u32`: the particle's id plus 1, 0 void) or species (`u8`: the
-//! species index plus 1, 0 void). Every file holds the region with x fastest, then y, then z
-//! (the box's own order), little-endian except legacy VTK (big-endian by
-//! its definition). Sample (i, j, k) is voxel (x0 + i, y0 + j, z0 + k) of
-//! the box; the headers put it at its centre, (x0 + i + ½, …), the frame
-//! of the centroids in `particles.csv`, with a spacing of 1 voxel.
+//! The values ([`Data`]) are occupancy (`u8`: 1 solid, 0 void), pore space
+//! (boolean: 1 void, 0 solid), particle labels (`u32`: the particle's id
+//! plus 1, 0 void) or species (`u8`: the species index plus 1, 0 void).
+//! Every file holds the region with x fastest, then y, then z (the box's
+//! own order), little-endian except legacy VTK (big-endian by its
+//! definition). Sample (i, j, k) is voxel (x0 + i, y0 + j, z0 + k) of the
+//! box; the headers put it at its centre, (x0 + i + ½, …) voxels, the frame
+//! of the centroids in `particles.csv` (a cell-data `.vti` puts the cell's
+//! corner at (x0 + i, …)), with every position and spacing multiplied by
+//! the scene's voxel size ([`crate::units`]).
 //!
-//! The region is streamed slab by slab: a slab of whole layers of the
-//! region is filled ([`source`]) and written to every file before the
-//! next; the slab is as thick as the memory budget allows. Everything the
-//! export allocates — the slab, the write buffers, the z index of the
+//! The region is streamed slab by slab ([`stream`]): a slab of whole layers
+//! of the region is filled ([`source`]) and written to every file before
+//! the next; the slab is as thick as the memory budget allows. Everything
+//! the export allocates — the slab, the write buffers, the z index of the
 //! particles for labels, small text — stays within the budget, whatever
 //! the box's size. Files are written as `NAME.tmp` and renamed into place
 //! only when all are complete; an existing file is never replaced unless
@@ -27,93 +33,20 @@
 pub mod mhd;
 pub mod npy;
 pub mod nrrd;
+pub mod particles;
 pub mod source;
+mod stream;
+pub mod volume;
+pub mod vti;
 pub mod vtk;
 
+pub use stream::export;
+pub use volume::{Data, Element, Volume};
+
 use crate::error::{Error, Result, Setting};
-use crate::fsio::atomic::{self, AtomicFile, Synced};
 use crate::stats::labels::ZIndex;
 use crate::stats::{Packing, Region};
-use source::Value;
 use std::path::{Path, PathBuf};
-
-/// What each voxel of the export holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Data {
-    /// `u8`: 1 solid, 0 void.
-    Occupancy,
-    /// `u32`: the id of the particle owning the voxel + 1, 0 void.
-    Labels,
-    /// `u8`: the species index (scene order) of the owner + 1, 0 void.
-    Species,
-}
-
-impl Data {
-    /// The name in file names and headers.
-    pub fn name(self) -> &'static str {
-        match self {
-            Data::Occupancy => "occupancy",
-            Data::Labels => "labels",
-            Data::Species => "species",
-        }
-    }
-
-    /// The element type.
-    pub fn element(self) -> Element {
-        match self {
-            Data::Occupancy | Data::Species => Element::U8,
-            Data::Labels => Element::U32,
-        }
-    }
-
-    fn meaning(self) -> &'static str {
-        match self {
-            Data::Occupancy => "1 = solid, 0 = void",
-            Data::Labels => "particle id + 1 (as in particles.csv), 0 = void",
-            Data::Species => "species index + 1 (scene order), 0 = void",
-        }
-    }
-}
-
-/// The element type of an export.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Element {
-    U8,
-    U32,
-}
-
-impl Element {
-    pub fn bytes(self) -> u64 {
-        match self {
-            Element::U8 => 1,
-            Element::U32 => 4,
-        }
-    }
-    pub fn nrrd_type(self) -> &'static str {
-        match self {
-            Element::U8 => "uint8",
-            Element::U32 => "uint32",
-        }
-    }
-    pub fn met_type(self) -> &'static str {
-        match self {
-            Element::U8 => "MET_UCHAR",
-            Element::U32 => "MET_UINT",
-        }
-    }
-    pub fn npy_descr(self) -> &'static str {
-        match self {
-            Element::U8 => "|u1",
-            Element::U32 => "<u4",
-        }
-    }
-    pub fn vtk_type(self) -> &'static str {
-        match self {
-            Element::U8 => "unsigned_char",
-            Element::U32 => "unsigned_int",
-        }
-    }
-}
 
 /// A file format of an export.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -121,62 +54,36 @@ pub enum Format {
     /// `STEM.raw` with the headers `STEM.nhdr` (NRRD) and `STEM.mhd`
     /// (MetaImage).
     Raw,
-    /// `STEM.npy`.
+    /// `STEM.npy`, shape (nz, ny, nx) in C order.
     Npy,
+    /// `STEM.npy`, shape (nx, ny, nz) in Fortran order: the same bytes.
+    NpyXyz,
+    /// `STEM.vti`, VTK XML ImageData with cell data.
+    Vti,
     /// `STEM.vtk`, legacy VTK structured points.
     Vtk,
 }
 
-/// What the headers say about the exported volume.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Volume {
-    pub data: Data,
-    pub element: Element,
-    /// Samples along x, y, z.
-    pub size: [u32; 3],
-    /// The box voxel of sample (0, 0, 0).
-    pub origin: [u32; 3],
-    /// Where it came from, for comment lines.
-    pub source: String,
-}
-
-impl Volume {
-    pub fn new(data: Data, size: [u32; 3], origin: [u32; 3], source: String) -> Volume {
-        Volume {
-            data,
-            element: data.element(),
-            size,
-            origin,
-            source,
+impl Format {
+    /// The extension of its data file.
+    pub fn ext(self) -> &'static str {
+        match self {
+            Format::Raw => "raw",
+            Format::Npy | Format::NpyXyz => "npy",
+            Format::Vti => "vti",
+            Format::Vtk => "vtk",
         }
     }
 
-    /// Samples in the volume.
-    pub fn voxels(&self) -> u64 {
-        self.size.iter().map(|&n| n as u64).product()
-    }
-
-    /// The position of sample (0, 0, 0): the centre of its voxel.
-    pub fn origin_centre(&self) -> [f64; 3] {
-        self.origin.map(|o| o as f64 + 0.5)
-    }
-
-    /// Comment lines for the headers, without line breaks.
-    pub fn comment_lines(&self) -> Vec<String> {
-        let clean = |s: &str| {
-            s.chars()
-                .map(|c| if c.is_control() { ' ' } else { c })
-                .collect::<String>()
-        };
-        let mut lines = vec![format!(
-            "voxpack {}: {}; x fastest, then y, then z",
-            self.data.name(),
-            self.data.meaning()
-        )];
-        if !self.source.is_empty() {
-            lines.push(clean(&self.source));
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Raw => "raw",
+            Format::Npy => "npy",
+            Format::NpyXyz => "npy-xyz",
+            Format::Vti => "vti",
+            Format::Vtk => "vtk",
         }
-        lines
     }
 }
 
@@ -217,7 +124,18 @@ pub struct Report {
 /// Bytes of each file's write buffer.
 pub const WRITE_BUFFER: usize = 64 << 10;
 /// Values byte-swapped at a time for legacy VTK.
-const SWAP_VALUES: usize = 16 << 10;
+pub(crate) const SWAP_VALUES: usize = 16 << 10;
+/// The extensions an export writes, taken off a `--out` that ends in one.
+const EXTENSIONS: [&str; 8] = [
+    "raw",
+    "nhdr",
+    "mhd",
+    "npy",
+    "vtk",
+    "vti",
+    "xyz",
+    "lammpstrj",
+];
 /// Allowance for small allocations: paths, header text, the report.
 pub const SMALL_ALLOCATIONS: u64 = 64 << 10;
 
@@ -238,7 +156,7 @@ impl Plan {
 }
 
 /// The file names of `stem` for `ext`.
-fn with_ext(stem: &Path, ext: &str) -> PathBuf {
+pub(crate) fn with_ext(stem: &Path, ext: &str) -> PathBuf {
     let mut s = stem.as_os_str().to_owned();
     s.push(".");
     s.push(ext);
@@ -248,24 +166,20 @@ fn with_ext(stem: &Path, ext: &str) -> PathBuf {
 /// `stem` without an extension of ours (`vol.npy` → `vol`).
 pub fn clean_stem(stem: &Path) -> PathBuf {
     match stem.extension().and_then(|e| e.to_str()) {
-        Some("raw" | "nhdr" | "mhd" | "npy" | "vtk") => stem.with_extension(""),
+        Some(e) if EXTENSIONS.contains(&e) => stem.with_extension(""),
         _ => stem.to_path_buf(),
     }
 }
 
 /// The files `req` writes: `(path, format)` with `None` for a header.
-fn targets(req: &Request) -> Vec<(PathBuf, Option<Format>)> {
+pub(crate) fn targets(req: &Request) -> Vec<(PathBuf, Option<Format>)> {
     let stem = clean_stem(&req.stem);
     let mut formats = req.formats.clone();
     formats.sort();
     formats.dedup();
     let mut out = Vec::new();
-    for f in &formats {
-        match f {
-            Format::Raw => out.push((with_ext(&stem, "raw"), Some(Format::Raw))),
-            Format::Npy => out.push((with_ext(&stem, "npy"), Some(Format::Npy))),
-            Format::Vtk => out.push((with_ext(&stem, "vtk"), Some(Format::Vtk))),
-        }
+    for &f in &formats {
+        out.push((with_ext(&stem, f.ext()), Some(f)));
     }
     if formats.contains(&Format::Raw) {
         out.push((with_ext(&stem, "nhdr"), None));
@@ -281,7 +195,13 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
     if req.formats.is_empty() {
         return Err(Error::setting(
             Setting::ExportFormat,
-            "none given; give raw, npy or vtk",
+            "none given; give raw, npy, npy-xyz, vti or vtk",
+        ));
+    }
+    if req.formats.contains(&Format::Npy) && req.formats.contains(&Format::NpyXyz) {
+        return Err(Error::setting(
+            Setting::ExportFormat,
+            "npy and npy-xyz both write STEM.npy; give one of them",
         ));
     }
     let r = &req.region;
@@ -372,10 +292,10 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
     }
     let bpv = req.data.element().bytes();
     let data_files = targets(req).iter().filter(|t| t.1.is_some()).count() as u64;
-    let index = if req.data == Data::Occupancy {
-        0
-    } else {
+    let index = if req.data.from_table() {
         ZIndex::bytes_for(packing.particles.len())
+    } else {
+        0
     };
     let swap = if req.formats.contains(&Format::Vtk) {
         (SWAP_VALUES as u64) * bpv
@@ -412,138 +332,5 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
         slab_layers: k,
         slab_bytes: k as u64 * layer,
         fixed_bytes: fixed,
-    })
-}
-
-/// A file being written beside its place, renamed there when all are done.
-struct Open {
-    format: Format,
-    out: AtomicFile,
-}
-
-/// Writes the export `req` of `packing` (see the module documentation).
-pub fn export(packing: &Packing, req: &Request) -> Result<Report> {
-    let plan = plan(packing, req)?;
-    match req.data.element() {
-        Element::U8 => write_all::<u8>(packing, req, &plan),
-        Element::U32 => write_all::<u32>(packing, req, &plan),
-    }
-}
-
-fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<Report> {
-    let r = req.region;
-    let volume = Volume::new(
-        req.data,
-        r.size(),
-        [r.x[0], r.y[0], r.z[0]],
-        req.source.clone(),
-    );
-    let targets = targets(req);
-    // On an error, the files not yet renamed into place are dropped and
-    // remove their temporary files, leaving what was there before.
-    let mut open: Vec<Open> = Vec::new();
-    for (path, format) in &targets {
-        let Some(format) = format else { continue };
-        let mut out = AtomicFile::create(path, WRITE_BUFFER)?;
-        let head: Vec<u8> = match format {
-            Format::Raw => Vec::new(),
-            Format::Npy => npy::header(&volume),
-            Format::Vtk => vtk::header(&volume).into_bytes(),
-        };
-        out.write_all(&head)?;
-        open.push(Open {
-            format: *format,
-            out,
-        });
-    }
-    let index = (req.data != Data::Occupancy).then(|| ZIndex::new(packing));
-    let layer = r.size()[0] as usize * r.size()[1] as usize;
-    let mut slab: Vec<T> = vec![T::default(); plan.slab_layers as usize * layer];
-    let mut swap: Vec<T> = if open.iter().any(|o| o.format == Format::Vtk) {
-        vec![T::default(); SWAP_VALUES]
-    } else {
-        Vec::new()
-    };
-    let mut slabs = 0u32;
-    let mut nonzero = 0u64;
-    let zero = T::default();
-    for z0 in (r.z[0]..r.z[1]).step_by(plan.slab_layers as usize) {
-        let z1 = (z0 + plan.slab_layers).min(r.z[1]);
-        let block = Region {
-            x: r.x,
-            y: r.y,
-            z: [z0, z1],
-        };
-        let cells = block.voxels() as usize;
-        source::fill(packing, index.as_ref(), req.data, &block, &mut slab);
-        let values = &slab[..cells];
-        nonzero += values
-            .iter()
-            .filter(|v| bytemuck::bytes_of(*v) != bytemuck::bytes_of(&zero))
-            .count() as u64;
-        for o in &mut open {
-            match o.format {
-                Format::Raw | Format::Npy => o.out.write_all(bytemuck::cast_slice(values))?,
-                Format::Vtk => {
-                    for chunk in values.chunks(SWAP_VALUES) {
-                        let part = &mut swap[..chunk.len()];
-                        for (s, v) in part.iter_mut().zip(chunk) {
-                            *s = v.to_be();
-                        }
-                        o.out.write_all(bytemuck::cast_slice(part))?;
-                    }
-                }
-            }
-        }
-        slabs += 1;
-    }
-    drop(slab);
-    drop(swap);
-    drop(index);
-    let mut files = Vec::new();
-    for Open { format, mut out } in open.drain(..) {
-        if format == Format::Vtk {
-            out.write_all(b"\n")?;
-        }
-        files.push(out.finish()?);
-    }
-    // The headers of the raw file name it by its file name, relative to
-    // themselves.
-    for (path, format) in &targets {
-        if format.is_some() {
-            continue;
-        }
-        let raw = with_ext(&clean_stem(&req.stem), "raw");
-        let raw_name = raw
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let text = if path.extension().is_some_and(|e| e == "nhdr") {
-            nrrd::header(&volume, &raw_name)
-        } else {
-            mhd::header(&volume, &raw_name)
-        };
-        files.push(Synced::write(path, text.as_bytes())?);
-    }
-    let mut renamed = Vec::with_capacity(files.len());
-    for f in files {
-        renamed.push(f.rename()?);
-    }
-    if let Some(dir) = renamed
-        .first()
-        .and_then(|p| p.parent())
-        .filter(|p| !p.as_os_str().is_empty())
-    {
-        atomic::sync_dir(dir)?;
-    }
-    Ok(Report {
-        files: renamed,
-        region: r,
-        voxels: r.voxels(),
-        data_bytes: r.voxels() * req.data.element().bytes(),
-        slab_layers: plan.slab_layers,
-        slabs,
-        planned_bytes: plan.total(),
-        nonzero,
     })
 }

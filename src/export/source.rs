@@ -1,5 +1,6 @@
 //! The values of a slab of the exported region, filled layer block by
-//! layer block: occupancy unpacked from the box words, or particle ids or
+//! layer block: occupancy or pore space unpacked from the box words, or
+//! particle ids or
 //! species re-drawn from the particle table into the slab (a label view of
 //! the slab only, see [`crate::stats::labels`]).
 
@@ -45,7 +46,9 @@ pub fn fill<T: Value>(
     let cells = block.voxels() as usize;
     let slab = &mut slab[..cells];
     match data {
-        Data::Occupancy => {
+        Data::Occupancy | Data::Pores => {
+            // A pore is a clear bit; fixed voxels are set bits, so solid.
+            let pore = data == Data::Pores;
             let d = packing.dims();
             let words = packing.grid.words();
             let rx = (block.x[1] - block.x[0]) as usize;
@@ -56,13 +59,16 @@ pub fn fill<T: Value>(
                     let out = &mut slab[i..i + rx];
                     for (k, v) in out.iter_mut().enumerate() {
                         let x = block.x[0] as usize + k;
-                        *v = T::from_u32((words[row + x / 64] >> (x % 64) & 1) as u32);
+                        let bit = (words[row + x / 64] >> (x % 64) & 1) as u32;
+                        *v = T::from_u32(bit ^ pore as u32);
                     }
                     i += rx;
                 }
             }
-            // Fixed voxels (container, base) are 255, not 1.
-            labels::draw_fixed(packing, block, slab, T::from_u32(labels::FIXED_U8));
+            if !pore {
+                // Fixed voxels (container, base) are 255, not 1.
+                labels::draw_fixed(packing, block, slab, T::from_u32(labels::FIXED_U8));
+            }
         }
         Data::Labels | Data::Species => {
             slab.fill(T::default());

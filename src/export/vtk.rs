@@ -2,7 +2,8 @@
 //! ParaView and VisIt open directly. Binary legacy VTK is big-endian, so
 //! multi-byte values are byte-swapped on the way out. ParaView reads such
 //! a file whole into memory, so it is written only for boxes up to
-//! [`MAX_VOXELS`] voxels; larger ones go to raw + `.nhdr`/`.mhd` or `.npy`.
+//! [`MAX_VOXELS`] voxels; larger ones go to `.vti`, raw + `.nhdr`/`.mhd`
+//! or `.npy`. The voxels are its points, spaced by the voxel size.
 
 use super::Volume;
 
@@ -14,12 +15,13 @@ pub const MAX_VOXELS: u64 = 1 << 26;
 pub fn header(v: &Volume) -> String {
     let [nx, ny, nz] = v.size;
     let [ox, oy, oz] = v.origin_centre();
+    let s = v.spacing();
     // The title line is at most 256 characters and a single line.
-    let mut title: String = v.comment_lines().join("; ");
-    title.truncate(250);
+    // (Cut at a character, not a byte: a path may hold any.)
+    let title: String = v.comment_lines().join("; ").chars().take(250).collect();
     format!(
         "# vtk DataFile Version 3.0\n{title}\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS {nx} {ny} {nz}\n\
-         ORIGIN {ox} {oy} {oz}\nSPACING 1 1 1\nPOINT_DATA {}\nSCALARS {} {} 1\nLOOKUP_TABLE default\n",
+         ORIGIN {ox} {oy} {oz}\nSPACING {s} {s} {s}\nPOINT_DATA {}\nSCALARS {} {} 1\nLOOKUP_TABLE default\n",
         v.voxels(),
         v.data.name(),
         v.element.vtk_type()

@@ -273,7 +273,8 @@ fn read_csv(path: &Path, bytes: &[u8]) -> Result<RawMap> {
     let mut values = Vec::new();
     let (mut width, mut height) = (0, 0);
     for (i, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
+        // A comment line: the units line of a run's heightmap.csv.
+        if line.trim().is_empty() || line.starts_with('#') {
             continue;
         }
         let mut n = 0;
@@ -338,7 +339,9 @@ mod tests {
     #[test]
     fn csv_values_become_heights_and_are_stored_again() {
         let dir = tempfile::tempdir().unwrap();
-        std::fs::write(dir.path().join("m.csv"), "0,1,2\n3, 4 ,5.2\n").unwrap();
+        // The units line of a heightmap.csv is a comment.
+        let map = "# 1 voxel = 2.5 um; lengths in this table are in voxels\n0,1,2\n3, 4 ,5.2\n";
+        std::fs::write(dir.path().join("m.csv"), map).unwrap();
         let s = spec("m.csv");
         let heights = read(&s, dir.path(), &boxed(3, 2)).unwrap();
         assert_eq!(heights, &[1, 3, 5, 7, 9, 11]);

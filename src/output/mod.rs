@@ -125,10 +125,20 @@ pub fn write_measured(
         None => (m, &names, None),
     };
     let mut written = Written::default();
+    // With units given, every CSV table starts with a line saying what a
+    // voxel is (see Units::csv_line).
+    let units_line = engine.setup().units().csv_line();
     let mut put = |name: &str,
                    body: &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>|
      -> Result<()> {
-        written.files.push(write_atomic(dir, name, body)?);
+        let line = units_line.as_deref().filter(|_| name.ends_with(".csv"));
+        let mut with_line = |w: &mut BufWriter<File>| {
+            if let Some(line) = line {
+                w.write_all(line.as_bytes())?;
+            }
+            body(w)
+        };
+        written.files.push(write_atomic(dir, name, &mut with_line)?);
         Ok(())
     };
     put(PARTICLES_CSV, &mut |w| csv::write_particles(w, engine))?;

@@ -6,6 +6,7 @@ use crate::engine::Engine;
 use crate::scene::Boundary;
 use crate::stats::orientation::{self, Orientation};
 use crate::stats::{BedStats, BulkCoordination, Contacts, Measures, Surface, contacts};
+use crate::units::Units;
 use serde::Serialize;
 
 /// Everything `summary.json` holds.
@@ -14,6 +15,9 @@ pub struct Summary {
     pub seed: u64,
     #[serde(rename = "box")]
     pub box_: BoxSummary,
+    /// The size of a voxel (`[box] voxel_size`, `unit`); the lengths of
+    /// this summary are in voxels (see `box.size`).
+    pub units: Units,
     /// Time steps done.
     pub steps: u64,
     pub particles: ParticleCounts,
@@ -60,6 +64,8 @@ pub struct BoxSummary {
     pub voxels: u64,
     /// Bytes of the bit box, row padding included.
     pub bytes: u64,
+    /// The box's edge lengths along x, y, z in `units.unit`.
+    pub size: [f64; 3],
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -237,7 +243,9 @@ impl Summary {
                 y: scene.box_.y,
                 voxels: dims.voxels(),
                 bytes: dims.bytes(),
+                size: [dims.nx, dims.ny, dims.nz].map(|n| setup.units().length(n as f64)),
             },
+            units: setup.units().clone(),
             steps: engine.step(),
             particles: ParticleCounts {
                 inserted: engine.particles().len() as u64,

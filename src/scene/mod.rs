@@ -133,8 +133,9 @@ fn default_rebound() -> f64 {
     0.1
 }
 
-/// The box: size in voxels and the boundary of each horizontal axis. The
-/// floor (z = 0) is solid; the box ends at z = nz.
+/// The box: size in voxels, the boundary of each horizontal axis and the
+/// physical size of a voxel. The floor (z = 0) is solid; the box ends at
+/// z = nz.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
@@ -145,6 +146,14 @@ pub struct BoxSpec {
     pub x: Boundary,
     #[serde(default)]
     pub y: Boundary,
+    /// Edge length of a voxel in `unit`, for the headers and tables written
+    /// for other tools (default 1); every length of the scene stays in
+    /// voxels. Omitted from the folder's copy when not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub voxel_size: Option<f64>,
+    /// The unit of `voxel_size`, e.g. "um" (default "voxel").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
 }
 
 /// What happens at the two faces of a horizontal axis.

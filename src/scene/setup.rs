@@ -9,7 +9,8 @@
 //! ([`super::classes`]); per class its rotation rule and its reference
 //! voxel map (voxelised here, once, and shared with the sprites), its
 //! connectedness and its reach against the box; then the container and
-//! the base ([`Fixed`]) with room for every class.
+//! the base ([`Fixed`]) with room for every class. The size of a voxel
+//! ([`Units`]) is checked with the scalar keys.
 
 use super::Scene;
 use super::checks::check_values;
@@ -23,6 +24,7 @@ use crate::limits::MAX_PARTICLE_EXTENT;
 use crate::orient::RotationRule;
 use crate::scene::Boundary;
 use crate::shape::{ShapeSpec, VoxelMap};
+use crate::units::Units;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -69,6 +71,7 @@ pub struct Setup {
     /// The base surface's heights, one per column at `nx·y + x`.
     base: Option<Arc<Vec<u32>>>,
     fixed: Option<Fixed>,
+    units: Units,
     warnings: Vec<String>,
 }
 
@@ -79,6 +82,7 @@ impl Setup {
     pub fn new(scene: Scene) -> Result<Setup> {
         check_values(&scene)?;
         let b = &scene.box_;
+        let units = Units::new(b.voxel_size, b.unit.as_deref())?;
         let dims = Dims::new(
             b.nx,
             b.ny,
@@ -150,6 +154,7 @@ impl Setup {
             classes,
             base,
             fixed,
+            units,
             warnings,
         })
     }
@@ -173,6 +178,11 @@ impl Setup {
     /// The box.
     pub fn dims(&self) -> Dims {
         self.dims
+    }
+
+    /// The physical size of a voxel (`[box] voxel_size`, `unit`).
+    pub fn units(&self) -> &Units {
+        &self.units
     }
 
     /// The size classes, in the engine's species order.

@@ -85,6 +85,11 @@ impl<'a> Packing<'a> {
         self.grid.dims()
     }
 
+    /// The size of a voxel: the setup's, 1 voxel without one.
+    pub fn units(&self) -> crate::units::Units {
+        self.setup.map(|s| s.units().clone()).unwrap_or_default()
+    }
+
     /// The sprite of `p`.
     pub fn sprite(&self, p: &Particle) -> &'a Sprite {
         self.sprites.sprite(p)

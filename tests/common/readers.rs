@@ -26,6 +26,36 @@ pub struct Read {
     pub values: Vec<u32>,
 }
 
+/// The voxel size of NRRD space directions `(s,0,0) (0,s,0) (0,0,s)`.
+fn spacing(directions: &str) -> String {
+    directions
+        .trim_start_matches('(')
+        .split(',')
+        .next()
+        .unwrap()
+        .to_string()
+}
+
+/// The header fields of a `.npy` file and the bytes of its data.
+pub fn npy_parts(path: &Path) -> (HashMap<String, String>, Vec<u8>) {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(&b[..6], b"\x93NUMPY", "magic");
+    let len = u16::from_le_bytes([b[8], b[9]]) as usize;
+    let dict = std::str::from_utf8(&b[10..10 + len]).unwrap().trim_end();
+    let mut f = HashMap::new();
+    for key in ["descr", "fortran_order", "shape"] {
+        let at = dict.find(&format!("'{key}':")).unwrap() + key.len() + 3;
+        let rest = dict[at..].trim_start();
+        let end = if rest.starts_with('(') {
+            rest.find(')').unwrap() + 1
+        } else {
+            rest.find(',').unwrap()
+        };
+        f.insert(key.to_string(), rest[..end].trim_matches('\'').to_string());
+    }
+    (f, b[10 + len..].to_vec())
+}
+
 pub fn read_npy(path: &Path) -> Read {
     let b = std::fs::read(path).unwrap();
     assert_eq!(&b[..6], b"\x93NUMPY", "magic");
@@ -57,7 +87,7 @@ pub fn read_npy(path: &Path) -> Read {
         .collect();
     assert_eq!(shape.len(), 3);
     let bytes = match field("descr").as_str() {
-        "|u1" => 1,
+        "|u1" | "|b1" => 1,
         "<u4" => 4,
         other => panic!("descr {other}"),
     };
@@ -85,7 +115,11 @@ pub fn read_nhdr(path: &Path) -> Read {
     assert_eq!(f["dimension"], "3");
     assert_eq!(f["encoding"], "raw");
     assert_eq!(f["endian"], "little");
-    assert_eq!(f["space directions"], "(1,0,0) (0,1,0) (0,0,1)");
+    let sp = spacing(&f["space directions"]);
+    assert_eq!(
+        f["space directions"],
+        format!("({sp},0,0) (0,{sp},0) (0,0,{sp})")
+    );
     let size: Vec<usize> = f["sizes"].split(' ').map(|s| s.parse().unwrap()).collect();
     let bytes = match f["type"].as_str() {
         "uint8" => 1,
@@ -113,7 +147,8 @@ pub fn read_mhd(path: &Path) -> Read {
     assert_eq!(keys.last().map(String::as_str), Some("ElementDataFile"));
     assert_eq!(f["NDims"], "3");
     assert_eq!(f["BinaryDataByteOrderMSB"], "False");
-    assert_eq!(f["ElementSpacing"], "1 1 1");
+    let sp = &f["ElementSpacing"];
+    assert_eq!(sp.split(' ').count(), 3, "{sp}");
     let size: Vec<usize> = f["DimSize"]
         .split(' ')
         .map(|s| s.parse().unwrap())
@@ -150,7 +185,7 @@ pub fn read_vtk(path: &Path) -> Read {
         .map(|s| s.parse().unwrap())
         .collect();
     assert!(line().starts_with("ORIGIN "));
-    assert_eq!(line(), "SPACING 1 1 1");
+    assert!(line().starts_with("SPACING "));
     let n: usize = line().strip_prefix("POINT_DATA ").unwrap().parse().unwrap();
     assert_eq!(n, dims.iter().product::<usize>());
     let scalars = line();
@@ -167,5 +202,53 @@ pub fn read_vtk(path: &Path) -> Read {
     Read {
         size: [dims[0], dims[1], dims[2]],
         values: values(data, bytes, true),
+    }
+}
+
+/// A `.vti` (VTK XML ImageData, cell data, appended raw, UInt64 header)
+/// read back: the attributes checked, the values after `_` and the byte
+/// count.
+pub fn read_vti(path: &Path) -> Read {
+    let b = std::fs::read(path).unwrap();
+    let mark = b"<AppendedData encoding=\"raw\">";
+    let open = b.windows(mark.len()).position(|w| w == mark).unwrap() + mark.len();
+    let start = open + b[open..].iter().position(|&c| c == b'_').unwrap();
+    assert!(b[open..start].iter().all(u8::is_ascii_whitespace));
+    let head = std::str::from_utf8(&b[..start]).unwrap();
+    let attr = |name: &str| -> String {
+        let key = format!(" {name}=\"");
+        let i = head
+            .find(&key)
+            .unwrap_or_else(|| panic!("{name} in {head}"))
+            + key.len();
+        head[i..i + head[i..].find('"').unwrap()].to_string()
+    };
+    assert_eq!(attr("type"), "ImageData");
+    assert_eq!(attr("byte_order"), "LittleEndian");
+    assert_eq!(attr("header_type"), "UInt64");
+    assert_eq!(attr("format"), "appended");
+    assert_eq!(attr("offset"), "0");
+    assert!(head.contains("<CellData Scalars="), "{head}");
+    let ext: Vec<usize> = attr("WholeExtent")
+        .split(' ')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert_eq!(attr("Extent"), attr("WholeExtent"));
+    let size = [ext[1] - ext[0], ext[3] - ext[2], ext[5] - ext[4]];
+    let bytes = if head.contains("type=\"UInt8\"") {
+        1
+    } else if head.contains("type=\"UInt32\"") {
+        4
+    } else {
+        panic!("type in {head}")
+    };
+    let count = u64::from_le_bytes(b[start + 1..start + 9].try_into().unwrap()) as usize;
+    assert_eq!(count, size.iter().product::<usize>() * bytes);
+    let data = &b[start + 9..start + 9 + count];
+    let tail = std::str::from_utf8(&b[start + 9 + count..]).unwrap();
+    assert_eq!(tail, "\n  </AppendedData>\n</VTKFile>\n");
+    Read {
+        size,
+        values: values(data, bytes, false),
     }
 }

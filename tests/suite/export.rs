@@ -5,7 +5,7 @@
 
 use crate::common::alloc::peak_heap;
 use crate::common::boxes::{block, build, packing};
-use crate::common::readers::{Read, read_mhd, read_nhdr, read_npy, read_vtk};
+use crate::common::readers::{Read, read_mhd, read_nhdr, read_npy, read_vti, read_vtk};
 use crate::common::{EXPORT_SCENE as SCENE, run_scene, tempdir};
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -21,7 +21,7 @@ fn expected(grid: &Grid, setup: &Setup, ps: &[Particle], data: Data, r: &Region)
     let d = grid.dims();
     let size = r.size().map(|n| n as usize);
     let mut owner = HashMap::new();
-    if data != Data::Occupancy {
+    if data.from_table() {
         for p in ps {
             let map = setup.class(p.species as usize).shape.voxelise();
             let e = map.extent();
@@ -58,6 +58,8 @@ fn expected(grid: &Grid, setup: &Setup, ps: &[Particle], data: Data, r: &Region)
             for x in r.x[0]..r.x[1] {
                 values.push(match data {
                     Data::Occupancy => grid.get(x, y, z) as u32,
+                    // No fixed voxels here: a pore is a clear bit.
+                    Data::Pores => !grid.get(x, y, z) as u32,
                     _ => {
                         let v = owner
                             .get(&(x as i64, y as i64, z as i64))
@@ -88,26 +90,26 @@ fn exports_read_back_equal_the_box() {
             .unwrap(),
     ];
     for (ri, region) in regions.iter().enumerate() {
-        for data in [Data::Occupancy, Data::Labels, Data::Species] {
+        for data in [Data::Occupancy, Data::Pores, Data::Labels, Data::Species] {
             // A small budget: several slabs.
             let stem = dir.path().join(format!("{}_{ri}", data.name()));
             let req = Request {
                 stem: stem.clone(),
-                formats: vec![Format::Raw, Format::Npy, Format::Vtk],
+                formats: vec![Format::Raw, Format::Npy, Format::Vti, Format::Vtk],
                 data,
                 region: *region,
                 memory_bytes: match data.element() {
-                    export::Element::U8 => 300 << 10,
-                    export::Element::U32 => 360 << 10,
+                    export::Element::U8 | export::Element::Bool => 364 << 10,
+                    export::Element::U32 => 424 << 10,
                 },
                 overwrite: false,
                 source: "test".into(),
             };
             let report = export::export(&p, &req).unwrap();
             assert!(report.slabs > 1, "{report:?}");
-            assert_eq!(report.files.len(), 5);
+            assert_eq!(report.files.len(), 6);
             let want = expected(engine.grid(), &setup, engine.particles(), data, region);
-            assert!(want.values.iter().any(|&v| v > 1) || data == Data::Occupancy);
+            assert!(want.values.iter().any(|&v| v > 1) || !data.from_table());
             if data == Data::Species {
                 // Three size classes, two scene species: values 0..=2.
                 assert_eq!(setup.classes().len(), 3);
@@ -118,6 +120,7 @@ fn exports_read_back_equal_the_box() {
             assert_eq!(read_nhdr(&with("nhdr")), want, "{} nhdr", data.name());
             assert_eq!(read_mhd(&with("mhd")), want, "{} mhd", data.name());
             assert_eq!(read_vtk(&with("vtk")), want, "{} vtk", data.name());
+            assert_eq!(read_vti(&with("vti")), want, "{} vti", data.name());
             assert_eq!(
                 report.nonzero,
                 want.values.iter().filter(|&&v| v != 0).count() as u64
