@@ -25,6 +25,8 @@ pub enum FormatArg {
     Vti,
     /// STEM.vtk, legacy VTK structured points (at most 2^26 voxels).
     Vtk,
+    /// STEM.tif, a multi-page TIFF (one page per z layer) with ImageJ's spacing and unit (Fiji).
+    Tiff,
     /// STEM.xyz (default STEM: DIR/particles): the particles as extended XYZ (OVITO, ASE).
     Xyz,
     /// STEM.lammpstrj (default STEM: DIR/particles): the particles as a LAMMPS dump.
@@ -130,6 +132,7 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
             FormatArg::NpyXyz => formats.push(Format::NpyXyz),
             FormatArg::Vti => formats.push(Format::Vti),
             FormatArg::Vtk => formats.push(Format::Vtk),
+            FormatArg::Tiff => formats.push(Format::Tiff),
             FormatArg::Xyz => particle_formats.push(ParticleFormat::Xyz),
             FormatArg::Lammps => particle_formats.push(ParticleFormat::Lammps),
         }

@@ -8,6 +8,7 @@
 //! | `npy-xyz` | `STEM.npy` (the same bytes, Fortran order, shape (nx, ny, nz)) | NumPy users who index `a[x, y, z]` |
 //! | `vti` | `STEM.vti` ([`vti`], VTK XML ImageData, cell data, appended raw) | ParaView, VisIt, PyVista |
 //! | `vtk` | `STEM.vtk` ([`vtk`], legacy structured points, at most [`vtk::MAX_VOXELS`]) | ParaView, VisIt |
+//! | `tiff` | `STEM.tif` ([`tif`], one page per layer, ImageJ's spacing and unit) | Fiji/ImageJ, tifffile |
 //! | `xyz`, `lammps` | `STEM.xyz`, `STEM.lammpstrj`: the particles, not the voxels ([`particles`]) | OVITO, ASE; LAMMPS |
 //!
 //! The values ([`Data`]) are occupancy (`u8`: 1 solid, 0 void), pore space
@@ -36,6 +37,7 @@ pub mod nrrd;
 pub mod particles;
 pub mod source;
 mod stream;
+pub mod tif;
 pub mod volume;
 pub mod vti;
 pub mod vtk;
@@ -62,6 +64,8 @@ pub enum Format {
     Vti,
     /// `STEM.vtk`, legacy VTK structured points.
     Vtk,
+    /// `STEM.tif`, a multi-page TIFF: one page per layer.
+    Tiff,
 }
 
 impl Format {
@@ -72,6 +76,7 @@ impl Format {
             Format::Npy | Format::NpyXyz => "npy",
             Format::Vti => "vti",
             Format::Vtk => "vtk",
+            Format::Tiff => "tif",
         }
     }
 
@@ -83,6 +88,7 @@ impl Format {
             Format::NpyXyz => "npy-xyz",
             Format::Vti => "vti",
             Format::Vtk => "vtk",
+            Format::Tiff => "tiff",
         }
     }
 }
@@ -126,7 +132,8 @@ pub const WRITE_BUFFER: usize = 64 << 10;
 /// Values byte-swapped at a time for legacy VTK.
 pub(crate) const SWAP_VALUES: usize = 16 << 10;
 /// The extensions an export writes, taken off a `--out` that ends in one.
-const EXTENSIONS: [&str; 8] = [
+const EXTENSIONS: [&str; 9] = [
+    "tif",
     "raw",
     "nhdr",
     "mhd",

@@ -1,12 +1,12 @@
 //! Writing an export: every data file opened beside its place, its header
 //! written, then the region slab by slab into each (byte-swapped for
-//! legacy VTK), its trailer, the raw file's headers, and all renamed into
-//! place together once complete.
+//! legacy VTK; page by page into a TIFF stack), its trailer, the raw
+//! file's headers, and all renamed into place together once complete.
 
 use super::source::{self, Value};
 use super::{
     Element, Format, Plan, Report, Request, SWAP_VALUES, Volume, WRITE_BUFFER, clean_stem, mhd,
-    npy, nrrd, plan, targets, vti, vtk, with_ext,
+    npy, nrrd, plan, targets, tif, vti, vtk, with_ext,
 };
 use crate::error::Result;
 use crate::fsio::atomic::{self, AtomicFile, Synced};
@@ -27,6 +27,8 @@ fn head(format: Format, v: &Volume) -> Vec<u8> {
         Format::NpyXyz => npy::header(v, npy::Order::XyzFortran),
         Format::Vti => vti::head(v),
         Format::Vtk => vtk::header(v).into_bytes(),
+        // Written by its encoder, page by page.
+        Format::Tiff => Vec::new(),
     }
 }
 
@@ -35,7 +37,7 @@ fn tail(format: Format) -> &'static [u8] {
     match format {
         Format::Vti => vti::TAIL.as_bytes(),
         Format::Vtk => b"\n",
-        Format::Raw | Format::Npy | Format::NpyXyz => b"",
+        Format::Raw | Format::Npy | Format::NpyXyz | Format::Tiff => b"",
     }
 }
 
@@ -61,8 +63,14 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
     // On an error, the files not yet renamed into place are dropped and
     // remove their temporary files, leaving what was there before.
     let mut open: Vec<Open> = Vec::new();
+    // The TIFF stack goes through its encoder, which seeks.
+    let mut tiff_file: Option<AtomicFile> = None;
     for (path, format) in &targets {
         let Some(format) = format else { continue };
+        if *format == Format::Tiff {
+            tiff_file = Some(AtomicFile::create(path, WRITE_BUFFER)?);
+            continue;
+        }
         let mut out = AtomicFile::create(path, WRITE_BUFFER)?;
         out.write_all(&head(*format, &volume))?;
         open.push(Open {
@@ -70,6 +78,13 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
             out,
         });
     }
+    let mut stack = match tiff_file.as_mut() {
+        Some(f) => {
+            let path = f.path().to_path_buf();
+            Some(tif::Stack::new(f.writer(), &path, &volume)?)
+        }
+        None => None,
+    };
     let index = req.data.from_table().then(|| ZIndex::new(packing));
     let layer = r.size()[0] as usize * r.size()[1] as usize;
     let mut slab: Vec<T> = vec![T::default(); plan.slab_layers as usize * layer];
@@ -108,8 +123,12 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
                 o.out.write_all(bytemuck::cast_slice(values))?;
             }
         }
+        if let Some(stack) = stack.as_mut() {
+            stack.layers(values)?;
+        }
         slabs += 1;
     }
+    drop(stack);
     drop(slab);
     drop(swap);
     drop(index);
@@ -117,6 +136,9 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
     for Open { format, mut out } in open.drain(..) {
         out.write_all(tail(format))?;
         files.push(out.finish()?);
+    }
+    if let Some(f) = tiff_file {
+        files.push(f.finish()?);
     }
     // The headers of the raw file name it by its file name, relative to
     // themselves.

@@ -168,6 +168,15 @@ impl AtomicFile {
         }
     }
 
+    /// The buffered file itself, for a writer that seeks (a TIFF encoder
+    /// goes back to link its pages); the caller names the file in errors.
+    pub fn writer(&mut self) -> &mut BufWriter<File> {
+        // `out` is taken only by `finish`, which consumes the file.
+        self.out
+            .as_mut()
+            .expect("an AtomicFile is open until finished")
+    }
+
     /// Flushes the file and waits until it is on disk, not yet renamed.
     pub fn finish(mut self) -> Result<Synced> {
         let path = std::mem::take(&mut self.path);

@@ -252,3 +252,31 @@ pub fn read_vti(path: &Path) -> Read {
         values: values(data, bytes, false),
     }
 }
+
+/// A multi-page TIFF read back with the `tiff` crate's decoder: one page
+/// per layer, all of one size, 8- or 32-bit grey.
+pub fn read_tiff(path: &Path) -> Read {
+    use tiff::decoder::{Decoder, DecodingResult};
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut d = Decoder::new(file).unwrap();
+    let (w, h) = d.dimensions().unwrap();
+    let mut values = Vec::new();
+    let mut pages = 0;
+    loop {
+        assert_eq!(d.dimensions().unwrap(), (w, h), "page {pages}");
+        match d.read_image().unwrap() {
+            DecodingResult::U8(v) => values.extend(v.into_iter().map(u32::from)),
+            DecodingResult::U32(v) => values.extend(v),
+            _ => panic!("page {pages}: neither 8- nor 32-bit"),
+        }
+        pages += 1;
+        if !d.more_images() {
+            break;
+        }
+        d.next_image().unwrap();
+    }
+    Read {
+        size: [w as usize, h as usize, pages],
+        values,
+    }
+}

@@ -5,7 +5,7 @@
 
 use crate::common::alloc::peak_heap;
 use crate::common::boxes::{block, build, packing};
-use crate::common::readers::{Read, read_mhd, read_nhdr, read_npy, read_vti, read_vtk};
+use crate::common::readers::{Read, read_mhd, read_nhdr, read_npy, read_tiff, read_vti, read_vtk};
 use crate::common::{EXPORT_SCENE as SCENE, run_scene, tempdir};
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -95,19 +95,25 @@ fn exports_read_back_equal_the_box() {
             let stem = dir.path().join(format!("{}_{ri}", data.name()));
             let req = Request {
                 stem: stem.clone(),
-                formats: vec![Format::Raw, Format::Npy, Format::Vti, Format::Vtk],
+                formats: vec![
+                    Format::Raw,
+                    Format::Npy,
+                    Format::Vti,
+                    Format::Vtk,
+                    Format::Tiff,
+                ],
                 data,
                 region: *region,
                 memory_bytes: match data.element() {
-                    export::Element::U8 | export::Element::Bool => 364 << 10,
-                    export::Element::U32 => 424 << 10,
+                    export::Element::U8 | export::Element::Bool => 428 << 10,
+                    export::Element::U32 => 488 << 10,
                 },
                 overwrite: false,
                 source: "test".into(),
             };
             let report = export::export(&p, &req).unwrap();
             assert!(report.slabs > 1, "{report:?}");
-            assert_eq!(report.files.len(), 6);
+            assert_eq!(report.files.len(), 7);
             let want = expected(engine.grid(), &setup, engine.particles(), data, region);
             assert!(want.values.iter().any(|&v| v > 1) || !data.from_table());
             if data == Data::Species {
@@ -121,6 +127,7 @@ fn exports_read_back_equal_the_box() {
             assert_eq!(read_mhd(&with("mhd")), want, "{} mhd", data.name());
             assert_eq!(read_vtk(&with("vtk")), want, "{} vtk", data.name());
             assert_eq!(read_vti(&with("vti")), want, "{} vti", data.name());
+            assert_eq!(read_tiff(&with("tif")), want, "{} tif", data.name());
             assert_eq!(
                 report.nonzero,
                 want.values.iter().filter(|&&v| v != 0).count() as u64
@@ -161,7 +168,7 @@ fn an_export_larger_than_its_budget_stays_within_it() {
     for data in [Data::Occupancy, Data::Labels] {
         let req = Request {
             stem: dir.path().join(data.name()),
-            formats: vec![Format::Raw, Format::Npy],
+            formats: vec![Format::Raw, Format::Npy, Format::Vti, Format::Tiff],
             data,
             region: Region::whole(dims),
             memory_bytes: budget,
@@ -188,6 +195,16 @@ fn an_export_larger_than_its_budget_stays_within_it() {
         // And it is the box.
         let back = read_npy(&dir.path().join(format!("{}.npy", data.name())));
         assert_eq!(back.size, [256, 256, 64]);
+        let stem = dir.path().join(data.name());
+        for ext in ["vti", "tif"] {
+            let other = stem.with_extension(ext);
+            let read = if ext == "vti" {
+                read_vti(&other)
+            } else {
+                read_tiff(&other)
+            };
+            assert!(read == back, "{ext} differs from npy");
+        }
         let mut i = 0;
         let mut solid = 0;
         for z in 0..64 {

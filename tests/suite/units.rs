@@ -5,7 +5,7 @@
 //! run, volumes and particles, are then opened by the readers users use
 //! (`tests/python/`).
 
-use crate::common::readers::{npy_parts, read_mhd, read_nhdr, read_vti, read_vtk};
+use crate::common::readers::{npy_parts, read_mhd, read_nhdr, read_tiff, read_vti, read_vtk};
 use crate::common::{ok, python, s, tempdir, voxpack, write_file};
 use std::path::{Path, PathBuf};
 
@@ -115,7 +115,7 @@ fn units_change_no_result_and_reach_every_file_written_for_other_tools() {
         "--data",
         "pores",
         "--format",
-        "raw,npy,vti,vtk",
+        "raw,npy,vti,vtk,tiff",
         "--out",
         s(&stem),
     ]));
@@ -180,6 +180,7 @@ fn units_change_no_result_and_reach_every_file_written_for_other_tools() {
     assert_eq!(read_mhd(&with(&stem, "mhd")), read_back);
     assert_eq!(read_vtk(&with(&stem, "vtk")), read_back);
     assert_eq!(read_vti(&with(&stem, "vti")), read_back);
+    assert_eq!(read_tiff(&with(&stem, "tif")), read_back);
     // npy: bool; x-first is the same bytes in Fortran order.
     let (zyx, data) = npy_parts(&with(&stem, "npy"));
     let (fortran, same) = npy_parts(&with(&xyz, "npy"));
@@ -224,6 +225,13 @@ fn units_change_no_result_and_reach_every_file_written_for_other_tools() {
             out.contains("numpy ok") && out.contains("pynrrd ok"),
             "{out}"
         );
+    }
+    if python::has(&["tifffile", "numpy"], "tifffile on the TIFF stack") {
+        let out = python::run(
+            "check_tiff.py",
+            &[s(&um), s(&with(&stem, "tif")), s(&with(&stem, "npy"))],
+        );
+        assert!(out.contains("tifffile ok"), "{out}");
     }
     if python::has(&["ase", "numpy"], "ASE on the particle files") {
         let out = python::run("check_particles.py", &[s(&um), s(&particles)]);
