@@ -1,9 +1,14 @@
 //! Voxel maps as NRRD: a detached header (`.nhdr`) naming a raw data file
 //! beside it, or an attached `.nrrd` with the data after the header's blank
 //! line. 8-bit types only (`uchar`, `uint8`, `signed char`, `int8`), raw
-//! encoding, 3 dimensions with `sizes: nx ny nz` (x fastest); any nonzero
-//! voxel is solid. These are the files `voxpack export --format nrrd`
-//! writes.
+//! or gzip encoding (`gzip`/`gz`, 3D Slicer's default when it saves a
+//! segmentation), 3 dimensions with `sizes: nx ny nz` (x fastest); any
+//! nonzero voxel is solid. Raw ones are the files `voxpack export` writes.
+//!
+//! A gzip stream is inflated only as far as the header's sizes need
+//! (after its `byte skip`, which counts inflated bytes, as in teem), into
+//! memory checked against what is available before it is allocated, so a
+//! small file that would inflate without end costs no more than its sizes.
 
 use super::VoxelMap;
 use super::mesh::bad_mesh as bad_file;
@@ -79,17 +84,28 @@ pub fn read(path: &Path) -> Result<VoxelMap> {
         )));
     }
     let encoding = field("encoding")?;
-    if encoding != "raw" {
-        return Err(bad(format!(
-            "encoding `{encoding}`; only raw is read (save it uncompressed)"
-        )));
-    }
+    let gzip = match encoding {
+        "raw" => false,
+        "gzip" | "gz" => true,
+        _ => {
+            return Err(bad(format!(
+                "encoding `{encoding}`; raw or gzip is read (save it uncompressed or gzip-compressed)"
+            )));
+        }
+    };
     let skip: usize = match fields.get("byte skip") {
         None => 0,
         Some(s) => s
             .parse()
             .map_err(|_| bad(format!("`byte skip: {s}`; a count >= 0")))?,
     };
+    // Sizes within the extent limit keep `need` in range. The map holds a
+    // bool per voxel besides the bytes read.
+    let need = (nx * ny * nz) as usize;
+    crate::memory::check(
+        format!("the voxel map {}", path.display()),
+        (need as u64).saturating_mul(2),
+    )?;
     let data_file;
     let data: Vec<u8> = match fields.get("data file").or(fields.get("datafile")) {
         Some(name) => {
@@ -103,21 +119,54 @@ pub fn read(path: &Path) -> Result<VoxelMap> {
                 .to_vec()
         }
     };
-    // Sizes within the extent limit keep `need` in range; a skip may be
-    // any count, so the sum is taken in u128.
-    let need = (nx * ny * nz) as usize;
+    let (data, skip) = if gzip {
+        (inflate(&data_file, &data, skip, need)?, 0)
+    } else {
+        (data, skip)
+    };
+    // A skip may be any count, so the sum is taken in u128.
     let end = skip as u128 + need as u128;
     if (data.len() as u128) < end {
         return Err(bad_file(
             &data_file,
             format!(
-                "holds {} bytes; the header's `byte skip: {skip}` and sizes {nx} {ny} {nz} need {end}",
+                "holds {} bytes{}; the header's `byte skip: {skip}` and sizes {nx} {ny} {nz} need {end}",
                 data.len(),
+                if gzip { " once inflated" } else { "" },
             ),
         ));
     }
     let voxels = data[skip..skip + need].iter().map(|&v| v != 0).collect();
     Ok(VoxelMap::from_voxels([nx as u32, ny as u32, nz as u32], voxels).expect("sized above"))
+}
+
+/// The `need` bytes after the first `skip` of the gzip stream `bytes` (of
+/// the file `path`): fewer when the stream ends first, which the caller
+/// reports; the stream is read no further than that.
+fn inflate(path: &Path, bytes: &[u8], skip: usize, need: usize) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let corrupt = |e: std::io::Error| bad_file(path, format!("not a readable gzip stream: {e}"));
+    let mut stream = flate2::read::MultiGzDecoder::new(bytes);
+    let skipped = std::io::copy(&mut (&mut stream).take(skip as u64), &mut std::io::sink())
+        .map_err(corrupt)?;
+    if skipped < skip as u64 {
+        return Err(bad_file(
+            path,
+            format!("inflates to {skipped} bytes, fewer than the header's `byte skip: {skip}`"),
+        ));
+    }
+    let mut out = Vec::new();
+    out.try_reserve_exact(need).map_err(|_| {
+        bad_file(
+            path,
+            format!("{need} bytes for the inflated voxels could not be allocated"),
+        )
+    })?;
+    stream
+        .take(need as u64)
+        .read_to_end(&mut out)
+        .map_err(corrupt)?;
+    Ok(out)
 }
 
 /// Writes `map` as the detached header `path` and, beside it, the raw data
@@ -142,6 +191,76 @@ pub fn write(map: &VoxelMap, path: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::io::Write;
+
+    /// `data` gzip-compressed.
+    fn gz(data: &[u8]) -> Vec<u8> {
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+        e.write_all(data).unwrap();
+        e.finish().unwrap()
+    }
+
+    #[test]
+    fn gzip_maps_attached_or_detached_read_as_their_raw_twins() {
+        let dir = tempfile::tempdir().unwrap();
+        // A 3 x 2 x 2 map with a byte skip of 4 (inflated bytes).
+        let voxels: Vec<u8> = vec![0, 1, 1, 0, 2, 0, 1, 1, 0, 0, 0, 255];
+        let mut skipped = vec![9u8; 4];
+        skipped.extend_from_slice(&voxels);
+        let head = "NRRD0005\n# saved by a test\ntype: uint8\ndimension: 3\nsizes: 3 2 2\n\
+                    space directions: (0.5,0,0) (0,0.5,0) (0,0,0.5)\nbyte skip: 4\n";
+        let raw_path = dir.path().join("raw.nrrd");
+        let mut raw = format!("{head}encoding: raw\n\n").into_bytes();
+        raw.extend_from_slice(&skipped);
+        std::fs::write(&raw_path, raw).unwrap();
+        let attached = dir.path().join("gz.nrrd");
+        let mut bytes = format!("{head}encoding: gzip\n\n").into_bytes();
+        bytes.extend_from_slice(&gz(&skipped));
+        std::fs::write(&attached, bytes).unwrap();
+        std::fs::write(dir.path().join("d.raw.gz"), gz(&skipped)).unwrap();
+        let detached = dir.path().join("d.nhdr");
+        std::fs::write(
+            &detached,
+            format!("{head}encoding: gz\ndata file: d.raw.gz\n"),
+        )
+        .unwrap();
+        let want = read(&raw_path).unwrap();
+        assert_eq!(want.extent(), [3, 2, 2]);
+        assert_eq!(want.voxels().iter().filter(|&&v| v).count(), 6);
+        assert_eq!(read(&attached).unwrap().voxels(), want.voxels());
+        assert_eq!(read(&detached).unwrap().voxels(), want.voxels());
+    }
+
+    #[test]
+    fn a_short_or_broken_gzip_stream_is_refused_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let head = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: gzip\n\n";
+        for (name, body, says) in [
+            ("short.nrrd", gz(&[1; 63]), "once inflated"),
+            (
+                "broken.nrrd",
+                b"not gzip at all".to_vec(),
+                "not a readable gzip stream",
+            ),
+        ] {
+            let path = dir.path().join(name);
+            let mut bytes = head.as_bytes().to_vec();
+            bytes.extend_from_slice(&body);
+            std::fs::write(&path, bytes).unwrap();
+            let e = read(&path).unwrap_err().to_string();
+            assert!(
+                e.contains(name) && e.contains(says) && !e.contains('\n'),
+                "{e}"
+            );
+        }
+        // A stream that inflates far past the sizes is read only as far as
+        // they need.
+        let path = dir.path().join("long.nrrd");
+        let mut bytes = head.as_bytes().to_vec();
+        bytes.extend_from_slice(&gz(&vec![1; 10 << 20]));
+        std::fs::write(&path, bytes).unwrap();
+        assert_eq!(read(&path).unwrap().voxels().len(), 64);
+    }
 
     #[test]
     fn a_byte_skip_past_any_file_is_refused_not_overflowed() {

@@ -549,3 +549,20 @@ fn a_run_with_a_size_distribution_writes_its_reports_and_verifies() {
         String::from_utf8_lossy(&verify.stdout)
     );
 }
+
+#[test]
+fn a_gzip_nrrd_as_pynrrd_and_3d_slicer_save_it_is_read() {
+    if !crate::common::python::has(&["numpy", "nrrd"], "pynrrd's gzip NRRD as a shape file") {
+        return;
+    }
+    let dir = tempdir();
+    let path = dir.path().join("grain.nrrd");
+    let count = crate::common::python::run("write_gzip_nrrd.py", &[path.to_str().unwrap()]);
+    let map = nrrd::read(&path).unwrap();
+    let e = map.extent();
+    assert!(e[0] <= 14 && e[1] <= 15 && e[2] <= 16, "{e:?}");
+    assert_eq!(
+        map.voxels().iter().filter(|&&v| v).count().to_string(),
+        count.trim()
+    );
+}
