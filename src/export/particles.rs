@@ -71,6 +71,14 @@ fn rows(engine: &Engine) -> impl Iterator<Item = Row> + '_ {
     })
 }
 
+/// Writes `line(row)` for each particle, by id.
+fn each_line(engine: &Engine, out: &mut AtomicFile, line: impl Fn(&Row) -> String) -> Result<()> {
+    for r in rows(engine) {
+        out.write_all(line(&r).as_bytes())?;
+    }
+    Ok(())
+}
+
 /// A species name as one token: blanks become `_`.
 fn token(name: &str) -> String {
     name.chars()
@@ -153,21 +161,17 @@ fn xyz(engine: &Engine, out: &mut AtomicFile) -> Result<()> {
         )
         .as_bytes(),
     )?;
-    let mut line = String::new();
-    for r in rows(engine) {
-        line.clear();
+    each_line(engine, out, |r| {
         let [x, y, z] = r.centroid;
         let [qw, qx, qy, qz] = r.q;
-        line.push_str(&format!(
+        format!(
             "{} {x} {y} {z} {qx} {qy} {qz} {qw} {} {} {}\n",
             names[r.species],
             r.voxels,
             r.id,
             r.species + 1
-        ));
-        out.write_all(line.as_bytes())?;
-    }
-    Ok(())
+        )
+    })
 }
 
 /// The LAMMPS dump: one snapshot at the run's step, the box bounds (`pp`
@@ -191,18 +195,14 @@ fn lammps(engine: &Engine, out: &mut AtomicFile) -> Result<()> {
         )
         .as_bytes(),
     )?;
-    let mut line = String::new();
-    for r in rows(engine) {
-        line.clear();
+    each_line(engine, out, |r| {
         let [x, y, z] = r.centroid;
         let [qw, qx, qy, qz] = r.q;
-        line.push_str(&format!(
+        format!(
             "{} {} {x} {y} {z} {qw} {qx} {qy} {qz} {}\n",
             r.id as u64 + 1,
             r.species + 1,
             r.voxels
-        ));
-        out.write_all(line.as_bytes())?;
-    }
-    Ok(())
+        )
+    })
 }

@@ -93,10 +93,16 @@ fn tiff_error(path: &Path, e: tiff::TiffError) -> Error {
 }
 
 impl<W: Write + Seek> Stack<W> {
-    /// Starts the stack of `v` in `out` (the file `path`).
+    /// Starts the stack of `v` in `out` (the file `path`), as BigTIFF when
+    /// it needs it ([`is_big`]).
     pub fn new(out: W, path: &Path, v: &Volume) -> Result<Stack<W>> {
+        Stack::of_kind(out, path, v, is_big(v))
+    }
+
+    /// Starts the stack of `v`, as BigTIFF when `big`.
+    fn of_kind(out: W, path: &Path, v: &Volume, big: bool) -> Result<Stack<W>> {
         let e = |err| tiff_error(path, err);
-        let encoder = if is_big(v) {
+        let encoder = if big {
             Encoder::Big(TiffEncoder::new_big(out).map_err(e)?)
         } else {
             Encoder::Classic(TiffEncoder::new(out).map_err(e)?)
@@ -168,7 +174,57 @@ pub type FileStack<'a> = Stack<&'a mut BufWriter<File>>;
 
 #[cfg(test)]
 mod tests {
+    use super::super::Data;
     use super::*;
+    use crate::units::Units;
+    use std::io::Cursor;
+    use tiff::decoder::{Decoder, DecodingResult};
+
+    #[test]
+    fn classic_and_big_stacks_read_back_with_their_metadata() {
+        let units = Units::new(Some(0.5), Some("mm")).unwrap();
+        let v = Volume::new(Data::Labels, [3, 2, 4], [0; 3], String::new(), units);
+        let values: Vec<u32> = (0..24).map(|i| i * 1000).collect();
+        for big in [false, true] {
+            let mut bytes = Cursor::new(Vec::new());
+            let mut stack = Stack::of_kind(&mut bytes, Path::new("t.tif"), &v, big).unwrap();
+            // Two slabs of two layers.
+            stack.layers(&values[..12]).unwrap();
+            stack.layers(&values[12..]).unwrap();
+            drop(stack);
+            let bytes = bytes.into_inner();
+            assert_eq!(&bytes[..4], if big { b"II+\0" } else { b"II*\0" });
+            let mut d = Decoder::new(Cursor::new(bytes)).unwrap();
+            let text = d.get_tag_ascii_string(Tag::ImageDescription).unwrap();
+            assert_eq!(
+                text,
+                "ImageJ=1.11a\nimages=4\nslices=4\nunit=mm\nspacing=0.5\nloop=false\n"
+            );
+            let mut back = Vec::new();
+            for page in 0..4 {
+                assert_eq!(d.dimensions().unwrap(), (3, 2));
+                let res = d.get_tag_u32_vec(Tag::XResolution).unwrap();
+                assert_eq!(res, [2, 1], "page {page}: 2 pixels per mm");
+                match d.read_image().unwrap() {
+                    DecodingResult::U32(v) => back.extend(v),
+                    _ => panic!("32-bit pages"),
+                }
+                if page < 3 {
+                    d.next_image().unwrap();
+                }
+            }
+            assert!(!d.more_images());
+            assert_eq!(back, values);
+        }
+        let huge = Volume::new(
+            Data::Occupancy,
+            [65536, 65536, 2],
+            [0; 3],
+            String::new(),
+            Units::default(),
+        );
+        assert!(is_big(&huge) && !is_big(&v));
+    }
 
     #[test]
     fn resolutions_are_the_nearest_fractions() {

@@ -79,5 +79,16 @@ mod tests {
         assert!(text.ends_with("_"));
         let count = u64::from_le_bytes(h[h.len() - 8..].try_into().unwrap());
         assert_eq!(count, 3 * 4 * 5 * 4);
+        // Past 4 GiB the count still fits its header.
+        let v = Volume::new(
+            Data::Labels,
+            [65536, 65536, 3],
+            [0; 3],
+            String::new(),
+            Units::default(),
+        );
+        let h = head(&v);
+        let count = u64::from_le_bytes(h[h.len() - 8..].try_into().unwrap());
+        assert_eq!(count, 65536 * 65536 * 3 * 4);
     }
 }

@@ -108,37 +108,23 @@ fn units_change_no_result_and_reach_every_file_written_for_other_tools() {
         assert!(!rest.contains('#'));
     }
     // The exports: spacing 2.5, positions in um, the unit named.
-    let stem = um.join("pores");
-    ok(voxpack(&[
-        "export",
-        s(&um),
-        "--data",
-        "pores",
-        "--format",
-        "raw,npy,vti,vtk,tiff",
-        "--out",
-        s(&stem),
-    ]));
-    let xyz = um.join("pores_xyz");
-    ok(voxpack(&[
-        "export",
-        s(&um),
-        "--data",
-        "pores",
-        "--format",
-        "npy-xyz",
-        "--out",
-        s(&xyz),
-    ]));
-    let occ = um.join("occ");
-    ok(voxpack(&[
-        "export",
-        s(&um),
-        "--format",
-        "raw",
-        "--out",
-        s(&occ),
-    ]));
+    let export = |data: &str, formats: &str, name: &str| {
+        let stem = um.join(name);
+        ok(voxpack(&[
+            "export",
+            s(&um),
+            "--data",
+            data,
+            "--format",
+            formats,
+            "--out",
+            s(&stem),
+        ]));
+        stem
+    };
+    let stem = export("pores", "raw,npy,vti,vtk,tiff", "pores");
+    let xyz = export("pores", "npy-xyz", "pores_xyz");
+    let occ = export("occupancy", "raw", "occ");
     let with = |stem: &Path, ext: &str| PathBuf::from(format!("{}.{ext}", stem.display()));
     let nhdr = read(&with(&stem, "nhdr"));
     for line in [
