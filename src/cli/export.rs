@@ -142,12 +142,16 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
         let start = std::time::Instant::now();
         let files =
             export::particles::write(&engine, &particles_stem, &particle_formats, args.overwrite)?;
+        let u = engine.setup().units();
         say!(
-            "exported {} particle(s) of {} (lengths in {}, {}) in {:.2} s:",
+            "exported {} particle(s) of {} (lengths in {}) in {:.2} s:",
             engine.particles().len(),
             dir.display(),
-            engine.setup().units().unit,
-            engine.setup().units().describe(),
+            if u.is_voxels() {
+                "voxels".to_string()
+            } else {
+                format!("{}, {}", u.unit, u.describe())
+            },
             start.elapsed().as_secs_f64()
         );
         for f in &files {
