@@ -5,18 +5,26 @@
 //! segmentation), 3 dimensions with `sizes: nx ny nz` (x fastest); any
 //! nonzero voxel is solid. Raw ones are the files `voxpack export` writes.
 //!
-//! A gzip stream is inflated only as far as the header's sizes need
-//! (after its `byte skip`, which counts inflated bytes, as in teem), into
+//! The data (a detached file, streamed, or the bytes after the header) is
+//! read, and a gzip stream inflated, only as far as the header's sizes need
+//! after its `byte skip` (which counts inflated bytes, as in teem), into
 //! memory checked against what is available before it is allocated, so a
-//! small file that would inflate without end costs no more than its sizes.
+//! large data file or a small stream that would inflate without end costs
+//! no more than the sizes.
 
 use super::VoxelMap;
 use super::mesh::bad_mesh as bad_file;
 use crate::error::{Error, Result};
-use std::path::Path;
+use std::io::Read;
+use std::path::{Path, PathBuf};
 
 /// Reads the voxel map of the NRRD header `path` (and its data file).
 pub fn read(path: &Path) -> Result<VoxelMap> {
+    // An attached .nrrd is read whole: its data follows the header.
+    let len = std::fs::metadata(path)
+        .map_err(|e| Error::io(path, e))?
+        .len();
+    crate::memory::check(format!("the NRRD file {}", path.display()), len)?;
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let bad = |m: String| bad_file(path, m);
     if !bytes.starts_with(b"NRRD000") {
@@ -106,67 +114,79 @@ pub fn read(path: &Path) -> Result<VoxelMap> {
         format!("the voxel map {}", path.display()),
         (need as u64).saturating_mul(2),
     )?;
-    let data_file;
-    let data: Vec<u8> = match fields.get("data file").or(fields.get("datafile")) {
-        Some(name) => {
-            data_file = path.parent().unwrap_or(Path::new("")).join(name);
-            std::fs::read(&data_file).map_err(|e| Error::io(&data_file, e))?
-        }
-        None => {
-            data_file = path.to_path_buf();
-            attached
-                .ok_or_else(|| bad("no `data file:` and no data after the header".into()))?
-                .to_vec()
-        }
-    };
-    let (data, skip) = if gzip {
-        (inflate(&data_file, &data, skip, need)?, 0)
+    // The data: a file beside the header, streamed, or the bytes after
+    // its blank line; only the bytes the sizes need are kept.
+    let (data_file, stream): (PathBuf, Box<dyn Read + '_>) =
+        match fields.get("data file").or(fields.get("datafile")) {
+            Some(name) => {
+                let file = path.parent().unwrap_or(Path::new("")).join(name);
+                let f = std::fs::File::open(&file).map_err(|e| Error::io(&file, e))?;
+                (file, Box::new(std::io::BufReader::new(f)))
+            }
+            None => {
+                (
+                    path.to_path_buf(),
+                    Box::new(attached.ok_or_else(|| {
+                        bad("no `data file:` and no data after the header".into())
+                    })?),
+                )
+            }
+        };
+    let stream: Box<dyn Read> = if gzip {
+        Box::new(flate2::read::MultiGzDecoder::new(stream))
     } else {
-        (data, skip)
+        stream
     };
-    // A skip may be any count, so the sum is taken in u128.
-    let end = skip as u128 + need as u128;
-    if (data.len() as u128) < end {
+    let (skipped, data) = take(&data_file, stream, skip, need, gzip)?;
+    if data.len() < need {
         return Err(bad_file(
             &data_file,
             format!(
-                "holds {} bytes{}; the header's `byte skip: {skip}` and sizes {nx} {ny} {nz} need {end}",
-                data.len(),
+                "holds {} bytes{}; the header's `byte skip: {skip}` and sizes {nx} {ny} {nz} need {}",
+                skipped + data.len() as u64,
                 if gzip { " once inflated" } else { "" },
+                skip as u128 + need as u128,
             ),
         ));
     }
-    let voxels = data[skip..skip + need].iter().map(|&v| v != 0).collect();
+    let voxels = data.iter().map(|&v| v != 0).collect();
     Ok(VoxelMap::from_voxels([nx as u32, ny as u32, nz as u32], voxels).expect("sized above"))
 }
 
-/// The `need` bytes after the first `skip` of the gzip stream `bytes` (of
-/// the file `path`): fewer when the stream ends first, which the caller
-/// reports; the stream is read no further than that.
-fn inflate(path: &Path, bytes: &[u8], skip: usize, need: usize) -> Result<Vec<u8>> {
-    use std::io::Read;
-    let corrupt = |e: std::io::Error| bad_file(path, format!("not a readable gzip stream: {e}"));
-    let mut stream = flate2::read::MultiGzDecoder::new(bytes);
+/// The bytes skipped (at most `skip`) and then the `need` bytes after
+/// them of `stream` (the data of the file `path`, inflated when `gzip`):
+/// fewer when the stream ends first, which the caller reports. The stream
+/// is read no further than that.
+fn take(
+    path: &Path,
+    mut stream: impl Read,
+    skip: usize,
+    need: usize,
+    gzip: bool,
+) -> Result<(u64, Vec<u8>)> {
+    let failed = |e: std::io::Error| {
+        if gzip {
+            bad_file(path, format!("not a readable gzip stream: {e}"))
+        } else {
+            Error::io(path, e)
+        }
+    };
     let skipped = std::io::copy(&mut (&mut stream).take(skip as u64), &mut std::io::sink())
-        .map_err(corrupt)?;
-    if skipped < skip as u64 {
-        return Err(bad_file(
-            path,
-            format!("inflates to {skipped} bytes, fewer than the header's `byte skip: {skip}`"),
-        ));
-    }
+        .map_err(failed)?;
     let mut out = Vec::new();
-    out.try_reserve_exact(need).map_err(|_| {
-        bad_file(
-            path,
-            format!("{need} bytes for the inflated voxels could not be allocated"),
-        )
-    })?;
-    stream
-        .take(need as u64)
-        .read_to_end(&mut out)
-        .map_err(corrupt)?;
-    Ok(out)
+    if skipped == skip as u64 {
+        out.try_reserve_exact(need).map_err(|_| {
+            bad_file(
+                path,
+                format!("{need} bytes for the voxels could not be allocated"),
+            )
+        })?;
+        stream
+            .take(need as u64)
+            .read_to_end(&mut out)
+            .map_err(failed)?;
+    }
+    Ok((skipped, out))
 }
 
 /// Writes `map` as the detached header `path` and, beside it, the raw data

@@ -446,6 +446,20 @@ fn statistics_count_the_free_volume_and_pictures_show_the_fixed_voxels() {
     assert_eq!(raw.len(), 40 * 40 * 44);
     assert_eq!(raw.iter().filter(|&&b| b == 255).count() as u64, fx);
     assert_eq!(raw.iter().filter(|&&b| b == 1).count() as u64, solid);
+    // Pore space: 1 where occupancy is 0; fixed voxels are solid, 0.
+    let pores = dir.path().join("pores");
+    ok(voxpack(&[
+        "export",
+        s(&out),
+        "--data",
+        "pores",
+        "--out",
+        s(&pores),
+        "--format",
+        "raw",
+    ]));
+    let pore = std::fs::read(dir.path().join("pores.raw")).unwrap();
+    assert!(raw.iter().zip(&pore).all(|(&o, &p)| p == (o == 0) as u8));
     // A plain run says nothing of fixed voxels.
     let plain = dir.path().join("plain.toml");
     std::fs::write(&plain, plain_scene().toml()).unwrap();
