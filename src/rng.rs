@@ -12,6 +12,7 @@
 //! | [`INSERTION_STREAM`] | the entry positions | the time step |
 //! | [`SCHEDULE_STREAM`] | the order in which species enter | 0 |
 //! | [`SIZE_STREAM`] | a species' particle sizes | the species' index |
+//! | [`FUZZ_STREAM`] | the fuzzer's mutations (tests/common/fuzz), never a run's | the mutant's index |
 
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
@@ -22,6 +23,9 @@ pub const INSERTION_STREAM: u64 = 1 << 40;
 pub const SCHEDULE_STREAM: u64 = (1 << 40) + 1;
 /// Stream id of the size draws (one stream per species index).
 pub const SIZE_STREAM: u64 = (1 << 40) + 16;
+/// Stream id of the mutation fuzzer (one stream per mutant index): listed
+/// here so that no run's stream can ever share it.
+pub const FUZZ_STREAM: u64 = (1 << 41) + 17;
 
 fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);

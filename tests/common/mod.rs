@@ -3,14 +3,15 @@
 //! scene or engine API touches this folder only), the invariants every
 //! packing keeps, temporary folders and a cube mesh. The submodules hold
 //! the CLI runner (`cli`), the scene builder (`builder`), hand-built boxes
-//! (`boxes`), the readers of exported volumes (`readers`) and the counting
-//! allocator (`alloc`).
+//! (`boxes`), the readers of exported volumes (`readers`), the counting
+//! allocator (`alloc`) and the mutation fuzzer (`fuzz`).
 #![allow(dead_code)]
 
 pub mod alloc;
 pub mod boxes;
 pub mod builder;
 pub mod cli;
+pub mod fuzz;
 pub mod readers;
 
 pub use builder::{SceneBuilder, Species, Value};

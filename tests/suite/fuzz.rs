@@ -1,0 +1,187 @@
+//! The mutation fuzzer of issue 17 (`tests/common/fuzz/`): its operators
+//! and determinism, a short session of fixed seed on every `cargo test`,
+//! the replay of every input it ever found failing
+//! (`tests/fuzz/regressions/`), and the long session, by hand:
+//!
+//! ```text
+//! VOXPACK_FUZZ_MUTANTS=20000 VOXPACK_FUZZ_SEED=1 VOXPACK_FUZZ_JOBS=2 \
+//!     cargo test --test main suite::fuzz::at_length -- --ignored --nocapture
+//! ```
+
+use crate::common::fuzz::child::Verdict;
+use crate::common::fuzz::mutate::{self, OPS, Op};
+use crate::common::fuzz::seeds::{Kind, SEEDS};
+use crate::common::fuzz::{self, Command, Config};
+use crate::common::repo;
+use voxpack::rng::{FUZZ_STREAM, stream};
+
+#[test]
+fn the_same_seed_gives_the_same_mutants_and_another_seed_others() {
+    let input = std::fs::read(repo("runs/examples/spheres.toml")).unwrap();
+    let a: Vec<_> = (0..50)
+        .map(|i| mutate::mutant(1, i, &input, false).bytes)
+        .collect();
+    let b: Vec<_> = (0..50)
+        .map(|i| mutate::mutant(1, i, &input, false).bytes)
+        .collect();
+    let c: Vec<_> = (0..50)
+        .map(|i| mutate::mutant(2, i, &input, false).bytes)
+        .collect();
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert!(a.iter().filter(|m| **m != input).count() >= 45);
+}
+
+#[test]
+fn every_operator_changes_a_scene() {
+    let input = std::fs::read(repo("tests/fuzz/seeds/analytic.toml")).unwrap();
+    for op in OPS {
+        let mut rng = stream(3, FUZZ_STREAM, 0);
+        let changed = (0..20).any(|_| {
+            let mut b = input.clone();
+            mutate::apply(op, &mut rng, &mut b, false);
+            b != input
+        });
+        assert!(changed, "{op:?} never changed the scene");
+    }
+}
+
+#[test]
+fn the_text_operators_act_on_what_they_name() {
+    let text = b"seed = 1\n[box]\nnx = 40\nny = 2.5e1\n[stop]\nmax_steps = 10\n".to_vec();
+    let numbers: Vec<&[u8]> = mutate::number_spans(&text)
+        .into_iter()
+        .map(|(s, e)| &text[s..e])
+        .collect();
+    assert_eq!(numbers, [&b"1"[..], b"40", b"2.5e1", b"10"]);
+    let keys: Vec<&[u8]> = mutate::key_spans(&text)
+        .into_iter()
+        .map(|(s, e)| &text[s..e])
+        .collect();
+    assert_eq!(keys, [&b"seed"[..], b"nx", b"ny", b"max_steps"]);
+    let mut rng = stream(1, FUZZ_STREAM, 0);
+    let mut b = text.clone();
+    mutate::apply(Op::SwapSections, &mut rng, &mut b, false);
+    assert_eq!(
+        String::from_utf8(b).unwrap(),
+        "seed = 1\n[stop]\nnx = 40\nny = 2.5e1\n[box]\nmax_steps = 10\n"
+    );
+    let mut b = text.clone();
+    mutate::apply(Op::Extreme, &mut rng, &mut b, false);
+    let extremes = mutate::extremes();
+    let changed = String::from_utf8(b).unwrap();
+    assert!(
+        extremes
+            .iter()
+            .any(|x| changed.contains(&format!("= {x}\n"))),
+        "{changed}"
+    );
+}
+
+#[test]
+fn every_seed_is_accepted_as_it_stands() {
+    // A seed that is refused as it stands would make mutants that test
+    // one refusal only. The coating scene names an earlier run's folder,
+    // which a fresh clone lacks: its mutants test that refusal.
+    let config = Config::new(0, 0, 0);
+    let tally = std::sync::Mutex::new(fuzz::Tally::default());
+    let work = crate::common::tempdir();
+    fuzz::seeds::lay_out_beside(&repo(""), work.path());
+    for seed in SEEDS {
+        let bytes = std::fs::read(repo(seed.path)).unwrap();
+        let ext = seed.path.rsplit('.').next().unwrap();
+        let input = fuzz::Input {
+            name: seed.path,
+            kind: seed.kind,
+            ext,
+            bytes: &bytes,
+        };
+        let failed = fuzz::feed(&config, &input, work.path(), &|| false, &tally);
+        assert!(failed.is_empty(), "{}: {failed:?}", seed.path);
+    }
+    let tally = tally.into_inner().unwrap();
+    let scenes = SEEDS.iter().filter(|s| s.kind == Kind::Scene).count() as u64;
+    let shapes = SEEDS.len() as u64 - scenes;
+    assert_eq!(tally.count(Command::Check, "exit 0"), scenes - 1);
+    assert_eq!(tally.count(Command::Shape, "exit 0"), shapes);
+}
+
+#[test]
+fn a_short_session_finds_no_panic_abort_hang_or_memory_past_the_limit() {
+    let mut config = Config::new(17, 360, 12);
+    config.jobs = 1;
+    let tally = fuzz::fuzz(&config);
+    let report = tally.report();
+    println!("{report}");
+    assert!(tally.failures.is_empty(), "{report}");
+    // The session reached every command, and both accepted and refused
+    // inputs, so it tests what it claims to.
+    for command in [Command::Check, Command::Shape] {
+        assert!(tally.count(command, "exit 0") > 0, "{report}");
+        assert!(tally.count(command, "exit 1") > 0, "{report}");
+    }
+    assert_eq!(
+        tally.count(Command::Run, "exit 0") + tally.count(Command::Run, "exit 3"),
+        12,
+        "{report}"
+    );
+}
+
+#[test]
+fn every_input_that_ever_failed_passes_now() {
+    let tally = fuzz::replay(&Config::new(0, 0, u64::MAX));
+    assert!(tally.failures.is_empty(), "{}", tally.report());
+}
+
+#[test]
+fn a_child_past_its_limits_is_a_failure() {
+    // The verdicts themselves: a hang, and memory past the limit.
+    let dir = crate::common::tempdir();
+    let slow = fuzz::child::Limits {
+        seconds: 0,
+        address_space: 4 << 30,
+    };
+    let scene = repo("runs/examples/spheres.toml");
+    let args = ["run", scene.to_str().unwrap(), "--out", "o", "--quiet"];
+    let o = fuzz::child::run(crate::common::bin(), &args, dir.path(), slow);
+    assert_eq!(o.verdict, Verdict::Hang);
+    let small = fuzz::child::Limits {
+        seconds: 20,
+        address_space: 1 << 20,
+    };
+    let o = fuzz::child::run(
+        crate::common::bin(),
+        &["check", scene.to_str().unwrap()],
+        dir.path(),
+        small,
+    );
+    assert!(o.verdict.failed(), "{o:?}");
+}
+
+/// The long session: `VOXPACK_FUZZ_MUTANTS` (default 20000) mutants of
+/// fuzz seed `VOXPACK_FUZZ_SEED` (default 1) on `VOXPACK_FUZZ_JOBS`
+/// children at once (default 1), a short run of every accepted scene;
+/// `VOXPACK_FUZZ_BIN` names another `voxpack` binary (a copy, so that a
+/// rebuild during the session does not change what it tests).
+#[test]
+#[ignore]
+fn at_length() {
+    let env = |k: &str, d: u64| std::env::var(k).map_or(d, |v| v.parse().expect(k));
+    let mut config = Config::new(
+        env("VOXPACK_FUZZ_SEED", 1),
+        env("VOXPACK_FUZZ_MUTANTS", 20_000),
+        u64::MAX,
+    );
+    config.jobs = env("VOXPACK_FUZZ_JOBS", 1) as usize;
+    if let Ok(bin) = std::env::var("VOXPACK_FUZZ_BIN") {
+        config.bin = bin;
+    }
+    let start = std::time::Instant::now();
+    let tally = fuzz::fuzz(&config);
+    let report = tally.report();
+    println!("{report}wall time: {:.0} s", start.elapsed().as_secs_f64());
+    for (name, command, err) in tally.long_errors.iter().take(20) {
+        println!("long error: {name} {command:?}: {err}");
+    }
+    assert!(tally.failures.is_empty(), "{report}");
+}
