@@ -261,12 +261,20 @@ impl Plan {
             solid as f64 / 0.6 / floor.max(1.0)
         );
         let ins = &scene.insertion;
+        // Any `every` up to u64::MAX is a valid scene, so the product may
+        // pass what a step count holds (the last event is never reached).
+        let all_in = match self
+            .particles
+            .div_ceil(ins.per_event as u64)
+            .checked_mul(ins.every)
+        {
+            Some(steps) => format!("all in after about {steps} steps"),
+            None => "the last one due after more steps than a run can take (2^64)".to_string(),
+        };
         let _ = writeln!(
             s,
-            "insertion  {} particle(s) every {} step(s) at the top; all in after about {} steps",
-            ins.per_event,
-            ins.every,
-            self.particles.div_ceil(ins.per_event as u64) * ins.every
+            "insertion  {} particle(s) every {} step(s) at the top; {all_in}",
+            ins.per_event, ins.every,
         );
         let _ = writeln!(
             s,
@@ -413,6 +421,24 @@ mod tests {
         // A small one is still exact.
         let small = sphere(16);
         assert!(!Plan::new(&small).report(&small).contains("(estimated)"));
+    }
+
+    #[test]
+    fn insertion_events_past_any_step_count_are_reported_not_overflowed() {
+        // Fuzz regression (tests/fuzz/regressions/cylinder-s1-m537.toml):
+        // `every` near 2^63 overflowed the steps until all are in.
+        for every in [1u64 << 62, u64::MAX] {
+            let setup = Setup::parse(&format!(
+                "[box]\nnx = 20\nny = 20\nnz = 20\n[insertion]\nevery = {every}\n\
+                 [[species]]\nshape = \"sphere\"\ndiameter = 4\ncount = 5\n"
+            ))
+            .unwrap();
+            let report = Plan::new(&setup).report(&setup);
+            assert!(
+                report.contains("more steps than a run can take"),
+                "{report}"
+            );
+        }
     }
 
     #[test]
