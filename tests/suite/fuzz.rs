@@ -134,28 +134,45 @@ fn every_input_that_ever_failed_passes_now() {
 }
 
 #[test]
-fn a_child_past_its_limits_is_a_failure() {
-    // The verdicts themselves: a hang, and memory past the limit.
+fn a_child_is_sorted_by_how_it_ended() {
+    // A shell stands in for voxpack, to end in each way on purpose.
     let dir = crate::common::tempdir();
-    let slow = fuzz::child::Limits {
-        seconds: 0,
-        address_space: 4 << 30,
+    let limits = fuzz::child::Limits {
+        seconds: 5,
+        address_space: 1 << 30,
     };
-    let scene = repo("runs/examples/spheres.toml");
-    let args = ["run", scene.to_str().unwrap(), "--out", "o", "--quiet"];
-    let o = fuzz::child::run(crate::common::bin(), &args, dir.path(), slow);
-    assert_eq!(o.verdict, Verdict::Hang);
-    let small = fuzz::child::Limits {
-        seconds: 20,
-        address_space: 1 << 20,
+    let end = |script: &str, limits| {
+        fuzz::child::run("/bin/sh", &["-c", script], dir.path(), limits).verdict
     };
-    let o = fuzz::child::run(
-        crate::common::bin(),
-        &["check", scene.to_str().unwrap()],
-        dir.path(),
-        small,
+    assert_eq!(end("exit 3", limits), Verdict::Exit(3));
+    assert_eq!(end("exit 7", limits), Verdict::Other(7));
+    assert_eq!(
+        end("echo 'panicked at x.rs' >&2; exit 101", limits),
+        Verdict::Panic
     );
-    assert!(o.verdict.failed(), "{o:?}");
+    assert_eq!(end("kill -ABRT $$", limits), Verdict::Signal(6));
+    let oom = "echo 'memory allocation of 8 bytes failed' >&2; kill -ABRT $$";
+    assert_eq!(end(oom, limits), Verdict::Memory);
+    let hang = fuzz::child::Limits {
+        seconds: 1,
+        ..limits
+    };
+    assert_eq!(end("sleep 30", hang), Verdict::Hang);
+    for v in [
+        Verdict::Exit(0),
+        Verdict::Exit(1),
+        Verdict::Exit(2),
+        Verdict::Exit(3),
+    ] {
+        assert!(!v.failed());
+    }
+    // The peak memory comes back, and the child runs under the limit.
+    let o = fuzz::child::run("/bin/sh", &["-c", "exit 0"], dir.path(), limits);
+    assert!(o.peak_kib.is_some_and(|k| k > 0), "{o:?}");
+    assert_eq!(
+        end("test \"$(ulimit -v)\" = 1048576", limits),
+        Verdict::Exit(0)
+    );
 }
 
 /// The long session: `VOXPACK_FUZZ_MUTANTS` (default 20000) mutants of

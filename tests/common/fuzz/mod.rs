@@ -43,7 +43,8 @@ pub struct Config {
 
 impl Config {
     /// `mutants` mutants of fuzz seed `seed` on one job, with the limits
-    /// of the suite: 20 s and 4 GiB for check and shape, 60 s for a run.
+    /// of the suite: 2 GiB of address space, 20 s for check and shape, 60 s
+    /// for a run.
     pub fn new(seed: u64, mutants: u64, max_runs: u64) -> Self {
         Config {
             bin: crate::common::bin().to_string(),
@@ -54,11 +55,11 @@ impl Config {
             jobs: 1,
             quick: Limits {
                 seconds: 20,
-                address_space: 4 << 30,
+                address_space: 2 << 30,
             },
             run: Limits {
                 seconds: 60,
-                address_space: 4 << 30,
+                address_space: 2 << 30,
             },
         }
     }
