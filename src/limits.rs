@@ -6,6 +6,11 @@
 /// offsets are stored as `i16`.
 pub const MAX_PARTICLE_EXTENT: u32 = 30_000;
 
+/// Most voxels in the bounding box of one particle's map: a voxel map
+/// holds a byte per voxel, and a shape file or an analytic shape of
+/// nonconvex kind is voxelised by testing every voxel of that box.
+pub const MAX_MAP_VOXELS: f64 = 1e9;
+
 /// The largest box side, in voxels. Anchors are stored as `i32` and may lie
 /// a particle's size outside the box.
 pub const MAX_BOX_SIDE: u32 = 1 << 30;

@@ -149,15 +149,8 @@ pub fn shape(args: ShapeArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let (shape, name) = spec_of(&args)?;
     // A dense map of the bounding box is built: refuse one beyond reason.
-    let limit = voxpack::limits::MAX_PARTICLE_EXTENT as f64;
-    let e = shape.extent();
-    if e.iter().any(|&v| !(v.is_finite() && v.ceil() <= limit)) || e.iter().product::<f64>() > 1e9 {
-        anyhow::bail!(
-            "{name}: the shape is {:.0} x {:.0} x {:.0} voxels; at most {limit} a side and 1e9 in its bounding box",
-            e[0],
-            e[1],
-            e[2]
-        );
+    if let Err(m) = shape.check_map_size() {
+        anyhow::bail!("{name}: {m}");
     }
     let map = match &args.rotate {
         None => shape.voxelise(),

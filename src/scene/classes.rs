@@ -204,8 +204,9 @@ fn check_total(scene: &Scene, bases: &[(ShapeSpec, Option<Sizes>)], counts: &[u3
 }
 
 /// An error unless `shape` (of scene species `i`, at `size`) fits the box
-/// with a voxel to move, checked before anything is voxelised, so a
-/// mistyped scale cannot ask for a map larger than memory.
+/// with a voxel to move and its map the hard limits, checked before
+/// anything is voxelised, so a mistyped scale cannot ask for a map larger
+/// than memory.
 fn fits(scene: &Scene, i: usize, shape: &ShapeSpec, size: Option<f64>) -> Result<()> {
     let s = &scene.species[i];
     let key = match (size, s.shape.as_str()) {
@@ -230,7 +231,10 @@ fn fits(scene: &Scene, i: usize, shape: &ShapeSpec, size: Option<f64>) -> Result
             ));
         }
     }
-    Ok(())
+    shape.check_map_size().map_err(|m| {
+        let at = size.map_or(String::new(), |d| format!("at size {d:.2}, "));
+        Error::value(format!("species[{i}].{key}"), format!("{at}{m}"))
+    })
 }
 
 /// The size classes (size, particles) of `n` particles of scene species
@@ -299,6 +303,22 @@ mod tests {
                     [[species]]\nshape = \"sphere\"\nfraction = 1.0\n\
                     [species.sizes]\nlognormal = { median = 8.0, gsd = 1.2 }\n";
         assert_eq!(refused_key(text), "mixture.particles");
+    }
+
+    #[test]
+    fn a_map_past_the_voxel_limit_is_refused_before_it_is_voxelised() {
+        // A sphere of d = 1100 fits its box, but its map would hold 1.33e9
+        // bytes (1e9 at most); found by hand beside the fuzzer: d = 29999
+        // in a box of 30002 made `check` run for minutes toward 27 TB.
+        let text = "[box]\nnx = 1102\nny = 1102\nnz = 1102\n\
+                    [[species]]\nshape = \"sphere\"\ndiameter = 1100\ncount = 1\n";
+        match Setup::parse(text) {
+            Err(Error::SceneValue { key, message }) => {
+                assert_eq!(key, "species[0].size");
+                assert!(message.contains("1e9 in its bounding box"), "{message}");
+            }
+            other => panic!("not refused: {:?}", other.map(|_| ())),
+        }
     }
 
     #[test]

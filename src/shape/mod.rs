@@ -429,6 +429,26 @@ impl ShapeSpec {
         }
     }
 
+    /// An error message unless the shape's reference map stays within the
+    /// hard limits: at most [`MAX_PARTICLE_EXTENT`](crate::limits) voxels a
+    /// side and [`MAX_MAP_VOXELS`](crate::limits) in its bounding box.
+    /// Checked before anything is voxelised: a map past it would take
+    /// minutes or more than memory before any other check could refuse it.
+    pub fn check_map_size(&self) -> std::result::Result<(), String> {
+        use crate::limits::{MAX_MAP_VOXELS, MAX_PARTICLE_EXTENT};
+        let e = self.extent().map(f64::ceil);
+        let side = MAX_PARTICLE_EXTENT as f64;
+        if e.iter().all(|&v| v.is_finite() && v <= side)
+            && e.iter().product::<f64>() <= MAX_MAP_VOXELS
+        {
+            return Ok(());
+        }
+        Err(format!(
+            "the shape is {:.0} x {:.0} x {:.0} voxels; at most {side} a side and {MAX_MAP_VOXELS:e} in its bounding box",
+            e[0], e[1], e[2]
+        ))
+    }
+
     /// The shape's reference voxel map by the voxel-centre rule.
     pub fn voxelise(&self) -> VoxelMap {
         self.voxelise_rotated(&crate::orient::IDENTITY).map

@@ -6,6 +6,7 @@
 
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::Rng;
+use voxpack::limits;
 use voxpack::rng::{FUZZ_STREAM, below, stream};
 
 /// One way of changing an input.
@@ -30,7 +31,7 @@ pub enum Op {
     Truncate,
 }
 
-/// Every operator, in the order the stream picks them.
+/// Every operator.
 pub const OPS: [Op; 8] = [
     Op::BitFlip,
     Op::DeleteBytes,
@@ -42,9 +43,27 @@ pub const OPS: [Op; 8] = [
     Op::Truncate,
 ];
 
+/// What the stream draws from: every operator once and the extreme
+/// numbers three times more, since a value past a limit is what reaches
+/// furthest into a scene that still parses.
+const DRAWN: [Op; 11] = [
+    Op::BitFlip,
+    Op::DeleteBytes,
+    Op::DeleteLine,
+    Op::Duplicate,
+    Op::Extreme,
+    Op::Extreme,
+    Op::Extreme,
+    Op::Extreme,
+    Op::SwapKeys,
+    Op::SwapSections,
+    Op::Truncate,
+];
+
 /// The numbers a textual number is replaced by: the edges of the integer
-/// types, the ends of f64, the values that are not numbers, and a digit
-/// string no integer type holds.
+/// types, the ends of f64, the values that are not numbers, a digit string
+/// no integer type holds, and each hard limit of `src/limits.rs` and one
+/// past it.
 pub fn extremes() -> Vec<String> {
     let mut v: Vec<String> = [
         "0",
@@ -68,6 +87,16 @@ pub fn extremes() -> Vec<String> {
     .iter()
     .map(|s| s.to_string())
     .collect();
+    for limit in [
+        limits::MAX_PARTICLE_EXTENT as u64,
+        limits::MAX_BOX_SIDE as u64,
+        limits::MAX_PARTICLES,
+        limits::MAX_CLASSES as u64,
+    ] {
+        v.push(limit.to_string());
+        v.push((limit + 1).to_string());
+    }
+    v.push(format!("{:e}", limits::MAX_CHECKPOINT_SECONDS));
     v.push("9".repeat(400));
     v.push(format!("1{}", "0".repeat(40)));
     v
@@ -107,7 +136,8 @@ pub fn mutant(seed: u64, index: u64, input: &[u8], binary: bool) -> Mutant {
     mutate(&mut rng, input, binary)
 }
 
-/// One to three operators (half the mutants get one) applied to `input`.
+/// One to three operators (half the mutants get one) applied to `input`,
+/// drawn from `DRAWN`.
 pub fn mutate(rng: &mut Xoshiro256PlusPlus, input: &[u8], binary: bool) -> Mutant {
     let n = match below(rng, 10) {
         0..=4 => 1,
@@ -117,7 +147,7 @@ pub fn mutate(rng: &mut Xoshiro256PlusPlus, input: &[u8], binary: bool) -> Mutan
     let mut bytes = input.to_vec();
     let mut ops = Vec::new();
     for _ in 0..n {
-        let op = OPS[below(rng, OPS.len() as u64) as usize];
+        let op = DRAWN[below(rng, DRAWN.len() as u64) as usize];
         apply(op, rng, &mut bytes, binary);
         ops.push(op);
     }
