@@ -38,8 +38,11 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<VoxelMap> {
         .get(start..start + len)
         .and_then(|h| std::str::from_utf8(h).ok())
         .ok_or_else(|| bad("the .npy header is cut short or not text".into()))?;
+    // Shown escaped and quoted: the header ends with a newline and may
+    // hold any other, and an error is one line.
+    let shown = || format!("{:?}", header.trim_end());
     let descr = quoted_value(header, "descr")
-        .ok_or_else(|| bad(format!("the .npy header has no 'descr': {header}")))?;
+        .ok_or_else(|| bad(format!("the .npy header has no 'descr': {}", shown())))?;
     if !matches!(descr, "|b1" | "|u1" | "<u1" | ">u1" | "u1" | "b1" | "?") {
         return Err(bad(format!(
             "element type '{descr}'; a voxel map must be bool ('|b1') or uint8 ('|u1')"
@@ -51,7 +54,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<VoxelMap> {
         .map(|rest| rest.trim_start().starts_with("True"))
         .ok_or_else(|| bad("the .npy header has no 'fortran_order'".into()))?;
     let shape = shape_value(header)
-        .ok_or_else(|| bad(format!("the .npy header has no 'shape': {header}")))?;
+        .ok_or_else(|| bad(format!("the .npy header has no 'shape': {}", shown())))?;
     let [nz, ny, nx] = match shape[..] {
         [a, b, c] => [a, b, c],
         _ => {
@@ -158,5 +161,24 @@ mod tests {
             "{e}"
         );
         assert!(e.to_string().contains("descr"), "{e}");
+    }
+
+    #[test]
+    fn a_header_without_its_keys_is_named_on_one_line() {
+        // Fuzz finding (suite::fuzz::at_length, seed 1: 18 of 20,000
+        // mutants): the header, newline and all, was copied into the error.
+        for dict in [
+            "{'deskr': '|u1', 'fortran_order': False, 'shape': (7, 7, 7), }   \n",
+            "{'descr': '|u1', 'fortran_order': False, 'shaxe': (7,\n7, 7), }\n",
+        ] {
+            let mut bytes = MAGIC.to_vec();
+            bytes.extend_from_slice(&[1, 0]);
+            bytes.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+            bytes.extend_from_slice(dict.as_bytes());
+            bytes.extend_from_slice(&[1; 343]);
+            let e = parse(&bytes, Path::new("bad.npy")).unwrap_err().to_string();
+            assert_eq!(e.lines().count(), 1, "{e}");
+            assert!(e.contains("has no '"), "{e}");
+        }
     }
 }

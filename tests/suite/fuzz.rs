@@ -120,11 +120,16 @@ fn a_short_session_finds_no_panic_abort_hang_or_memory_past_the_limit() {
         assert!(tally.count(command, "exit 0") > 0, "{report}");
         assert!(tally.count(command, "exit 1") > 0, "{report}");
     }
-    assert_eq!(
-        tally.count(Command::Run, "exit 0") + tally.count(Command::Run, "exit 3"),
-        12,
-        "{report}"
-    );
+    // Twelve short runs, most of them packing (a run may still refuse
+    // what check let through, e.g. a box past the memory limit).
+    let runs: u64 = tally
+        .ends
+        .iter()
+        .filter(|((c, _), _)| *c == Command::Run)
+        .map(|(_, n)| n)
+        .sum();
+    assert_eq!(runs, 12, "{report}");
+    assert!(tally.count(Command::Run, "exit 0") >= 6, "{report}");
 }
 
 #[test]
@@ -146,6 +151,9 @@ fn a_child_is_sorted_by_how_it_ended() {
     };
     assert_eq!(end("exit 3", limits), Verdict::Exit(3));
     assert_eq!(end("exit 7", limits), Verdict::Other(7));
+    assert_eq!(end("echo 'error: x' >&2; exit 1", limits), Verdict::Exit(1));
+    let two = "echo 'error: x' >&2; echo 'note: y' >&2; echo z >&2; exit 1";
+    assert_eq!(end(two, limits), Verdict::LongError(2));
     assert_eq!(
         end("echo 'panicked at x.rs' >&2; exit 101", limits),
         Verdict::Panic
@@ -197,8 +205,5 @@ fn at_length() {
     let tally = fuzz::fuzz(&config);
     let report = tally.report();
     println!("{report}wall time: {:.0} s", start.elapsed().as_secs_f64());
-    for (name, command, err) in tally.long_errors.iter().take(20) {
-        println!("long error: {name} {command:?}: {err}");
-    }
     assert!(tally.failures.is_empty(), "{report}");
 }

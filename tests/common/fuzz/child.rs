@@ -1,7 +1,8 @@
 //! One `voxpack` command run as the fuzzer runs it: a child process under
 //! an address-space limit (`prlimit --as`, util-linux), its peak memory
 //! measured by GNU time (`/usr/bin/time -f %M`), killed with its process
-//! group past a wall-clock limit, and its end sorted into a [`Verdict`].
+//! group past a wall-clock limit, and its end sorted into a [`Verdict`]:
+//! an answer (exit codes 0 to 3, an error on one line), or a failure.
 
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::Path;
@@ -32,6 +33,9 @@ pub enum Verdict {
     Signal(i32),
     /// Still running at the time limit.
     Hang,
+    /// Exit code 1 with an error of more lines than one (notes aside):
+    /// the README promises one line naming the problem.
+    LongError(usize),
     /// Any other exit code.
     Other(i32),
 }
@@ -127,7 +131,9 @@ pub fn run(bin: &str, args: &[&str], dir: &Path, limits: Limits) -> Outcome {
     } else if let Some(sig) = signal {
         Verdict::Signal(sig)
     } else {
+        let lines = stderr.lines().filter(|l| !l.starts_with("note: ")).count();
         match status.code() {
+            Some(1) if lines > 1 => Verdict::LongError(lines),
             Some(c @ 0..=3) => Verdict::Exit(c),
             Some(c) => Verdict::Other(c),
             None => Verdict::Other(-1),

@@ -2,8 +2,8 @@
 //! of the seed scenes and shape files ([`seeds`]) made by the operators of
 //! [`mutate`], each fed to the `voxpack` binary as a child process under a
 //! time and a memory limit ([`child`]): `check SCENE` and, when check
-//! accepts it, a short `run`; `shape FILE`. A panic, a signal, a hang or
-//! memory past the limit is a failure; its input is written to
+//! accepts it, a short `run`; `shape FILE`. A panic, a signal, a hang,
+//! memory past the limit or an error of more than one line is a failure; its input is written to
 //! `tests/fuzz/regressions/`, which the suite replays on every `cargo test`.
 #![allow(dead_code)]
 
@@ -94,8 +94,6 @@ pub struct Tally {
     /// The largest peak resident memory of an accepted input (KiB), and
     /// which mutant and command it was.
     pub worst_accepted: Option<(u64, String, Command)>,
-    /// Rejections whose stderr held more than one line besides notes.
-    pub long_errors: Vec<(String, Command, String)>,
 }
 
 impl Tally {
@@ -110,13 +108,6 @@ impl Tally {
             && self.worst_accepted.as_ref().is_none_or(|w| kib > w.0)
         {
             self.worst_accepted = Some((kib, name.to_string(), command));
-        }
-        if o.verdict == Verdict::Exit(1) {
-            let lines = o.stderr.lines().filter(|l| !l.starts_with("note: "));
-            if lines.count() > 1 {
-                self.long_errors
-                    .push((name.to_string(), command, o.stderr.clone()));
-            }
         }
     }
 
@@ -137,10 +128,6 @@ impl Tally {
         if let Some((kib, name, command)) = &self.worst_accepted {
             s += &format!("peak memory of an accepted input: {kib} KiB ({command:?} of {name})\n");
         }
-        s += &format!(
-            "rejections with more than one line on stderr: {}\n",
-            self.long_errors.len()
-        );
         s += &format!("failures: {}\n", self.failures.len());
         for f in &self.failures {
             s += &format!(
