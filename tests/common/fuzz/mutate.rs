@@ -216,27 +216,29 @@ pub fn apply(op: Op, rng: &mut impl Rng, b: &mut Vec<u8>, binary: bool) {
                 b.splice(s..e, v);
             }
         }
-        Op::SwapKeys => {
-            let keyed = key_spans(b);
-            if keyed.len() < 2 {
-                return apply(Op::DeleteLine, rng, b, binary);
-            }
-            let (i, j) = two(rng, keyed.len());
-            swap_spans(b, keyed[i], keyed[j]);
-        }
-        Op::SwapSections => {
-            let heads = header_spans(b);
-            if heads.len() < 2 {
-                return apply(Op::SwapKeys, rng, b, binary);
-            }
-            let (i, j) = two(rng, heads.len());
-            swap_spans(b, heads[i], heads[j]);
-        }
+        Op::SwapKeys => swap_two(key_spans(b), Op::DeleteLine, rng, b, binary),
+        Op::SwapSections => swap_two(header_spans(b), Op::SwapKeys, rng, b, binary),
         Op::Truncate => {
             let len = pick(rng, b.len());
             b.truncate(len);
         }
     }
+}
+
+/// Exchanges two of `spans` in `b`, or applies `fallback` when there are
+/// fewer than two.
+fn swap_two(
+    spans: Vec<(usize, usize)>,
+    fallback: Op,
+    rng: &mut impl Rng,
+    b: &mut Vec<u8>,
+    binary: bool,
+) {
+    if spans.len() < 2 {
+        return apply(fallback, rng, b, binary);
+    }
+    let (i, j) = two(rng, spans.len());
+    swap_spans(b, spans[i], spans[j]);
 }
 
 /// Two different indices below `n` (n ≥ 2), the lower first.
