@@ -207,3 +207,25 @@ fn at_length() {
     println!("{report}wall time: {:.0} s", start.elapsed().as_secs_f64());
     assert!(tally.failures.is_empty(), "{report}");
 }
+
+/// Writes one mutant to a file, to look at or to feed to voxpack by hand:
+/// mutant `VOXPACK_FUZZ_MUTANT` of fuzz seed `VOXPACK_FUZZ_SEED` (default
+/// 1), to `VOXPACK_FUZZ_OUT` (default `mutant.` and the seed's extension,
+/// in the current folder).
+#[test]
+#[ignore]
+fn write_mutant() {
+    let var = |k: &str| std::env::var(k).ok();
+    let seed = var("VOXPACK_FUZZ_SEED").map_or(1, |v| v.parse().expect("a fuzz seed"));
+    let index: u64 = var("VOXPACK_FUZZ_MUTANT")
+        .expect("VOXPACK_FUZZ_MUTANT: the mutant's index")
+        .parse()
+        .expect("an index");
+    let from = &SEEDS[(index % SEEDS.len() as u64) as usize];
+    let input = std::fs::read(repo(from.path)).unwrap();
+    let m = mutate::mutant(seed, index, &input, from.binary);
+    let ext = from.path.rsplit('.').next().unwrap();
+    let out = var("VOXPACK_FUZZ_OUT").unwrap_or(format!("mutant.{ext}"));
+    std::fs::write(&out, &m.bytes).unwrap();
+    println!("{out}: mutant {index} of {} by {:?}", from.path, m.ops);
+}
