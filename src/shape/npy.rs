@@ -64,18 +64,19 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<VoxelMap> {
             )));
         }
     };
-    let voxels = nx as u128 * ny as u128 * nz as u128;
-    let data = &bytes[start + len..];
-    if (data.len() as u128) < voxels {
-        return Err(bad(format!(
-            "the header's shape ({nz}, {ny}, {nx}) needs {voxels} bytes of data, the file holds {}",
-            data.len()
-        )));
-    }
+    // The sides first: their product is then far inside a u64.
     let limit = crate::limits::MAX_PARTICLE_EXTENT as u64;
     if [nx, ny, nz].iter().any(|&n| n == 0 || n > limit) {
         return Err(bad(format!(
             "shape ({nz}, {ny}, {nx}); each side must be 1..={limit} voxels"
+        )));
+    }
+    let voxels = nx * ny * nz;
+    let data = &bytes[start + len..];
+    if (data.len() as u64) < voxels {
+        return Err(bad(format!(
+            "the header's shape ({nz}, {ny}, {nx}) needs {voxels} bytes of data, the file holds {}",
+            data.len()
         )));
     }
     let (nx, ny, nz) = (nx as usize, ny as usize, nz as usize);
@@ -180,5 +181,21 @@ mod tests {
             assert_eq!(e.lines().count(), 1, "{e}");
             assert!(e.contains("has no '"), "{e}");
         }
+    }
+
+    #[test]
+    fn sides_past_any_integer_are_refused_not_multiplied() {
+        // Fuzz finding (suite::fuzz::at_length, seed 2, mutant 10004, in
+        // tests/fuzz/regressions/): the product of the shape's sides
+        // overflowed a u128 before the sides were checked.
+        let dict = "{'descr': '|u1', 'fortran_order': False, \
+                    'shape': (18446744073709551615, 7, 9223372036854775808), }\n";
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&[1, 0]);
+        bytes.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+        bytes.extend_from_slice(dict.as_bytes());
+        bytes.extend_from_slice(&[1; 343]);
+        let e = parse(&bytes, Path::new("bad.npy")).unwrap_err().to_string();
+        assert!(e.contains("each side must be 1..=30000"), "{e}");
     }
 }

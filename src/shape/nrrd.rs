@@ -90,11 +90,15 @@ pub fn read(path: &Path) -> Result<VoxelMap> {
             .parse()
             .map_err(|_| bad(format!("`byte skip: {s}`; a count >= 0")))?,
     };
+    // Sizes within the extent limit keep `need` in range; a skip may be
+    // any count, so the sum is taken in u128.
+    let need = (nx * ny * nz) as usize;
+    let end = skip as u128 + need as u128;
     let data_file;
     let data: Vec<u8> = match fields.get("data file").or(fields.get("datafile")) {
         Some(name) => {
             data_file = path.parent().unwrap_or(Path::new("")).join(name);
-            std::fs::read(&data_file).map_err(|e| Error::io(&data_file, e))?
+            read_start(&data_file, end)?
         }
         None => {
             data_file = path.to_path_buf();
@@ -103,10 +107,6 @@ pub fn read(path: &Path) -> Result<VoxelMap> {
                 .to_vec()
         }
     };
-    // Sizes within the extent limit keep `need` in range; a skip may be
-    // any count, so the sum is taken in u128.
-    let need = (nx * ny * nz) as usize;
-    let end = skip as u128 + need as u128;
     if (data.len() as u128) < end {
         return Err(bad_file(
             &data_file,
@@ -118,6 +118,26 @@ pub fn read(path: &Path) -> Result<VoxelMap> {
     }
     let voxels = data[skip..skip + need].iter().map(|&v| v != 0).collect();
     Ok(VoxelMap::from_voxels([nx as u32, ny as u32, nz as u32], voxels).expect("sized above"))
+}
+
+/// The first `end` bytes of the data file `path` (all of it if shorter),
+/// which must be a regular file: a header may name any path, and reading
+/// all of `/dev/zero` would never end.
+fn read_start(path: &Path, end: u128) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let meta = file.metadata().map_err(|e| Error::io(path, e))?;
+    if !meta.is_file() {
+        return Err(bad_file(
+            path,
+            "the NRRD header's data file is not a regular file",
+        ));
+    }
+    let mut data = Vec::new();
+    file.take(end.min(meta.len() as u128) as u64)
+        .read_to_end(&mut data)
+        .map_err(|e| Error::io(path, e))?;
+    Ok(data)
 }
 
 /// Writes `map` as the detached header `path` and, beside it, the raw data
@@ -158,5 +178,21 @@ mod tests {
             "{e}"
         );
         assert!(e.to_string().contains("byte skip"), "{e}");
+    }
+
+    #[test]
+    fn a_data_file_that_is_not_a_regular_file_is_refused_not_read() {
+        // Found beside the fuzzer: `data file: /dev/zero` read on until
+        // memory ran out.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("zero.nhdr");
+        let head = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n";
+        std::fs::write(&path, format!("{head}data file: /dev/zero\n")).unwrap();
+        let e = read(&path).unwrap_err().to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+        // A data file longer than the map is read only as far as needed.
+        std::fs::write(dir.path().join("long.raw"), vec![1u8; 1000]).unwrap();
+        std::fs::write(&path, format!("{head}data file: long.raw\n")).unwrap();
+        assert_eq!(read(&path).unwrap().count(), 8);
     }
 }
