@@ -158,7 +158,8 @@ impl BaseSpec {
                 ),
             ));
         }
-        let mut heights = Vec::with_capacity(nx * ny);
+        // Resampled, a small map may stand for a box of any size.
+        let mut heights = super::column_heights("base", nx as u64 * ny as u64)?;
         for y in 0..ny {
             let j = y * raw.height / ny;
             for x in 0..nx {
@@ -374,6 +375,24 @@ mod tests {
         let h = read(&s, dir.path(), &boxed(4, 4)).unwrap();
         assert_eq!(&h[..4], &[1, 1, 21, 21]);
         assert_eq!(&h[12..], &[41, 41, 61, 61]);
+    }
+
+    #[test]
+    fn a_resampled_map_for_a_huge_box_is_refused_before_it_is_stretched() {
+        // Fuzz finding (suite::fuzz::at_length, seed 2, mutants 18665 and
+        // 19169, in tests/fuzz/regressions/): a 4 x 3 map resampled to
+        // 2^30 x 32 columns allocated 137 GB before any check, and aborted.
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("m.csv"), "0,1,2,3\n1,2,3,2\n2,3,2,1\n").unwrap();
+        let mut s = spec("m.csv");
+        s.resample = true;
+        let b = Dims::new(1 << 30, 1 << 12, 40, true, true);
+        let e = read(&s, dir.path(), &b).unwrap_err();
+        assert!(
+            matches!(e, Error::SceneValue { ref key, .. } if key == "base"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("column heights"), "{e}");
     }
 
     #[test]

@@ -68,27 +68,12 @@ impl Fixed {
                 ),
             ));
         }
-        // One height per column: checked against the memory before it is
-        // allocated (a box of 2^30 x 72 columns asked for 309 GB).
-        let columns = b.nx as u64 * b.ny as u64;
         let what = if container.is_some() {
             "container"
         } else {
             "base"
         };
-        let bytes = columns.saturating_mul(4);
-        crate::memory::check(
-            format!("the column heights of the fixed voxels ({columns} columns of 4 bytes)"),
-            bytes,
-        )
-        .map_err(|e| Error::value(what, e.to_string()))?;
-        let mut tops = Vec::new();
-        tops.try_reserve_exact(nx * ny).map_err(|_| {
-            Error::value(
-                what,
-                format!("cannot allocate the column heights of the fixed voxels ({bytes} bytes)"),
-            )
-        })?;
+        let mut tops = column_heights(what, b.nx as u64 * b.ny as u64)?;
         tops.resize(nx * ny, 0u32);
         let mut base_max = 0;
         for y in 0..b.ny {
@@ -301,6 +286,27 @@ pub fn store_base(
         std::io::Write::write_all(w, text.as_bytes())
     })?;
     Ok(stored)
+}
+
+/// An empty vector with room for one height per column of a box of
+/// `columns` columns, its memory checked before it is allocated (a box of
+/// 2^30 x 72 columns asked for 309 GB); an error names the scene key
+/// `what`.
+pub fn column_heights(what: &str, columns: u64) -> Result<Vec<u32>> {
+    let bytes = columns.saturating_mul(4);
+    crate::memory::check(
+        format!("the column heights of the fixed voxels ({columns} columns of 4 bytes)"),
+        bytes,
+    )
+    .map_err(|e| Error::value(what, e.to_string()))?;
+    let mut v = Vec::new();
+    v.try_reserve_exact(columns as usize).map_err(|_| {
+        Error::value(
+            what,
+            format!("cannot allocate the column heights of the fixed voxels ({bytes} bytes)"),
+        )
+    })?;
+    Ok(v)
 }
 
 #[cfg(test)]
