@@ -185,7 +185,8 @@ fn a_child_is_sorted_by_how_it_ended() {
 
 /// The long session: `VOXPACK_FUZZ_MUTANTS` (default 20000) mutants of
 /// fuzz seed `VOXPACK_FUZZ_SEED` (default 1) on `VOXPACK_FUZZ_JOBS`
-/// children at once (default 1), a short run of every accepted scene;
+/// children at once (default 1), from mutant `VOXPACK_FUZZ_FIRST`
+/// (default 0), a short run of every accepted scene;
 /// `VOXPACK_FUZZ_BIN` names another `voxpack` binary (a copy, so that a
 /// rebuild during the session does not change what it tests).
 #[test]
@@ -198,6 +199,7 @@ fn at_length() {
         u64::MAX,
     );
     config.jobs = env("VOXPACK_FUZZ_JOBS", 1) as usize;
+    config.first = env("VOXPACK_FUZZ_FIRST", 0);
     if let Ok(bin) = std::env::var("VOXPACK_FUZZ_BIN") {
         config.bin = bin;
     }

@@ -26,6 +26,9 @@ pub struct Config {
     pub bin: String,
     /// The fuzz seed: with the tree it fixes every mutant.
     pub seed: u64,
+    /// The index of the first mutant (0, unless a session goes on from
+    /// where another stopped).
+    pub first: u64,
     /// Mutants tried; mutant i is made from seed i mod the number of seeds.
     pub mutants: u64,
     /// Most short runs of accepted scenes, in the order they are met (by
@@ -49,6 +52,7 @@ impl Config {
         Config {
             bin: crate::common::bin().to_string(),
             seed,
+            first: 0,
             mutants,
             max_runs,
             run_steps: 5,
@@ -246,8 +250,8 @@ pub fn fuzz(config: &Config) -> Tally {
                 let work = tempfile::tempdir().expect("a work folder");
                 seeds::lay_out_beside(&repo, work.path());
                 loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    if i >= config.mutants {
+                    let i = config.first + next.fetch_add(1, Ordering::Relaxed);
+                    if i >= config.first + config.mutants {
                         break;
                     }
                     let k = (i % SEEDS.len() as u64) as usize;
