@@ -148,14 +148,20 @@ pub fn write(map: &VoxelMap, path: &Path) -> Result<()> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_non_ascii_character_in_the_header_is_refused_not_sliced() {
-        let dict = "{'descr': é|u1', 'fortran_order': False, 'shape': (1, 1, 1), }\n";
+    /// A version 1 file of header `dict` and `data`.
+    fn npy(dict: &str, data: &[u8]) -> Vec<u8> {
         let mut bytes = MAGIC.to_vec();
         bytes.extend_from_slice(&[1, 0]);
         bytes.extend_from_slice(&(dict.len() as u16).to_le_bytes());
         bytes.extend_from_slice(dict.as_bytes());
-        bytes.push(1);
+        bytes.extend_from_slice(data);
+        bytes
+    }
+
+    #[test]
+    fn a_non_ascii_character_in_the_header_is_refused_not_sliced() {
+        let dict = "{'descr': é|u1', 'fortran_order': False, 'shape': (1, 1, 1), }\n";
+        let bytes = npy(dict, &[1]);
         let e = parse(&bytes, Path::new("bad.npy")).unwrap_err();
         assert!(
             matches!(e, Error::Io { ref cause, .. } if cause.kind() == std::io::ErrorKind::InvalidData),
@@ -172,11 +178,7 @@ mod tests {
             "{'deskr': '|u1', 'fortran_order': False, 'shape': (7, 7, 7), }   \n",
             "{'descr': '|u1', 'fortran_order': False, 'shaxe': (7,\n7, 7), }\n",
         ] {
-            let mut bytes = MAGIC.to_vec();
-            bytes.extend_from_slice(&[1, 0]);
-            bytes.extend_from_slice(&(dict.len() as u16).to_le_bytes());
-            bytes.extend_from_slice(dict.as_bytes());
-            bytes.extend_from_slice(&[1; 343]);
+            let bytes = npy(dict, &[1; 343]);
             let e = parse(&bytes, Path::new("bad.npy")).unwrap_err().to_string();
             assert_eq!(e.lines().count(), 1, "{e}");
             assert!(e.contains("has no '"), "{e}");
@@ -190,11 +192,7 @@ mod tests {
         // overflowed a u128 before the sides were checked.
         let dict = "{'descr': '|u1', 'fortran_order': False, \
                     'shape': (18446744073709551615, 7, 9223372036854775808), }\n";
-        let mut bytes = MAGIC.to_vec();
-        bytes.extend_from_slice(&[1, 0]);
-        bytes.extend_from_slice(&(dict.len() as u16).to_le_bytes());
-        bytes.extend_from_slice(dict.as_bytes());
-        bytes.extend_from_slice(&[1; 343]);
+        let bytes = npy(dict, &[1; 343]);
         let e = parse(&bytes, Path::new("bad.npy")).unwrap_err().to_string();
         assert!(e.contains("each side must be 1..=30000"), "{e}");
     }
