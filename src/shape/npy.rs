@@ -38,8 +38,11 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<VoxelMap> {
         .get(start..start + len)
         .and_then(|h| std::str::from_utf8(h).ok())
         .ok_or_else(|| bad("the .npy header is cut short or not text".into()))?;
+    // Shown escaped and quoted: the header ends with a newline and may
+    // hold any other, and an error is one line.
+    let shown = || format!("{:?}", header.trim_end());
     let descr = quoted_value(header, "descr")
-        .ok_or_else(|| bad(format!("the .npy header has no 'descr': {header}")))?;
+        .ok_or_else(|| bad(format!("the .npy header has no 'descr': {}", shown())))?;
     if !matches!(descr, "|b1" | "|u1" | "<u1" | ">u1" | "u1" | "b1" | "?") {
         return Err(bad(format!(
             "element type '{descr}'; a voxel map must be bool ('|b1') or uint8 ('|u1')"
@@ -51,7 +54,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<VoxelMap> {
         .map(|rest| rest.trim_start().starts_with("True"))
         .ok_or_else(|| bad("the .npy header has no 'fortran_order'".into()))?;
     let shape = shape_value(header)
-        .ok_or_else(|| bad(format!("the .npy header has no 'shape': {header}")))?;
+        .ok_or_else(|| bad(format!("the .npy header has no 'shape': {}", shown())))?;
     let [nz, ny, nx] = match shape[..] {
         [a, b, c] => [a, b, c],
         _ => {
@@ -61,18 +64,19 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<VoxelMap> {
             )));
         }
     };
-    let voxels = nx as u128 * ny as u128 * nz as u128;
-    let data = &bytes[start + len..];
-    if (data.len() as u128) < voxels {
-        return Err(bad(format!(
-            "the header's shape ({nz}, {ny}, {nx}) needs {voxels} bytes of data, the file holds {}",
-            data.len()
-        )));
-    }
+    // The sides first: their product is then far inside a u64.
     let limit = crate::limits::MAX_PARTICLE_EXTENT as u64;
     if [nx, ny, nz].iter().any(|&n| n == 0 || n > limit) {
         return Err(bad(format!(
             "shape ({nz}, {ny}, {nx}); each side must be 1..={limit} voxels"
+        )));
+    }
+    let voxels = nx * ny * nz;
+    let data = &bytes[start + len..];
+    if (data.len() as u64) < voxels {
+        return Err(bad(format!(
+            "the header's shape ({nz}, {ny}, {nx}) needs {voxels} bytes of data, the file holds {}",
+            data.len()
         )));
     }
     let (nx, ny, nz) = (nx as usize, ny as usize, nz as usize);
@@ -144,19 +148,52 @@ pub fn write(map: &VoxelMap, path: &Path) -> Result<()> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_non_ascii_character_in_the_header_is_refused_not_sliced() {
-        let dict = "{'descr': é|u1', 'fortran_order': False, 'shape': (1, 1, 1), }\n";
+    /// A version 1 file of header `dict` and `data`.
+    fn npy(dict: &str, data: &[u8]) -> Vec<u8> {
         let mut bytes = MAGIC.to_vec();
         bytes.extend_from_slice(&[1, 0]);
         bytes.extend_from_slice(&(dict.len() as u16).to_le_bytes());
         bytes.extend_from_slice(dict.as_bytes());
-        bytes.push(1);
+        bytes.extend_from_slice(data);
+        bytes
+    }
+
+    #[test]
+    fn a_non_ascii_character_in_the_header_is_refused_not_sliced() {
+        let dict = "{'descr': é|u1', 'fortran_order': False, 'shape': (1, 1, 1), }\n";
+        let bytes = npy(dict, &[1]);
         let e = parse(&bytes, Path::new("bad.npy")).unwrap_err();
         assert!(
             matches!(e, Error::Io { ref cause, .. } if cause.kind() == std::io::ErrorKind::InvalidData),
             "{e}"
         );
         assert!(e.to_string().contains("descr"), "{e}");
+    }
+
+    #[test]
+    fn a_header_without_its_keys_is_named_on_one_line() {
+        // Fuzz finding (suite::fuzz::at_length, seed 1: 18 of 20,000
+        // mutants): the header, newline and all, was copied into the error.
+        for dict in [
+            "{'deskr': '|u1', 'fortran_order': False, 'shape': (7, 7, 7), }   \n",
+            "{'descr': '|u1', 'fortran_order': False, 'shaxe': (7,\n7, 7), }\n",
+        ] {
+            let bytes = npy(dict, &[1; 343]);
+            let e = parse(&bytes, Path::new("bad.npy")).unwrap_err().to_string();
+            assert_eq!(e.lines().count(), 1, "{e}");
+            assert!(e.contains("has no '"), "{e}");
+        }
+    }
+
+    #[test]
+    fn sides_past_any_integer_are_refused_not_multiplied() {
+        // Fuzz finding (suite::fuzz::at_length, seed 2, mutant 10004, in
+        // tests/fuzz/regressions/): the product of the shape's sides
+        // overflowed a u128 before the sides were checked.
+        let dict = "{'descr': '|u1', 'fortran_order': False, \
+                    'shape': (18446744073709551615, 7, 9223372036854775808), }\n";
+        let bytes = npy(dict, &[1; 343]);
+        let e = parse(&bytes, Path::new("bad.npy")).unwrap_err().to_string();
+        assert!(e.contains("each side must be 1..=30000"), "{e}");
     }
 }

@@ -121,6 +121,13 @@ pub fn read(path: &Path) -> Result<VoxelMap> {
             Some(name) => {
                 let file = path.parent().unwrap_or(Path::new("")).join(name);
                 let f = std::fs::File::open(&file).map_err(|e| Error::io(&file, e))?;
+                // A header may name any path: a device or a FIFO is refused.
+                if !f.metadata().map_err(|e| Error::io(&file, e))?.is_file() {
+                    return Err(bad_file(
+                        &file,
+                        "the NRRD header's data file is not a regular file",
+                    ));
+                }
                 (file, Box::new(std::io::BufReader::new(f)))
             }
             None => {
@@ -297,5 +304,21 @@ mod tests {
             "{e}"
         );
         assert!(e.to_string().contains("byte skip"), "{e}");
+    }
+
+    #[test]
+    fn a_data_file_that_is_not_a_regular_file_is_refused_not_read() {
+        // Found beside the fuzzer: `data file: /dev/zero` read on until
+        // memory ran out.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("zero.nhdr");
+        let head = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n";
+        std::fs::write(&path, format!("{head}data file: /dev/zero\n")).unwrap();
+        let e = read(&path).unwrap_err().to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+        // A data file longer than the map is read only as far as needed.
+        std::fs::write(dir.path().join("long.raw"), vec![1u8; 1000]).unwrap();
+        std::fs::write(&path, format!("{head}data file: long.raw\n")).unwrap();
+        assert_eq!(read(&path).unwrap().count(), 8);
     }
 }

@@ -4,14 +4,15 @@
 //! packing keeps, temporary folders and a cube mesh. The submodules hold
 //! the CLI runner (`cli`), the scene builder (`builder`), hand-built boxes
 //! (`boxes`), the readers of exported volumes (`readers`), the Python
-//! readers users open them with (`python`) and the counting allocator
-//! (`alloc`).
+//! readers users open them with (`python`), the counting allocator
+//! (`alloc`) and the mutation fuzzer (`fuzz`).
 #![allow(dead_code)]
 
 pub mod alloc;
 pub mod boxes;
 pub mod builder;
 pub mod cli;
+pub mod fuzz;
 pub mod python;
 pub mod readers;
 
