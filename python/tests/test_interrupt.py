@@ -74,13 +74,17 @@ def test_sigint_writes_a_checkpoint_and_resume_ends_as_an_unbroken_run(tmp_path)
 
 
 def test_an_interrupt_of_a_packing_in_memory_says_nothing_was_kept():
+    # A million steps: far longer than the half second before the signal on
+    # an idle machine (with LONG_SCENE's 2500 the run could end first, and
+    # the signal then hit the interpreter's shutdown).
+    endless = LONG_SCENE.replace("max_steps = 2500", "max_steps = 1000000")
     script = textwrap.dedent(
         f"""
         import os, signal, threading, voxpack
         signal.signal(signal.SIGINT, signal.default_int_handler)
         threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
         try:
-            voxpack.run({LONG_SCENE!r}, progress=False)
+            voxpack.run({endless!r}, progress=False)
         except KeyboardInterrupt as e:
             print("KeyboardInterrupt:", e, flush=True)
         """
