@@ -154,15 +154,21 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
                 .into_par_iter()
                 .map(|(zl, y)| scan_rows(grid, &block, zl, [y, (y + SCAN_ROWS).min(y1)], walls))
                 .collect();
+            // Each block's pairs are made unique on their own (a pair shows
+            // once per face it shares), the whole list once at the end.
+            let mut block_keys: Vec<u64> = Vec::new();
             for f in found {
-                keys.extend_from_slice(&f.keys);
+                block_keys.extend_from_slice(&f.keys);
                 f.floor.iter().for_each(|&i| floor[i as usize] = true);
                 f.wall.iter().for_each(|&i| wall[i as usize] = true);
             }
-            keys.sort_unstable();
-            keys.dedup();
+            block_keys.sort_unstable();
+            block_keys.dedup();
+            keys.append(&mut block_keys);
         }
     }
+    keys.sort_unstable();
+    keys.dedup();
     let slab_bytes = ((buf.len() + wrap.len()) * 4) as u64;
     let pairs = keys;
     // Sorted and unique: the keys order as the pairs do.
