@@ -83,8 +83,9 @@ impl LayerSums {
         ranges
     }
 
-    /// Bytes the next [`LayerSums::crc`] will read.
-    pub fn stale_bytes(&self) -> u64 {
+    /// Bytes the next [`LayerSums::crc`] will read (the tests' measure).
+    #[cfg(test)]
+    fn stale_bytes(&self) -> u64 {
         self.stale_ranges().iter().map(|r| r.len() as u64).sum()
     }
 
