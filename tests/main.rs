@@ -11,6 +11,7 @@ mod suite {
     mod container;
     mod effects;
     mod export;
+    mod figures;
     mod fuzz;
     mod hard_cases;
     mod hardening;

@@ -1,6 +1,6 @@
 //! What the command drivers share: errors as one line with the flags that
-//! the library leaves out, the thread and checkpoint flags, and shell
-//! quoting for the commands a message suggests.
+//! the library leaves out, the thread, checkpoint and picture-format
+//! flags, and shell quoting for the commands a message suggests.
 
 use super::CheckpointArgs;
 use std::path::Path;
@@ -74,6 +74,28 @@ pub fn with_flags(e: Error) -> anyhow::Error {
         other => return other.into(),
     };
     anyhow::Error::msg(format!("{e}{hint}"))
+}
+
+/// The formats of the results' pictures (`--figures`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FiguresArg {
+    /// PNG only.
+    Png,
+    /// SVG only.
+    Svg,
+    /// PNG and SVG side by side.
+    Both,
+}
+
+impl From<FiguresArg> for voxpack::output::chart::Formats {
+    fn from(f: FiguresArg) -> Self {
+        use voxpack::output::chart::Formats;
+        match f {
+            FiguresArg::Png => Formats::Png,
+            FiguresArg::Svg => Formats::Svg,
+            FiguresArg::Both => Formats::Both,
+        }
+    }
 }
 
 /// The scene's checkpoint intervals with the flags' overrides, checked.

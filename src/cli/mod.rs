@@ -34,6 +34,7 @@ mod stats;
 mod verify;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use common::FiguresArg;
 use std::io::Write as _;
 use std::path::PathBuf;
 
@@ -187,6 +188,14 @@ pub struct ReportArgs {
     /// Print the report as one JSON document on stdout (no progress).
     #[arg(long)]
     pub json: bool,
+    /// Formats of the pictures written with the results (slices, height
+    /// map, profile, coordination, orientation, sizes): `png`, `svg` or
+    /// `both`. Default both: the PNG opens in any viewer and is what
+    /// scripts of earlier versions read, the SVG (same layout, vector
+    /// text and lines) is what a paper or a slide needs, and together
+    /// they stay small beside the run's other files.
+    #[arg(long, value_enum, value_name = "FORMAT", default_value_t = FiguresArg::Both)]
+    pub figures: FiguresArg,
 }
 
 /// How often a run writes a checkpoint; each flag overrides the scene's

@@ -80,6 +80,7 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
     // A finished run stopped before its results were written goes on to
     // write them (no step is done).
     let mut session = Session::resume(folder, engine, &state, threads, &spec, target);
+    session.set_figures(args.report.figures.into());
     let talk = how.talks() && session.engine().stop_reason().is_none();
     let reason = pick_threads(&mut session, given, talk)?;
     let threads = session.threads();

@@ -40,6 +40,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         cache_bytes: args.sprite_cache_mib.saturating_mul(1 << 20),
     };
     let mut session = start::begin(setup, &opts, &mut |w| eprintln!("warning: {w}"))?;
+    session.set_figures(args.report.figures.into());
     let reason = pick_threads(&mut session, threads, how.talks())?;
     drive_and_report(session, &interrupt, how, "run", reason)
 }

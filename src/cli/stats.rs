@@ -4,7 +4,7 @@
 //! (`summary.json`, the CSV tables, the pictures) and prints a short
 //! report.
 
-use super::common::one_line;
+use super::common::{FiguresArg, one_line};
 use anyhow::Context;
 use std::path::PathBuf;
 use voxpack::output;
@@ -38,6 +38,14 @@ pub struct StatsArgs {
     /// `summary.json` holds, and the files written).
     #[arg(long)]
     pub json: bool,
+    /// Formats of the pictures written with the results (slices, height
+    /// map, profile, coordination, orientation, sizes): `png`, `svg` or
+    /// `both`. Default both: the PNG opens in any viewer and is what
+    /// scripts of earlier versions read, the SVG (same layout, vector
+    /// text and lines) is what a paper or a slide needs, and together
+    /// they stay small beside the run's other files.
+    #[arg(long, value_enum, value_name = "FORMAT", default_value_t = FiguresArg::Both)]
+    pub figures: FiguresArg,
 }
 
 /// What `stats --json` prints.
@@ -100,7 +108,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         let written = if args.no_write {
             None
         } else {
-            let w = output::write_measured(dir, &engine, &facts, &m)
+            let w = output::write_measured(dir, &engine, &facts, &m, args.figures.into())
                 .with_context(|| format!("writing the results into {}", dir.display()))?;
             Some(w.files.iter().map(|f| f.display().to_string()).collect())
         };
@@ -161,7 +169,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let facts = folder.facts(&engine, &state);
-    let written = output::write_measured(dir, &engine, &facts, &m)
+    let written = output::write_measured(dir, &engine, &facts, &m, args.figures.into())
         .with_context(|| format!("writing the results into {}", dir.display()))?;
     say!(
         "wrote {} files into {} (summary.json, CSV tables, pictures)",

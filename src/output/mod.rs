@@ -1,9 +1,10 @@
 //! Writing a run's results into a folder: the particle table, the
 //! solid-fraction profiles, the per-particle measures, the coordination
 //! numbers, the height map and the orientation histogram as CSV, a JSON
-//! summary written last, PNG figures of slices and of the height map
-//! ([`picture`]), and PNG charts of the profile, the coordination numbers
-//! and the orientation histogram ([`chart`]). Every measure comes from
+//! summary written last, figures of slices and of the height map
+//! ([`picture`]), and charts of the profile, the coordination numbers
+//! and the orientation histogram ([`chart`]), each as PNG, SVG or both
+//! ([`chart::Formats`]). Every measure comes from
 //! [`crate::stats::measure`], the same for `voxpack run` and
 //! `voxpack stats`.
 //!
@@ -23,6 +24,7 @@ use crate::engine::{Engine, StopReason};
 use crate::error::{Error, Result};
 use crate::fsio::atomic;
 use crate::stats::{self, Measures, Packing, ZIndex};
+use chart::{Drawing, Formats};
 use picture::{ColourBy, Plane};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -114,12 +116,47 @@ pub use crate::run::layout::{
 
 /// Writes every result of `engine`'s finished run into `dir` (created if
 /// missing), measured with the scene's bulk margin.
-pub fn write_results(dir: &Path, engine: &Engine, info: &RunInfo) -> Result<Written> {
+pub fn write_results(
+    dir: &Path,
+    engine: &Engine,
+    info: &RunInfo,
+    formats: Formats,
+) -> Result<Written> {
     let m = stats::measure(
         &Packing::of_engine(engine),
         &stats::Options::for_engine(engine),
     )?;
-    write_measured(dir, engine, &RunFacts::from(info), &m)
+    write_measured(dir, engine, &RunFacts::from(info), &m, formats)
+}
+
+/// What a writer of results calls for each file: its name and the body
+/// that writes it ([`write_atomic`] in [`write_measured`]).
+pub(crate) type Put<'a> =
+    dyn FnMut(&str, &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>) -> Result<()> + 'a;
+
+/// The SVG beside the picture `png_name` (`profile.png` -> `profile.svg`).
+pub fn svg_name(png_name: &str) -> String {
+    let stem = png_name.strip_suffix(".png").unwrap_or(png_name);
+    format!("{stem}.svg")
+}
+
+/// Writes the picture `d` through `put` as `png_name` and/or its SVG
+/// ([`svg_name`]), as `formats` says.
+pub(crate) fn put_picture(
+    put: &mut Put<'_>,
+    formats: Formats,
+    png_name: &str,
+    d: &dyn Drawing,
+) -> Result<()> {
+    if formats.png() {
+        put(png_name, &mut |w| chart::surface::write_png(d, w))?;
+    }
+    if formats.svg() {
+        put(&svg_name(png_name), &mut |w| {
+            chart::surface::write_svg(d, w)
+        })?;
+    }
+    Ok(())
 }
 
 /// The layer of the horizontal slice: the middle of the bulk region, or of
@@ -133,13 +170,14 @@ pub fn slice_layer(m: &Measures, nz: u32) -> u32 {
 }
 
 /// Writes the results of `engine`'s run, measured as `m`, into `dir`
-/// (created if missing); `summary.json` comes last, so that its presence
-/// means the others are complete.
+/// (created if missing), the pictures in `formats`; `summary.json` comes
+/// last, so that its presence means the others are complete.
 pub fn write_measured(
     dir: &Path,
     engine: &Engine,
     info: &RunFacts,
     m: &Measures,
+    formats: Formats,
 ) -> Result<Written> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let packing = Packing::of_engine(engine);
@@ -216,25 +254,30 @@ pub fn write_measured(
         for (name, by) in [(by_id, ColourBy::Id), (by_species, ColourBy::Species)] {
             let figure =
                 picture::slice_figure_grouped(&packing, &sampled, by, gnames, groups, &unit);
-            put(name, &mut |w| figure.write_png(w))?;
+            put_picture(&mut put, formats, name, &figure)?;
         }
     }
     drop(index);
     let open = |x, y| packing.fixed.is_none_or(|f| f.open(x, y));
     let figure = picture::height_figure_over(d, &m.heights, &m.surface, &open, &unit);
-    put(HEIGHTMAP_PNG, &mut |w| figure.write_png(w))?;
+    put_picture(&mut put, formats, HEIGHTMAP_PNG, &figure)?;
     let chart = picture::profile_chart(gm, gnames, d, &unit);
-    put(PROFILE_PNG, &mut |w| chart.write(w))?;
-    let (_, bulk) = stats::contacts::coordination_counts(&packing, m);
-    let chart = picture::coordination_chart(m, &bulk);
-    put(COORDINATION_PNG, &mut |w| chart.write(w))?;
-    sizes::write(engine, &mut put)?;
+    put_picture(&mut put, formats, PROFILE_PNG, &chart)?;
+    // No chart without data: none of the coordination numbers of an empty
+    // box, none of the orientation where no particle has a shape axis.
+    if m.contacts.particles > 0 {
+        let (_, bulk) = stats::contacts::coordination_counts(&packing, m);
+        let chart = picture::coordination_chart(m, &bulk);
+        put_picture(&mut put, formats, COORDINATION_PNG, &chart)?;
+    }
+    sizes::write(engine, &mut put, formats)?;
     let summary = Summary::new(engine, info, m);
     put(ORIENTATION_CSV, &mut |w| {
         orientation::write_csv(w, &summary.orientation)
     })?;
-    let chart = orientation::chart(&summary.orientation);
-    put(ORIENTATION_PNG, &mut |w| chart.write(w))?;
+    if let Some(chart) = orientation::chart(&summary.orientation) {
+        put_picture(&mut put, formats, ORIENTATION_PNG, &chart)?;
+    }
     put(SUMMARY_JSON, &mut |w| {
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         w.write_all(b"\n")
@@ -304,8 +347,12 @@ count = 20
         assert!(n > 0);
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("results");
-        let written = write_results(&out, &engine, &info).unwrap();
-        assert_eq!(written.files.len(), 16);
+        let written = write_results(&out, &engine, &info, Formats::Both).unwrap();
+        // 7 pictures as PNG and SVG, 7 CSV tables and the summary; no
+        // orientation chart: spheres have no shape axis.
+        assert_eq!(written.files.len(), 22);
+        assert!(!out.join(ORIENTATION_PNG).exists());
+        assert!(!out.join(svg_name(ORIENTATION_PNG)).exists());
         for f in &written.files {
             assert!(f.is_file(), "{f:?}");
         }
@@ -413,10 +460,28 @@ count = 20
         for f in [PROFILE_PNG, COORDINATION_PNG] {
             assert_eq!(png_size(&out.join(f)), (1280, 800, png::ColorType::Rgb));
         }
-        assert_eq!(
-            png_size(&out.join(ORIENTATION_PNG)),
-            (1280, 800, png::ColorType::Rgb)
-        );
+        // Each SVG is well-formed and as large as its PNG.
+        for f in [
+            SLICE_PNG,
+            SLICE_SPECIES_PNG,
+            SLICE_XY_PNG,
+            SLICE_XY_SPECIES_PNG,
+            HEIGHTMAP_PNG,
+            PROFILE_PNG,
+            COORDINATION_PNG,
+        ] {
+            let text = std::fs::read_to_string(out.join(svg_name(f))).unwrap();
+            let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{f}: {e}"));
+            let root = doc.root_element();
+            let (w, h, _) = png_size(&out.join(f));
+            assert_eq!(root.tag_name().name(), "svg");
+            assert_eq!(root.attribute("width"), Some(w.to_string().as_str()), "{f}");
+            assert_eq!(
+                root.attribute("height"),
+                Some(h.to_string().as_str()),
+                "{f}"
+            );
+        }
 
         // No temporary file is left.
         for e in std::fs::read_dir(&out).unwrap() {
@@ -459,7 +524,7 @@ count = 10
         assert!(engine.catalog().rule(0).is_some());
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("results");
-        write_results(&out, &engine, &info).unwrap();
+        write_results(&out, &engine, &info, Formats::Both).unwrap();
 
         // particles.csv: unit quaternions; the plates' body z axis (their
         // normal) binned from the quaternions gives the plates' histogram.
@@ -584,7 +649,7 @@ count = 10
         let file = dir.path().join("plain");
         std::fs::write(&file, b"x").unwrap();
         assert!(matches!(
-            write_results(&file, &engine, &info),
+            write_results(&file, &engine, &info, Formats::Both),
             Err(Error::Io { .. })
         ));
     }

@@ -26,31 +26,24 @@ pub fn write_csv(w: &mut impl Write, o: &Orientation) -> io::Result<()> {
 
 /// The histogram chart of `orientation.png`: all particles as bars and,
 /// when several species have particles, each one's histogram as a step
-/// outline.
-pub fn chart(o: &Orientation) -> Chart {
+/// outline; `None` when no particle has a shape axis (spheres and cubes
+/// have none): no chart without data, `orientation.csv` and the summary
+/// say so.
+pub fn chart(o: &Orientation) -> Option<Chart> {
     let edges = &o.bin_edges;
     let counts = |h: &[u64]| h.iter().map(|&c| c as f64).collect::<Vec<f64>>();
-    let title = match (o.all.order_parameter_p2, o.all.mean_angle_deg) {
-        (Some(s), Some(m)) => format!(
-            "Shape axis to z: {} particles, S = {s:.3}, mean {m:.1}°",
-            o.all.particles
-        ),
-        _ => "Shape axis to z: no particles with an axis".to_string(),
+    let (Some(s), Some(m)) = (o.all.order_parameter_p2, o.all.mean_angle_deg) else {
+        return None;
     };
+    if o.all.particles == 0 {
+        return None;
+    }
+    let title = format!(
+        "Shape axis to z: {} particles, S = {s:.3}, mean {m:.1}°",
+        o.all.particles
+    );
     let present: Vec<&SpeciesOrientation> =
         o.species.iter().filter(|s| s.stats.particles > 0).collect();
-    if o.all.particles == 0 {
-        // No bars of zeros: the chart says why it is empty.
-        return Chart::new(
-            title,
-            "angle between shape axis and z (°)",
-            "particles (count)",
-        )
-        .x_range(0.0, 90.0)
-        .x_tick_step(10.0)
-        .y_range(0.0, 1.0)
-        .note("no particle has a shape axis: spheres and cubes have none to measure");
-    }
     let mut chart = Chart::new(
         title,
         "angle between shape axis and z (°)",
@@ -83,7 +76,7 @@ pub fn chart(o: &Orientation) -> Chart {
     } else if let Some(s) = present.first() {
         chart = chart.name(s.name.clone());
     }
-    chart
+    Some(chart)
 }
 
 #[cfg(test)]
@@ -113,25 +106,16 @@ mod tests {
         assert_eq!(lines[1], "0,7.5,4,0,4");
         assert_eq!(lines[7], "82.5,90,0,3,3");
         // The chart renders.
-        let c = chart(&o).render();
+        let c = chart(&o).unwrap().render();
         assert_eq!((c.width, c.height), (1280, 800));
-        assert!(chart(&o).note.is_none());
+        assert!(c.pixels.contains(&[160, 174, 192]));
     }
 
     #[test]
-    fn without_an_axis_the_chart_has_no_bars_and_says_why() {
+    fn without_an_axis_there_is_no_chart() {
         // Cubes have no shape axis.
         let o = measure(&[body("cube", [4.0, 4.0, 4.0], None)], &[particle(0, 0, 0)]);
         assert_eq!(o.all.particles, 0);
-        let c = chart(&o);
-        assert!(
-            c.note
-                .as_deref()
-                .unwrap()
-                .contains("no particle has a shape axis")
-        );
-        let with_bars = chart(&o).render();
-        // Nothing of the bars' grey is drawn.
-        assert!(!with_bars.pixels.contains(&[160, 174, 192]));
+        assert!(chart(&o).is_none());
     }
 }

@@ -4,12 +4,12 @@
 //! for a scene with a `[mixture]`. Written by `run` and `stats`; nothing
 //! for a scene without either.
 
-use super::chart::Chart;
+use super::chart::{Chart, Formats};
+use super::{Put, put_picture};
 use crate::engine::Engine;
 use crate::sizes::{Distribution, Weight};
 use crate::stats::sizes::{self as report, MixtureRow, SpeciesSizes};
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 
 pub use crate::run::layout::{MIXTURE_CSV, SIZES_CSV};
 
@@ -167,14 +167,13 @@ pub fn chart(s: &SpeciesSizes, distribution: &Distribution) -> Chart {
     chart
 }
 
-type Put<'a> = dyn FnMut(
-        &str,
-        &mut dyn FnMut(&mut BufWriter<File>) -> std::io::Result<()>,
-    ) -> crate::error::Result<()>
-    + 'a;
-
-/// Writes the size and mixture results of `engine`'s run through `put`.
-pub fn write(engine: &Engine, put: &mut Put<'_>) -> crate::error::Result<()> {
+/// Writes the size and mixture results of `engine`'s run through `put`,
+/// the charts in `formats`.
+pub(crate) fn write(
+    engine: &Engine,
+    put: &mut Put<'_>,
+    formats: Formats,
+) -> crate::error::Result<()> {
     let (sizes, mixture) = reports(engine);
     if !sizes.is_empty() {
         put(SIZES_CSV, &mut |w| write_sizes_csv(w, &sizes))?;
@@ -182,7 +181,7 @@ pub fn write(engine: &Engine, put: &mut Put<'_>) -> crate::error::Result<()> {
             let spec = engine.scene().species[s.species].sizes.as_ref();
             if let Some(Ok(z)) = spec.map(|z| z.check("sizes")) {
                 let chart = chart(s, &z.distribution);
-                put(&chart_name(s.species), &mut |w| chart.write(w))?;
+                put_picture(put, formats, &chart_name(s.species), &chart)?;
             }
         }
     }

@@ -9,6 +9,7 @@ use super::folder::RunFolder;
 use crate::checkpoint::{self, RunMeta, RunState, Schedule};
 use crate::engine::{Engine, StopReason};
 use crate::error::{Error, Result};
+use crate::output::chart::Formats;
 use crate::output::{Fractions, RunInfo, write_results};
 use crate::scene::CheckpointSpec;
 use std::path::Path;
@@ -85,6 +86,8 @@ pub struct Session {
     start: Instant,
     /// Wall-clock seconds of earlier sessions.
     wall_before: f64,
+    /// The formats of the results' pictures.
+    figures: Formats,
 }
 
 impl Session {
@@ -109,6 +112,7 @@ impl Session {
             costs: Vec::new(),
             start: Instant::now(),
             wall_before,
+            figures: Formats::default(),
         }
     }
 
@@ -166,6 +170,11 @@ impl Session {
         self.engine.set_threads(threads)?;
         self.threads = threads;
         Ok(())
+    }
+
+    /// Writes the results' pictures in `figures`.
+    pub fn set_figures(&mut self, figures: Formats) {
+        self.figures = figures;
     }
 
     /// Whether the settled rule can stop the run.
@@ -277,7 +286,7 @@ pub fn drive(
         threads: s.threads,
         builds: s.meta.builds.clone(),
     };
-    let written = write_results(s.folder.path(), &s.engine, &info)?;
+    let written = write_results(s.folder.path(), &s.engine, &info, s.figures)?;
     Ok(Outcome::Finished {
         stop,
         wall,

@@ -3,6 +3,7 @@
 //! fixed sprites all use that map), and once more per turned orientation the
 //! sprite cache builds. Counted on this thread, with a one-thread engine.
 
+use voxpack::output::chart::Formats;
 use voxpack::output::{RunInfo, write_results};
 use voxpack::plan::Plan;
 use voxpack::shape::{VoxelMap, npy, voxelisations};
@@ -42,7 +43,7 @@ fn each_shape_is_voxelised_once_per_orientation_a_run_needs() {
         threads: 1,
         builds: Vec::new(),
     };
-    write_results(&out, &engine, &info).unwrap();
+    write_results(&out, &engine, &info, Formats::Png).unwrap();
     let turned = engine.catalog().stats().built;
     assert!(turned > 10, "the cuboids visited {turned} orientations");
     assert_eq!(

@@ -1,10 +1,12 @@
 //! A figure: an image of cells (a slice, a height map), each cell a square
 //! of whole px, inside axes in voxels with a title, and a legend or a
-//! colour bar on its right; laid out and framed by [`super::layout`].
+//! colour bar on its right; laid out and framed by [`super::layout`],
+//! drawn as PNG or SVG ([`super::surface`]).
 
 use super::canvas::{Anchor, Canvas, text_width};
 use super::layout::{Area, Margins, Tick, Titles, draw_axes};
-use super::style::{GAP, INK, LABEL_FONT, PAD, Rgb, TICK_FONT, TICK_LEN, TITLE_FONT, WHITE};
+use super::style::{GAP, INK, LABEL_FONT, PAD, Rgb, TICK_FONT, TICK_LEN, TITLE_FONT};
+use super::surface::{self, Drawing, Surface};
 use super::ticks::Ticks;
 use embedded_graphics::mono_font::MonoFont;
 
@@ -58,15 +60,43 @@ pub struct Figure<'a> {
     pub rows: u32,
     pub scale: u32,
     /// Colour of cell (col, row from the bottom).
-    pub pixel: &'a dyn Fn(u32, u32) -> Rgb,
+    pub pixel: Box<dyn Fn(u32, u32) -> Rgb + 'a>,
     pub legend: Vec<(Rgb, String)>,
     pub bar: Option<ColourBar>,
 }
 
+/// Where a figure's parts go: its size, the image's corner and size,
+/// the ticks of its axes and of its colour bar.
+struct Placed {
+    width: i64,
+    height: i64,
+    left: i64,
+    top: i64,
+    img_w: i64,
+    img_h: i64,
+    x_ticks: Ticks,
+    y_ticks: Ticks,
+    bar_ticks: Option<Ticks>,
+    line_h: i64,
+}
+
+fn font_h(f: &MonoFont<'_>) -> i64 {
+    f.character_size.height as i64
+}
+
 impl Figure<'_> {
-    /// Draws the figure.
+    /// Draws the figure on a canvas.
     pub fn render(&self) -> Canvas {
-        let font_h = |f: &MonoFont<'_>| f.character_size.height as i64;
+        surface::raster(self)
+    }
+
+    /// The figure as an SVG document.
+    pub fn svg(&self) -> String {
+        surface::vector(self)
+    }
+
+    /// Lays the figure out.
+    fn place(&self) -> Placed {
         let (img_w, img_h) = (
             (self.cols * self.scale) as i64,
             (self.rows * self.scale) as i64,
@@ -85,13 +115,8 @@ impl Figure<'_> {
             None,
             false,
         );
-        let titles = Titles {
-            title: &self.title,
-            x_label: &self.x_label,
-            y_label: &self.y_label,
-        };
         let y_tick_w = y_ticks.widest_label(&TICK_FONT);
-        let Margins { left, top, bottom } = Margins::new(&titles, y_tick_w);
+        let Margins { left, top, bottom } = Margins::new(&self.titles(), y_tick_w);
         let bar_ticks = self
             .bar
             .as_ref()
@@ -120,15 +145,48 @@ impl Figure<'_> {
         width = width.max(2 * PAD + text_width(&self.title, &TITLE_FONT) as i64);
         let mut height = top + img_h + bottom;
         height = height.max(top + self.legend.len() as i64 * line_h + PAD);
-        let mut c = Canvas::new(width as u32, height as u32, WHITE);
-
-        // The image, top row first.
-        for j in 0..img_h {
-            let row = self.rows - 1 - (j as u32 / self.scale);
-            for i in 0..img_w {
-                c.set(left + i, top + j, (self.pixel)(i as u32 / self.scale, row));
-            }
+        Placed {
+            width,
+            height,
+            left,
+            top,
+            img_w,
+            img_h,
+            x_ticks,
+            y_ticks,
+            bar_ticks,
+            line_h,
         }
+    }
+
+    fn titles(&self) -> Titles<'_> {
+        Titles {
+            title: &self.title,
+            x_label: &self.x_label,
+            y_label: &self.y_label,
+        }
+    }
+}
+
+impl Drawing for Figure<'_> {
+    fn size(&self) -> (u32, u32) {
+        let p = self.place();
+        (p.width as u32, p.height as u32)
+    }
+
+    fn draw(&self, c: &mut dyn Surface) {
+        let Placed {
+            left,
+            top,
+            img_w,
+            img_h,
+            x_ticks,
+            y_ticks,
+            bar_ticks,
+            line_h,
+            ..
+        } = self.place();
+        c.cells([left, top], [self.cols, self.rows], self.scale, &self.pixel);
         // Walls over the image's edge cells, inside the axes.
         let (right, bottom) = (left + img_w, top + img_h);
         let w = WALL_W.min(self.scale as i64 / 2).max(1);
@@ -169,22 +227,17 @@ impl Figure<'_> {
             width: img_w,
             height: img_h,
         };
-        draw_axes(&mut c, &area, &x_axis, &y_axis, &titles);
+        draw_axes(c, &area, &x_axis, &y_axis, &self.titles());
         let tick_h = font_h(&TICK_FONT);
 
         let x0 = left + img_w + 2 * GAP;
         if let (Some(bar), Some(t)) = (&self.bar, &bar_ticks) {
             let span = (bar.hi - bar.lo).max(f64::MIN_POSITIVE);
-            for j in 0..img_h {
-                let v = bar.hi - (j as f64 + 0.5) / img_h as f64 * span;
-                c.fill_rect(
-                    x0,
-                    top + j,
-                    x0 + BAR_W,
-                    top + j + 1,
-                    (bar.map)((v - bar.lo) / span),
-                );
-            }
+            let shade = |_: u32, row: u32| {
+                let v = bar.lo + (row as f64 + 0.5) / img_h as f64 * span;
+                (bar.map)((v - bar.lo) / span)
+            };
+            c.cells([x0, top], [BAR_W as u32, img_h as u32], 1, &shade);
             let bx = x0 + BAR_W;
             for v in t.values() {
                 let row = (top + img_h - ((v - bar.lo) / span * img_h as f64).round() as i64)
@@ -221,6 +274,5 @@ impl Figure<'_> {
                 );
             }
         }
-        c
     }
 }

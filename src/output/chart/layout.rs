@@ -3,8 +3,9 @@
 //! and the drawing of the axes along its left and bottom edges with their
 //! ticks, tick labels and titles.
 
-use super::canvas::{Anchor, Canvas};
+use super::canvas::Anchor;
 use super::style::{GAP, INK, LABEL_FONT, PAD, TICK_FONT, TICK_LEN, TITLE_FONT};
+use super::surface::Surface;
 use embedded_graphics::mono_font::MonoFont;
 
 /// The title above a plot area and its axis titles; an empty one is not
@@ -78,7 +79,7 @@ impl Margins {
 /// below it, the ticks `x` and `y` outside them with their labels, the
 /// title centred at the top of the canvas, the x title centred under the
 /// tick labels and the y title, turned, in the left border.
-pub fn draw_axes(c: &mut Canvas, a: &Area, x: &[Tick], y: &[Tick], titles: &Titles<'_>) {
+pub fn draw_axes(c: &mut dyn Surface, a: &Area, x: &[Tick], y: &[Tick], titles: &Titles<'_>) {
     let (ax_row, ax_col) = (a.top + a.height, a.left - 1);
     c.fill_rect(ax_col, a.top, ax_col + 1, ax_row + 1, INK);
     c.fill_rect(ax_col, ax_row, a.left + a.width, ax_row + 1, INK);
@@ -106,7 +107,7 @@ pub fn draw_axes(c: &mut Canvas, a: &Area, x: &[Tick], y: &[Tick], titles: &Titl
         );
     }
     if !titles.title.is_empty() {
-        let centre = c.width as i64 / 2;
+        let centre = c.width() / 2;
         c.text(titles.title, &TITLE_FONT, centre, PAD, Anchor::Centre, INK);
     }
     if !titles.x_label.is_empty() {
@@ -127,6 +128,7 @@ pub fn draw_axes(c: &mut Canvas, a: &Area, x: &[Tick], y: &[Tick], titles: &Titl
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::output::chart::canvas::Canvas;
     use crate::output::chart::style::WHITE;
 
     #[test]

@@ -1,6 +1,6 @@
 //! A chart: bar charts (histograms) and line or step charts (profiles)
 //! with a legend of the named series, laid out and framed by
-//! [`super::layout`], written as PNG.
+//! [`super::layout`], drawn as PNG or SVG ([`super::surface`]).
 //!
 //! ```no_run
 //! use voxpack::output::chart::Chart;
@@ -15,6 +15,7 @@
 use super::canvas::{Anchor, Canvas, text_width};
 use super::layout::{Area, Margins, Tick, Titles, draw_axes};
 use super::style::{GAP, GRID, INK, LABEL_FONT, PAD, PALETTE, Rgb, TICK_FONT, WHITE};
+use super::surface::{self, Drawing, Surface};
 use super::ticks::Ticks;
 use crate::error::Result;
 use std::io::{self, Write};
@@ -50,8 +51,6 @@ pub struct Chart {
     pub y_range: Option<(f64, f64)>,
     pub x_tick_step: Option<f64>,
     pub y_tick_step: Option<f64>,
-    /// A line in the middle of the plot area: why a chart shows no data.
-    pub note: Option<String>,
     series: Vec<Series>,
 }
 
@@ -127,16 +126,8 @@ impl Chart {
             y_range: None,
             x_tick_step: None,
             y_tick_step: None,
-            note: None,
             series: Vec::new(),
         }
-    }
-
-    /// Writes `text` in the middle of the plot area: a chart without data
-    /// says why it has none.
-    pub fn note(mut self, text: impl Into<String>) -> Chart {
-        self.note = Some(text.into());
-        self
     }
 
     /// Sets the picture's size in px.
@@ -316,10 +307,19 @@ impl Chart {
         }
     }
 
-    /// Draws the chart.
+    /// Draws the chart on a canvas.
     pub fn render(&self) -> Canvas {
-        let mut c = Canvas::new(self.width, self.height, WHITE);
-        let f = self.frame();
+        surface::raster(self)
+    }
+
+    /// The chart as an SVG document.
+    pub fn svg(&self) -> String {
+        surface::vector(self)
+    }
+
+    /// The grid lines at the y ticks and the data series, inside the plot
+    /// area of `f`.
+    fn draw_data(&self, c: &mut dyn Surface, f: &Frame) {
         let clip = Some(f.clip());
         let (right, bottom) = (f.left + f.width, f.top + f.height);
 
@@ -355,62 +355,28 @@ impl Chart {
                     }
                 }
                 Data::Line { points } => {
-                    for w in points.windows(2) {
-                        if w.iter().all(|p| p[0].is_finite() && p[1].is_finite()) {
-                            let a = [f.px(w[0][0]), f.py(w[0][1])];
-                            let b = [f.px(w[1][0]), f.py(w[1][1])];
-                            c.line(a, b, 3, s.colour, clip);
+                    // Unbroken runs of finite points, each one polyline.
+                    let px: Vec<Option<[f64; 2]>> = points
+                        .iter()
+                        .map(|p| {
+                            (p[0].is_finite() && p[1].is_finite()).then(|| [f.px(p[0]), f.py(p[1])])
+                        })
+                        .collect();
+                    for run in px.split(Option::is_none) {
+                        let run: Vec<[f64; 2]> = run.iter().flatten().copied().collect();
+                        if run.len() > 1 || points.len() == 1 {
+                            c.polyline(&run, 3, s.colour, clip);
                         }
-                    }
-                    if let [p] = points.as_slice() {
-                        c.line(
-                            [f.px(p[0]), f.py(p[1])],
-                            [f.px(p[0]), f.py(p[1])],
-                            3,
-                            s.colour,
-                            clip,
-                        );
                     }
                 }
             }
         }
-
-        // Axes, ticks, tick labels and titles.
-        let x_ticks: Vec<Tick> =
-            f.x.values()
-                .into_iter()
-                .map(|v| Tick {
-                    at: f.px(v).round() as i64,
-                    label: f.x.label(v),
-                })
-                .collect();
-        let y_ticks: Vec<Tick> =
-            f.y.values()
-                .into_iter()
-                .map(|v| Tick {
-                    at: f.py(v).round() as i64,
-                    label: f.y.label(v),
-                })
-                .collect();
-        draw_axes(&mut c, &f.area(), &x_ticks, &y_ticks, &self.titles());
-
-        self.legend(&mut c, &f);
-        if let Some(note) = &self.note {
-            let y = f.top + (f.height - LABEL_FONT.character_size.height as i64) / 2;
-            c.text(
-                note,
-                &LABEL_FONT,
-                f.left + f.width / 2,
-                y,
-                Anchor::Centre,
-                INK,
-            );
-        }
-        c
     }
 
-    /// The named series' swatches and names, in a top corner of the plot.
-    fn legend(&self, c: &mut Canvas, f: &Frame) {
+    /// The named series' swatches and names, in the top corner of the plot
+    /// (right, left, or the middle) that hides the least of the data,
+    /// judged on a raster of the data alone.
+    fn legend(&self, c: &mut dyn Surface, f: &Frame) {
         let named: Vec<&Series> = self.series.iter().filter(|s| s.name.is_some()).collect();
         if named.is_empty() {
             return;
@@ -426,13 +392,13 @@ impl Chart {
             GAP + swatch + GAP + text_w + GAP,
             GAP + named.len() as i64 * line_h + GAP / 2,
         );
-        // The top corner (right, left, or the middle) that hides the least
-        // of the data.
+        let mut data = Canvas::new(self.width, self.height, WHITE);
+        self.draw_data(&mut data, f);
         let y0 = f.top + GAP;
         let hidden = |x0: i64| {
             (y0..y0 + h)
                 .flat_map(|y| (x0..x0 + w).map(move |x| (x, y)))
-                .filter(|&(x, y)| c.get(x, y).is_some_and(|p| p != WHITE && p != GRID))
+                .filter(|&(x, y)| data.get(x, y).is_some_and(|p| p != WHITE && p != GRID))
                 .count()
         };
         let x0 = [
@@ -481,6 +447,38 @@ impl Chart {
     /// renamed into place. Errors name the file.
     pub fn write_png(&self, path: &Path) -> Result<()> {
         crate::fsio::atomic::write_atomic(path, |w| self.write(w))
+    }
+}
+
+impl Drawing for Chart {
+    fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    fn draw(&self, c: &mut dyn Surface) {
+        let f = self.frame();
+        self.draw_data(c, &f);
+
+        // Axes, ticks, tick labels and titles.
+        let x_ticks: Vec<Tick> =
+            f.x.values()
+                .into_iter()
+                .map(|v| Tick {
+                    at: f.px(v).round() as i64,
+                    label: f.x.label(v),
+                })
+                .collect();
+        let y_ticks: Vec<Tick> =
+            f.y.values()
+                .into_iter()
+                .map(|v| Tick {
+                    at: f.py(v).round() as i64,
+                    label: f.y.label(v),
+                })
+                .collect();
+        draw_axes(c, &f.area(), &x_ticks, &y_ticks, &self.titles());
+
+        self.legend(c, &f);
     }
 }
 

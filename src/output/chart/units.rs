@@ -32,6 +32,17 @@ impl LengthUnit {
         }
     }
 
+    /// Where voxel layer `index` of `axis` lies: "y = 30" in voxels, else
+    /// its centre in the unit with the layer ("y = 76.25 um (voxel 30)").
+    pub fn at(&self, axis: &str, index: u32) -> String {
+        if *self == LengthUnit::default() {
+            format!("{axis} = {index}")
+        } else {
+            let centre = self.length(index as f64 + 0.5);
+            format!("{axis} = {centre} {} (voxel {index})", self.name)
+        }
+    }
+
     /// `voxels` voxels in this unit.
     pub fn length(&self, voxels: f64) -> f64 {
         voxels * self.per_voxel
@@ -54,5 +65,7 @@ mod tests {
         };
         assert_eq!(um.axis("x", ""), "x (µm)");
         assert_eq!(um.length(12.0), 30.0);
+        assert_eq!(v.at("y", 30), "y = 30");
+        assert_eq!(um.at("y", 30), "y = 76.25 µm (voxel 30)");
     }
 }

@@ -6,7 +6,7 @@ use super::colours::{FIXED, VOID, colour, species_colour, viridis};
 use super::slice::{Plane, Sampled, fit};
 use crate::grid::Dims;
 use crate::output::chart::figure::WALL;
-use crate::output::chart::{Canvas, ColourBar, Figure, LengthUnit, Rgb, Walls};
+use crate::output::chart::{ColourBar, Figure, LengthUnit, Rgb, Walls};
 use crate::stats::{Packing, Surface};
 
 /// How a slice colours its particles.
@@ -20,7 +20,12 @@ pub enum ColourBy {
 
 /// The figure of the slice `s` of `packing`; `names` are the species'
 /// names.
-pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[String]) -> Canvas {
+pub fn slice_figure<'a>(
+    packing: &'a Packing<'a>,
+    s: &'a Sampled,
+    by: ColourBy,
+    names: &[String],
+) -> Figure<'a> {
     slice_figure_grouped(packing, s, by, names, None, &LengthUnit::default())
 }
 
@@ -28,19 +33,19 @@ pub fn slice_figure(packing: &Packing, s: &Sampled, by: ColourBy, names: &[Strin
 /// indexes `names` (the size classes of one scene species share its
 /// colour); axes in `unit`. The box's walls are drawn on the slice's
 /// edges, and the solid floor on a vertical slice's bottom edge.
-pub fn slice_figure_grouped(
-    packing: &Packing,
-    s: &Sampled,
+pub fn slice_figure_grouped<'a>(
+    packing: &'a Packing<'a>,
+    s: &'a Sampled,
     by: ColourBy,
     names: &[String],
-    group: Option<&[u16]>,
+    group: Option<&'a [u16]>,
     unit: &LengthUnit,
-) -> Canvas {
+) -> Figure<'a> {
     let (scale, _) = fit(s.cols, s.rows);
     let d = packing.dims();
     let (what, x_label, y_label, walls) = match s.plane {
         Plane::Xz { y } => (
-            format!("Vertical slice at y = {y}"),
+            format!("Vertical slice at {}", unit.at("y", y)),
             unit.axis("x", ""),
             unit.axis("z", "up"),
             Walls {
@@ -51,7 +56,7 @@ pub fn slice_figure_grouped(
             },
         ),
         Plane::Xy { z } => (
-            format!("Horizontal slice at z = {z}"),
+            format!("Horizontal slice at {}", unit.at("z", z)),
             unit.axis("x", ""),
             unit.axis("y", ""),
             Walls {
@@ -64,14 +69,14 @@ pub fn slice_figure_grouped(
     };
     let particles = packing.particles;
     // A void cell may be a fixed voxel: the container's or the base's.
-    let fixed_at = |i: u32, j: u32| {
+    let fixed_at = move |i: u32, j: u32| {
         let (a, b) = (i * s.stride, j * s.stride);
         packing.fixed.is_some_and(|f| match s.plane {
             Plane::Xz { y } => b < f.top(a, y),
             Plane::Xy { z } => z < f.top(a, b),
         })
     };
-    let pixel = |i: u32, j: u32| match s.cells[(j * s.cols + i) as usize] {
+    let pixel = move |i: u32, j: u32| match s.cells[(j * s.cols + i) as usize] {
         0 if fixed_at(i, j) => FIXED,
         0 => VOID,
         l => {
@@ -119,16 +124,15 @@ pub fn slice_figure_grouped(
         cols: s.cols,
         rows: s.rows,
         scale,
-        pixel: &pixel,
+        pixel: Box::new(pixel),
         legend,
         bar: None,
     }
-    .render()
 }
 
 /// The figure of the height map `heights` of a box of `d`, coloured from
 /// its lowest to its highest column.
-pub fn height_figure(d: Dims, heights: &[u32], surface: &Surface) -> Canvas {
+pub fn height_figure<'a>(d: Dims, heights: &'a [u32], surface: &Surface) -> Figure<'a> {
     height_figure_over(d, heights, surface, &|_, _| true, &LengthUnit::default())
 }
 
@@ -147,20 +151,20 @@ fn wall_words(walls: &Walls) -> String {
 
 /// [`height_figure`] with the columns that `open` refuses (outside a
 /// container) in grey.
-pub fn height_figure_over(
+pub fn height_figure_over<'a>(
     d: Dims,
-    heights: &[u32],
+    heights: &'a [u32],
     surface: &Surface,
-    open: &dyn Fn(u32, u32) -> bool,
+    open: &'a dyn Fn(u32, u32) -> bool,
     unit: &LengthUnit,
-) -> Canvas {
+) -> Figure<'a> {
     let (scale, stride) = fit(d.nx, d.ny);
     let (cols, rows) = (d.nx.div_ceil(stride), d.ny.div_ceil(stride));
     let (mut lo, mut hi) = (surface.min as f64, surface.max as f64);
     if hi <= lo {
         (lo, hi) = ((lo - 1.0).max(0.0), lo + 1.0);
     }
-    let pixel = |i: u32, j: u32| {
+    let pixel = move |i: u32, j: u32| {
         let (x, y) = (i * stride, j * stride);
         if !open(x, y) {
             return FIXED;
@@ -188,7 +192,7 @@ pub fn height_figure_over(
         cols,
         rows,
         scale,
-        pixel: &pixel,
+        pixel: Box::new(pixel),
         legend: Vec::new(),
         bar: Some(ColourBar {
             lo: unit.length(lo),
@@ -197,14 +201,13 @@ pub fn height_figure_over(
             map: viridis,
         }),
     }
-    .render()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::engine::Engine;
-    use crate::output::chart::INK;
+    use crate::output::chart::{Canvas, INK};
     use crate::output::picture::slice::sample;
     use crate::scene::Setup;
     use crate::stats::ZIndex;
@@ -218,7 +221,7 @@ mod tests {
         let packing = Packing::of_engine(&engine);
         let index = ZIndex::new(&packing);
         let s = sample(&packing, &index, Plane::Xz { y: 10 }, 1);
-        let c = slice_figure(&packing, &s, ColourBy::Species, &["blocks".into()]);
+        let c = slice_figure(&packing, &s, ColourBy::Species, &["blocks".into()]).render();
         // 30 voxels at 20 px each, plus the borders.
         assert!(
             c.width > 600 && c.height > 600,
@@ -233,7 +236,7 @@ mod tests {
         assert!(c.pixels.contains(&VOID));
         let h = crate::stats::height_map(engine.grid());
         let sf = crate::stats::surface::surface(&h, 30);
-        let c = height_figure(engine.grid().dims(), &h, &sf);
+        let c = height_figure(engine.grid().dims(), &h, &sf).render();
         assert!(c.pixels.contains(&viridis(1.0)));
     }
 
@@ -262,14 +265,14 @@ mod tests {
             let packing = Packing::of_engine(&engine);
             let index = ZIndex::new(&packing);
             let s = sample(&packing, &index, Plane::Xz { y: 10 }, 1);
-            let c = slice_figure(&packing, &s, ColourBy::Id, &[]);
+            let c = slice_figure(&packing, &s, ColourBy::Id, &[]).render();
             let (rows, cols) = wall_lines(&c, 300);
             // The floor: a bar across the bottom (3 px); the walls: a bar
             // up each side, only when x is walled.
             assert_eq!(rows, 3, "{x}");
             assert_eq!(cols, if walled { 6 } else { 0 }, "{x}");
             let s = sample(&packing, &index, Plane::Xy { z: 2 }, 1);
-            let c = slice_figure(&packing, &s, ColourBy::Id, &[]);
+            let c = slice_figure(&packing, &s, ColourBy::Id, &[]).render();
             assert_eq!(wall_lines(&c, 300), (0, if walled { 6 } else { 0 }), "{x}");
         }
     }
