@@ -137,30 +137,6 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
             FormatArg::Lammps => particle_formats.push(ParticleFormat::Lammps),
         }
     }
-    let particles_stem = args.out.clone().unwrap_or_else(|| dir.join("particles"));
-    if !particle_formats.is_empty() {
-        let start = std::time::Instant::now();
-        let files =
-            export::particles::write(&engine, &particles_stem, &particle_formats, args.overwrite)?;
-        let u = engine.setup().units();
-        say!(
-            "exported {} particle(s) of {} (lengths in {}) in {:.2} s:",
-            engine.particles().len(),
-            dir.display(),
-            if u.is_voxels() {
-                "voxels".to_string()
-            } else {
-                format!("{}, {}", u.unit, u.describe())
-            },
-            start.elapsed().as_secs_f64()
-        );
-        for f in &files {
-            say!("  {}", f.display());
-        }
-        if formats.is_empty() {
-            return Ok(());
-        }
-    }
     let req = Request {
         stem,
         formats,
@@ -183,6 +159,36 @@ fn export_folder(args: ExportArgs) -> anyhow::Result<()> {
             d.nz
         ),
     };
+    // The volume's request is checked (formats, region, files already
+    // there, budget) before the particle files are written, so that a bad
+    // request writes nothing at all.
+    if !req.formats.is_empty() {
+        export::plan(&packing, &req)?;
+    }
+    let particles_stem = args.out.clone().unwrap_or_else(|| dir.join("particles"));
+    if !particle_formats.is_empty() {
+        let start = std::time::Instant::now();
+        let files =
+            export::particles::write(&engine, &particles_stem, &particle_formats, args.overwrite)?;
+        let u = engine.setup().units();
+        say!(
+            "exported {} particle(s) of {} (lengths in {}) in {:.2} s:",
+            engine.particles().len(),
+            dir.display(),
+            if u.is_voxels() {
+                "voxels".to_string()
+            } else {
+                format!("{}, {}", u.unit, u.describe())
+            },
+            start.elapsed().as_secs_f64()
+        );
+        for f in &files {
+            say!("  {}", f.display());
+        }
+        if req.formats.is_empty() {
+            return Ok(());
+        }
+    }
     let start = std::time::Instant::now();
     let report = export::export(&packing, &req)?;
     let [sx, sy, sz] = region.size();

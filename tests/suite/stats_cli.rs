@@ -109,6 +109,20 @@ fn stats_and_export_commands_on_a_finished_run() {
     let o = voxpack(&["export", s(&out), "--out", s(&stem), "--format", "npy"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).contains("vol.npy: exists already"), "{}", text(&o));
+    // A volume request that is refused writes the particle files of the
+    // same command neither.
+    let both = dir.path().join("both");
+    let o = voxpack(&[
+        "export",
+        s(&out),
+        "--out",
+        s(&both),
+        "--format",
+        "xyz,npy,npy-xyz",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("npy and npy-xyz"), "{}", text(&o));
+    assert!(!dir.path().join("both.xyz").exists());
     let o = voxpack(&["export", s(&out), "--region", "0:20,0:30,:"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
