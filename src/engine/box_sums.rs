@@ -8,8 +8,9 @@
 //! can touch, one voxel of translation included) at both places. Finding
 //! them is one pass over the table (16 bytes of memory per particle), no
 //! work in the sweep; the layers are checksummed by
-//! [`crate::fsio::layer_sums`]. The first sum, and any after the engine was
-//! made, reads the whole box.
+//! [`crate::fsio::layer_sums`]. The first sum of a new run reads only the
+//! layers of its fixed voxels (the rest of a new box is zeros, whose sum
+//! is known); the first after a resume, the whole box.
 
 use crate::catalog::Catalog;
 use crate::fsio::layer_sums::LayerSums;
@@ -47,6 +48,12 @@ impl BoxSums {
     /// Sums of a box of `dims`, none known.
     pub fn new(dims: Dims) -> BoxSums {
         BoxSums::of_layers(LayerSums::new(dims.layer_words(), dims.nz))
+    }
+
+    /// Records that the box holds only zero words from layer `z0` up (a
+    /// new box above its fixed voxels): the first sum reads none of them.
+    pub fn know_zero_from(&mut self, z0: u32) {
+        self.layers.know_zero_from(z0);
     }
 
     fn of_layers(layers: LayerSums) -> BoxSums {

@@ -158,9 +158,14 @@ impl Engine {
     /// its container and base are set in it first.
     pub fn new(setup: Setup, grid: Grid) -> Result<Engine> {
         let mut engine = Engine::assemble(setup, grid)?;
+        let mut top = 0;
         if let Some(fixed) = engine.setup.fixed() {
             fixed.draw(&mut engine.grid);
+            top = fixed.tops().iter().copied().max().unwrap_or(0);
         }
+        // The box is empty above its fixed voxels: the first checkpoint
+        // need not read those layers for their checksum.
+        engine.box_sums.know_zero_from(top);
         Ok(engine)
     }
 

@@ -62,6 +62,28 @@ impl LayerSums {
         }
     }
 
+    /// Records that layers `z0..` hold only zero words (a new box above
+    /// its fixed voxels): the chunks wholly within them get the sum of
+    /// their length of zero bytes, which costs a few combines and reads
+    /// nothing, so a new run's first checkpoint does not read its empty box.
+    pub fn know_zero_from(&mut self, z0: u32) {
+        let z0 = z0 as usize;
+        let first = z0.div_ceil(self.layers_per_chunk);
+        let chunk_bytes = (self.layers_per_chunk * self.layer_words * 8) as u64;
+        let full = zero_bytes(chunk_bytes);
+        let box_layers = self.nz;
+        let per = self.layers_per_chunk;
+        let layer_bytes = (self.layer_words * 8) as u64;
+        for (i, chunk) in self.chunks.iter_mut().enumerate().skip(first) {
+            let layers = ((i + 1) * per).min(box_layers) - i * per;
+            *chunk = Some(if layers == per {
+                full.clone()
+            } else {
+                zero_bytes(layers as u64 * layer_bytes)
+            });
+        }
+    }
+
     /// Marks the whole box as written.
     pub fn forget_all(&mut self) {
         self.chunks.iter_mut().for_each(|c| *c = None);
@@ -121,6 +143,23 @@ impl LayerSums {
         }
         whole.finalize()
     }
+}
+
+/// The CRC-32 state of `n` zero bytes, built by doubling one zero byte
+/// (O(log n) combines, nothing read).
+fn zero_bytes(mut n: u64) -> crc32fast::Hasher {
+    let mut out = crc32fast::Hasher::new();
+    let mut block = crc32fast::Hasher::new();
+    block.update(&[0]);
+    while n > 0 {
+        if n & 1 == 1 {
+            out.combine(&block);
+        }
+        let twice = block.clone();
+        block.combine(&twice);
+        n >>= 1;
+    }
+    out
 }
 
 /// A CRC-32 state of `words` as the box file holds them, ready to combine.
@@ -185,6 +224,33 @@ mod tests {
             sums.crc(&box_words),
             crc32(bytemuck::cast_slice(&box_words))
         );
+    }
+
+    #[test]
+    fn sums_of_zeros_need_no_reading() {
+        for n in [0u64, 1, 2, 7, 64, 1000, 4096 + 3] {
+            let mut h = crc32fast::Hasher::new();
+            h.update(&vec![0u8; n as usize]);
+            assert_eq!(zero_bytes(n).finalize(), h.finalize(), "{n}");
+        }
+        // 10 layers of 3 words in chunks of 4 layers (the last of 2),
+        // zero from layer 4. Known zero from layer 5, the chunk of layers
+        // 4..8 begins below it and is read with that of 0..4; from layer
+        // 4, only 0..4 is read.
+        let mut w = words(30, 3);
+        w[12..].iter_mut().for_each(|v| *v = 0);
+        let mut sums = LayerSums::with_chunk_bytes(3, 10, 4 * 24);
+        sums.know_zero_from(5);
+        assert_eq!(sums.stale_bytes(), 2 * 4 * 24);
+        assert_eq!(sums.crc(&w), crc32_words(&w));
+        let mut sums = LayerSums::with_chunk_bytes(3, 10, 4 * 24);
+        sums.know_zero_from(4);
+        assert_eq!(sums.stale_bytes(), 4 * 24);
+        assert_eq!(sums.crc(&w), crc32_words(&w));
+        let mut all = LayerSums::with_chunk_bytes(3, 10, 4 * 24);
+        all.know_zero_from(0);
+        assert_eq!(all.stale_bytes(), 0);
+        assert_eq!(all.crc(&[0; 30]), crc32_words(&[0; 30]));
     }
 
     #[test]

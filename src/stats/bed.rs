@@ -67,11 +67,24 @@ pub fn bed_stats(
     surface: &Surface,
     choice: &BulkChoice,
 ) -> Result<BedStats> {
+    bed_stats_below(grid, fixed, surface, choice, grid.dims().nz)
+}
+
+/// [`bed_stats`] of a box known to hold no solid voxel from layer `top` up
+/// ([`super::Packing::solid_top`]): the box's solid voxels are counted
+/// below it only.
+pub fn bed_stats_below(
+    grid: &Grid,
+    fixed: Option<&Fixed>,
+    surface: &Surface,
+    choice: &BulkChoice,
+    top: u32,
+) -> Result<BedStats> {
     let d = grid.dims();
     let bounds = bulk_bounds(d, surface.mean, choice)?;
     let bed_top = (surface.mean.round().max(0.0) as u32).min(d.nz);
     let c = match fixed {
-        None => open_counts(grid, bed_top, bounds),
+        None => open_counts(grid, bed_top, bounds, top.min(d.nz)),
         Some(f) => fixed_counts(grid, f, bed_top, bounds, choice),
     };
     Ok(BedStats {
@@ -99,15 +112,15 @@ struct Counts {
 }
 
 /// The counts of a box without fixed voxels, its bed `bed_top` layers
-/// high.
-fn open_counts(grid: &Grid, bed_top: u32, bounds: Option<BulkBounds>) -> Counts {
+/// high, empty from layer `top` up.
+fn open_counts(grid: &Grid, bed_top: u32, bounds: Option<BulkBounds>, top: u32) -> Counts {
     let d = grid.dims();
-    let solid_voxels = count_layers(grid, 0, d.nz);
+    let solid_voxels = count_layers(grid, 0, top);
     let bed_voxels = bed_top as u64 * d.nx as u64 * d.ny as u64;
     let bed_fraction = if bed_voxels == 0 {
         0.0
     } else {
-        count_layers(grid, 0, bed_top) as f64 / bed_voxels as f64
+        count_layers(grid, 0, bed_top.min(top)) as f64 / bed_voxels as f64
     };
     let bulk = bounds.map(|([x, y, z], from)| {
         let voxels = (x[1] - x[0]) as u64 * (y[1] - y[0]) as u64 * (z[1] - z[0]) as u64;

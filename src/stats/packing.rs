@@ -54,6 +54,24 @@ pub struct Packing<'a> {
 }
 
 impl<'a> Packing<'a> {
+    /// One above the highest layer that holds a solid voxel: above every
+    /// particle's sprite and every fixed voxel (a box is the union of
+    /// them, which `verify` checks), so the layers from it up are empty and
+    /// the measures need not read them.
+    pub fn solid_top(&self) -> u32 {
+        let d = self.dims();
+        let particles = self
+            .particles
+            .iter()
+            .map(|p| p.pos[2] as i64 + self.sprite(p).full.hi[2])
+            .max()
+            .unwrap_or(0);
+        let fixed = self
+            .fixed
+            .map_or(0, |f| f.tops().iter().copied().max().unwrap_or(0));
+        (particles.max(fixed as i64)).clamp(0, d.nz as i64) as u32
+    }
+
     /// The packing of a run.
     pub fn of_engine(engine: &'a Engine) -> Packing<'a> {
         Packing {
@@ -158,6 +176,38 @@ pub fn for_each_row(
 mod tests {
     use super::*;
     use crate::shape::VoxelMap;
+
+    /// The box is empty from `solid_top` up, the layer below it is not,
+    /// and the measures bounded by it are those of the whole box, for
+    /// turning platelets and for a container's fixed voxels.
+    #[test]
+    fn the_solid_top_bounds_the_box_and_changes_no_measure() {
+        use crate::stats::profile;
+        use crate::stats::surface::{height_map, height_map_below};
+        for extra in ["", "[container]\nshape = \"cylinder\"\ndiameter = 30\n"] {
+            let text = format!(
+                "seed = 3\n[box]\nnx = 36\nny = 34\nnz = 70\n{extra}[stop]\nmax_steps = 120\n\
+                 [[species]]\nshape = \"cuboid\"\nsize = [9, 9, 2]\ncount = 30\n\
+                 [species.rotation]\nstep = 15\ninitial = \"random\"\n"
+            );
+            let mut engine =
+                Engine::in_memory(crate::scene::Setup::parse(&text).unwrap()).unwrap();
+            engine.run(|_| {});
+            let packing = Packing::of_engine(&engine);
+            let (grid, d) = (engine.grid(), engine.grid().dims());
+            let top = packing.solid_top();
+            assert!(top > 0 && top <= d.nz, "{top}");
+            let layer = |z: u32| crate::stats::count::count_layers(grid, z, z + 1);
+            assert!((top..d.nz).all(|z| layer(z) == 0));
+            assert!(layer(top - 1) > 0, "{extra}");
+            assert_eq!(height_map_below(grid, top), height_map(grid));
+            assert_eq!(profile::profile_below(grid, top), profile::profile(grid));
+            assert_eq!(
+                profile::profile_free(grid, packing.fixed, top),
+                profile::profile_free(grid, packing.fixed, d.nz)
+            );
+        }
+    }
 
     /// Every voxel `for_each_row` gives, as (x, y, z).
     fn voxels(d: Dims, segs: &SegList, origin: [i64; 3]) -> Vec<[u32; 3]> {
