@@ -196,7 +196,9 @@ pub fn write_height_map(w: &mut impl Write, heights: &[u32], nx: u32) -> io::Res
             if i > 0 {
                 line.push(',');
             }
-            line.push_str(&h.to_string());
+            // Into the line itself: no string per value (a wide box has
+            // tens of millions of columns).
+            let _ = std::fmt::Write::write_fmt(&mut line, format_args!("{h}"));
         }
         line.push('\n');
         w.write_all(line.as_bytes())?;

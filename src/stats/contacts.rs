@@ -112,6 +112,12 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
     for z0 in (0..top_layer).step_by(k) {
         let z1 = (z0 + k).min(nz);
         let top = (z1 + 1).min(nz);
+        // A slab that no particle may cover holds no contact: its labels
+        // are not cleared, drawn nor scanned (in a wide box whose
+        // particles are still high up, most of it).
+        if index.near(z0 as u32, top as u32).next().is_none() {
+            continue;
+        }
         for y0 in (0..ny).step_by(band) {
             let y1 = (y0 + band).min(ny);
             let rows = if band == ny {

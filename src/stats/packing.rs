@@ -51,15 +51,23 @@ pub struct Packing<'a> {
     /// The run's setup, if known: it names the scene species each of the
     /// species above (the size classes of a size distribution) comes from.
     pub setup: Option<&'a Setup>,
+    /// Whether the box holds the fixed voxels and the particles' sprites
+    /// and nothing else, as a run's box does: then the measures skip the
+    /// layers above them ([`Packing::solid_top`]).
+    pub drawn: bool,
 }
 
 impl<'a> Packing<'a> {
-    /// One above the highest layer that holds a solid voxel: above every
-    /// particle's sprite and every fixed voxel (a box is the union of
-    /// them, which `verify` checks), so the layers from it up are empty and
-    /// the measures need not read them.
+    /// One above the highest layer that holds a solid voxel: for a
+    /// [`Packing::drawn`] box, above every particle's sprite and every
+    /// fixed voxel (a run's box is the union of them, which `verify`
+    /// checks), so the layers from it up are empty and the measures need
+    /// not read them; else the box's height.
     pub fn solid_top(&self) -> u32 {
         let d = self.dims();
+        if !self.drawn {
+            return d.nz;
+        }
         let particles = self
             .particles
             .iter()
@@ -81,6 +89,7 @@ impl<'a> Packing<'a> {
             species: engine.setup().classes().len(),
             fixed: engine.fixed(),
             setup: Some(engine.setup()),
+            drawn: true,
         }
     }
 
@@ -190,8 +199,7 @@ mod tests {
                  [[species]]\nshape = \"cuboid\"\nsize = [9, 9, 2]\ncount = 30\n\
                  [species.rotation]\nstep = 15\ninitial = \"random\"\n"
             );
-            let mut engine =
-                Engine::in_memory(crate::scene::Setup::parse(&text).unwrap()).unwrap();
+            let mut engine = Engine::in_memory(crate::scene::Setup::parse(&text).unwrap()).unwrap();
             engine.run(|_| {});
             let packing = Packing::of_engine(&engine);
             let (grid, d) = (engine.grid(), engine.grid().dims());

@@ -54,6 +54,7 @@ pub fn packing<'a>(
         species: sprites.len(),
         fixed: None,
         setup: None,
+        drawn: false,
     }
 }
 
