@@ -23,7 +23,7 @@ mod segments;
 mod surface;
 
 pub use segments::{Seg, SegList, Uncovered};
-pub use surface::{height_map, height_map_below};
+pub use surface::{height_map, height_map_over};
 
 /// Box size, row padding and boundaries: everything needed to address a
 /// voxel.

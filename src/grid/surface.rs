@@ -22,27 +22,30 @@ const BAND_ROWS: usize = 16;
 /// height: at most one pass over its words, in memory order within each
 /// layer.
 pub fn height_map(grid: &Grid) -> Vec<u32> {
-    height_map_below(grid, grid.dims().nz)
+    height_map_over(grid, &vec![true; grid.dims().nz as usize])
 }
 
-/// [`height_map`] of a box known to hold no solid voxel from layer `top`
-/// up (a run knows where its particles and fixed voxels reach): the scan
-/// starts at layer `top - 1`, so the empty layers above are not read.
-pub fn height_map_below(grid: &Grid, top: u32) -> Vec<u32> {
+/// [`height_map`] of a box known to hold solid voxels only in the layers
+/// `z` where `layers[z]` (a run knows where its particles and fixed voxels
+/// are): the other layers are not read.
+pub fn height_map_over(grid: &Grid, layers: &[bool]) -> Vec<u32> {
     let d = grid.dims();
     let nx = d.nx as usize;
-    let top = top.min(d.nz);
+    let scan: Vec<u32> = (0..d.nz)
+        .rev()
+        .filter(|&z| layers.get(z as usize).copied().unwrap_or(true))
+        .collect();
     let mut heights = vec![0u32; nx * d.ny as usize];
     heights
         .par_chunks_mut(nx * BAND_ROWS)
         .enumerate()
-        .for_each(|(band, out)| band_heights(grid, band * BAND_ROWS, top, out));
+        .for_each(|(band, out)| band_heights(grid, band * BAND_ROWS, &scan, out));
     heights
 }
 
 /// The heights of the rows from `y0` on that `out` holds (`nx` each),
-/// scanning down from below layer `top`.
-fn band_heights(grid: &Grid, y0: usize, top: u32, out: &mut [u32]) {
+/// scanning the layers `scan` (from the top down).
+fn band_heights(grid: &Grid, y0: usize, scan: &[u32], out: &mut [u32]) {
     let d = grid.dims();
     let (nx, wpr) = (d.nx as usize, d.wpr);
     let rows = out.len() / nx;
@@ -53,7 +56,7 @@ fn band_heights(grid: &Grid, y0: usize, top: u32, out: &mut [u32]) {
         .collect();
     let mut left = out.len() as u64;
     let words = grid.words();
-    for z in (0..top).rev() {
+    for &z in scan {
         if left == 0 {
             break;
         }

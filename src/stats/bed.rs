@@ -9,7 +9,7 @@
 //! box words.
 
 use super::bulk::{Bulk, BulkBounds, BulkChoice, bulk_bounds};
-use super::count::{count_layers, count_region};
+use super::count::{count_layers_over, count_region};
 use super::free::{Columns, free_counts};
 use super::surface::Surface;
 use crate::error::Result;
@@ -67,24 +67,30 @@ pub fn bed_stats(
     surface: &Surface,
     choice: &BulkChoice,
 ) -> Result<BedStats> {
-    bed_stats_below(grid, fixed, surface, choice, grid.dims().nz)
+    bed_stats_over(
+        grid,
+        fixed,
+        surface,
+        choice,
+        &vec![true; grid.dims().nz as usize],
+    )
 }
 
-/// [`bed_stats`] of a box known to hold no solid voxel from layer `top` up
-/// ([`super::Packing::solid_top`]): the box's solid voxels are counted
-/// below it only.
-pub fn bed_stats_below(
+/// [`bed_stats`] of a box that holds solid voxels only in the layers where
+/// `layers` is true ([`super::Packing::solid_layers`]): the box's solid
+/// voxels and the bed's are counted in those only.
+pub fn bed_stats_over(
     grid: &Grid,
     fixed: Option<&Fixed>,
     surface: &Surface,
     choice: &BulkChoice,
-    top: u32,
+    layers: &[bool],
 ) -> Result<BedStats> {
     let d = grid.dims();
     let bounds = bulk_bounds(d, surface.mean, choice)?;
     let bed_top = (surface.mean.round().max(0.0) as u32).min(d.nz);
     let c = match fixed {
-        None => open_counts(grid, bed_top, bounds, top.min(d.nz)),
+        None => open_counts(grid, bed_top, bounds, layers),
         Some(f) => fixed_counts(grid, f, bed_top, bounds, choice),
     };
     Ok(BedStats {
@@ -112,15 +118,15 @@ struct Counts {
 }
 
 /// The counts of a box without fixed voxels, its bed `bed_top` layers
-/// high, empty from layer `top` up.
-fn open_counts(grid: &Grid, bed_top: u32, bounds: Option<BulkBounds>, top: u32) -> Counts {
+/// high, solid only in the layers where `layers` is true.
+fn open_counts(grid: &Grid, bed_top: u32, bounds: Option<BulkBounds>, layers: &[bool]) -> Counts {
     let d = grid.dims();
-    let solid_voxels = count_layers(grid, 0, top);
+    let solid_voxels = count_layers_over(grid, layers, 0, d.nz);
     let bed_voxels = bed_top as u64 * d.nx as u64 * d.ny as u64;
     let bed_fraction = if bed_voxels == 0 {
         0.0
     } else {
-        count_layers(grid, 0, bed_top.min(top)) as f64 / bed_voxels as f64
+        count_layers_over(grid, layers, 0, bed_top) as f64 / bed_voxels as f64
     };
     let bulk = bounds.map(|([x, y, z], from)| {
         let voxels = (x[1] - x[0]) as u64 * (y[1] - y[0]) as u64 * (z[1] - z[0]) as u64;

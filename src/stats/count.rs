@@ -65,9 +65,42 @@ pub fn count_layers(grid: &Grid, z0: u32, z1: u32) -> u64 {
     count_region(grid, [0, d.nx], [0, d.ny], [z0, z1])
 }
 
+/// The runs `z0..z1` of consecutive layers of `z` in `lo..hi` where
+/// `layers[z]`, bottom first.
+pub fn runs(layers: &[bool], lo: u32, hi: u32) -> Vec<[u32; 2]> {
+    let mut out: Vec<[u32; 2]> = Vec::new();
+    for z in lo..hi {
+        if layers.get(z as usize).copied().unwrap_or(true) {
+            match out.last_mut() {
+                Some(r) if r[1] == z => r[1] = z + 1,
+                _ => out.push([z, z + 1]),
+            }
+        }
+    }
+    out
+}
+
+/// Solid voxels in layers `z0..z1` of a box that holds solid voxels only
+/// in the layers where `layers` is true: those are counted (each run of
+/// them on every core), the others are not read.
+pub fn count_layers_over(grid: &Grid, layers: &[bool], z0: u32, z1: u32) -> u64 {
+    runs(layers, z0, z1)
+        .iter()
+        .map(|r| count_layers(grid, r[0], r[1]))
+        .sum()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn runs_join_neighbouring_layers() {
+        let l = [true, true, false, true, false, false, true];
+        assert_eq!(runs(&l, 0, 7), vec![[0, 2], [3, 4], [6, 7]]);
+        assert_eq!(runs(&l, 1, 6), vec![[1, 2], [3, 4]]);
+        assert!(runs(&l, 4, 6).is_empty());
+    }
 
     #[test]
     fn count_row_masks_partial_words() {

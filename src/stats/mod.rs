@@ -164,10 +164,10 @@ pub fn surface_ring(packing: &Packing) -> f64 {
 /// [`crate::Error::Setting`]s.
 pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
     let grid = packing.grid;
-    // The layers from `top` up are empty: the height map, the counts and
-    // the profile do not read them.
-    let top = packing.solid_top();
-    let heights = surface::height_map_below(grid, top);
+    // Layers that no particle covers, above the fixed voxels, are empty:
+    // the height map, the counts and the profile do not read them.
+    let layers = packing.solid_layers();
+    let heights = surface::height_map_over(grid, &layers);
     let d = grid.dims();
     // Columns outside a container are no part of the bed's surface, nor
     // are those within half a particle of its wall, which particles reach
@@ -184,7 +184,7 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
         }
         None => surface::surface(&heights, d.nx),
     };
-    let mut bed = bed::bed_stats_below(grid, packing.fixed, &surface, &opts.bulk, top)?;
+    let mut bed = bed::bed_stats_over(grid, packing.fixed, &surface, &opts.bulk, &layers)?;
     if let Some(f) = packing.fixed {
         bed.fixed = Some(free::fixed_stats(packing, f, &heights));
     }
@@ -202,7 +202,7 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
         .collect();
     let (n, mean) = contacts::mean_of(&contacts, |i| in_bulk[i]);
     Ok(Measures {
-        profile: profile::profile_free(grid, packing.fixed, top),
+        profile: profile::profile_free(grid, packing.fixed, &layers),
         settling: settling::settling(packing),
         bed,
         surface,

@@ -58,26 +58,38 @@ pub struct Packing<'a> {
 }
 
 impl<'a> Packing<'a> {
-    /// One above the highest layer that holds a solid voxel: for a
-    /// [`Packing::drawn`] box, above every particle's sprite and every
-    /// fixed voxel (a run's box is the union of them, which `verify`
-    /// checks), so the layers from it up are empty and the measures need
-    /// not read them; else the box's height.
-    pub fn solid_top(&self) -> u32 {
-        let d = self.dims();
+    /// Per layer, whether it may hold a solid voxel: for a
+    /// [`Packing::drawn`] box, the layers some particle's sprite covers and
+    /// those below the highest fixed voxel (a run's box is the union of
+    /// them, which `verify` checks), so the measures need not read the
+    /// others (in a wide box, nearly all: the empty space above the bed,
+    /// or below particles that are still falling); else every layer.
+    pub fn solid_layers(&self) -> Vec<bool> {
+        let nz = self.dims().nz as i64;
         if !self.drawn {
-            return d.nz;
+            return vec![true; nz as usize];
         }
-        let particles = self
-            .particles
-            .iter()
-            .map(|p| p.pos[2] as i64 + self.sprite(p).full.hi[2])
-            .max()
-            .unwrap_or(0);
-        let fixed = self
-            .fixed
-            .map_or(0, |f| f.tops().iter().copied().max().unwrap_or(0));
-        (particles.max(fixed as i64)).clamp(0, d.nz as i64) as u32
+        // +1 where a particle's layers begin, -1 past their end.
+        let mut starts = vec![0i64; nz as usize + 1];
+        for p in self.particles {
+            let segs = &self.sprite(p).full;
+            let lo = (p.pos[2] as i64 + segs.lo[2]).clamp(0, nz);
+            let hi = (p.pos[2] as i64 + segs.hi[2]).clamp(0, nz);
+            if lo < hi {
+                starts[lo as usize] += 1;
+                starts[hi as usize] -= 1;
+            }
+        }
+        let fixed =
+            self.fixed
+                .map_or(0, |f| f.tops().iter().copied().max().unwrap_or(0)) as usize;
+        let mut covering = 0;
+        (0..nz as usize)
+            .map(|z| {
+                covering += starts[z];
+                covering > 0 || z < fixed
+            })
+            .collect()
     }
 
     /// The packing of a run.
@@ -186,34 +198,48 @@ mod tests {
     use super::*;
     use crate::shape::VoxelMap;
 
-    /// The box is empty from `solid_top` up, the layer below it is not,
-    /// and the measures bounded by it are those of the whole box, for
-    /// turning platelets and for a container's fixed voxels.
+    /// The layers left out of `solid_layers` are empty, the others not
+    /// (here), and the measures over them are those of the whole box, for
+    /// turning platelets, still falling or settled, and for a container's
+    /// fixed voxels.
     #[test]
-    fn the_solid_top_bounds_the_box_and_changes_no_measure() {
+    fn the_solid_layers_hold_the_box_and_change_no_measure() {
+        use crate::stats::count::{count_layers, count_layers_over};
         use crate::stats::profile;
-        use crate::stats::surface::{height_map, height_map_below};
+        use crate::stats::surface::{height_map, height_map_over};
         for extra in ["", "[container]\nshape = \"cylinder\"\ndiameter = 30\n"] {
             let text = format!(
                 "seed = 3\n[box]\nnx = 36\nny = 34\nnz = 70\n{extra}[stop]\nmax_steps = 120\n\
                  [[species]]\nshape = \"cuboid\"\nsize = [9, 9, 2]\ncount = 30\n\
                  [species.rotation]\nstep = 15\ninitial = \"random\"\n"
             );
-            let mut engine = Engine::in_memory(crate::scene::Setup::parse(&text).unwrap()).unwrap();
-            engine.run(|_| {});
-            let packing = Packing::of_engine(&engine);
-            let (grid, d) = (engine.grid(), engine.grid().dims());
-            let top = packing.solid_top();
-            assert!(top > 0 && top <= d.nz, "{top}");
-            let layer = |z: u32| crate::stats::count::count_layers(grid, z, z + 1);
-            assert!((top..d.nz).all(|z| layer(z) == 0));
-            assert!(layer(top - 1) > 0, "{extra}");
-            assert_eq!(height_map_below(grid, top), height_map(grid));
-            assert_eq!(profile::profile_below(grid, top), profile::profile(grid));
-            assert_eq!(
-                profile::profile_free(grid, packing.fixed, top),
-                profile::profile_free(grid, packing.fixed, d.nz)
-            );
+            let setup = crate::scene::Setup::parse(&text).unwrap();
+            let mut engine = Engine::in_memory(setup).unwrap();
+            // Early (particles high up, the layers below them empty) and
+            // at the end.
+            for steps in [15, 200] {
+                engine.extend_to(steps, true);
+                engine.run(|_| {});
+                let packing = Packing::of_engine(&engine);
+                let (grid, d) = (engine.grid(), engine.grid().dims());
+                let layers = packing.solid_layers();
+                let all = vec![true; d.nz as usize];
+                for z in 0..d.nz {
+                    let n = count_layers(grid, z, z + 1);
+                    assert!(layers[z as usize] || n == 0, "{extra} step {steps} z {z}");
+                }
+                // A container's columns are fixed to the top: every layer.
+                assert_eq!(layers.iter().all(|&l| l), !extra.is_empty(), "step {steps}");
+                assert_eq!(
+                    count_layers_over(grid, &layers, 0, d.nz),
+                    count_layers(grid, 0, d.nz)
+                );
+                assert_eq!(height_map_over(grid, &layers), height_map(grid));
+                assert_eq!(
+                    profile::profile_free(grid, packing.fixed, &layers),
+                    profile::profile_free(grid, packing.fixed, &all)
+                );
+            }
         }
     }
 

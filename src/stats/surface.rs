@@ -7,7 +7,7 @@
 //! Heights are in voxels; the column (x, y) sits at (x + ½, y + ½). The map
 //! covers every column, empty ones (height 0, the floor) included.
 
-pub use crate::grid::{height_map, height_map_below};
+pub use crate::grid::{height_map, height_map_over};
 use serde::Serialize;
 
 /// The least-squares plane through a height map.
