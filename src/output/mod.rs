@@ -152,9 +152,7 @@ pub(crate) fn put_picture(
         put(png_name, &mut |w| chart::surface::write_png(d, w))?;
     }
     if formats.svg() {
-        put(&svg_name(png_name), &mut |w| {
-            chart::surface::write_svg(d, w)
-        })?;
+        put(&svg_name(png_name), &mut |w| chart::svg::write_svg(d, w))?;
     }
     Ok(())
 }

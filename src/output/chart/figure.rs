@@ -92,7 +92,7 @@ impl Figure<'_> {
 
     /// The figure as an SVG document.
     pub fn svg(&self) -> String {
-        surface::vector(self)
+        super::svg::vector(self)
     }
 
     /// Lays the figure out.

@@ -314,7 +314,7 @@ impl Chart {
 
     /// The chart as an SVG document.
     pub fn svg(&self) -> String {
-        surface::vector(self)
+        super::svg::vector(self)
     }
 
     /// The grid lines at the y ticks and the data series, inside the plot

@@ -1,12 +1,11 @@
 //! What charts and figures draw on: the few operations of the one layout
-//! ([`Surface`]), done by the raster [`Canvas`] (PNG) and by the vector
-//! [`super::svg::Svg`] (SVG), so that both formats come from the same
-//! drawing code; and [`Drawing`], a picture that can draw itself on
-//! either.
+//! ([`Surface`]), done by the raster [`Canvas`] (PNG, here) and by the
+//! vector `Svg` (SVG, in [`super::svg`]), so that both formats come from
+//! the same drawing code; and [`Drawing`], a picture that can draw itself
+//! on either.
 
 use super::canvas::{Anchor, Canvas};
 use super::style::{Rgb, WHITE};
-use super::svg::Svg;
 use embedded_graphics::mono_font::MonoFont;
 use std::io::{self, Write};
 
@@ -48,14 +47,6 @@ pub fn raster(d: &dyn Drawing) -> Canvas {
     c
 }
 
-/// `d` drawn as an SVG document.
-pub fn vector(d: &dyn Drawing) -> String {
-    let (w, h) = d.size();
-    let mut s = Svg::new(w, h);
-    d.draw(&mut s);
-    s.finish()
-}
-
 /// The picture formats to write.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Formats {
@@ -85,11 +76,6 @@ impl Formats {
 /// Writes `d` as PNG to `out`.
 pub fn write_png(d: &dyn Drawing, mut out: &mut dyn Write) -> io::Result<()> {
     raster(d).write_png(&mut out)
-}
-
-/// Writes `d` as SVG to `out`.
-pub fn write_svg(d: &dyn Drawing, out: &mut dyn Write) -> io::Result<()> {
-    out.write_all(vector(d).as_bytes())
 }
 
 impl Surface for Canvas {

@@ -7,7 +7,7 @@
 
 use super::canvas::{Anchor, text_width};
 use super::style::{Rgb, WHITE};
-use super::surface::Surface;
+use super::surface::{Drawing, Surface};
 use embedded_graphics::mono_font::MonoFont;
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -94,6 +94,19 @@ impl Svg {
             escape(text)
         );
     }
+}
+
+/// `d` drawn as an SVG document.
+pub fn vector(d: &dyn Drawing) -> String {
+    let (w, h) = d.size();
+    let mut s = Svg::new(w, h);
+    d.draw(&mut s);
+    s.finish()
+}
+
+/// Writes `d` as SVG to `out`.
+pub fn write_svg(d: &dyn Drawing, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+    out.write_all(vector(d).as_bytes())
 }
 
 /// `c` as `#rrggbb`.
