@@ -91,7 +91,8 @@ pub enum Command {
     /// coordination.csv, profile.csv, profile_species.csv, heightmap.csv,
     /// particles.csv, orientation.csv and the pictures (slice_xz*.png,
     /// slice_xy*.png, heightmap.png, profile.png, coordination.png,
-    /// orientation.png) into DIR, and prints a short report. The numbers
+    /// orientation.png, each also as .svg: see --figures) into DIR, and
+    /// prints a short report. The numbers
     /// are the ones `voxpack run` writes at its end; the bulk region can be
     /// chosen here (--bulk-margin, --bulk). Fractions count voxels.
     /// Contacts: two particles touch when a voxel of one shares a face with
