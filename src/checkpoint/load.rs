@@ -223,6 +223,12 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
         ));
     }
     let open_box = || -> Result<Grid> {
+        // A command that changes nothing maps the box privately, whatever
+        // the run's backing: it is neither copied into memory nor writable
+        // through to the file.
+        if !repair {
+            return Grid::open_private(dims, &box_path, lock);
+        }
         match state.backing {
             BackingKind::Mmap => Grid::open_mapped(dims, &box_path, lock),
             BackingKind::Memory => {

@@ -145,6 +145,18 @@ impl Grid {
         })
     }
 
+    /// The box of an existing run folder's file `path`, mapped privately
+    /// (copy-on-write: read from the file as touched, never written to it),
+    /// for a command that only reads the folder. The file must hold exactly
+    /// the words of `dims`. The caller holds the folder's exclusive `lock`.
+    pub fn open_private(dims: Dims, path: &Path, lock: &DirLock) -> Result<Grid> {
+        let store = MappedWords::open_private(path, dims.total_words(), lock)?;
+        Ok(Grid {
+            dims,
+            store: Store::Mapped(store),
+        })
+    }
+
     /// An empty box memory-mapped to a new *sparse* file `path`: its blocks
     /// are not reserved, so only the pages written take disk space. For
     /// tests of boxes larger than a disk would hold; a run uses

@@ -18,7 +18,7 @@
 use crate::error::{Error, Result};
 use crate::fsio::lock::DirLock;
 use fs4::FileExt;
-use memmap2::MmapMut;
+use memmap2::{MmapMut, MmapOptions};
 use std::fs::{File, OpenOptions};
 use std::io;
 use std::path::Path;
@@ -110,6 +110,43 @@ impl MappedWords {
         // was checked just above, so every page of the map lies inside the
         // file.
         let map = unsafe { MmapMut::map_mut(&file)? };
+        Ok(MappedWords { map, _file: file })
+    }
+
+    /// Maps the existing box file `path` of a run folder *privately*
+    /// (copy-on-write), after checking that it holds exactly `words` words:
+    /// its pages are read from the file as they are touched, and a write
+    /// would go to a private copy of the page, never to the file. For
+    /// commands that only read a folder (`stats --no-write`): the box is
+    /// not copied into memory and the file cannot change. Nothing is
+    /// reserved (nothing is written). `path` must lie in the folder of
+    /// `lock`.
+    pub fn open_private(path: &Path, words: usize, lock: &DirLock) -> Result<MappedWords> {
+        lock.check_holds(path)?;
+        MappedWords::open_private_file(path, words).map_err(|e| Error::io(path, e))
+    }
+
+    /// [`MappedWords::open_private`] once the lock is checked.
+    fn open_private_file(path: &Path, words: usize) -> io::Result<MappedWords> {
+        let bytes = (words as u64) * 8;
+        let file = OpenOptions::new().read(true).open(path)?;
+        let len = file.metadata()?.len();
+        if len != bytes {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "{len} bytes, but the box of the scene needs {bytes} bytes \
+                     (the file is truncated or belongs to another box)"
+                ),
+            ));
+        }
+        // SAFETY: see the module comment. The file is a run folder's box,
+        // which only one voxpack process at a time opens to write (the
+        // caller holds the folder's exclusive lock, checked by
+        // `open_private`), and its length was checked just above, so every
+        // page of the map lies inside the file. The map is private: what
+        // this process writes stays in its own copies of the pages.
+        let map = unsafe { MmapOptions::new().map_copy(&file)? };
         Ok(MappedWords { map, _file: file })
     }
 

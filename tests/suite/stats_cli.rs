@@ -40,6 +40,30 @@ fn stats_and_export_commands_on_a_finished_run() {
         text(&o)
     );
     assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), summary);
+    // --no-write reads the box through a private map: the same summary as
+    // the one written, the box file untouched.
+    let bits = std::fs::read(out.join("box.bits")).unwrap();
+    let mtime = std::fs::metadata(out.join("box.bits"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    let o = voxpack(&["stats", s(&out), "--no-write", "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let mut written: serde_json::Value = serde_json::from_slice(&summary).unwrap();
+    let mut printed = printed["summary"].clone();
+    for v in [&mut written, &mut printed] {
+        v.as_object_mut().unwrap().remove("provenance");
+    }
+    assert_eq!(printed, written);
+    assert_eq!(std::fs::read(out.join("box.bits")).unwrap(), bits);
+    assert_eq!(
+        std::fs::metadata(out.join("box.bits"))
+            .unwrap()
+            .modified()
+            .unwrap(),
+        mtime
+    );
     let o = voxpack(&["stats", s(&out), "--bulk-margin", "2"]);
     assert!(o.status.success());
     let v: serde_json::Value =
