@@ -12,8 +12,9 @@ import numpy as np
 
 import voxpack
 
-# Slow enough (about a second on one thread) that SIGINT lands mid-run: many particles,
-# and no settling before max_steps.
+# Slow enough (a few seconds on one thread; 2,500 steps could end within the
+# 0.3 s the test waits, the signal then landing after the run) that SIGINT
+# lands mid-run: many particles, and no settling before max_steps.
 LONG_SCENE = """\
 seed = 9
 [box]
@@ -24,7 +25,7 @@ nz = 96
 per_event = 4
 every = 2
 [stop]
-max_steps = 2500
+max_steps = 6000
 settle_tolerance = 0
 [[species]]
 shape = "sphere"
@@ -65,19 +66,19 @@ def test_sigint_writes_a_checkpoint_and_resume_ends_as_an_unbroken_run(tmp_path)
     assert f"voxpack.resume('{out}')" in stdout
     # The folder holds a checkpoint before the end.
     p = voxpack.load(out)
-    assert p.stop is None and 0 < p.step < 2500
+    assert p.stop is None and 0 < p.step < 6000
     assert voxpack.verify(out)
     resumed = voxpack.resume(out, threads=2, progress=False)
-    assert resumed.step == 2500
+    assert resumed.step == 6000
     whole = voxpack.run(LONG_SCENE, progress=False)
     assert np.array_equal(resumed.solid, whole.solid)
 
 
 def test_an_interrupt_of_a_packing_in_memory_says_nothing_was_kept():
     # A million steps: far longer than the half second before the signal on
-    # an idle machine (with LONG_SCENE's 2500 the run could end first, and
+    # an idle machine (with LONG_SCENE's 6,000 steps the run could end first, and
     # the signal then hit the interpreter's shutdown).
-    endless = LONG_SCENE.replace("max_steps = 2500", "max_steps = 1000000")
+    endless = LONG_SCENE.replace("max_steps = 6000", "max_steps = 1000000")
     script = textwrap.dedent(
         f"""
         import os, signal, threading, voxpack

@@ -223,10 +223,13 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
         ));
     }
     let open_box = || -> Result<Grid> {
-        // A command that changes nothing maps the box privately, whatever
-        // the run's backing: it is neither copied into memory nor writable
-        // through to the file.
-        if !repair {
+        // A command that changes nothing and holds the folder alone maps
+        // the box privately, whatever the run's backing: it is neither
+        // copied into memory nor writable through to the file. Readers
+        // that share the lock (Python's `load` of a box kept in memory)
+        // read it whole instead, so that the packing they keep holds no
+        // lock on the folder.
+        if !repair && lock.is_exclusive() {
             return Grid::open_private(dims, &box_path, lock);
         }
         match state.backing {
