@@ -113,13 +113,15 @@ enum Entry {
     },
 }
 
-/// Every species' sprites, and the reach of its particles in z.
+/// Every species' sprites, and the reach of its particles in z and y.
 pub struct Catalog {
     dims: Dims,
     entries: Vec<Entry>,
     /// Per species, the z offsets from the anchor that any orientation of
     /// the particle can cover, widened by the one voxel of a move.
     reach: Vec<(i64, i64)>,
+    /// The same in y (for the sweep's strips, `engine/cells.rs`).
+    reach_y: Vec<(i64, i64)>,
     budget: usize,
     bytes: AtomicUsize,
     peak: AtomicUsize,
@@ -136,12 +138,14 @@ impl Catalog {
         let dims = setup.dims();
         let mut entries = Vec::new();
         let mut reach = Vec::new();
+        let mut reach_y = Vec::new();
         for class in setup.classes() {
             match class.rule {
                 None => {
                     let sprite = Sprite::new(&class.reference, &dims);
                     // A move shifts the sprite by at most one layer.
                     reach.push((sprite.full.lo[2] - 1, sprite.full.hi[2] + 1));
+                    reach_y.push((sprite.full.lo[1] - 1, sprite.full.hi[1] + 1));
                     entries.push(Entry::Fixed(sprite));
                 }
                 Some(rule) => {
@@ -149,12 +153,16 @@ impl Catalog {
                     // the reference box's centre; the margin of 2 covers the
                     // move and the voxel-centre rounding.
                     let shape = class.shape.clone();
-                    let centre = shape.extent()[2].ceil().max(1.0) / 2.0;
                     let radius = shape.bounding_radius();
-                    reach.push((
-                        (centre - radius).floor() as i64 - 2,
-                        (centre + radius).ceil() as i64 + 2,
-                    ));
+                    let about = |axis: usize| {
+                        let centre = shape.extent()[axis].ceil().max(1.0) / 2.0;
+                        (
+                            (centre - radius).floor() as i64 - 2,
+                            (centre + radius).ceil() as i64 + 2,
+                        )
+                    };
+                    reach.push(about(2));
+                    reach_y.push(about(1));
                     entries.push(Entry::Turning {
                         shape,
                         table: Table::new(&rule.lattice),
@@ -167,6 +175,7 @@ impl Catalog {
             dims,
             entries,
             reach,
+            reach_y,
             budget,
             bytes: AtomicUsize::new(0),
             peak: AtomicUsize::new(0),
@@ -195,6 +204,13 @@ impl Catalog {
     #[inline]
     pub fn reach(&self, species: u16) -> (i64, i64) {
         self.reach[species as usize]
+    }
+
+    /// The y offsets `[lo, hi)` from the anchor that a particle of
+    /// `species` can touch in one step, in any orientation.
+    #[inline]
+    pub fn reach_y(&self, species: u16) -> (i64, i64) {
+        self.reach_y[species as usize]
     }
 
     /// The sprite of `species` at orientation `orient` (ignored for a fixed

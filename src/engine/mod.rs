@@ -1,14 +1,14 @@
 //! Time stepping: insertion at the top, the sweep in which every particle
 //! tries one move, and the stop rule.
 //!
-//! The sweep's unit of work is a horizontal slab: a range of z layers with
-//! its own [`GridView`] and the particles whose reach lies inside it: a
-//! range of the table, sorted bottom to top ([`Particle::sweep_key`]),
-//! visited in a fixed order by bricks of layers ([`visit`]).
-//! A step sweeps the slabs of two phases (see `engine/slabs.rs`) in parallel,
-//! then serially the particles that fit no slab. Every random number comes
-//! from a stream keyed by (seed, particle id, step) and the slabs from the
-//! state, so the result is the same on any number of threads.
+//! The sweep's unit of work is a job: a cell of layers in z (a slab) and,
+//! in a wide shallow bed, rows in y (a strip), with its own [`GridView`]
+//! and the particles whose reach lies inside it, visited in a fixed order
+//! by bricks of layers ([`visit`]). A step sweeps the jobs of its phases
+//! (see `engine/cells.rs`) in parallel, then serially the particles that
+//! fit no job. Every random number comes from a stream keyed by (seed,
+//! particle id, step) and the cells from the state, so the result is the
+//! same on any number of threads.
 
 use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
 use crate::error::{Error, Result, Setting};
@@ -22,7 +22,9 @@ use crate::scene::{Scene, Setup};
 use crate::sprite::Sprite;
 use motion::MoveRule;
 
+pub mod available;
 mod box_sums;
+pub(crate) mod cells;
 mod costs;
 pub(crate) mod kernel;
 pub(crate) mod motion;
@@ -36,6 +38,7 @@ mod sweep;
 mod team;
 mod visit;
 
+pub use cells::Room;
 use kernel::Effects;
 pub use saved::EngineState;
 pub use sleep::Stamps;
@@ -134,8 +137,10 @@ pub struct Engine {
     /// The seconds each slab job of phases A and B took in the last step:
     /// a scheduling hint only, never part of the result.
     job_costs: [costs::JobCosts; 2],
-    /// The sweep's step-start heights and moved flags, reused each step.
-    step_buffers: (Vec<i32>, Vec<bool>),
+    /// The sweep's buffers, reused each step.
+    step_buffers: sweep::StepBuffers,
+    /// The parallelism the steps so far offered (a measure only).
+    available: available::Available,
     /// The box's checksum per chunk of layers, for checkpoints.
     box_sums: box_sums::BoxSums,
 }
@@ -212,7 +217,8 @@ impl Engine {
             stamps,
             falling: Vec::new(),
             job_costs: Default::default(),
-            step_buffers: (Vec::new(), Vec::new()),
+            step_buffers: Default::default(),
+            available: Default::default(),
             box_sums: box_sums::BoxSums::new(dims),
         })
     }
@@ -245,19 +251,16 @@ impl Engine {
         self.team.as_ref().map_or(1, Team::threads)
     }
 
-    /// Caps the number of slabs per phase; `Some(1)` gives the serial
-    /// reference sweep. This changes the result (the order of moves).
-    /// The most slabs a phase can have in a bed whose particles reach up
-    /// to layer `height` (1: every move is serialised), and the thinnest
-    /// slab, in layers (see `engine/slabs.rs`).
-    pub fn slab_room(&self, height: u32) -> (usize, u32) {
+    /// The cells a phase can have in a bed whose particles reach up to
+    /// layer `height`: slabs (1: every move is serialised), strips beside
+    /// them, and their least thickness and width (see `engine/cells.rs`).
+    pub fn slab_room(&self, height: u32) -> cells::Room {
         let n = self.schedule.len();
-        (
-            slabs::most_slabs(&self.catalog, height, n, self.slab_limit),
-            slabs::min_thickness(&self.catalog),
-        )
+        cells::room(&self.catalog, self.grid.dims(), height, n, self.slab_limit)
     }
 
+    /// Caps the number of slabs per phase; `Some(1)` gives the serial
+    /// reference sweep. This changes the result (the order of moves).
     pub fn set_slab_limit(&mut self, limit: Option<usize>) {
         self.slab_limit = limit;
     }

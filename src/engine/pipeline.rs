@@ -1,68 +1,56 @@
-//! The two parallel phases of a step without a barrier between them.
+//! The phases of a step's decomposition ([`super::cells`]) without barriers
+//! between them.
 //!
-//! Phase A's slab k and phase B's slab j (which spans the upper half of A
-//! slab j − 1 and the lower half of A slab j) touch only their own layers
-//! and particles, so B slab j can start as soon as A slabs j − 1 and j are
-//! done, while other A slabs still run: the threads that finish their A
-//! slabs early take B slabs instead of waiting at the end of phase A. Every
-//! slab sees exactly the box it would after a barrier, so the result is the
-//! same as the two phases one after the other (and the same on any number
-//! of threads).
-//!
-//! The box words, the particle table and the moved flags are split into
-//! half slabs; an A job joins the two halves of its slab, and when it ends
-//! hands each half on to the B job that needs it; the B job whose last half
-//! arrives joins the queue of ready jobs.
+//! The box is shared by the jobs as atomic words ([`crate::raw::atomic_words`]):
+//! a job touches only the layers and rows of its cell, and no two jobs that
+//! run at the same time share a half cell (half slab by half strip). A job
+//! waits for the jobs of earlier phases that share a half cell with it:
+//! when one ends, it counts itself off each job that comes next on each of
+//! its half cells, and a job whose count reaches 0 joins the queue of ready
+//! jobs. So a job of phase B starts as soon as the jobs of earlier phases
+//! that share its layers and rows are done, while other jobs of those
+//! phases still run: the threads that finish early take later jobs instead
+//! of waiting at the end of a phase. Every job sees exactly the box it
+//! would after a barrier (the counts' acquire and release order the
+//! words), so the result is the same as the phases one after the other
+//! (and the same on any number of threads). With slabs only, B slab j
+//! starts when A slabs j − 1 and j are done.
 //!
 //! Each thread of the team ([`super::team`]) runs one loop that takes
-//! ready jobs from the queue (A jobs longest expected first, then B jobs
-//! as they become ready) and spins while none is ready, until all are
-//! done. A first version spawned every job as a task of a thread pool:
-//! each spawn could wake a sleeping thread, a thread that ran out of jobs
-//! fell asleep, and the waits to wake them cost 20–75 µs at the start of
-//! each step and up to 115 µs at its end, in steps of 2.5 ms
+//! ready jobs from the queue (the first phase's longest expected first,
+//! then jobs as they become ready) and spins while none is ready, until
+//! all are done. A first version spawned every job as a task of a thread
+//! pool: each spawn could wake a sleeping thread, a thread that ran out of
+//! jobs fell asleep, and the waits to wake them cost 20–75 µs at the start
+//! of each step and up to 115 µs at its end, in steps of 2.5 ms
 //! (`runs/scaling/scene.toml` on two threads).
 
 use super::MoveCounts;
+use super::cells::Decomposition;
 use super::kernel::{Effects, SweepContext, sweep_slab};
 use super::team::Team;
-use crate::grid::{Dims, GridView, join_adjacent};
+use crate::grid::{Dims, GridView};
 use crate::particle::Particle;
 use std::collections::VecDeque;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
-/// One half slab: its first layer, words, particles and moved flags.
-struct Half<'a> {
-    z0: u32,
-    words: &'a mut [u64],
+/// What a job works on besides the box: its particles and their flags.
+struct Work<'a> {
     particles: &'a mut [Particle],
     moved: &'a mut [bool],
 }
 
-/// Joins two adjacent halves into one slab's view and table range.
-fn join<'b>(
-    dims: Dims,
-    lo: &'b mut Half,
-    hi: Option<&'b mut Half>,
-) -> (GridView<'b>, &'b mut [Particle], &'b mut [bool]) {
-    let z0 = lo.z0;
-    match hi {
-        None => (GridView::new(dims, z0, lo.words), lo.particles, lo.moved),
-        Some(hi) => {
-            let joined = "half slabs are split from one slice, in order";
-            (
-                GridView::new(
-                    dims,
-                    z0,
-                    join_adjacent(&mut *lo.words, &mut *hi.words).expect(joined),
-                ),
-                join_adjacent(&mut *lo.particles, &mut *hi.particles).expect(joined),
-                join_adjacent(&mut *lo.moved, &mut *hi.moved).expect(joined),
-            )
-        }
-    }
+/// A job's place in the pipeline.
+struct Link {
+    /// Its phase.
+    phase: usize,
+    /// Its layers and rows.
+    layers: (u32, u32),
+    rows: (u32, u32),
+    /// For each of its half cells, the next job that shares it.
+    next: Vec<Option<usize>>,
 }
 
 /// Sets its flag if dropped while its thread unwinds from a panic.
@@ -76,19 +64,18 @@ impl Drop for PanicWatch<'_> {
     }
 }
 
-/// A slab job: A slab k with its two halves, or B slab j.
-enum Job<'a> {
-    A(usize, Half<'a>, Half<'a>),
-    B(usize),
-}
-
 /// The shared state of one step's pipelined phases.
 struct Pipeline<'a> {
     dims: Dims,
     effects: Effects,
     cx: SweepContext<'a>,
+    words: &'a [AtomicU64],
+    links: Vec<Link>,
+    work: Vec<Mutex<Option<Work<'a>>>>,
+    /// Half cells each job still waits for.
+    missing: Vec<AtomicUsize>,
     /// Jobs ready to run, in the order to take them.
-    ready: Mutex<VecDeque<Job<'a>>>,
+    ready: Mutex<VecDeque<usize>>,
     /// Length of `ready`, read without the lock by threads looking for work.
     queued: AtomicUsize,
     /// Jobs not yet done.
@@ -96,13 +83,8 @@ struct Pipeline<'a> {
     /// Set when a job panicked: the other threads stop looking for work,
     /// and the scope passes the panic on.
     abandoned: AtomicBool,
-    /// Halves handed on by finished A jobs, waiting for their B job.
-    parked: Vec<Mutex<Option<Half<'a>>>>,
-    /// Halves each B job still waits for.
-    missing: Vec<AtomicUsize>,
-    counts: Mutex<MoveCounts>,
-    /// Seconds each A job and each B job took.
-    seconds: [Mutex<Vec<f64>>; 2],
+    /// Each job's moves and seconds.
+    done: Vec<Mutex<(MoveCounts, f64)>>,
 }
 
 impl<'a> Pipeline<'a> {
@@ -120,10 +102,7 @@ impl<'a> Pipeline<'a> {
                 let job = self.ready.lock().expect("no job panicked").pop_front();
                 if let Some(job) = job {
                     self.queued.fetch_sub(1, Ordering::AcqRel);
-                    match job {
-                        Job::A(k, lo, hi) => self.run_a(k, lo, hi),
-                        Job::B(j) => self.run_b(j),
-                    }
+                    self.run(job);
                     // After the job's hand-overs, so that the count
                     // reaches 0 only when no job is left to queue.
                     self.unfinished.fetch_sub(1, Ordering::AcqRel);
@@ -141,121 +120,130 @@ impl<'a> Pipeline<'a> {
         }
     }
 
-    fn push(&self, job: Job<'a>) {
+    fn push(&self, job: usize) {
         self.ready.lock().expect("no job panicked").push_back(job);
         self.queued.fetch_add(1, Ordering::AcqRel);
     }
 
-    fn add(&self, c: MoveCounts, phase: usize, job: usize, t: Instant) {
-        *self.counts.lock().expect("no job panicked") += c;
-        self.seconds[phase].lock().expect("no job panicked")[job] = t.elapsed().as_secs_f64();
-    }
-
-    /// A slab k: sweeps its two halves, then hands them on.
-    fn run_a(&self, k: usize, mut lo: Half<'a>, mut hi: Half<'a>) {
+    /// Runs job `j`, then counts it off the jobs that wait for it.
+    fn run(&self, j: usize) {
         let t = Instant::now();
-        let (mut view, ps, flags) = join(self.dims, &mut lo, Some(&mut hi));
-        let c = sweep_slab(self.effects, &mut view, ps, flags, self.cx);
-        self.add(c, 0, k, t);
-        self.hand_on(2 * k, lo);
-        self.hand_on(2 * k + 1, hi);
-    }
-
-    /// Parks half `h` for B job ⌈h / 2⌉ and queues that job if it was the
-    /// last half missing.
-    fn hand_on(&self, h: usize, half: Half<'a>) {
-        *self.parked[h].lock().expect("no job panicked") = Some(half);
-        let j = h.div_ceil(2);
-        if self.missing[j].fetch_sub(1, Ordering::AcqRel) == 1 {
-            self.push(Job::B(j));
+        let link = &self.links[j];
+        let Work { particles, moved } = self.work[j]
+            .lock()
+            .expect("no job panicked")
+            .take()
+            .expect("each job once");
+        let mut view = GridView::shared(self.dims, link.layers, link.rows, self.words);
+        let c = sweep_slab(self.effects, &mut view, particles, moved, self.cx);
+        *self.done[j].lock().expect("no job panicked") = (c, t.elapsed().as_secs_f64());
+        for &next in link.next.iter().flatten() {
+            if self.missing[next].fetch_sub(1, Ordering::AcqRel) == 1 {
+                self.push(next);
+            }
         }
-    }
-
-    /// B slab j: the upper half of A slab j − 1 and the lower half of A
-    /// slab j (one of them at the floor and at the top).
-    fn run_b(&self, j: usize) {
-        let t = Instant::now();
-        let take = |h: usize| self.parked.get(h)?.lock().expect("no job panicked").take();
-        let last = self.parked.len();
-        let (lo, hi) = match j {
-            0 => (take(0), None),
-            _ if 2 * j == last => (take(2 * j - 1), None),
-            _ => (take(2 * j - 1), take(2 * j)),
-        };
-        let mut lo = lo.expect("every half is parked before its job starts");
-        let mut hi = hi;
-        let (mut view, ps, flags) = join(self.dims, &mut lo, hi.as_mut());
-        let c = sweep_slab(self.effects, &mut view, ps, flags, self.cx);
-        self.add(c, 1, j, t);
     }
 }
 
-/// Sweeps phases A (slabs between `borders`) and B (slabs between their
-/// midpoints) on the threads of `team`, B slabs starting as soon as their
-/// two A neighbours are done. `z0` are the particles' step-start heights
-/// (sorted), cutting the table into the slabs' ranges. `order` lists the A
-/// slabs longest first. Returns the moves and each job's seconds.
+/// What [`sweep_phases`] measured: each phase's moves, and each job's
+/// seconds, phase by phase.
+pub struct Swept {
+    pub counts: Vec<MoveCounts>,
+    pub seconds: Vec<Vec<f64>>,
+}
+
+/// Sweeps the phases of `d` over the box `words` on the threads of `team`
+/// (or this one), each job as soon as the jobs before it that share its
+/// half cells are done. `particles` and `moved` are the table in the order of
+/// `d.order`; `first` lists the jobs of the first phase in the order to
+/// start them.
 #[allow(clippy::too_many_arguments)]
-pub fn sweep_pipelined(
-    team: &Team,
+pub fn sweep_phases(
+    team: Option<&Team>,
     dims: Dims,
     effects: Effects,
     cx: SweepContext,
     words: &mut [u64],
+    d: &Decomposition,
     particles: &mut [Particle],
     moved: &mut [bool],
-    borders: &[u32],
-    z0: &[i32],
-    order: &[usize],
-) -> (MoveCounts, [Vec<f64>; 2]) {
-    let n = borders.len() - 1;
-    // Half borders: a0, mid0, a1, mid1, ..., an.
-    let mut cuts = Vec::with_capacity(2 * n + 1);
-    for w in borders.windows(2) {
-        cuts.extend([w[0], (w[0] + w[1]) / 2]);
+    first: &[usize],
+) -> Swept {
+    let (zh, yh) = (d.z_halves.len() - 1, d.y_halves.len() - 1);
+    let words = crate::raw::atomic_words(words);
+    // The jobs in phase order, each linked to the next job on each of its
+    // half cells.
+    let mut links = Vec::new();
+    // Per half cell, the last job so far on it, and its place there.
+    let mut last_user: Vec<Option<(usize, usize)>> = vec![None; zh * yh];
+    let mut missing = Vec::new();
+    let mut work = Vec::new();
+    let (mut ps, mut fs) = (particles, moved);
+    let mut starts = Vec::with_capacity(d.phases.len());
+    for (phase, p) in d.phases.iter().enumerate() {
+        starts.push(links.len());
+        for job in &p.jobs {
+            let j = links.len();
+            let mut halves = Vec::new();
+            for h in job.halves.0.clone() {
+                halves.extend(job.halves.1.clone().map(|k| h * yh + k));
+            }
+            let mut waits = 0;
+            for (at, &half) in halves.iter().enumerate() {
+                if let Some((prev, prev_at)) = last_user[half] {
+                    let link: &mut Link = &mut links[prev];
+                    link.next[prev_at] = Some(j);
+                    waits += 1;
+                }
+                last_user[half] = Some((j, at));
+            }
+            missing.push(AtomicUsize::new(waits));
+            links.push(Link {
+                phase,
+                layers: (job.z.start, job.z.end),
+                rows: (job.y.start, job.y.end),
+                next: vec![None; halves.len()],
+            });
+            let n = job.particles.len();
+            let (p, p_rest) = std::mem::take(&mut ps).split_at_mut(n);
+            let (f, f_rest) = std::mem::take(&mut fs).split_at_mut(n);
+            (ps, fs) = (p_rest, f_rest);
+            work.push(Mutex::new(Some(Work {
+                particles: p,
+                moved: f,
+            })));
+        }
     }
-    cuts.push(borders[n]);
-    let mut halves = Vec::with_capacity(2 * n);
-    let (mut words, mut particles, mut moved, mut first) = (words, particles, moved, 0);
-    for w in cuts.windows(2) {
-        let end = z0.partition_point(|&z| (z as i64) < w[1] as i64);
-        let (wd, wd_rest) = words.split_at_mut((w[1] - w[0]) as usize * dims.layer_words());
-        let (p, p_rest) = particles.split_at_mut(end - first);
-        let (f, f_rest) = moved.split_at_mut(end - first);
-        (words, particles, moved, first) = (wd_rest, p_rest, f_rest, end);
-        halves.push(Some(Half {
-            z0: w[0],
-            words: wd,
-            particles: p,
-            moved: f,
-        }));
-    }
-    let jobs = order.iter().map(|&k| {
-        let lo = halves[2 * k].take().expect("each slab once");
-        let hi = halves[2 * k + 1].take().expect("each slab once");
-        Job::A(k, lo, hi)
-    });
-    let ready: VecDeque<Job> = jobs.collect();
+    // The first phase as asked, then whatever else waits for nothing.
+    let mut ready: VecDeque<usize> = first.iter().copied().collect();
+    let later = starts.get(1).copied().unwrap_or(links.len());
+    ready.extend((later..links.len()).filter(|&j| missing[j].load(Ordering::Relaxed) == 0));
+    let jobs = links.len();
     let pipeline = Pipeline {
         dims,
         effects,
         cx,
+        words,
+        links,
+        work,
+        missing,
         queued: AtomicUsize::new(ready.len()),
         ready: Mutex::new(ready),
-        unfinished: AtomicUsize::new(2 * n + 1),
+        unfinished: AtomicUsize::new(jobs),
         abandoned: AtomicBool::new(false),
-        parked: (0..2 * n).map(|_| Mutex::new(None)).collect(),
-        missing: (0..=n)
-            .map(|j| AtomicUsize::new(if j == 0 || j == n { 1 } else { 2 }))
-            .collect(),
-        counts: Mutex::new(MoveCounts::default()),
-        seconds: [Mutex::new(vec![0.0; n]), Mutex::new(vec![0.0; n + 1])],
+        done: (0..jobs).map(|_| Mutex::new(Default::default())).collect(),
     };
     let p = &pipeline;
-    team.run(&|_| p.work());
-    let Pipeline {
-        counts, seconds, ..
-    } = pipeline;
-    let [a, b] = seconds.map(|m| m.into_inner().expect("no job panicked"));
-    (counts.into_inner().expect("no job panicked"), [a, b])
+    match team {
+        Some(team) => team.run(&|_| p.work()),
+        None => p.work(),
+    }
+    let mut counts = vec![MoveCounts::default(); d.phases.len()];
+    let mut seconds = vec![Vec::new(); d.phases.len()];
+    for (link, done) in pipeline.links.iter().zip(pipeline.done) {
+        let (c, s) = done.into_inner().expect("no job panicked");
+        counts[link.phase] += c;
+        seconds[link.phase].push(s);
+    }
+    Swept { counts, seconds }
 }

@@ -19,11 +19,13 @@ pub const MAX_SLABS: usize = 256;
 const MIN_PARTICLES_PER_SLAB: usize = 16;
 
 /// The z layers of one step's two phases: `borders[k]..borders[k + 1]` is
-/// slab k; the first border is 0 and the last nz.
+/// slab k; the first border is 0 and the last nz. No particle of the step
+/// reaches above layer `top`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SlabPlan {
     pub a: Vec<u32>,
     pub b: Vec<u32>,
+    pub top: u32,
 }
 
 /// The z range a particle can touch this step, in any orientation its turn
@@ -100,7 +102,7 @@ pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<us
     b.extend(a.windows(2).map(|w| (w[0] + w[1]) / 2).filter(|&z| z > 0));
     b.push(nz);
     b.dedup();
-    SlabPlan { a, b }
+    SlabPlan { a, b, top }
 }
 
 #[cfg(test)]

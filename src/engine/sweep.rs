@@ -1,22 +1,37 @@
-//! The sweep of one time step: every particle tries one move, slab by slab
-//! in two parallel phases (see [`super::slabs`]), then serially those that
-//! fit no slab.
+//! The sweep of one time step: every particle tries one move, job by job in
+//! the phases of the step's decomposition (see [`super::cells`]), then
+//! serially those that fit no job.
 //!
-//! Only the orchestration of the phases: each slab is swept by the kernel
-//! ([`super::kernel`]); with a team and enough slabs the two phases run
-//! pipelined ([`super::pipeline`]).
+//! Only the orchestration: the decomposition says which particle moves in
+//! which job; the table is gathered in that order so that each job owns a
+//! range of it, the phases run pipelined ([`super::pipeline`]), each job
+//! swept by the kernel ([`super::kernel`]), and the table is put back in
+//! sweep order.
 
+use super::available::Available;
+use super::cells::{self, Cut, Decomposition};
 use super::kernel::{SweepContext, sweep_slab};
-use super::slabs::{self, SlabPlan};
 use super::team::Team;
 use super::{Engine, MoveCounts};
 use crate::grid::GridView;
 use crate::particle::Particle;
 use std::sync::atomic::AtomicU64;
 
+/// The sweep's buffers, kept from step to step: fresh ones would cost page
+/// faults.
+#[derive(Debug, Default)]
+pub struct StepBuffers {
+    /// Per table position: asleep this step.
+    skip: Vec<bool>,
+    scratch: cells::Scratch,
+    /// The table in the decomposition's order, and the moved flags.
+    gathered: Vec<Particle>,
+    moved: Vec<bool>,
+}
+
 impl Engine {
-    /// Every particle tries one move: phase A's slabs, phase B's slabs, then
-    /// serially those that fit neither.
+    /// Every particle tries one move: the decomposition's phases, then
+    /// serially those that fit no job.
     pub(super) fn sweep(&mut self, team: Option<&Team>) {
         let dims = self.grid.dims();
         // Particles enter falling.
@@ -24,153 +39,114 @@ impl Engine {
         if self.falling.len() < words {
             self.falling.resize_with(words, || AtomicU64::new(!0));
         }
-        let plan: SlabPlan = slabs::plan(&self.particles, &self.catalog, dims.nz, self.slab_limit);
-        // Heights at the start of the step, sorted: they cut the particle
-        // table into the slabs' ranges in both phases.
-        // Buffers kept from step to step: fresh ones would cost page faults.
-        let (mut z0, mut moved) = std::mem::take(&mut self.step_buffers);
-        z0.clear();
-        z0.extend(self.particles.iter().map(|p| p.pos[2]));
-        moved.clear();
-        moved.resize(self.particles.len(), false);
-        // Sleepers are marked as done before the sweep: they make no trial.
-        // A shaking box wakes everyone.
+        let mut b = std::mem::take(&mut self.step_buffers);
+        b.skip.clear();
+        b.skip.resize(self.particles.len(), false);
+        // Sleepers make no trial. A shaking box wakes everyone.
         if let Some(stamps) = &self.stamps
             && !self.shaking()
         {
             self.moves.slept +=
-                stamps.mark_sleepers(&self.particles, &self.catalog, self.step, &mut moved, team);
+                stamps.mark_sleepers(&self.particles, &self.catalog, self.step, &mut b.skip, team);
         }
-        if let Some(team) = team
-            && plan.a.len() > 2
-        {
-            let counts = self.pipelined_phases(team, &plan, &z0, &mut moved);
-            self.moves += counts;
-        } else {
-            for (phase, borders) in [&plan.a, &plan.b].into_iter().enumerate() {
-                let counts = self.parallel_phase(team, phase, borders, &z0, &mut moved);
-                self.moves += counts;
-            }
-        }
+        let d = cells::decompose(
+            &self.particles,
+            &b.skip,
+            &self.catalog,
+            dims,
+            self.slab_limit,
+            &mut b.scratch,
+        );
+        b.gathered.clear();
+        b.gathered
+            .extend(d.order.iter().map(|&i| self.particles[i as usize]));
+        b.moved.clear();
+        b.moved.resize(d.order.len(), false);
+        let jobs = d.remainder.start;
+        let counts = self.phases(team, &d, &mut b.gathered[..jobs], &mut b.moved[..jobs]);
+        self.moves += counts;
         let (effects, rule) = (self.effects(), self.rule_at(self.step));
         let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
         let mut view = GridView::new(dims, 0, self.grid.words_mut());
-        let mut counts = sweep_slab(effects, &mut view, &mut self.particles, &mut moved, cx);
+        let rest = d.remainder.clone();
+        let mut counts = sweep_slab(
+            effects,
+            &mut view,
+            &mut b.gathered[rest.clone()],
+            &mut b.moved[rest],
+            cx,
+        );
         counts.serial = counts.trials;
         self.moves += counts;
-        self.step_buffers = (z0, moved);
+        for (&i, p) in d.order.iter().zip(&b.gathered) {
+            self.particles[i as usize] = *p;
+        }
+        self.step_buffers = b;
     }
 
-    /// Phases A (slabs between `borders`) and B (between their midpoints)
-    /// with B slabs starting as their A neighbours finish (see
-    /// [`super::pipeline`]); the same moves as [`Engine::parallel_phase`]
-    /// for A, then for B.
-    fn pipelined_phases(
+    /// The phases of `d` on `team` (or this thread), pipelined; the moves
+    /// of phases with a single job count as serial.
+    fn phases(
         &mut self,
-        team: &Team,
-        plan: &SlabPlan,
-        z0: &[i32],
+        team: Option<&Team>,
+        d: &Decomposition,
+        particles: &mut [Particle],
         moved: &mut [bool],
     ) -> MoveCounts {
+        let Some(phase0) = d.phases.first() else {
+            return MoveCounts::default();
+        };
         let dims = self.grid.dims();
-        let borders = &plan.a[..];
         let (effects, rule) = (self.effects(), self.rule_at(self.step));
-        let sizes: Vec<usize> = borders
-            .windows(2)
-            .map(|w| {
-                let at = |b: u32| z0.partition_point(|&z| (z as i64) < b as i64);
-                at(w[1]) - at(w[0])
-            })
-            .collect();
-        let order = self.job_costs[0].longest_first(borders, &sizes);
+        // Slabs start longest expected first from the last step's seconds
+        // per layer; strips by particle count.
+        let slabs_only = phase0.cuts == (Cut::A, Cut::Whole);
+        let borders: Vec<u32> = d.z_halves.iter().step_by(2).copied().collect();
+        let first = if slabs_only && borders.len() == phase0.jobs.len() + 1 {
+            let sizes: Vec<usize> = phase0.jobs.iter().map(|j| j.particles.len()).collect();
+            self.job_costs[0].longest_first(&borders, &sizes)
+        } else {
+            let mut order: Vec<usize> = (0..phase0.jobs.len()).collect();
+            order.sort_by_key(|&j| std::cmp::Reverse(phase0.jobs[j].particles.len()));
+            order
+        };
         let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
         let start = std::time::Instant::now();
-        let (counts, seconds) = super::pipeline::sweep_pipelined(
+        let swept = super::pipeline::sweep_phases(
             team,
             dims,
             effects,
             cx,
             self.grid.words_mut(),
-            &mut self.particles,
+            d,
+            particles,
             moved,
-            borders,
-            z0,
-            &order,
+            &first,
         );
-        self.timing.parallel += start.elapsed().as_secs_f64();
-        self.timing.jobs += seconds.iter().flatten().sum::<f64>();
-        self.job_costs[0].record(borders, &seconds[0]);
-        self.job_costs[1].record(&plan.b, &seconds[1]);
-        counts
-    }
-
-    /// Moves, slab by slab in parallel, the particles not yet `moved` whose
-    /// reach lies inside one slab of `borders`; marks them moved. Each slab
-    /// owns its layers' words and the range of the particle table whose
-    /// step-start heights `z0` fall in it.
-    fn parallel_phase(
-        &mut self,
-        team: Option<&Team>,
-        phase: usize,
-        borders: &[u32],
-        z0: &[i32],
-        moved: &mut [bool],
-    ) -> MoveCounts {
-        let dims = self.grid.dims();
-        let (effects, rule) = (self.effects(), self.rule_at(self.step));
-        let slab_count = borders.len() - 1;
-        let mut jobs = Vec::with_capacity(slab_count);
-        let (mut words, mut particles, mut flags) =
-            (self.grid.words_mut(), &mut self.particles[..], moved);
-        let mut first = 0;
-        for k in 0..slab_count {
-            let end = z0.partition_point(|&z| (z as i64) < borders[k + 1] as i64);
-            let (w, w_rest) =
-                words.split_at_mut((borders[k + 1] - borders[k]) as usize * dims.layer_words());
-            let (p, p_rest) = particles.split_at_mut(end - first);
-            let (f, f_rest) = flags.split_at_mut(end - first);
-            (words, particles, flags, first) = (w_rest, p_rest, f_rest, end);
-            jobs.push((GridView::new(dims, borders[k], w), p, f));
-        }
-        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
-        let run = |(mut view, ps, flags): (GridView, &mut [Particle], &mut [bool])| {
-            sweep_slab(effects, &mut view, ps, flags, cx)
-        };
-        let start = std::time::Instant::now();
-        let counts: Vec<MoveCounts> = match team {
-            Some(team) if slab_count > 1 => {
-                let sizes: Vec<usize> = jobs.iter().map(|j| j.1.len()).collect();
-                let order = self.job_costs[phase].longest_first(borders, &sizes);
-                let mut done = vec![(MoveCounts::default(), 0.0); slab_count];
-                let mut work: Vec<_> = jobs.into_iter().zip(done.iter_mut()).map(Some).collect();
-                // Each thread takes the next job, the longest expected first,
-                // so that the phase ends with short jobs on every thread. The
-                // order of the jobs does not change the result: their slabs
-                // are disjoint.
-                let queue: Vec<_> = order
-                    .iter()
-                    .map(|&k| work[k].take().expect("each job once"))
-                    .collect();
-                team.each(queue, |(job, slot)| {
-                    let t = std::time::Instant::now();
-                    *slot = (run(job), t.elapsed().as_secs_f64());
-                });
-                let seconds: Vec<f64> = done.iter().map(|d| d.1).collect();
-                self.timing.jobs += seconds.iter().sum::<f64>();
-                self.job_costs[phase].record(borders, &seconds);
-                done.into_iter().map(|d| d.0).collect()
+        let wall = start.elapsed().as_secs_f64();
+        let parallel = d.phases.iter().any(|p| p.jobs.len() > 1);
+        if parallel {
+            self.timing.parallel += wall;
+            if team.is_some() {
+                self.timing.jobs += swept.seconds.iter().flatten().sum::<f64>();
             }
-            _ => jobs.into_iter().map(run).collect(),
-        };
+        }
+        if slabs_only && borders.len() == phase0.jobs.len() + 1 {
+            self.job_costs[0].record(&borders, &swept.seconds[0]);
+        }
+        self.available.record(d, &swept.seconds);
         let mut total = MoveCounts::default();
-        for c in counts {
+        for (phase, mut c) in d.phases.iter().zip(swept.counts) {
+            if phase.jobs.len() < 2 {
+                c.serial = c.trials;
+            }
             total += c;
         }
-        if slab_count > 1 {
-            self.timing.parallel += start.elapsed().as_secs_f64();
-        } else {
-            total.serial = total.trials;
-        }
         total
+    }
+
+    /// The parallelism the decompositions of the run so far offered.
+    pub fn available(&self) -> Available {
+        self.available
     }
 }

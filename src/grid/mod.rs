@@ -18,6 +18,7 @@ use crate::fsio::lock::DirLock;
 use crate::raw::MappedWords;
 pub use crate::raw::join_adjacent;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 mod segments;
 mod surface;
@@ -222,19 +223,64 @@ impl Grid {
     }
 }
 
-/// A window of whole z-layers `[z0, z0 + layers)` of the box, owning its
-/// words for the time of a sweep. Coordinates passed in are absolute.
+/// A window of the box for the time of a sweep: whole z-layers `[z0, z1)`
+/// owned as one run of words, or the rows `[y0, y1)` of those layers of a
+/// box shared as atomic words with jobs that touch other rows or layers at
+/// the same time (a strip, `engine/cells.rs`). Coordinates passed in are
+/// absolute.
 pub struct GridView<'a> {
     dims: Dims,
     z0: u32,
-    words: &'a mut [u64],
+    z1: u32,
+    words: Window<'a>,
+}
+
+/// The words a view works on.
+enum Window<'a> {
+    /// Whole layers `z0..z1`, one after the other, owned.
+    Layers(&'a mut [u64]),
+    /// The whole box from layer 0 as atomic words, of which the view may
+    /// touch rows `y0..y1` of layers `z0..z1`.
+    Shared {
+        y0: u32,
+        y1: u32,
+        words: &'a [AtomicU64],
+    },
 }
 
 impl<'a> GridView<'a> {
     /// A view of the layers starting at `z0` held in `words`.
     pub fn new(dims: Dims, z0: u32, words: &'a mut [u64]) -> GridView<'a> {
         debug_assert_eq!(words.len() % dims.layer_words(), 0);
-        GridView { dims, z0, words }
+        let z1 = z0 + (words.len() / dims.layer_words()) as u32;
+        GridView {
+            dims,
+            z0,
+            z1,
+            words: Window::Layers(words),
+        }
+    }
+
+    /// A view of rows `y0..y1` of layers `z0..z1` of the box `words` (from
+    /// layer 0, shared: [`crate::raw::atomic_words`]). What it tests and
+    /// draws must lie inside those layers and, unless the rows are all of
+    /// them, inside those rows without wrapping in y (a job's particles
+    /// do); anything else panics. Jobs sharing the box at the same time
+    /// must touch disjoint words for the result not to depend on timing.
+    pub fn shared(
+        dims: Dims,
+        (z0, z1): (u32, u32),
+        (y0, y1): (u32, u32),
+        words: &'a [AtomicU64],
+    ) -> GridView<'a> {
+        assert!(z0 <= z1 && z1 as usize * dims.layer_words() <= words.len());
+        assert!(y0 < y1 && y1 <= dims.ny);
+        GridView {
+            dims,
+            z0,
+            z1,
+            words: Window::Shared { y0, y1, words },
+        }
     }
 
     pub fn dims(&self) -> Dims {
@@ -248,19 +294,19 @@ impl<'a> GridView<'a> {
 
     /// One past the last layer of the view.
     pub fn z1(&self) -> u32 {
-        self.z0 + (self.words.len() / self.dims.layer_words()) as u32
+        self.z1
     }
 
     /// Whether any voxel of `segs` placed at `origin` is solid.
     #[inline]
     pub fn hits(&mut self, segs: &SegList, origin: [i64; 3]) -> bool {
-        self.visit(segs, origin, |w, m| *w & m != 0)
+        self.visit::<false>(segs, origin, |w, m| *w & m != 0)
     }
 
     /// Makes every voxel of `segs` at `origin` solid.
     #[inline]
     pub fn draw(&mut self, segs: &SegList, origin: [i64; 3]) {
-        self.visit(segs, origin, |w, m| {
+        self.visit::<true>(segs, origin, |w, m| {
             *w |= m;
             false
         });
@@ -269,7 +315,7 @@ impl<'a> GridView<'a> {
     /// Makes every voxel of `segs` at `origin` void.
     #[inline]
     pub fn erase(&mut self, segs: &SegList, origin: [i64; 3]) {
-        self.visit(segs, origin, |w, m| {
+        self.visit::<true>(segs, origin, |w, m| {
             *w &= !m;
             false
         });
@@ -279,23 +325,24 @@ impl<'a> GridView<'a> {
     /// solid.
     #[inline]
     pub fn flip(&mut self, segs: &SegList, origin: [i64; 3]) {
-        self.visit(segs, origin, |w, m| {
+        self.visit::<true>(segs, origin, |w, m| {
             *w ^= m;
             false
         });
     }
 
     /// Calls `f(word, mask)` for each box word the segments touch at
-    /// `origin` (wrapping periodic axes), until `f` returns true. The
-    /// segments must lie within the view's layers.
+    /// `origin` (wrapping periodic axes), until `f` returns true; `WRITE`
+    /// when `f` may change a word. The segments must lie within the view's
+    /// layers.
     #[inline(always)]
-    fn visit(
+    fn visit<const WRITE: bool>(
         &mut self,
         segs: &SegList,
         origin: [i64; 3],
         f: impl FnMut(&mut u64, u64) -> bool,
     ) -> bool {
-        self.visit_mapped(segs, origin, |s| s.bits, f)
+        self.visit_mapped::<WRITE>(segs, origin, |s| s.bits, f)
     }
 
     /// Whether any voxel of `bits_of(seg)`, for the segments of `segs` in
@@ -309,135 +356,211 @@ impl<'a> GridView<'a> {
         origin: [i64; 3],
         bits_of: impl FnMut(&Seg) -> u64,
     ) -> bool {
-        self.visit_mapped(segs, origin, bits_of, |w, m| *w & m != 0)
+        self.visit_mapped::<false>(segs, origin, bits_of, |w, m| *w & m != 0)
     }
 
     /// [`GridView::visit`] with each segment's bits given by `bits_of`,
     /// called once per segment in order.
     #[inline(always)]
-    fn visit_mapped(
+    fn visit_mapped<const WRITE: bool>(
         &mut self,
         segs: &SegList,
         origin: [i64; 3],
-        mut bits_of: impl FnMut(&Seg) -> u64,
-        mut f: impl FnMut(&mut u64, u64) -> bool,
+        bits_of: impl FnMut(&Seg) -> u64,
+        f: impl FnMut(&mut u64, u64) -> bool,
     ) -> bool {
         let d = self.dims;
-        let (nx, ny) = (d.nx as i64, d.ny as i64);
-        let [ox, oy, oz] = origin;
-        debug_assert!(oz + segs.lo[2] >= self.z0 as i64 && oz + segs.hi[2] <= self.z1() as i64);
-        let inside = ox + segs.lo[0] >= 0
-            && ox + segs.hi[0] <= nx
-            && oy + segs.lo[1] >= 0
-            && oy + segs.hi[1] <= ny;
-        let wpr = d.wpr as i64;
-        if inside {
-            let base = ((oz - self.z0 as i64) * ny + oy) * wpr;
-            for s in &segs.segs {
-                let bits = bits_of(s);
-                if bits == 0 {
-                    continue;
-                }
-                let x = ox + s.x as i64;
-                let idx = (base + s.row_off + (x >> 6)) as usize;
-                let sh = (x & 63) as u32;
-                if f(&mut self.words[idx], bits << sh) {
-                    return true;
-                }
-                // The part that spills into the next word; 0 when sh = 0.
-                let hi = (bits >> 1) >> (63 - sh);
-                if hi != 0 && f(&mut self.words[idx + 1], hi) {
-                    return true;
-                }
+        let [_, oy, oz] = origin;
+        let inside_z = oz + segs.lo[2] >= self.z0 as i64 && oz + segs.hi[2] <= self.z1 as i64;
+        match &mut self.words {
+            Window::Layers(words) => {
+                debug_assert!(inside_z);
+                visit_words::<WRITE>(d, self.z0, &mut **words, segs, origin, bits_of, f)
             }
-            return false;
+            Window::Shared { y0, y1, words } => {
+                assert!(inside_z, "a job's particle reaches past its layers");
+                let whole = (*y0, *y1) == (0, d.ny);
+                assert!(
+                    whole || (oy + segs.lo[1] >= *y0 as i64 && oy + segs.hi[1] <= *y1 as i64),
+                    "a strip's particle reaches past its rows"
+                );
+                visit_words::<WRITE>(d, 0, *words, segs, origin, bits_of, f)
+            }
         }
-        // Wrapping on y only: the same with the row moved by a layer where
-        // it wraps (no segment can wrap twice).
-        let x_inside = ox + segs.lo[0] >= 0 && ox + segs.hi[0] <= nx;
-        if x_inside && oy + segs.lo[1] >= -ny && oy + segs.hi[1] <= 2 * ny {
-            let base = ((oz - self.z0 as i64) * ny + oy) * wpr;
-            let layer = ny * wpr;
-            for s in &segs.segs {
-                let bits = bits_of(s);
-                if bits == 0 {
-                    continue;
-                }
-                let y = oy + s.dy as i64;
-                let wrap = if y < 0 {
-                    layer
-                } else if y >= ny {
-                    -layer
-                } else {
-                    0
-                };
-                let x = ox + s.x as i64;
-                let idx = (base + s.row_off + wrap + (x >> 6)) as usize;
-                let sh = (x & 63) as u32;
-                if f(&mut self.words[idx], bits << sh) {
-                    return true;
-                }
-                let hi = (bits >> 1) >> (63 - sh);
-                if hi != 0 && f(&mut self.words[idx + 1], hi) {
-                    return true;
-                }
-            }
-            return false;
+    }
+}
+
+/// Box words a view reads and writes one at a time.
+trait Words {
+    /// `f(word, mask)` on word `idx`, which `f` changes only if `WRITE`;
+    /// returns what `f` does.
+    fn apply<const WRITE: bool>(
+        &mut self,
+        idx: usize,
+        mask: u64,
+        f: &mut impl FnMut(&mut u64, u64) -> bool,
+    ) -> bool;
+}
+
+impl Words for &mut [u64] {
+    #[inline(always)]
+    fn apply<const WRITE: bool>(
+        &mut self,
+        idx: usize,
+        mask: u64,
+        f: &mut impl FnMut(&mut u64, u64) -> bool,
+    ) -> bool {
+        f(&mut self[idx], mask)
+    }
+}
+
+impl Words for &[AtomicU64] {
+    /// A relaxed load, and a relaxed store if `f` writes: no other job
+    /// touches the word meanwhile.
+    #[inline(always)]
+    fn apply<const WRITE: bool>(
+        &mut self,
+        idx: usize,
+        mask: u64,
+        f: &mut impl FnMut(&mut u64, u64) -> bool,
+    ) -> bool {
+        let word = &self[idx];
+        let mut value = word.load(Ordering::Relaxed);
+        let stop = f(&mut value, mask);
+        if WRITE {
+            word.store(value, Ordering::Relaxed);
         }
-        // Wrapping. A list that spans at most one box length each way (every
-        // sprite of a valid scene) wraps with one division per list and a
-        // compare per segment; any other by a division per segment.
-        let short = segs.lo[0] >= -nx && segs.hi[0] <= nx && segs.lo[1] >= -ny && segs.hi[1] <= ny;
-        let (x0, y0) = (ox.rem_euclid(nx), oy.rem_euclid(ny));
-        // `v` in `-n..2n` into `0..n`.
-        let once = |v: i64, n: i64| {
-            if v < 0 {
-                v + n
-            } else if v >= n {
-                v - n
-            } else {
-                v
-            }
-        };
+        stop
+    }
+}
+
+/// Calls `f(word, mask)` for each box word the segments touch at `origin`
+/// (wrapping periodic axes), until `f` returns true, in `words`, whose
+/// first word is that of layer `z0`. The segments must lie within the
+/// layers `words` holds.
+#[inline(always)]
+fn visit_words<const WRITE: bool>(
+    d: Dims,
+    z0: u32,
+    mut words: impl Words,
+    segs: &SegList,
+    origin: [i64; 3],
+    mut bits_of: impl FnMut(&Seg) -> u64,
+    mut f: impl FnMut(&mut u64, u64) -> bool,
+) -> bool {
+    let (nx, ny) = (d.nx as i64, d.ny as i64);
+    let [ox, oy, oz] = origin;
+    let inside = ox + segs.lo[0] >= 0
+        && ox + segs.hi[0] <= nx
+        && oy + segs.lo[1] >= 0
+        && oy + segs.hi[1] <= ny;
+    let wpr = d.wpr as i64;
+    if inside {
+        let base = ((oz - z0 as i64) * ny + oy) * wpr;
         for s in &segs.segs {
-            let seg_bits = bits_of(s);
-            if seg_bits == 0 {
+            let bits = bits_of(s);
+            if bits == 0 {
                 continue;
             }
-            let (x, y) = if short {
-                (once(x0 + s.x as i64, nx), once(y0 + s.dy as i64, ny))
-            } else {
-                (
-                    (ox + s.x as i64).rem_euclid(nx),
-                    (oy + s.dy as i64).rem_euclid(ny),
-                )
-            };
-            let z = oz + s.dz as i64 - self.z0 as i64;
-            let row = (z * ny + y) * wpr;
-            let width = 64 - seg_bits.leading_zeros() as i64;
-            let pieces = if x + width <= nx {
-                [(x, seg_bits), (0, 0)]
-            } else {
-                let n1 = (nx - x) as u32;
-                [(x, seg_bits & ((1u64 << n1) - 1)), (0, seg_bits >> n1)]
-            };
-            for (x, bits) in pieces {
-                if bits == 0 {
-                    continue;
-                }
-                let idx = (row + (x >> 6)) as usize;
-                let sh = (x & 63) as u32;
-                if f(&mut self.words[idx], bits << sh) {
-                    return true;
-                }
-                let hi = (bits >> 1) >> (63 - sh);
-                if hi != 0 && f(&mut self.words[idx + 1], hi) {
-                    return true;
-                }
+            let x = ox + s.x as i64;
+            let idx = (base + s.row_off + (x >> 6)) as usize;
+            let sh = (x & 63) as u32;
+            if words.apply::<WRITE>(idx, bits << sh, &mut f) {
+                return true;
+            }
+            // The part that spills into the next word; 0 when sh = 0.
+            let hi = (bits >> 1) >> (63 - sh);
+            if hi != 0 && words.apply::<WRITE>(idx + 1, hi, &mut f) {
+                return true;
             }
         }
-        false
+        return false;
     }
+    // Wrapping on y only: the same with the row moved by a layer where
+    // it wraps (no segment can wrap twice).
+    let x_inside = ox + segs.lo[0] >= 0 && ox + segs.hi[0] <= nx;
+    if x_inside && oy + segs.lo[1] >= -ny && oy + segs.hi[1] <= 2 * ny {
+        let base = ((oz - z0 as i64) * ny + oy) * wpr;
+        let layer = ny * wpr;
+        for s in &segs.segs {
+            let bits = bits_of(s);
+            if bits == 0 {
+                continue;
+            }
+            let y = oy + s.dy as i64;
+            let wrap = if y < 0 {
+                layer
+            } else if y >= ny {
+                -layer
+            } else {
+                0
+            };
+            let x = ox + s.x as i64;
+            let idx = (base + s.row_off + wrap + (x >> 6)) as usize;
+            let sh = (x & 63) as u32;
+            if words.apply::<WRITE>(idx, bits << sh, &mut f) {
+                return true;
+            }
+            let hi = (bits >> 1) >> (63 - sh);
+            if hi != 0 && words.apply::<WRITE>(idx + 1, hi, &mut f) {
+                return true;
+            }
+        }
+        return false;
+    }
+    // Wrapping. A list that spans at most one box length each way (every
+    // sprite of a valid scene) wraps with one division per list and a
+    // compare per segment; any other by a division per segment.
+    let short = segs.lo[0] >= -nx && segs.hi[0] <= nx && segs.lo[1] >= -ny && segs.hi[1] <= ny;
+    let (x0, y0) = (ox.rem_euclid(nx), oy.rem_euclid(ny));
+    // `v` in `-n..2n` into `0..n`.
+    let once = |v: i64, n: i64| {
+        if v < 0 {
+            v + n
+        } else if v >= n {
+            v - n
+        } else {
+            v
+        }
+    };
+    for s in &segs.segs {
+        let seg_bits = bits_of(s);
+        if seg_bits == 0 {
+            continue;
+        }
+        let (x, y) = if short {
+            (once(x0 + s.x as i64, nx), once(y0 + s.dy as i64, ny))
+        } else {
+            (
+                (ox + s.x as i64).rem_euclid(nx),
+                (oy + s.dy as i64).rem_euclid(ny),
+            )
+        };
+        let z = oz + s.dz as i64 - z0 as i64;
+        let row = (z * ny + y) * wpr;
+        let width = 64 - seg_bits.leading_zeros() as i64;
+        let pieces = if x + width <= nx {
+            [(x, seg_bits), (0, 0)]
+        } else {
+            let n1 = (nx - x) as u32;
+            [(x, seg_bits & ((1u64 << n1) - 1)), (0, seg_bits >> n1)]
+        };
+        for (x, bits) in pieces {
+            if bits == 0 {
+                continue;
+            }
+            let idx = (row + (x >> 6)) as usize;
+            let sh = (x & 63) as u32;
+            if words.apply::<WRITE>(idx, bits << sh, &mut f) {
+                return true;
+            }
+            let hi = (bits >> 1) >> (63 - sh);
+            if hi != 0 && words.apply::<WRITE>(idx + 1, hi, &mut f) {
+                return true;
+            }
+        }
+    }
+    false
 }
 
 #[cfg(test)]

@@ -2,12 +2,16 @@
 //! - [`mapped`]: mapping the box file into memory, and joining two adjacent
 //!   mutable slices back into one;
 //! - [`relay`]: handing one borrowed closure to waiting threads for the
-//!   length of a call.
+//!   length of a call;
+//! - [`atomic`]: lending a run of box words to several threads at once as
+//!   atomic words.
 //!
 //! Everything it exports is safe to call.
 
+mod atomic;
 mod mapped;
 mod relay;
 
+pub use atomic::atomic_words;
 pub use mapped::{MappedWords, join_adjacent};
 pub use relay::Relay;

@@ -1,9 +1,11 @@
 //! The thread count a run takes when none is given: the sweep runs a
-//! step's slabs side by side, so threads beyond the slabs a bed can hold
-//! only spin. A bed too shallow for two slabs (each at least twice the
-//! largest reach thick, `engine/slabs.rs`) serialises nearly every move,
-//! and there one thread is fastest (`runs/examples/stl_mixture` ran about
-//! 2x slower on two). The choice never changes a result.
+//! step's jobs (slabs, or cells of slabs and strips) side by side, so
+//! threads beyond the jobs a bed can hold only spin. A bed too shallow for
+//! two slabs (each at least twice the largest reach thick,
+//! `engine/slabs.rs`) and too narrow for two strips (`engine/cells.rs`)
+//! serialises nearly every move, and there one thread is fastest
+//! (`runs/examples/stl_mixture` ran about 2x slower on two). The choice
+//! never changes a result.
 
 use crate::engine::Engine;
 use crate::plan::Plan;
@@ -16,15 +18,16 @@ pub struct ThreadChoice {
 }
 
 /// The threads for `engine`'s run on a machine of `cores` cores: as many
-/// as the slabs its bed can hold, at most `cores`, judged from the depth
+/// as the jobs its bed can hold, at most `cores`, judged from the depth
 /// of the bed every particle would make at a packing fraction of 0.60.
 pub fn choose(engine: &Engine, cores: usize) -> ThreadChoice {
     let setup = engine.setup();
     let nz = setup.dims().nz;
     let depth = Plan::new(setup).bed_depth(setup).min(nz as f64);
-    let (slabs, thickness) = engine.slab_room(depth as u32);
+    let room = engine.slab_room(depth as u32);
+    let (slabs, thickness) = (room.slabs, room.thickness);
     let cores = cores.max(1);
-    if slabs < 2 {
+    if room.jobs() < 2 {
         return ThreadChoice {
             threads: 1,
             reason: format!(
@@ -33,11 +36,16 @@ pub fn choose(engine: &Engine, cores: usize) -> ThreadChoice {
             ),
         };
     }
-    let threads = slabs.min(cores);
+    let threads = room.jobs().min(cores);
+    let strips = if room.strips > 1 {
+        format!(" x {} strips of at least {} rows", room.strips, room.width)
+    } else {
+        String::new()
+    };
     ThreadChoice {
         threads,
         reason: format!(
-            "a bed about {depth:.0} layers deep holds up to {slabs} slabs of at least {thickness} layers; \
+            "a bed about {depth:.0} layers deep holds up to {slabs} slabs of at least {thickness} layers{strips}; \
              {threads} of {cores} core(s)"
         ),
     }

@@ -187,6 +187,37 @@ fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
 }
 
 #[test]
+fn a_wide_shallow_bed_in_strips_resumes_to_the_straight_run() {
+    // One slab once settled: its steps are cut into strips along y.
+    let dir = tempdir();
+    let wide = SceneBuilder::new(4)
+        .rebound(0.1)
+        .box_size(200, 200, 30)
+        .insertion("per_event", 50)
+        .insertion("every", 2)
+        .max_steps(240)
+        .stop("settle_window", 5000)
+        .species(Species::sphere(6).count(300))
+        .toml();
+    let scene = write_file(dir.path(), "s.toml", wide);
+    let straight = dir.path().join("straight");
+    ok(voxpack(&[
+        "run",
+        s(&scene),
+        "--out",
+        s(&straight),
+        "-q",
+        "-j",
+        "1",
+    ]));
+    let out = dir.path().join("stopped");
+    let run = ["run", s(&scene), "--out", s(&out), "-q", "-j", "2"];
+    ok(voxpack(&[&run[..], &["--max-steps", "90"]].concat()));
+    ok(voxpack(&["resume", s(&out), "--until", "240", "-j", "3"]));
+    assert_same_results(&straight, &out);
+}
+
+#[test]
 fn ctrl_c_and_sigterm_checkpoint_and_say_how_to_resume() {
     let dir = tempdir();
     let scene = write_file(dir.path(), "long.toml", long_scene());

@@ -331,10 +331,11 @@ fn without_either_section_the_run_is_exactly_the_reference() {
     // CRC-32 of the box of `plain_scene()`. First recorded with the build before
     // fixed voxels existed (commit 19cd53b: 2998553471); recorded again when
     // the sweep order became (z, y band, id) (commit fef7439: 4017060396),
-    // and when each slab came to visit its particles by bricks of layers;
-    // both change every result on purpose. A change of the reference rule
-    // fails here.
-    const PLAIN_BOX_CRC: u32 = 1_870_012_491;
+    // and when each slab came to visit its particles by bricks of layers
+    // (1870012491), and when a bed of one slab came to be cut into strips
+    // along y as well (`engine/cells.rs`); each changes every result on
+    // purpose. A change of the reference rule fails here.
+    const PLAIN_BOX_CRC: u32 = 2_724_713_261;
     let plain = run_scene(&plain_scene().toml());
     assert!(plain.fixed().is_none());
     assert_eq!(crc32_words(plain.grid().words()), PLAIN_BOX_CRC);

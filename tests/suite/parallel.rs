@@ -1,6 +1,6 @@
-//! The slab-parallel sweep: identical results on any number of threads,
-//! the re-draw invariant after parallel runs, and slabs that really run in
-//! parallel phases.
+//! The parallel sweep: identical results on any number of threads, the
+//! re-draw invariant after parallel runs, slabs that really run in parallel
+//! phases, and a wide shallow bed cut into strips as well.
 
 use crate::common::*;
 
@@ -105,4 +105,52 @@ fn the_serial_reference_sweep_is_valid_and_counts_as_serial() {
     let parallel = run_with(&deep().toml(), 2, None);
     // Another order of moves gives another, equally valid packing.
     assert!(serial.grid().words() != parallel.grid().words());
+}
+
+/// A wide shallow bed, the shape of a coating: one slab once settled, so
+/// only strips along y make its moves parallel.
+fn wide_shallow() -> SceneBuilder {
+    SceneBuilder::new(8)
+        .rebound(0.1)
+        .box_size(240, 240, 36)
+        .insertion("per_event", 40)
+        .insertion("every", 2)
+        .max_steps(400)
+        .stop("settle_window", 5000)
+        .species(Species::sphere(6).count(500))
+        .species(
+            Species::cuboid([7, 4, 3])
+                .count(100)
+                .turning(15, [45, 45, 180]),
+        )
+}
+
+#[test]
+fn a_wide_shallow_bed_is_cut_into_strips_and_identical_on_any_thread_count() {
+    for text in [wide_shallow().toml(), wide_shallow().y("wall").toml()] {
+        let reference = assert_same_on_any_thread_count(&text);
+        assert_eq!(reference.particles().len(), 600);
+        let a = reference.available();
+        // All but the first steps, with too few particles for two strips.
+        assert!(a.strip_steps + 5 > a.steps, "{a:?}");
+        assert!(a.jobs_per_phase() > 4.0, "{a:?}");
+        let moves = reference.moves();
+        assert!(
+            moves.serial * 50 < moves.trials,
+            "too many serial moves: {moves:?}"
+        );
+        assert_redraw_invariant(&reference);
+        assert_inside_walls(&reference);
+    }
+}
+
+#[test]
+fn a_tall_narrow_box_keeps_its_slabs() {
+    // 30 rows hold no two strips of twice the reach (2 x 2 x 9 rows).
+    let tall = deep().box_size(30, 30, 300).toml();
+    let e = run_with(&tall, 2, None);
+    let a = e.available();
+    assert!(a.steps > 0 && a.strip_steps == 0, "{a:?}");
+    assert!(a.jobs_per_phase() > 2.0, "{a:?}");
+    assert_redraw_invariant(&e);
 }
