@@ -142,6 +142,55 @@ impl Plan {
         Ok(())
     }
 
+    /// The cells of the sweep's decomposition (`engine/cells.rs`) a bed of
+    /// every particle (at a packing fraction of 0.60) would allow: slabs,
+    /// strips, jobs per phase, and the most threads equal jobs would keep
+    /// busy, in one line.
+    pub fn parallelism(&self, setup: &Setup) -> String {
+        let d = &self.dims;
+        // Each class's reach in z and y, as the catalog takes it, from
+        // extents (no sprite is built for a report).
+        let reach = |c: &Class, axis: usize| -> u32 {
+            match c.rule {
+                None => c.reference.extent()[axis] + 2,
+                Some(_) => (2.0 * c.shape.bounding_radius()).ceil() as u32 + 5,
+            }
+        };
+        let most = |axis| {
+            setup
+                .classes()
+                .iter()
+                .map(|c| reach(c, axis))
+                .max()
+                .unwrap_or(2)
+        };
+        let depth = self.bed_depth(setup).min(d.nz as f64);
+        let room = crate::engine::cells::room_of(
+            d.ny,
+            (2 * most(2), 2 * most(1)),
+            depth as u32,
+            self.particles as usize,
+            None,
+        );
+        let jobs = room.jobs();
+        let busy: Vec<String> = crate::engine::available::PROJECTED_THREADS
+            .iter()
+            .map(|&t| format!("{:.1} at {t}", jobs as f64 / jobs.div_ceil(t) as f64))
+            .collect();
+        let strips = if room.strips > 1 {
+            format!(" x {} strips of >= {} rows", room.strips, room.width)
+        } else {
+            String::new()
+        };
+        format!(
+            "parallel   a settled bed about {depth:.1} layers deep: {} slab(s) of >= {} layers{strips} = {jobs} job(s) per phase; \
+             equal jobs would keep busy at most {} threads",
+            room.slabs,
+            room.thickness,
+            busy.join(", ")
+        )
+    }
+
     /// A human-readable report.
     pub fn report(&self, setup: &Setup) -> String {
         let scene = setup.scene();
@@ -266,6 +315,7 @@ impl Plan {
             solid as f64 / d.voxels() as f64,
             self.bed_depth(setup)
         );
+        let _ = writeln!(s, "{}", self.parallelism(setup));
         let ins = &scene.insertion;
         // Any `every` up to u64::MAX is a valid scene, so the product may
         // pass what a step count holds (the last event is never reached).

@@ -151,15 +151,16 @@ pub struct RunArgs {
     /// Under --backing auto, boxes larger than this many MiB are mapped.
     #[arg(long, default_value_t = 1024)]
     pub mmap_above_mib: u64,
-    /// Worker threads for the slab sweep (default: as many as the slabs the
-    /// bed can hold, at most all cores; one when nearly every move would
+    /// Worker threads for the sweep (default: as many as the jobs, slabs x
+    /// strips, the bed can hold, at most all cores; one when nearly every move would
     /// be serialised; `run` says what it chose and why). The result
     /// does not depend on it. Waiting threads spin, so more threads than
     /// cores run slower.
     #[arg(long, short = 'j')]
     pub threads: Option<usize>,
-    /// Most slabs per phase (default: chosen from the state; 1 = the serial
-    /// reference sweep, which gives another, equally valid packing).
+    /// Most slabs per phase, and slabs only, no strips (default: slabs and
+    /// strips chosen from the state; 1 = the serial reference sweep, which
+    /// gives another, equally valid packing).
     #[arg(long)]
     pub slabs: Option<usize>,
     #[command(flatten)]
@@ -258,7 +259,8 @@ pub struct BenchScalingArgs {
     /// Runs per thread count; the median wall time is reported.
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
-    /// Most slabs per phase (default: chosen from the state).
+    /// Most slabs per phase, and slabs only, no strips (default: slabs and
+    /// strips chosen from the state).
     #[arg(long)]
     pub slabs: Option<usize>,
     /// Also time N independent one-thread packings run at once, for the

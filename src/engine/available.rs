@@ -1,8 +1,11 @@
 //! The parallelism a run's decompositions offered (`engine/cells.rs`): jobs
-//! per phase, how even their times were, and the speedup they allow on more
-//! threads, from each phase's measured job times scheduled onto `T`
-//! threads (longest first, each to the least loaded thread). A measure
-//! only: never part of a result, not saved.
+//! per phase, how even they were, and the speedup they allow on more
+//! threads, from each phase's jobs scheduled onto `T` threads (longest
+//! first, each to the least loaded thread). A job's size is its trial
+//! moves: measured job times would carry what the machine does besides (on
+//! a shared machine, a job preempted for a time slice of milliseconds is 30
+//! to 80 times its size), and the counts are the same on any machine and
+//! thread count. A measure only: never part of a result, not saved.
 
 use super::cells::Decomposition;
 
@@ -23,36 +26,45 @@ pub struct Available {
     pub parallel_trials: u64,
     pub single_trials: u64,
     pub remainder_trials: u64,
-    /// Seconds of all jobs.
+    /// Trials in the phases of steps that had a phase of two or more jobs
+    /// (the steps whose phases count as parallel time).
     pub work: f64,
-    /// Per phase, the longest job's seconds times the phase's jobs: `work`
-    /// over it is how even the jobs were (1 = all alike).
+    /// Per phase of those steps, the largest job's trials times the
+    /// phase's jobs: `work` over it is how even the jobs were (1 = all
+    /// alike).
     pub even: f64,
-    /// Per phase, the seconds [`PROJECTED_THREADS`] threads would need for
-    /// its jobs.
+    /// Per phase of those steps, the trials of the busiest of
+    /// [`PROJECTED_THREADS`] threads.
     pub makespan: [f64; 3],
 }
 
 impl Available {
-    /// Adds one step's decomposition `d` and its jobs' seconds, phase by
-    /// phase.
-    pub fn record(&mut self, d: &Decomposition, seconds: &[Vec<f64>]) {
+    /// Adds one step's decomposition `d`; `parallel` when a phase had two
+    /// or more jobs.
+    pub fn record(&mut self, d: &Decomposition, parallel: bool) {
         self.steps += 1;
         self.strip_steps += d.has_strips() as u64;
-        for (phase, s) in d.phases.iter().zip(seconds) {
+        for phase in &d.phases {
             self.phases += 1;
             self.jobs += phase.jobs.len() as u64;
-            let trials: usize = phase.jobs.iter().map(|j| j.particles.len()).sum();
+            let sizes: Vec<f64> = phase
+                .jobs
+                .iter()
+                .map(|j| j.particles.len() as f64)
+                .collect();
+            let trials: f64 = sizes.iter().sum();
             if phase.jobs.len() > 1 {
                 self.parallel_trials += trials as u64;
             } else {
                 self.single_trials += trials as u64;
             }
-            let longest = s.iter().copied().fold(0.0, f64::max);
-            self.work += s.iter().sum::<f64>();
-            self.even += longest * s.len() as f64;
-            for (m, &t) in self.makespan.iter_mut().zip(&PROJECTED_THREADS) {
-                *m += makespan(s, t);
+            if parallel {
+                let largest = sizes.iter().copied().fold(0.0, f64::max);
+                self.work += trials;
+                self.even += largest * sizes.len() as f64;
+                for (m, &t) in self.makespan.iter_mut().zip(&PROJECTED_THREADS) {
+                    *m += makespan(&sizes, t);
+                }
             }
         }
         self.remainder_trials += d.remainder.len() as u64;
@@ -63,8 +75,8 @@ impl Available {
         self.jobs as f64 / self.phases.max(1) as f64
     }
 
-    /// How even the jobs of a phase were: their mean time over the longest
-    /// (1 = all alike), weighted by time.
+    /// How even the jobs of a phase were: their mean size over the largest
+    /// (1 = all alike), weighted by size.
     pub fn evenness(&self) -> f64 {
         if self.even > 0.0 {
             self.work / self.even
@@ -73,23 +85,28 @@ impl Available {
         }
     }
 
-    /// The speedup at each of [`PROJECTED_THREADS`] of a run that took
-    /// `total` seconds on one thread, `work` of them in jobs: the rest
-    /// (sort, insertion, decomposition, the serial remainder) stays serial,
-    /// each phase takes its jobs' schedule (phases one after the other).
-    pub fn projected(&self, total: f64) -> [f64; 3] {
-        let rest = (total - self.work).max(0.0);
-        self.makespan.map(|m| total / (rest + m).max(1e-12))
+    /// The speedup at each of [`PROJECTED_THREADS`] of a run whose serial
+    /// time (outside phases of two or more jobs: sort, insertion,
+    /// decomposition, the serial remainder) was the fraction `serial` of
+    /// its time: that part stays serial, the parallel phases take their
+    /// busiest thread's share of the trials (phases one after the other,
+    /// each trial alike).
+    pub fn projected(&self, serial: f64) -> [f64; 3] {
+        let serial = serial.clamp(0.0, 1.0);
+        self.makespan.map(|m| {
+            let share = if self.work > 0.0 { m / self.work } else { 1.0 };
+            1.0 / (serial + (1.0 - serial) * share).max(1e-12)
+        })
     }
 }
 
-/// The time `threads` threads need for jobs of `seconds`, each taken,
-/// longest first, by the least loaded thread.
-pub fn makespan(seconds: &[f64], threads: usize) -> f64 {
-    if seconds.len() <= threads {
-        return seconds.iter().copied().fold(0.0, f64::max);
+/// The load of the busiest of `threads` threads given jobs of sizes
+/// `sizes`, each taken, largest first, by the least loaded thread.
+pub fn makespan(sizes: &[f64], threads: usize) -> f64 {
+    if sizes.len() <= threads {
+        return sizes.iter().copied().fold(0.0, f64::max);
     }
-    let mut sorted = seconds.to_vec();
+    let mut sorted = sizes.to_vec();
     sorted.sort_by(|a, b| b.total_cmp(a));
     // A min-heap of thread loads, as ordered bits of non-negative floats.
     let mut loads: std::collections::BinaryHeap<std::cmp::Reverse<u64>> =

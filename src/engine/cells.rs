@@ -133,11 +133,12 @@ pub fn min_width(catalog: &Catalog) -> u32 {
 }
 
 /// The strips to use beside `slabs` slabs for `particles` particles in a
-/// box of `ny` rows, under the slab cap `limit` (a cap asks for slabs
-/// only): 1 when slabs are enough or the box is too narrow for two.
+/// box of `ny` rows, strips at least `width` rows wide, under the slab cap
+/// `limit` (a cap asks for slabs only): 1 when slabs are enough or the box
+/// is too narrow for two.
 pub fn strips_for(
-    catalog: &Catalog,
     ny: u32,
+    width: u32,
     slabs: usize,
     particles: usize,
     limit: Option<usize>,
@@ -145,7 +146,7 @@ pub fn strips_for(
     if limit.is_some() || slabs >= SLABS_ENOUGH {
         return 1;
     }
-    let by_width = (ny / min_width(catalog)) as usize;
+    let by_width = (ny / width.max(1)) as usize;
     let by_count = particles / (MIN_PARTICLES_PER_CELL * slabs.max(1));
     let wanted = TARGET_JOBS.div_ceil(slabs.max(1));
     let strips = by_width.min(by_count).min(wanted);
@@ -153,7 +154,26 @@ pub fn strips_for(
 }
 
 /// The cells of a bed whose particles (`particles` of them) reach up to
-/// layer `height`, under the slab cap `limit`.
+/// layer `height`, slabs at least `thickness` layers thick and strips
+/// `width` rows wide, under the slab cap `limit`: the rule
+/// [`decompose`] applies, for a report before a run.
+pub fn room_of(
+    ny: u32,
+    (thickness, width): (u32, u32),
+    height: u32,
+    particles: usize,
+    limit: Option<usize>,
+) -> Room {
+    let slabs = slabs::slabs_for(thickness, height, particles, limit);
+    Room {
+        slabs,
+        strips: strips_for(ny, width, slabs, particles, limit),
+        thickness,
+        width,
+    }
+}
+
+/// [`room_of`] for the species of `catalog`.
 pub fn room(
     catalog: &Catalog,
     dims: Dims,
@@ -161,13 +181,8 @@ pub fn room(
     particles: usize,
     limit: Option<usize>,
 ) -> Room {
-    let slabs = slabs::most_slabs(catalog, height, particles, limit);
-    Room {
-        slabs,
-        strips: strips_for(catalog, dims.ny, slabs, particles, limit),
-        thickness: slabs::min_thickness(catalog),
-        width: min_width(catalog),
-    }
+    let sizes = (slabs::min_thickness(catalog), min_width(catalog));
+    room_of(dims.ny, sizes, height, particles, limit)
 }
 
 /// The y range `[lo, hi)` a particle can touch this step: clipped to the
@@ -297,7 +312,7 @@ pub fn decompose(
 ) -> Decomposition {
     let SlabPlan { a, top, .. } = slabs::plan(particles, catalog, dims.nz, limit);
     let slabs = a.len() - 1;
-    let strips = strips_for(catalog, dims.ny, slabs, particles.len(), limit);
+    let strips = strips_for(dims.ny, min_width(catalog), slabs, particles.len(), limit);
     let y_borders = if strips > 1 {
         strip_borders(particles, dims.ny, strips, min_width(catalog))
     } else {

@@ -63,7 +63,12 @@ pub fn min_thickness(catalog: &Catalog) -> u32 {
 /// up to layer `height`, under the cap `limit`: 1 means the whole step is
 /// serial.
 pub fn most_slabs(catalog: &Catalog, height: u32, particles: usize, limit: Option<usize>) -> usize {
-    let by_height = (height / min_thickness(catalog)) as usize;
+    slabs_for(min_thickness(catalog), height, particles, limit)
+}
+
+/// [`most_slabs`] for slabs at least `thickness` layers thick.
+pub fn slabs_for(thickness: u32, height: u32, particles: usize, limit: Option<usize>) -> usize {
+    let by_height = (height / thickness.max(1)) as usize;
     let by_count = particles / MIN_PARTICLES_PER_SLAB;
     by_height
         .min(by_count)

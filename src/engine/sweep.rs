@@ -134,7 +134,7 @@ impl Engine {
         if slabs_only && borders.len() == phase0.jobs.len() + 1 {
             self.job_costs[0].record(&borders, &swept.seconds[0]);
         }
-        self.available.record(d, &swept.seconds);
+        self.available.record(d, parallel);
         let mut total = MoveCounts::default();
         for (phase, mut c) in d.phases.iter().zip(swept.counts) {
             if phase.jobs.len() < 2 {

@@ -1,9 +1,11 @@
 //! The scaling benchmark behind `voxpack bench-scaling`: the same packing
 //! at each thread count, timed in rounds, checked for identical results,
-//! and projected to more cores with Amdahl's law; rendered as a Markdown
+//! and projected to more cores with Amdahl's law and from the jobs the
+//! decomposition offered (`engine/available.rs`); rendered as a Markdown
 //! table and a CSV file.
 
 use super::start;
+use crate::engine::available::{Available, PROJECTED_THREADS};
 use crate::error::{Error, Result, Setting};
 use crate::particle::Particle;
 use crate::scene::Setup;
@@ -62,6 +64,8 @@ pub struct Row {
     /// Speedup of `threads` independent one-thread copies run at once: the
     /// most any decomposition can gain on this machine.
     pub ceiling: Option<f64>,
+    /// The jobs the steps' decompositions offered (last round).
+    pub available: Available,
 }
 
 /// Packs `setup` as `req` asks, telling `progress` of each
@@ -115,7 +119,7 @@ pub fn measure(setup: &Setup, req: &Request, progress: &mut dyn FnMut(Event)) ->
                 wall,
                 steps: engine.step(),
             });
-            last[i] = Some((engine.moves(), engine.timing()));
+            last[i] = Some((engine.moves(), engine.timing(), engine.available()));
             if req.ceiling && threads > 1 {
                 let t = independent_copies(setup, threads);
                 progress(Event::Copies {
@@ -130,7 +134,7 @@ pub fn measure(setup: &Setup, req: &Request, progress: &mut dyn FnMut(Event)) ->
     }
     let mut rows = Vec::new();
     for (i, &threads) in req.threads.iter().enumerate() {
-        let (moves, timing) = last[i].expect("repeats >= 1");
+        let (moves, timing, available) = last[i].expect("repeats >= 1");
         rows.push(Row {
             threads,
             wall: median(&walls[i]),
@@ -141,6 +145,7 @@ pub fn measure(setup: &Setup, req: &Request, progress: &mut dyn FnMut(Event)) ->
                 .then(|| timing.jobs / (threads as f64 * timing.parallel)),
             identical: identical[i],
             ceiling: (!copies[i].is_empty()).then(|| median(&copies[i])),
+            available,
         });
     }
     // The ceiling compares with the one-thread time, which the first row
@@ -272,6 +277,43 @@ pub fn render(scene: &Path, repeats: usize, rows: &[Row]) -> String {
             amdahl(first.serial_time, n)
         );
     }
+    s.push_str(&render_available(first));
+    s
+}
+
+/// The parallelism the decomposition offered in the run of `row`, and
+/// what it allows with that run's serial time.
+fn render_available(row: &Row) -> String {
+    let a = &row.available;
+    let mut s = String::new();
+    let trials = (a.parallel_trials + a.single_trials + a.remainder_trials).max(1) as f64;
+    let _ = writeln!(
+        s,
+        "\nParallelism available (the same on any thread count): {:.1} independent jobs per phase on average \
+         ({} phases in {} steps, {:.0} % of the steps cut into strips as well as slabs); \
+         moves in phases of two or more jobs {:.3} %, in phases of one job {:.3} %, in the serial remainder {:.3} %; \
+         job balance (mean job over the largest, in trial moves, per phase) {:.0} %.\n",
+        a.jobs_per_phase(),
+        a.phases,
+        a.steps,
+        100.0 * a.strip_steps as f64 / a.steps.max(1) as f64,
+        100.0 * a.parallel_trials as f64 / trials,
+        100.0 * a.single_trials as f64 / trials,
+        100.0 * a.remainder_trials as f64 / trials,
+        100.0 * a.evenness()
+    );
+    let projected = a.projected(row.serial_time);
+    let _ = writeln!(
+        s,
+        "Projection from the jobs: each phase's jobs scheduled onto T threads by their trial moves (largest first, to the least loaded), the measured serial time of the {}-thread run ({:.2} %: sort, insertion, decomposition, serial remainder) kept serial; no overlap of phases assumed:\n",
+        row.threads,
+        100.0 * row.serial_time
+    );
+    let _ = writeln!(s, "| threads | projected speedup |");
+    let _ = writeln!(s, "|---:|---:|");
+    for (t, p) in PROJECTED_THREADS.iter().zip(projected) {
+        let _ = writeln!(s, "| {t} | {p:.1} |");
+    }
     s
 }
 
@@ -279,13 +321,14 @@ pub fn render(scene: &Path, repeats: usize, rows: &[Row]) -> String {
 pub fn render_csv(rows: &[Row]) -> String {
     let base = rows[0].wall * rows[0].threads as f64;
     let mut s = String::from(
-        "threads,wall_seconds,speedup,efficiency,serialised_fraction,serial_time_fraction,phase_balance,identical,machine_ceiling\n",
+        "threads,wall_seconds,speedup,efficiency,serialised_fraction,serial_time_fraction,phase_balance,identical,machine_ceiling,jobs_per_phase,job_balance,projected_2,projected_16,projected_64\n",
     );
     for r in rows {
         let speedup = base / r.wall;
+        let p = r.available.projected(r.serial_time);
         let _ = writeln!(
             s,
-            "{},{:.6},{:.4},{:.4},{:.6},{:.6},{},{},{}",
+            "{},{:.6},{:.4},{:.4},{:.6},{:.6},{},{},{},{:.2},{:.4},{:.2},{:.2},{:.2}",
             r.threads,
             r.wall,
             speedup,
@@ -294,7 +337,12 @@ pub fn render_csv(rows: &[Row]) -> String {
             r.serial_time,
             r.balance.map_or(String::new(), |b| format!("{b:.4}")),
             r.identical,
-            r.ceiling.map_or(String::new(), |c| format!("{c:.4}"))
+            r.ceiling.map_or(String::new(), |c| format!("{c:.4}")),
+            r.available.jobs_per_phase(),
+            r.available.evenness(),
+            p[0],
+            p[1],
+            p[2]
         );
     }
     s
