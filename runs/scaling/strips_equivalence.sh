@@ -6,7 +6,8 @@
 # in standard errors. Measures from each run's summary.json and
 # profile.csv: packing fraction of the bed below its mean surface, mean
 # coordination number, floor contacts, surface mean height and roughness,
-# and the solid fraction of the profile in three bands of z.
+# the solid fraction of the profile in three bands of z, and for turning
+# shapes the mean angle of their axes to z and the order parameter P2.
 # Usage: BEFORE=old/voxpack AFTER=new/voxpack runs/scaling/strips_equivalence.sh [SCENE] [SEEDS]
 set -euo pipefail
 scene=${1:-runs/scaling/shallow.toml}
@@ -35,7 +36,12 @@ def measures(d):
         "profile z 8-16": band(8, 16),
         "profile z 16-24": band(16, 24),
         "serialised fraction": s["moves"]["serialised_fraction"],
-    }
+    } | orientation(s)
+def orientation(s):
+    o = s.get("orientation", {}).get("all", {})
+    if not o or not o.get("particles"):
+        return {}
+    return {"mean angle to z (deg)": o["mean_angle_deg"], "order parameter P2": o["order_parameter_p2"]}
 runs = {k: [measures(f"{work}/{k}-{i}") for i in range(1, seeds + 1)] for k in ("BEFORE", "AFTER")}
 def stat(vals):
     m = sum(vals) / len(vals)

@@ -1,13 +1,14 @@
-//! Slab borders for the parallel sweep (docs/design.md, §4).
+//! Slab borders for the parallel sweep (docs/design.md, §4): the z cuts of
+//! the step's decomposition (`engine/cells.rs`, which adds strips in y).
 //!
-//! A step has two parallel phases. Phase A cuts the box into horizontal
-//! slabs with borders balanced by particle count; phase B uses borders half
-//! a slab away (the midpoints of A's). A particle moves in the first phase
-//! whose slab holds its whole reach for the step — its footprint and one
-//! voxel of translation on each side in z — and in the serial phase only if
-//! neither does. Slabs are at least twice the largest reach thick, so a
-//! particle cut by an A border sits inside a B slab. Borders depend on the
-//! particle positions only, never on the thread count.
+//! Grid A cuts the box into horizontal slabs with borders balanced by
+//! particle count; grid B uses borders half a slab away (the midpoints of
+//! A's). A particle moves in the first phase whose cell holds its whole
+//! reach for the step — its footprint and one voxel of translation on each
+//! side in z — and in the serial phase only if none does. Slabs are at
+//! least twice the largest reach thick, so a particle cut by an A border
+//! sits inside a B slab. Borders depend on the particle positions only,
+//! never on the thread count.
 
 use crate::catalog::Catalog;
 use crate::particle::Particle;

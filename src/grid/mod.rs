@@ -5,7 +5,9 @@
 //!
 //! The words live in memory or in a memory-mapped file; both give the same
 //! `&mut [u64]` and every operation goes through [`GridView`], a window of
-//! whole z-layers that a thread can own.
+//! whole z-layers that a thread can own, or of the rows of some layers of a
+//! box that the sweep's jobs share as atomic words (a strip's rows are not
+//! one run of words).
 //!
 //! What a view tests and draws is row segments ([`Seg`], [`SegList`], in
 //! `segments.rs`), the grid's addressing unit; sprites are built of them.

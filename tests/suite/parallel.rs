@@ -134,9 +134,12 @@ fn a_wide_shallow_bed_is_cut_into_strips_and_identical_on_any_thread_count() {
         // All but the first steps, with too few particles for two strips.
         assert!(a.strip_steps + 5 > a.steps, "{a:?}");
         assert!(a.jobs_per_phase() > 4.0, "{a:?}");
+        // Serial: the first steps, and in a one-slab bed periodic in y the
+        // particles across the seam at y = 0 (one whole-row job), about
+        // a reach over ny of them.
         let moves = reference.moves();
         assert!(
-            moves.serial * 50 < moves.trials,
+            moves.serial * 20 < moves.trials,
             "too many serial moves: {moves:?}"
         );
         assert_redraw_invariant(&reference);
