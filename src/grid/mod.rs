@@ -18,7 +18,7 @@
 use crate::error::{Error, Result};
 use crate::fsio::lock::DirLock;
 use crate::raw::MappedWords;
-pub use crate::raw::join_adjacent;
+pub use crate::raw::{atomic_words, join_adjacent};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
