@@ -20,6 +20,8 @@
 
 pub mod catalog;
 pub mod checkpoint;
+#[cfg(feature = "mpi")]
+pub mod distributed;
 pub mod engine;
 pub mod error;
 pub mod export;

@@ -118,7 +118,7 @@ pub fn drive_and_report(
     threads_reason: Option<String>,
 ) -> anyhow::Result<()> {
     let mut reporter = Reporter::new(how.show, &session);
-    let outcome = drive(&mut session, interrupt, &mut reporter)?;
+    let outcome = session_loop(&mut session, interrupt, &mut reporter)?;
     let s = &session;
     let e = s.engine();
     let moves = e.moves();
@@ -211,9 +211,25 @@ pub fn drive_and_report(
     if code != 0 {
         // The folder's lock goes with the session.
         drop(session);
+        #[cfg(feature = "mpi")]
+        voxpack::distributed::finish();
         std::process::exit(code);
     }
     Ok(())
+}
+
+/// The session's loop: [`drive`], or the distributed one on the ranks of
+/// an MPI job (`--features mpi`).
+fn session_loop(
+    session: &mut Session,
+    interrupt: &Interrupt,
+    progress: &mut dyn voxpack::run::Progress,
+) -> voxpack::Result<Outcome> {
+    #[cfg(feature = "mpi")]
+    if voxpack::distributed::running() {
+        return voxpack::distributed::drive(session, interrupt, progress);
+    }
+    drive(session, interrupt, progress)
 }
 
 /// The packing fractions in words, the bulk's first.

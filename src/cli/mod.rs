@@ -22,6 +22,8 @@ macro_rules! say_part {
 mod bench_scaling;
 mod check;
 mod common;
+#[cfg(feature = "mpi")]
+pub mod distributed;
 mod drive;
 mod exit;
 mod export;

@@ -39,6 +39,17 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         slab_limit: args.slabs,
         cache_bytes: args.sprite_cache_mib.saturating_mul(1 << 20),
     };
+    // Under MPI, rank 0's whole box is the mapped box.bits, which every
+    // rank writes its layers into (docs/distributed.md).
+    #[cfg(feature = "mpi")]
+    let opts = RunOptions {
+        backing: if voxpack::distributed::running() {
+            BackingChoice::Mmap
+        } else {
+            opts.backing
+        },
+        ..opts
+    };
     let mut session = start::begin(setup, &opts, &mut |w| eprintln!("warning: {w}"))?;
     let reason = pick_threads(&mut session, threads, how.talks())?;
     drive_and_report(session, &interrupt, how, "run", reason)

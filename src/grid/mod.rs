@@ -91,10 +91,13 @@ enum Store {
     Mapped(MappedWords),
 }
 
-/// The whole box.
+/// The whole box, or (for a rank of a distributed run) a window of its
+/// whole layers from `z0` on.
 pub struct Grid {
     dims: Dims,
     store: Store,
+    /// First layer held: 0 for the whole box.
+    z0: u32,
 }
 
 impl Grid {
@@ -122,7 +125,7 @@ impl Grid {
                 Store::Mapped(MappedWords::create(path, words, lock)?)
             }
         };
-        Ok(Grid { dims, store })
+        Ok(Grid { dims, store, z0: 0 })
     }
 
     /// An empty in-memory box.
@@ -130,6 +133,7 @@ impl Grid {
         Grid {
             dims,
             store: Store::Memory(vec![0; dims.total_words()]),
+            z0: 0,
         }
     }
 
@@ -142,6 +146,7 @@ impl Grid {
         Ok(Grid {
             dims,
             store: Store::Mapped(store),
+            z0: 0,
         })
     }
 
@@ -155,11 +160,35 @@ impl Grid {
         Ok(Grid {
             dims,
             store: Store::Mapped(store),
+            z0: 0,
+        })
+    }
+
+    /// An empty in-memory window of the box's layers `[z0, z1)`: its words
+    /// are those layers only, and its views address them by absolute z.
+    pub fn window(dims: Dims, z0: u32, z1: u32) -> Result<Grid> {
+        debug_assert!(z0 <= z1 && z1 <= dims.nz);
+        let words = (z1 - z0) as usize * dims.layer_words();
+        let mut v = Vec::new();
+        v.try_reserve_exact(words).map_err(|_| Error::TooLarge {
+            bytes: words as u64 * 8,
+            message: "memory allocation failed for this rank's layers".into(),
+        })?;
+        v.resize(words, 0);
+        Ok(Grid {
+            dims,
+            store: Store::Memory(v),
+            z0,
         })
     }
 
     pub fn dims(&self) -> Dims {
         self.dims
+    }
+
+    /// First layer held (0 unless a [`Grid::window`]).
+    pub fn z0(&self) -> u32 {
+        self.z0
     }
 
     /// Whether the words are memory-mapped.
@@ -183,19 +212,19 @@ impl Grid {
 
     /// A view of the whole box.
     pub fn view(&mut self) -> GridView<'_> {
-        let dims = self.dims;
-        GridView::new(dims, 0, self.words_mut())
+        let (dims, z0) = (self.dims, self.z0);
+        GridView::new(dims, z0, self.words_mut())
     }
 
     /// Whether voxel (x, y, z) is solid.
     pub fn get(&self, x: u32, y: u32, z: u32) -> bool {
-        let (w, b) = self.dims.locate(x, y, z);
+        let (w, b) = self.dims.locate(x, y, z - self.z0);
         self.words()[w] >> b & 1 == 1
     }
 
     /// Sets voxel (x, y, z) solid or void.
     pub fn put(&mut self, x: u32, y: u32, z: u32, solid: bool) {
-        let (w, b) = self.dims.locate(x, y, z);
+        let (w, b) = self.dims.locate(x, y, z - self.z0);
         let word = &mut self.words_mut()[w];
         if solid {
             *word |= 1 << b;

@@ -150,6 +150,32 @@ impl Session {
         &self.engine
     }
 
+    /// The engine, for a driver other than [`drive`] (the distributed one,
+    /// `src/distributed/`).
+    #[cfg(feature = "mpi")]
+    pub(crate) fn engine_mut(&mut self) -> &mut Engine {
+        &mut self.engine
+    }
+
+    /// Puts `engine` in the session's place and returns the one it held
+    /// (the distributed driver writes checkpoints of a whole-box copy).
+    #[cfg(feature = "mpi")]
+    pub(crate) fn swap_engine(&mut self, engine: Engine) -> Engine {
+        std::mem::replace(&mut self.engine, engine)
+    }
+
+    /// Whether a checkpoint is due after `step` (by steps or seconds).
+    #[cfg(feature = "mpi")]
+    pub(crate) fn checkpoint_due(&self, step: u64) -> bool {
+        self.schedule.due(step)
+    }
+
+    /// The run folder, locked.
+    #[cfg(feature = "mpi")]
+    pub(crate) fn folder(&self) -> &RunFolder {
+        &self.folder
+    }
+
     /// The run folder.
     pub fn dir(&self) -> &Path {
         self.folder.path()

@@ -1,0 +1,334 @@
+//! The loop of a distributed run, the same on every rank: the start that
+//! rank 0 hands the others, the steps ([`Engine::step_on_ranks`]), the
+//! stop and checkpoint decisions taken together, the collective
+//! checkpoint, and the results.
+//!
+//! Rank 0 holds the [`Session`] (the folder, its lock, the schedule, the
+//! progress); its engine is rank 0's window, except while a checkpoint or
+//! the results are written: then it is a whole-box engine over `box.bits`
+//! memory-mapped, after every rank has written its owned layers into the
+//! file, and the ordinary checkpoint and results code runs on it.
+
+use super::layout::Layout;
+use super::window;
+use super::world::{Net, Traffic};
+use crate::checkpoint::table;
+use crate::engine::{Engine, EngineState, StopReason};
+use crate::error::{Error, Result};
+use crate::grid::Grid;
+use crate::output::{RunInfo, write_results};
+use crate::run::layout::{BOX_FILE, SCENE_FILE};
+use crate::run::{Interrupt, Outcome, Progress, Session};
+use crate::scene::{Scene, Setup};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// What rank 0 tells the others once its session is open: enough to
+/// build the same engine over their windows.
+#[derive(Debug, Serialize, Deserialize)]
+struct Start {
+    dir: PathBuf,
+    /// The scene's `stop.max_steps` as the folder's scene is read.
+    scene_max_steps: u64,
+    state: EngineState,
+    max_steps: u64,
+    ignore_settled: bool,
+    threads: usize,
+    slab_limit: Option<usize>,
+    saved_step: Option<u64>,
+}
+
+/// The `Start` of a session that could not open: the others end with
+/// its exit code.
+#[derive(Debug, Serialize, Deserialize)]
+enum Message {
+    Go(Start),
+    Fail(i32),
+}
+
+/// A session's rank 0 (holding the session) or another rank.
+enum Host<'s> {
+    Lead(&'s mut Session, &'s mut dyn Progress),
+    Follow(Box<Engine>),
+}
+
+impl Host<'_> {
+    fn engine(&mut self) -> &mut Engine {
+        match self {
+            Host::Lead(s, _) => s.engine_mut(),
+            Host::Follow(e) => e,
+        }
+    }
+}
+
+/// The ranks' shared state of a run.
+struct Ranks {
+    net: Net,
+    layout: Layout,
+    dir: PathBuf,
+    saved_step: Option<u64>,
+    /// A fault to inject, for the tests of a failing rank.
+    fault: Option<(usize, u64, bool)>,
+}
+
+/// Set once rank 0 has sent its start: from then on the ranks are in
+/// their collective calls, and a failure must end them all at once.
+static STARTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Broadcasts rank 0's message (rank 0 passes it; the others get it).
+fn share(message: Option<&Message>) -> Result<Message> {
+    let mut net = Net::new(vec![(0, 0); super::world::rank_and_size().1]);
+    let mut bytes = match message {
+        Some(m) => serde_json::to_vec(m).expect("a start encodes"),
+        None => Vec::new(),
+    };
+    crate::engine::Exchange::broadcast(&mut net, 0, &mut bytes);
+    STARTED.store(true, std::sync::atomic::Ordering::SeqCst);
+    serde_json::from_slice(&bytes)
+        .map_err(|e| Error::value("mpi", format!("rank 0's start message: {e}")))
+}
+
+/// Rank 0 failed with exit code `code` (its error printed): before its
+/// start the other ranks are told and end with the same code; after it,
+/// every rank is ended at once.
+pub fn failed(code: i32) {
+    if STARTED.load(std::sync::atomic::Ordering::SeqCst) {
+        super::world::abort(code);
+    }
+    let _ = share(Some(&Message::Fail(code)));
+}
+
+/// Rank 0: drives `session` to its end with the other ranks (the
+/// distributed [`crate::run::drive`]).
+pub fn drive(
+    session: &mut Session,
+    interrupt: &Interrupt,
+    progress: &mut dyn Progress,
+) -> Result<Outcome> {
+    let e = session.engine();
+    if e.stamps().is_some() {
+        return Err(Error::value(
+            "sleeping",
+            "a distributed run (MPI) does not support [sleeping] yet; run it in one process",
+        ));
+    }
+    let dir = session.dir().to_path_buf();
+    // box.bits holds the box of the session's checkpoint, which each rank
+    // reads its window from.
+    e.grid().save(&dir.join(BOX_FILE))?;
+    let (max_steps, ignore_settled) = e.limits();
+    let start = Start {
+        dir,
+        scene_max_steps: e.scene().stop.max_steps,
+        state: e.state(),
+        max_steps,
+        ignore_settled,
+        threads: session.threads(),
+        slab_limit: e.slab_limit(),
+        saved_step: session.saved_step(),
+    };
+    let mut particles = table::encode(e.particles());
+    let Message::Go(start) = share(Some(&Message::Go(start)))? else {
+        unreachable!("rank 0 sent a start")
+    };
+    let (mut ranks, window) = Ranks::open(start, &mut particles)?;
+    drop(session.swap_engine(window));
+    let mut host = Host::Lead(session, progress);
+    let end = ranks.step_loop(&mut host, interrupt);
+    ranks.report();
+    let Host::Lead(session, _) = host else {
+        unreachable!("rank 0 leads")
+    };
+    match end? {
+        None => Ok(Outcome::Interrupted {
+            step: session.engine().step(),
+        }),
+        Some(stop) => {
+            let wall = session.wall();
+            let info = RunInfo {
+                wall_seconds: wall,
+                stop,
+                backing: session.backing_name().to_string(),
+                threads: session.threads(),
+                builds: session.builds().to_vec(),
+            };
+            let written = write_results(session.dir(), session.engine(), &info)?;
+            Ok(Outcome::Finished {
+                stop,
+                wall,
+                fractions: written.fractions,
+            })
+        }
+    }
+}
+
+/// Another rank: waits for rank 0's start, then steps with it to the end.
+/// Returns the exit code rank 0 ends with (0, 3 for a full box, 130
+/// interrupted).
+pub fn follow(interrupt: &Interrupt) -> Result<i32> {
+    let start = match share(None)? {
+        Message::Fail(code) => return Ok(code),
+        Message::Go(start) => start,
+    };
+    let mut particles = Vec::new();
+    let (mut ranks, engine) = Ranks::open(start, &mut particles)?;
+    let mut host = Host::Follow(Box::new(engine));
+    let end = ranks.step_loop(&mut host, interrupt);
+    ranks.report();
+    Ok(match end? {
+        None => 130,
+        Some(StopReason::BoxFull { .. }) => 3,
+        Some(_) => 0,
+    })
+}
+
+impl Ranks {
+    /// Every rank's engine over its window, from rank 0's `start` and its
+    /// encoded table `particles` (rank 0 passes it; the others get it).
+    fn open(start: Start, particles: &mut Vec<u8>) -> Result<(Ranks, Engine)> {
+        let (rank, size) = super::world::rank_and_size();
+        let mut net = Net::new(vec![(0, 0); size]);
+        crate::engine::Exchange::broadcast(&mut net, 0, particles);
+        let dir = start.dir;
+        let table_path = dir.join(crate::run::layout::TABLE_FILE);
+        let particles = table::decode(&table_path, particles)?;
+        let scene_path = dir.join(SCENE_FILE);
+        let text = std::fs::read_to_string(&scene_path).map_err(|e| Error::io(&scene_path, e))?;
+        let mut scene = Scene::parse_in(&text, &dir)?;
+        scene.stop.max_steps = start.scene_max_steps;
+        let setup = Setup::new(scene)?;
+        let dims = setup.dims();
+        // The engine first over no layers: its reach sets the halo.
+        let mut engine = Engine::resume(setup, Grid::window(dims, 0, 0)?, particles, start.state)?;
+        let layout = Layout::new(dims.nz, size, engine.halo_layers())?;
+        engine.set_window(window::read(
+            &dir.join(BOX_FILE),
+            dims,
+            layout.windows[rank],
+        )?);
+        engine.set_limits(start.max_steps, start.ignore_settled);
+        engine.set_slab_limit(start.slab_limit);
+        engine.set_threads(start.threads)?;
+        let fault = std::env::var("VOXPACK_TEST_FAULT").ok().and_then(|v| {
+            // `panic:RANK:STEP` or `error:RANK:STEP`.
+            let mut it = v.split(':');
+            let panic = it.next()? == "panic";
+            Some((it.next()?.parse().ok()?, it.next()?.parse().ok()?, panic))
+        });
+        let ranks = Ranks {
+            net: Net::new(layout.windows.clone()),
+            layout,
+            dir,
+            saved_step: start.saved_step,
+            fault,
+        };
+        Ok((ranks, engine))
+    }
+
+    /// Steps to the stop rule or an interrupt (`None`), with checkpoints
+    /// when rank 0's schedule says and a last one at the end.
+    fn step_loop(&mut self, host: &mut Host, interrupt: &Interrupt) -> Result<Option<StopReason>> {
+        const INTERRUPTED: u8 = 1;
+        const CHECKPOINT: u8 = 2;
+        let rank = crate::engine::Exchange::rank(&self.net);
+        while host.engine().stop_reason().is_none() {
+            host.engine().step_on_ranks(&mut self.net);
+            let step = host.engine().step();
+            if let Some((r, at, panic)) = self.fault
+                && r == rank
+                && at == step
+            {
+                if panic {
+                    panic!("injected fault at step {step}");
+                }
+                return Err(Error::value(
+                    "VOXPACK_TEST_FAULT",
+                    format!("injected error at step {step}"),
+                ));
+            }
+            // Every rank stops and checkpoints at the same step: an
+            // interrupt seen by any rank, a checkpoint due by rank 0's
+            // clock.
+            let mut flags = interrupt.requested() as u8 * INTERRUPTED;
+            if let Host::Lead(s, _) = host
+                && s.checkpoint_due(step)
+            {
+                flags |= CHECKPOINT;
+            }
+            let flags = self.net.any(flags);
+            if flags & INTERRUPTED != 0 {
+                if let Host::Lead(s, p) = host {
+                    p.ended(s);
+                }
+                self.checkpoint(host, false)?;
+                return Ok(None);
+            }
+            if flags & CHECKPOINT != 0 {
+                self.checkpoint(host, false)?;
+            }
+            if let Host::Lead(s, p) = host {
+                p.stepped(s);
+            }
+        }
+        if let Host::Lead(s, p) = host {
+            p.ended(s);
+        }
+        let stop = host.engine().stop_reason();
+        let step = host.engine().step();
+        // The last checkpoint, and on rank 0 the whole-box engine kept for
+        // the results.
+        self.checkpoint(host, self.saved_step == Some(step))?;
+        Ok(stop)
+    }
+
+    /// A checkpoint of every rank's layers: each writes its owned layers
+    /// into `box.bits`; then rank 0 writes the checkpoint of a whole-box
+    /// engine over the file, mapped. With `last`, rank 0 keeps that engine
+    /// in its session for the results; with `written` too, the folder
+    /// already holds this step's checkpoint and only the engine is made.
+    fn checkpoint(&mut self, host: &mut Host, written: bool) -> Result<()> {
+        let rank = crate::engine::Exchange::rank(&self.net);
+        let path = self.dir.join(BOX_FILE);
+        let step = host.engine().step();
+        let last = host.engine().stop_reason().is_some() || written;
+        if !written {
+            window::write_owned(&path, host.engine().grid(), self.layout.owned[rank])?;
+        }
+        self.net.barrier();
+        self.saved_step = Some(step);
+        let Host::Lead(s, _) = host else {
+            return Ok(());
+        };
+        let grid = Grid::open_mapped(s.engine().grid().dims(), &path, s.folder().lock())?;
+        let whole = s.engine().with_grid(grid)?;
+        let window = s.swap_engine(whole);
+        let saved = if written { Ok(()) } else { s.checkpoint() };
+        if last {
+            // The window goes; the results are measured on the whole box.
+            drop(window);
+        } else {
+            drop(s.swap_engine(window));
+        }
+        saved
+    }
+
+    /// With `VOXPACK_MPI_REPORT=1`, one line per rank on stderr: its
+    /// layers and its traffic.
+    fn report(&self) {
+        if std::env::var_os("VOXPACK_MPI_REPORT").is_none() {
+            return;
+        }
+        let rank = crate::engine::Exchange::rank(&self.net);
+        let (lo, hi) = self.layout.windows[rank];
+        let Traffic {
+            calls,
+            sent,
+            received,
+            seconds,
+        } = self.net.traffic;
+        eprintln!(
+            "rank {rank}: layers {lo}..{hi} held, {:?} owned; {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI",
+            self.layout.owned[rank]
+        );
+    }
+}

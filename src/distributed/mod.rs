@@ -1,0 +1,24 @@
+//! The distributed mode: one run on several MPI ranks (`--features mpi`,
+//! Open MPI through rsmpi; docs/distributed.md), bit for bit the run of
+//! one process.
+//!
+//! Each rank owns a contiguous range of z-layers of the box and holds it
+//! with a halo of the particles' reach (`layout`), in memory (`window`);
+//! every rank keeps the whole particle table. The step is the engine's
+//! (`engine/ranks.rs`): the same slab plan on every rank, each slab's
+//! moves swept by a rank that holds their layers, the changed records
+//! gathered by all after each round and drawn clipped to each window.
+//! Rank 0 holds the run folder and its session; checkpoints and results
+//! are written by the ordinary code on a whole-box engine over
+//! `box.bits`, into which every rank writes its owned layers (`driver`).
+//! `world` is MPI itself: start, end, the panic hook that ends every
+//! rank, and the engine's exchange over it.
+
+mod driver;
+mod layout;
+mod window;
+mod world;
+
+pub use driver::{drive, failed, follow};
+pub use layout::Layout;
+pub use world::{abort, finish, launched, rank_and_size, running, start};

@@ -1,0 +1,473 @@
+//! The time step of one rank of a distributed run (`src/distributed/`), on
+//! the engine's own plan and kernel, to the same bits as one process.
+//!
+//! Every rank keeps the whole particle table, sorted alike, but holds only
+//! a window of the box's layers ([`Grid::window`]). A step is the engine's
+//! step: insertion, the sort, phases A and B of the slab plan
+//! ([`slabs::plan`], the same on every rank since the table is), then the
+//! serial remainder. Each phase's jobs are the slabs and table ranges of
+//! [`Engine::sweep`]. A job's movers (the particles the kernel would move
+//! in it, in its visiting order) are cut into runs that each fit one
+//! rank's window; a run is swept by [`sweep_slab`] on a view of only the
+//! layers its movers reach, the job's other particles marked done for the
+//! call, which gives the moves of the whole slab's sweep in the same order
+//! (a particle moves in a view exactly when its reach lies inside it, and
+//! the movers' reaches span the view). Runs of different jobs touch
+//! disjoint slabs; the runs of one job follow each other in rounds. After
+//! each round every rank's changed records go to all
+//! ([`Exchange::gather_all`]) and each rank erases and redraws them clipped
+//! to its window, so windows stay exact without shipping layers. The top
+//! rank inserts and broadcasts what it placed; the stop rule reads the
+//! replicated table.
+
+use super::kernel::{SweepContext, sweep_slab};
+use super::slabs::{self, reach};
+use super::team::Team;
+use super::visit::visit_order;
+use super::{Engine, MoveCounts};
+use crate::error::Result;
+use crate::grid::{Grid, GridView, Seg, SegList};
+use crate::particle::Particle;
+use std::borrow::Cow;
+use std::ops::Range;
+use std::sync::atomic::AtomicU64;
+
+/// What a rank's step needs of the others: collective calls, made by every
+/// rank in the same order.
+pub trait Exchange {
+    /// This rank's number, from 0.
+    fn rank(&self) -> usize;
+    /// The layers `[lo, hi)` each rank holds, by rank.
+    fn windows(&self) -> &[(u32, u32)];
+    /// Every rank's `mine`, by rank.
+    fn gather_all(&mut self, mine: &[u8]) -> Vec<Vec<u8>>;
+    /// Rank `root`'s `bytes`, on every rank.
+    fn broadcast(&mut self, root: usize, bytes: &mut Vec<u8>);
+}
+
+/// Bytes of one changed record: its table position and the particle.
+pub const RECORD_BYTES: usize = 4 + 4 + 2 + 4 + 12;
+
+/// Bytes of a round's counts before its records.
+const COUNTS_BYTES: usize = 16;
+
+/// One rank's share of a job: the table positions of its movers in
+/// visiting order, the layers `[lo, hi)` they reach, the rank that sweeps
+/// it.
+struct Run {
+    rank: usize,
+    movers: Vec<usize>,
+    lo: u32,
+    hi: u32,
+}
+
+/// A slab of a phase: its range of the table and its runs.
+struct Job {
+    table: Range<usize>,
+    runs: Vec<Run>,
+}
+
+impl Engine {
+    /// Layers of halo a rank's window needs on each side of the layers it
+    /// owns: the largest reach in z of any species, so that every move, and
+    /// every insertion at the top, lies inside one rank's window.
+    pub(crate) fn halo_layers(&self) -> u32 {
+        slabs::min_thickness(&self.catalog) / 2
+    }
+
+    /// The cap on slabs per phase (`None`: chosen from the state).
+    pub(crate) fn slab_limit(&self) -> Option<usize> {
+        self.slab_limit
+    }
+
+    /// The step limit and whether the settled rule is off.
+    pub(crate) fn limits(&self) -> (u64, bool) {
+        (self.max_steps, self.ignore_settled)
+    }
+
+    /// Sets what [`Engine::limits`] gives, leaving the stop as it is.
+    pub(crate) fn set_limits(&mut self, max_steps: u64, ignore_settled: bool) {
+        (self.max_steps, self.ignore_settled) = (max_steps, ignore_settled);
+    }
+
+    /// Puts the window `grid` (of the same box) in place of the engine's.
+    pub(crate) fn set_window(&mut self, grid: Grid) {
+        debug_assert_eq!(grid.dims(), self.grid.dims());
+        self.grid = grid;
+    }
+
+    /// The same run, at the same step, over `grid` (the whole box, holding
+    /// exactly what the ranks' windows hold): for checkpoints and results.
+    pub(crate) fn with_grid(&self, grid: Grid) -> Result<Engine> {
+        let mut e = Engine::resume(
+            self.setup.clone(),
+            grid,
+            self.particles.clone(),
+            self.state(),
+        )?;
+        e.max_steps = self.max_steps;
+        e.ignore_settled = self.ignore_settled;
+        e.stop = self.stop;
+        e.last_creep = self.last_creep;
+        e.slab_limit = self.slab_limit;
+        e.timing = self.timing;
+        // The table in this engine's order, as the sweep left it.
+        e.particles.clone_from(&self.particles);
+        Ok(e)
+    }
+
+    /// One time step of this rank, with the others through `net`: the
+    /// same box, within this rank's window, and the same table as
+    /// [`Engine::step_once`] on one process.
+    pub(crate) fn step_on_ranks(&mut self, net: &mut dyn Exchange) {
+        if self.stop.is_some() {
+            return;
+        }
+        let start = std::time::Instant::now();
+        let team = self.team.take();
+        if self.step.is_multiple_of(self.setup.scene().insertion.every) && self.waiting() > 0 {
+            self.insert_on_ranks(net);
+        }
+        self.sorter.sort(&mut self.particles, team.as_ref());
+        self.sweep_on_ranks(team.as_ref(), net);
+        self.team = team;
+        self.step += 1;
+        self.catalog.enforce_budget();
+        self.update_stop();
+        self.timing.total += start.elapsed().as_secs_f64();
+    }
+
+    /// The top rank inserts (its window holds the top layers); the others
+    /// take its new particles and draw them clipped to their windows.
+    fn insert_on_ranks(&mut self, net: &mut dyn Exchange) {
+        let top = net.windows().len() - 1;
+        let first = self.particles.len();
+        let mut bytes = Vec::new();
+        if net.rank() == top {
+            self.insert();
+            bytes.extend(self.failed_events.to_le_bytes());
+            for (i, p) in self.particles[first..].iter().enumerate() {
+                put_record(&mut bytes, first + i, p);
+            }
+        }
+        net.broadcast(top, &mut bytes);
+        if net.rank() == top {
+            return;
+        }
+        self.failed_events = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes"));
+        let mut view = self.grid.view();
+        for rec in bytes[8..].chunks_exact(RECORD_BYTES) {
+            let (_, p) = get_record(rec);
+            draw_clipped(&mut view, &self.catalog.get(p.species, p.orient).full, &p);
+            self.particles.push(p);
+        }
+    }
+
+    /// [`Engine::sweep`] across the ranks.
+    fn sweep_on_ranks(&mut self, team: Option<&Team>, net: &mut dyn Exchange) {
+        debug_assert!(self.stamps.is_none(), "a distributed run refuses sleeping");
+        let dims = self.grid.dims();
+        let words = self.particles.len().div_ceil(64);
+        if self.falling.len() < words {
+            self.falling.resize_with(words, || AtomicU64::new(!0));
+        }
+        let plan = slabs::plan(&self.particles, &self.catalog, dims.nz, self.slab_limit);
+        let (mut z0, mut moved) = std::mem::take(&mut self.step_buffers);
+        z0.clear();
+        z0.extend(self.particles.iter().map(|p| p.pos[2]));
+        moved.clear();
+        moved.resize(self.particles.len(), false);
+        // The serial remainder is one slab of the whole box.
+        let whole = [0, dims.nz];
+        for borders in [&plan.a[..], &plan.b[..], &whole[..]] {
+            let start = std::time::Instant::now();
+            let mut counts = self.phase_on_ranks(team, net, borders, &z0, &mut moved);
+            if borders.len() == 2 {
+                counts.serial = counts.trials;
+            } else {
+                self.timing.parallel += start.elapsed().as_secs_f64();
+            }
+            self.moves += counts;
+        }
+        self.step_buffers = (z0, moved);
+    }
+
+    /// One phase of slabs between `borders`: its jobs cut as
+    /// [`Engine::sweep`] cuts them, their runs swept round by round.
+    fn phase_on_ranks(
+        &mut self,
+        team: Option<&Team>,
+        net: &mut dyn Exchange,
+        borders: &[u32],
+        z0: &[i32],
+        moved: &mut [bool],
+    ) -> MoveCounts {
+        let nz = self.grid.dims().nz;
+        let windows = net.windows().to_vec();
+        let mut jobs = Vec::with_capacity(borders.len() - 1);
+        let mut first = 0;
+        for w in borders.windows(2) {
+            let end = z0.partition_point(|&z| (z as i64) < w[1] as i64);
+            let order = visit_order(&self.particles[first..end], &moved[first..end]);
+            let movers = order.iter().filter_map(|&i| {
+                let at = first + i as usize;
+                let (lo, hi) = reach(&self.particles[at], &self.catalog, nz);
+                (lo >= w[0] && hi <= w[1]).then_some((at, lo, hi))
+            });
+            jobs.push(Job {
+                table: first..end,
+                runs: cut_runs(movers, &windows),
+            });
+            first = end;
+        }
+        let rounds = jobs.iter().map(|j| j.runs.len()).max().unwrap_or(0);
+        let mut total = MoveCounts::default();
+        for t in 0..rounds {
+            total += self.round_on_ranks(team, net, &jobs, t);
+            for run in jobs.iter().filter_map(|j| j.runs.get(t)) {
+                for &i in &run.movers {
+                    moved[i] = true;
+                }
+            }
+        }
+        total
+    }
+
+    /// Round `t` of a phase: this rank sweeps its runs (on its team when it
+    /// has several), then every rank's changes go to all and are drawn.
+    fn round_on_ranks(
+        &mut self,
+        team: Option<&Team>,
+        net: &mut dyn Exchange,
+        jobs: &[Job],
+        t: usize,
+    ) -> MoveCounts {
+        let me = net.rank();
+        let dims = self.grid.dims();
+        let layer = dims.layer_words();
+        let (effects, rule) = (self.effects(), self.rule_at(self.step));
+        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
+        // This rank's runs, in table order and so in layer order: each
+        // gets its layers of the window and its job's range of the table.
+        let mine = jobs
+            .iter()
+            .filter_map(|j| j.runs.get(t).filter(|r| r.rank == me).map(|r| (j, r)));
+        let mut at_layer = self.grid.z0();
+        let (mut words, mut table) = (self.grid.words_mut(), &mut self.particles[..]);
+        let mut at_row = 0;
+        let mut work = Vec::new();
+        for (job, run) in mine {
+            let skip = (run.lo - at_layer) as usize * layer;
+            let len = (run.hi - run.lo) as usize * layer;
+            let (w, rest) = std::mem::take(&mut words)[skip..].split_at_mut(len);
+            (words, at_layer) = (rest, run.hi);
+            let (ps, rest) = std::mem::take(&mut table)[job.table.start - at_row..]
+                .split_at_mut(job.table.len());
+            (table, at_row) = (rest, job.table.end);
+            let mut done = vec![true; job.table.len()];
+            for &i in &run.movers {
+                done[i - job.table.start] = false;
+            }
+            work.push((
+                GridView::new(dims, run.lo, w),
+                ps,
+                done,
+                job.table.start,
+                run,
+            ));
+        }
+        let mut results: Vec<(MoveCounts, Vec<(usize, Particle)>)> =
+            (0..work.len()).map(|_| Default::default()).collect();
+        let sweep = |((mut view, ps, mut done, start, run), slot): (
+            (GridView, &mut [Particle], Vec<bool>, usize, &Run),
+            &mut (MoveCounts, Vec<(usize, Particle)>),
+        )| {
+            let before: Vec<Particle> = run.movers.iter().map(|&i| ps[i - start]).collect();
+            slot.0 = sweep_slab(effects, &mut view, ps, &mut done, cx);
+            for (&i, b) in run.movers.iter().zip(&before) {
+                if ps[i - start] != *b {
+                    slot.1.push((i, ps[i - start]));
+                }
+            }
+        };
+        let items: Vec<_> = work.into_iter().zip(results.iter_mut()).collect();
+        match team {
+            Some(team) if items.len() > 1 => team.each(items, sweep),
+            _ => items.into_iter().for_each(sweep),
+        }
+        let mut mine = MoveCounts::default();
+        let mut bytes = vec![0; COUNTS_BYTES];
+        for (counts, changes) in &results {
+            mine += *counts;
+            for (i, p) in changes {
+                put_record(&mut bytes, *i, p);
+            }
+        }
+        bytes[..8].copy_from_slice(&mine.trials.to_le_bytes());
+        bytes[8..16].copy_from_slice(&mine.accepted.to_le_bytes());
+        let all = net.gather_all(&bytes);
+        let mut total = MoveCounts::default();
+        let mut changes = Vec::new();
+        for (r, msg) in all.iter().enumerate() {
+            let word = |k: usize| u64::from_le_bytes(msg[k..k + 8].try_into().expect("8 bytes"));
+            total.trials += word(0);
+            total.accepted += word(8);
+            if r != me {
+                changes.extend(
+                    msg[COUNTS_BYTES..]
+                        .chunks_exact(RECORD_BYTES)
+                        .map(get_record),
+                );
+            }
+        }
+        self.apply_changes(&changes);
+        total
+    }
+
+    /// Other ranks' moves of a round, clipped to this window: every old
+    /// place erased first, then every new one drawn (a particle may have
+    /// moved into another's old place).
+    fn apply_changes(&mut self, changes: &[(usize, Particle)]) {
+        let mut view = self.grid.view();
+        for (i, _) in changes {
+            let old = self.particles[*i];
+            erase_clipped(
+                &mut view,
+                &self.catalog.get(old.species, old.orient).full,
+                &old,
+            );
+        }
+        for (i, p) in changes {
+            draw_clipped(&mut view, &self.catalog.get(p.species, p.orient).full, p);
+            self.particles[*i] = *p;
+        }
+    }
+}
+
+/// Cuts a job's movers (table position and reach, in visiting order) into
+/// runs that each fit one rank's window: a run grows while some window
+/// holds all its reaches, and goes to the holder that owns the middle of
+/// its layers if one does, else to the lowest holder.
+fn cut_runs(movers: impl Iterator<Item = (usize, u32, u32)>, windows: &[(u32, u32)]) -> Vec<Run> {
+    let holds = |lo: u32, hi: u32| windows.iter().any(|w| w.0 <= lo && hi <= w.1);
+    let mut runs: Vec<Run> = Vec::new();
+    let mut cur: Option<Run> = None;
+    for (i, lo, hi) in movers {
+        if let Some(run) = &mut cur {
+            let (l, h) = (run.lo.min(lo), run.hi.max(hi));
+            if holds(l, h) {
+                (run.lo, run.hi) = (l, h);
+                run.movers.push(i);
+                continue;
+            }
+            runs.push(cur.take().expect("a run"));
+        }
+        cur = Some(Run {
+            rank: 0,
+            movers: vec![i],
+            lo,
+            hi,
+        });
+    }
+    runs.extend(cur);
+    for run in &mut runs {
+        run.rank = holder(windows, run.lo, run.hi);
+    }
+    runs
+}
+
+/// The rank to sweep layers `[lo, hi)`: of the ranks whose window holds
+/// them, the one whose window is most centred on them, the lowest on a tie.
+fn holder(windows: &[(u32, u32)], lo: u32, hi: u32) -> usize {
+    let mid = lo as i64 + hi as i64;
+    (0..windows.len())
+        .filter(|&r| windows[r].0 <= lo && hi <= windows[r].1)
+        .min_by_key(|&r| (windows[r].0 as i64 + windows[r].1 as i64 - mid).abs())
+        .expect("every reach lies in some rank's window")
+}
+
+fn put_record(out: &mut Vec<u8>, at: usize, p: &Particle) {
+    out.extend((at as u32).to_le_bytes());
+    out.extend(p.id.to_le_bytes());
+    out.extend(p.species.to_le_bytes());
+    out.extend(p.orient.to_le_bytes());
+    for v in p.pos {
+        out.extend(v.to_le_bytes());
+    }
+}
+
+fn get_record(b: &[u8]) -> (usize, Particle) {
+    let u32_at = |k: usize| u32::from_le_bytes(b[k..k + 4].try_into().expect("4 bytes"));
+    let i32_at = |k: usize| i32::from_le_bytes(b[k..k + 4].try_into().expect("4 bytes"));
+    let p = Particle {
+        id: u32_at(4),
+        species: u16::from_le_bytes([b[8], b[9]]),
+        orient: u32_at(10),
+        pos: [i32_at(14), i32_at(18), i32_at(22)],
+    };
+    (u32_at(0) as usize, p)
+}
+
+/// The segments of `segs` at `p` that lie in the view's layers, if any.
+fn clipped<'s>(view: &GridView, segs: &'s SegList, p: &Particle) -> Option<Cow<'s, SegList>> {
+    let (z0, z1, oz) = (view.z0() as i64, view.z1() as i64, p.pos[2] as i64);
+    let (lo, hi) = (oz + segs.lo[2], oz + segs.hi[2]);
+    if hi <= z0 || lo >= z1 {
+        return None;
+    }
+    if lo >= z0 && hi <= z1 {
+        return Some(Cow::Borrowed(segs));
+    }
+    let inside = |s: &&Seg| (z0..z1).contains(&(oz + s.dz as i64));
+    Some(Cow::Owned(SegList {
+        segs: segs.segs.iter().filter(inside).copied().collect(),
+        lo: [segs.lo[0], segs.lo[1], segs.lo[2].max(z0 - oz)],
+        hi: [segs.hi[0], segs.hi[1], segs.hi[2].min(z1 - oz)],
+    }))
+}
+
+fn draw_clipped(view: &mut GridView, segs: &SegList, p: &Particle) {
+    if let Some(s) = clipped(view, segs, p) {
+        view.draw(&s, p.origin());
+    }
+}
+
+fn erase_clipped(view: &mut GridView, segs: &SegList, p: &Particle) {
+    if let Some(s) = clipped(view, segs, p) {
+        view.erase(&s, p.origin());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_round_trip() {
+        let p = Particle {
+            id: 77,
+            species: 3,
+            orient: 123_456,
+            pos: [-5, 1 << 20, 9],
+        };
+        let mut b = Vec::new();
+        put_record(&mut b, 4242, &p);
+        assert_eq!(b.len(), RECORD_BYTES);
+        assert_eq!(get_record(&b), (4242, p));
+    }
+
+    #[test]
+    fn runs_fit_a_window_and_keep_the_order() {
+        let windows = [(0, 30), (10, 50), (30, 60)];
+        let movers = [(0, 2, 8), (1, 5, 25), (2, 20, 40), (3, 35, 45), (4, 44, 58)];
+        let runs = cut_runs(movers.into_iter(), &windows);
+        let order: Vec<usize> = runs.iter().flat_map(|r| r.movers.clone()).collect();
+        assert_eq!(order, vec![0, 1, 2, 3, 4]);
+        for r in &runs {
+            let w = windows[r.rank];
+            assert!(w.0 <= r.lo && r.hi <= w.1, "{:?}", (r.lo, r.hi, w));
+        }
+        assert_eq!(runs.len(), 3);
+        assert_eq!(holder(&windows, 0, 8), 0);
+    }
+}
