@@ -9,6 +9,7 @@ mod suite {
     mod checkpoint;
     mod cli;
     mod container;
+    mod distributed;
     mod effects;
     mod export;
     mod fuzz;

@@ -61,6 +61,21 @@ struct Run {
     hi: u32,
 }
 
+/// A run this rank sweeps in a round: a view of its layers, its job's
+/// range of the table (from position `start`), where only its movers are
+/// not yet `done`.
+struct RunWork<'a> {
+    view: GridView<'a>,
+    particles: &'a mut [Particle],
+    done: Vec<bool>,
+    start: usize,
+    run: &'a Run,
+}
+
+/// What a run did: its counts and its changed records (table position,
+/// new record).
+type Swept = (MoveCounts, Vec<(usize, Particle)>);
+
 /// A slab of a phase: its range of the table and its runs.
 struct Job {
     table: Range<usize>,
@@ -268,25 +283,22 @@ impl Engine {
             for &i in &run.movers {
                 done[i - job.table.start] = false;
             }
-            work.push((
-                GridView::new(dims, run.lo, w),
-                ps,
+            work.push(RunWork {
+                view: GridView::new(dims, run.lo, w),
+                particles: ps,
                 done,
-                job.table.start,
+                start: job.table.start,
                 run,
-            ));
+            });
         }
-        let mut results: Vec<(MoveCounts, Vec<(usize, Particle)>)> =
-            (0..work.len()).map(|_| Default::default()).collect();
-        let sweep = |((mut view, ps, mut done, start, run), slot): (
-            (GridView, &mut [Particle], Vec<bool>, usize, &Run),
-            &mut (MoveCounts, Vec<(usize, Particle)>),
-        )| {
-            let before: Vec<Particle> = run.movers.iter().map(|&i| ps[i - start]).collect();
-            slot.0 = sweep_slab(effects, &mut view, ps, &mut done, cx);
-            for (&i, b) in run.movers.iter().zip(&before) {
-                if ps[i - start] != *b {
-                    slot.1.push((i, ps[i - start]));
+        let mut results: Vec<Swept> = (0..work.len()).map(|_| Default::default()).collect();
+        let sweep = |(mut w, slot): (RunWork, &mut Swept)| {
+            let ps = w.particles;
+            let before: Vec<Particle> = w.run.movers.iter().map(|&i| ps[i - w.start]).collect();
+            slot.0 = sweep_slab(effects, &mut w.view, ps, &mut w.done, cx);
+            for (&i, b) in w.run.movers.iter().zip(&before) {
+                if ps[i - w.start] != *b {
+                    slot.1.push((i, ps[i - w.start]));
                 }
             }
         };

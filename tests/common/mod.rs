@@ -13,6 +13,7 @@ pub mod boxes;
 pub mod builder;
 pub mod cli;
 pub mod fuzz;
+pub mod mpi;
 pub mod python;
 pub mod readers;
 

@@ -1,0 +1,198 @@
+//! The distributed mode (`--features mpi`, docs/distributed.md): a run on
+//! 1 to 4 MPI ranks gives the one-process run's files bit for bit, on any
+//! thread count; a panic, an error or `kill -9` on one rank ends the whole
+//! job within seconds, naming the rank; a killed job resumes on another
+//! rank count, or in one process, to the same bits, and verifies.
+//!
+//! The one-process runs are the same binary started without `mpirun`,
+//! which takes the plain build's path. Skipped, saying so, without the
+//! feature or without `mpirun`, unless `$VOXPACK_REQUIRE_MPI` is set.
+
+use crate::common::mpi::{self, assert_same_results, command};
+use crate::common::{ok, repo, run_quiet, s, tempdir, text, voxpack};
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// Each job's time limit: a hang fails the test, never blocks it.
+const LIMIT: Duration = Duration::from_secs(120);
+
+fn scene() -> std::path::PathBuf {
+    repo("tests/mpi/mixed.toml")
+}
+
+/// The one-process run of the test scene into `out`.
+fn one_process(out: &Path, extra: &[&str]) {
+    let mut args = vec!["--threads", "1"];
+    args.extend_from_slice(extra);
+    run_quiet(&scene(), out, &args);
+}
+
+/// `mpirun -np ranks voxpack run SCENE --out out -q --threads threads`.
+fn on_ranks(mpirun: &Path, ranks: usize, threads: usize, out: &Path, extra: &[&str]) -> Command {
+    let (t, scene) = (threads.to_string(), scene());
+    let mut args = vec!["run", s(&scene), "--out", s(out), "-q", "--threads", &t];
+    args.extend_from_slice(extra);
+    command(mpirun, ranks, &args, &[])
+}
+
+#[test]
+fn one_to_four_ranks_give_the_one_process_bits() {
+    let Some(mpirun) = mpi::mpirun("one_to_four_ranks_give_the_one_process_bits") else {
+        return;
+    };
+    let dir = tempdir();
+    let plain = dir.path().join("plain");
+    one_process(&plain, &[]);
+    for (ranks, threads) in [(1, 2), (2, 1), (3, 2), (4, 1)] {
+        let out = dir.path().join(format!("r{ranks}t{threads}"));
+        let o = ok(mpi::run(
+            on_ranks(&mpirun, ranks, threads, &out, &[]),
+            LIMIT,
+        ));
+        assert!(
+            o.stdout.is_empty() && o.stderr.is_empty(),
+            "-q prints nothing, once per job:\n{}",
+            text(&o)
+        );
+        assert_same_results(
+            &plain,
+            &out,
+            &format!("{ranks} rank(s) x {threads} thread(s)"),
+        );
+    }
+}
+
+#[test]
+fn the_closing_report_prints_once_on_three_ranks() {
+    let Some(mpirun) = mpi::mpirun("the_closing_report_prints_once_on_three_ranks") else {
+        return;
+    };
+    let dir = tempdir();
+    let out = dir.path().join("r3");
+    let scene = scene();
+    let args = [
+        "run",
+        s(&scene),
+        "--out",
+        s(&out),
+        "--threads",
+        "1",
+        "--max-steps",
+        "60",
+    ];
+    let o = ok(mpi::run(command(&mpirun, 3, &args, &[]), LIMIT));
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        report.matches("packed ").count(),
+        1,
+        "one closing line for the job:\n{report}"
+    );
+}
+
+/// Runs the test scene on 3 ranks with `fault` injected and asserts that
+/// the job fails within seconds, naming `rank` and `words`.
+fn assert_fault_ends_the_job(mpirun: &Path, fault: &str, rank: usize, words: &str) {
+    let dir = tempdir();
+    let out = dir.path().join("f");
+    let mut c = on_ranks(mpirun, 3, 1, &out, &[]);
+    c.env("VOXPACK_TEST_FAULT", fault);
+    let (o, took) = mpi::wait(mpi::spawn(c), LIMIT);
+    let all = text(&o);
+    assert!(!o.status.success(), "{fault}: the job must fail:\n{all}");
+    assert!(
+        took < Duration::from_secs(30),
+        "{fault}: ended after {took:?}"
+    );
+    let named = format!("rank {rank} of 3");
+    assert!(
+        all.contains(&named) && all.contains(words),
+        "{fault}: the error names the rank and says what:\n{all}"
+    );
+}
+
+#[test]
+fn a_panic_or_an_error_on_one_rank_ends_the_job_naming_it() {
+    let Some(mpirun) = mpi::mpirun("a_panic_or_an_error_on_one_rank_ends_the_job_naming_it") else {
+        return;
+    };
+    assert_fault_ends_the_job(&mpirun, "panic:1:40", 1, "injected fault at step 40");
+    assert_fault_ends_the_job(&mpirun, "error:2:40", 2, "injected error at step 40");
+}
+
+/// The last checkpoint's step in `dir`, if any.
+fn checkpoint_step(dir: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(dir.join("state.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v["state"]["engine"]["step"].as_u64()
+}
+
+#[test]
+fn kill_nine_of_one_rank_ends_the_job_which_resumes_on_other_rank_counts() {
+    let Some(mpirun) = mpi::mpirun("kill_nine_of_one_rank_ends_the_job") else {
+        return;
+    };
+    let dir = tempdir();
+    let plain = dir.path().join("plain");
+    one_process(&plain, &[]);
+    let killed = dir.path().join("killed");
+    let c = on_ranks(&mpirun, 2, 1, &killed, &["--checkpoint-steps", "10"]);
+    let child = mpi::spawn(c);
+    // Wait for a checkpoint past the first, then kill one rank (a child of
+    // mpirun) with SIGKILL.
+    let start = Instant::now();
+    while checkpoint_step(&killed).is_none_or(|s| s < 20) {
+        assert!(start.elapsed() < LIMIT, "no checkpoint past step 20");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let ranks = Command::new("pgrep")
+        .args(["-P", &child.id().to_string()])
+        .output()
+        .expect("pgrep");
+    let pids = String::from_utf8_lossy(&ranks.stdout).to_string();
+    let victim = pids.lines().last().expect("mpirun has rank processes");
+    ok(Command::new("kill").args(["-9", victim]).output().unwrap());
+    let (o, took) = mpi::wait(child, LIMIT);
+    assert!(
+        !o.status.success(),
+        "the job ends with an error:\n{}",
+        text(&o)
+    );
+    assert!(
+        took < Duration::from_secs(30),
+        "ended {took:?} after the kill"
+    );
+    let at = checkpoint_step(&killed).unwrap();
+    assert!(at < 300, "killed before its end (checkpoint at {at})");
+    // Resumed in one process, and on 3 ranks, to the same bits.
+    let copy = dir.path().join("copy");
+    ok(Command::new("cp")
+        .args(["-r", s(&killed), s(&copy)])
+        .output()
+        .unwrap());
+    ok(voxpack(&["verify", s(&killed)]));
+    ok(voxpack(&["resume", s(&copy), "-q", "--threads", "2"]));
+    assert_same_results(&plain, &copy, "resumed in one process");
+    let resume = ["resume", s(&killed), "-q", "--threads", "1"];
+    ok(mpi::run(command(&mpirun, 3, &resume, &[]), LIMIT));
+    assert_same_results(&plain, &killed, "resumed on 3 ranks");
+    ok(voxpack(&["verify", s(&killed)]));
+}
+
+#[test]
+fn a_one_process_run_is_extended_on_four_ranks_to_the_same_bits() {
+    let Some(mpirun) = mpi::mpirun("a_one_process_run_is_extended_on_four_ranks") else {
+        return;
+    };
+    let dir = tempdir();
+    // 150 steps in one process, then on to the end on 4 ranks.
+    let half = dir.path().join("half");
+    one_process(&half, &["--max-steps", "150"]);
+    let until = ["resume", s(&half), "-q", "--until", "300", "--threads", "1"];
+    ok(mpi::run(command(&mpirun, 4, &until, &[]), LIMIT));
+    // The settled rule is off after --until, as for one process.
+    let check = dir.path().join("check");
+    one_process(&check, &["--max-steps", "150"]);
+    ok(voxpack(&["resume", s(&check), "-q", "--until", "300"]));
+    assert_same_results(&check, &half, "150 steps, then to 300 on 4 ranks");
+}
