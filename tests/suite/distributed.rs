@@ -196,3 +196,26 @@ fn a_one_process_run_is_extended_on_four_ranks_to_the_same_bits() {
     ok(voxpack(&["resume", s(&check), "-q", "--until", "300"]));
     assert_same_results(&check, &half, "150 steps, then to 300 on 4 ranks");
 }
+
+#[test]
+fn a_build_without_mpi_refuses_to_run_as_several_ranks() {
+    if cfg!(feature = "mpi") {
+        eprintln!("a_build_without_mpi_refuses_to_run_as_several_ranks: for the plain build only");
+        return;
+    }
+    let Some(mpirun) = mpi::mpirun_path() else {
+        eprintln!("a_build_without_mpi_refuses_to_run_as_several_ranks: skipped: no mpirun");
+        return;
+    };
+    let dir = tempdir();
+    let out = dir.path().join("r2");
+    let o = mpi::run(on_ranks(&mpirun, 2, 1, &out, &[]), LIMIT);
+    let all = text(&o);
+    assert!(!o.status.success(), "{all}");
+    assert_eq!(
+        all.matches("built without the distributed mode").count(),
+        1,
+        "rank 0 says it, once:\n{all}"
+    );
+    assert!(!out.join("state.json").exists(), "nothing is run");
+}
