@@ -147,9 +147,15 @@ pub fn pick_threads(
     Ok(Some(choice.reason))
 }
 
-/// All cores the system reports.
+/// All cores the system reports, shared among the ranks of an MPI job on
+/// this node (Open MPI's `OMPI_COMM_WORLD_LOCAL_SIZE`; docs/distributed.md).
 pub fn default_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let ranks_here = std::env::var("OMPI_COMM_WORLD_LOCAL_SIZE")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .unwrap_or(1);
+    (cores / ranks_here.max(1)).max(1)
 }
 
 /// `path` as one shell word (quoted when it needs to be), for a command to
