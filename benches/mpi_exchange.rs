@@ -66,7 +66,13 @@ fn main() {
         let mut all = 0u8;
         world.all_reduce_into(&1u8, &mut all, SystemOperation::bitwise_or());
     });
-    for bytes in [16, 16 + 26 * 10, 16 + 26 * 100, 16 + 26 * 1000, 16 + 26 * 10_000] {
+    for bytes in [
+        16,
+        16 + 26 * 10,
+        16 + 26 * 100,
+        16 + 26 * 1000,
+        16 + 26 * 10_000,
+    ] {
         let mine = vec![rank as u8; bytes];
         time(format!("allgatherv {bytes} B"), &mut || {
             std::hint::black_box(allgatherv(&world, &mine));

@@ -313,7 +313,7 @@ impl Ranks {
     }
 
     /// With `VOXPACK_MPI_REPORT=1`, one line per rank on stderr: its
-    /// layers and its traffic.
+    /// layers, its traffic and its memory.
     fn report(&self) {
         if std::env::var_os("VOXPACK_MPI_REPORT").is_none() {
             return;
@@ -326,9 +326,22 @@ impl Ranks {
             received,
             seconds,
         } = self.net.traffic;
+        // Resident memory from the kernel: the peak, and now its anonymous
+        // part (the window, the table) and its file-backed part (rank 0's
+        // map of box.bits).
+        let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+        let field = |name: &str| {
+            status
+                .lines()
+                .find_map(|l| l.strip_prefix(name))
+                .map_or("?".to_string(), |v| v.trim().to_string())
+        };
         eprintln!(
-            "rank {rank}: layers {lo}..{hi} held, {:?} owned; {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI",
-            self.layout.owned[rank]
+            "rank {rank}: layers {lo}..{hi} held, {:?} owned; {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI; VmHWM {}, RssAnon {}, RssFile {}",
+            self.layout.owned[rank],
+            field("VmHWM:"),
+            field("RssAnon:"),
+            field("RssFile:")
         );
     }
 }

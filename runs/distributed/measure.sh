@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# The figures of runs/distributed/README.md, from the repository root:
+#
+#   runs/distributed/measure.sh speed   BEFORE PLAIN MPI [ROUNDS] [STEPS]
+#   runs/distributed/measure.sh memory  MPI
+#
+# speed: rounds of the scaling scene (runs/scaling/scene.toml, STEPS steps)
+# alternating the plain build before the change (BEFORE), the plain build
+# (PLAIN), the MPI build in one process, each at 1 process x 2 threads, and
+# the MPI build at 2 ranks x 1 thread; per run its wall time (the JSON's
+# wall_seconds: the session, without mpirun's start), its elapsed time and
+# peak RSS per process (GNU time), and for the ranks their MPI traffic
+# (VOXPACK_MPI_REPORT=1). Every run's box.bits and particles.bin are
+# compared with the first's.
+# memory: big_box.toml on 1, 2 and 4 ranks, each rank's memory.
+set -euo pipefail
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+OUT=${OUT:-target/distributed-measure}
+mkdir -p "$OUT"
+wall() { python3 -c 'import json,sys; print(round(json.load(open(sys.argv[1]))["wall_seconds"], 3))' "$1"; }
+same() { cmp -s "$OUT/first/box.bits" "$1/box.bits" && cmp -s "$OUT/first/particles.bin" "$1/particles.bin" && echo same || echo DIFFERENT; }
+
+case "$1" in
+speed)
+    BEFORE=$2 PLAIN=$3 MPI=$4 ROUNDS=${5:-3} STEPS=${6:-2000}
+    SCENE=runs/scaling/scene.toml
+    rm -rf "$OUT/first"
+    "$PLAIN" run $SCENE --out "$OUT/first" --max-steps "$STEPS" --threads 2 --quiet
+    echo "round | build | ranks x threads | wall s (session) | elapsed s | peak RSS per process (KiB) | bits | MPI traffic"
+    for round in $(seq "$ROUNDS"); do
+        for kind in before plain mpi1 mpi2; do
+            d=$OUT/$kind
+            rm -rf "$d"
+            case $kind in
+            before | plain | mpi1)
+                bin=$BEFORE; [ $kind = plain ] && bin=$PLAIN; [ $kind = mpi1 ] && bin=$MPI
+                /usr/bin/time -f "%e %M" -o "$OUT/time" "$bin" run $SCENE --out "$d" \
+                    --max-steps "$STEPS" --threads 2 --json >"$OUT/json"
+                read -r el rss <"$OUT/time"
+                echo "$round | $kind | 1 x 2 | $(wall "$OUT/json") | $el | $rss | $(same "$d") |"
+                ;;
+            mpi2)
+                VOXPACK_MPI_REPORT=1 /usr/bin/time -f "%e" -o "$OUT/time" \
+                    mpirun --bind-to none -np 2 /usr/bin/time -f "rank-rss %M" \
+                    "$MPI" run $SCENE --out "$d" --max-steps "$STEPS" --threads 1 --json \
+                    >"$OUT/json" 2>"$OUT/err"
+                rss=$(grep rank-rss "$OUT/err" | awk '{print $2}' | paste -sd/)
+                traffic=$(grep '^rank ' "$OUT/err" | sed 's/; VmHWM.*//' | sort | paste -sd' ')
+                echo "$round | mpi | 2 x 1 | $(wall "$OUT/json") | $(cat "$OUT/time") | $rss | $(same "$d") | $traffic"
+                ;;
+            esac
+        done
+    done
+    ;;
+memory)
+    MPI=$2
+    for ranks in 1 2 4; do
+        rm -rf "$OUT/big$ranks"
+        VOXPACK_MPI_REPORT=1 mpirun --oversubscribe --bind-to none -np "$ranks" \
+            /usr/bin/time -f "rank-rss %M" "$MPI" run runs/distributed/big_box.toml \
+            --out "$OUT/big$ranks" --threads 1 --quiet 2>"$OUT/err" || { cat "$OUT/err"; exit 1; }
+        echo "== $ranks rank(s)"
+        grep -E '^rank |rank-rss' "$OUT/err" | sort
+    done
+    cmp "$OUT/big1/box.bits" "$OUT/big2/box.bits" && cmp "$OUT/big1/box.bits" "$OUT/big4/box.bits" && echo "box.bits the same on 1, 2, 4 ranks"
+    ;;
+esac
