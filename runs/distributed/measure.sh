@@ -15,6 +15,9 @@
 # memory: big_box.toml on 1, 2 and 4 ranks, each rank's memory.
 set -euo pipefail
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# Waiting ranks yield the core: on a machine shared with other work a rank
+# spinning in MPI keeps the one it waits for from running (3x slower here).
+export OMPI_MCA_mpi_yield_when_idle=${OMPI_MCA_mpi_yield_when_idle:-1}
 OUT=${OUT:-target/distributed-measure}
 mkdir -p "$OUT"
 wall() { python3 -c 'import json,sys; print(round(json.load(open(sys.argv[1]))["wall_seconds"], 3))' "$1"; }

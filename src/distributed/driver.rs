@@ -128,6 +128,9 @@ pub fn drive(
         saved_step: session.saved_step(),
     };
     let mut particles = table::encode(e.particles());
+    // The whole box goes (it is in the file) before the window is read.
+    let dims = e.grid().dims();
+    session.engine_mut().set_window(Grid::window(dims, 0, 0)?);
     let Message::Go(start) = share(Some(&Message::Go(start)))? else {
         unreachable!("rank 0 sent a start")
     };
@@ -135,7 +138,7 @@ pub fn drive(
     drop(session.swap_engine(window));
     let mut host = Host::Lead(session, progress);
     let end = ranks.step_loop(&mut host, interrupt);
-    ranks.report();
+    ranks.report(host.engine());
     let Host::Lead(session, _) = host else {
         unreachable!("rank 0 leads")
     };
@@ -174,7 +177,7 @@ pub fn follow(interrupt: &Interrupt) -> Result<i32> {
     let (mut ranks, engine) = Ranks::open(start, &mut particles)?;
     let mut host = Host::Follow(Box::new(engine));
     let end = ranks.step_loop(&mut host, interrupt);
-    ranks.report();
+    ranks.report(host.engine());
     Ok(match end? {
         None => 130,
         Some(StopReason::BoxFull { .. }) => 3,
@@ -299,7 +302,13 @@ impl Ranks {
         let Host::Lead(s, _) = host else {
             return Ok(());
         };
-        let grid = Grid::open_mapped(s.engine().grid().dims(), &path, s.folder().lock())?;
+        let dims = s.engine().grid().dims();
+        if last {
+            // The window's layers are in the file and no longer needed:
+            // let them go before the whole box is mapped.
+            s.engine_mut().set_window(Grid::window(dims, 0, 0)?);
+        }
+        let grid = Grid::open_mapped(dims, &path, s.folder().lock())?;
         let whole = s.engine().with_grid(grid)?;
         let window = s.swap_engine(whole);
         let saved = if written { Ok(()) } else { s.checkpoint() };
@@ -314,7 +323,7 @@ impl Ranks {
 
     /// With `VOXPACK_MPI_REPORT=1`, one line per rank on stderr: its
     /// layers, its traffic and its memory.
-    fn report(&self) {
+    fn report(&self, engine: &Engine) {
         if std::env::var_os("VOXPACK_MPI_REPORT").is_none() {
             return;
         }
@@ -336,9 +345,12 @@ impl Ranks {
                 .find_map(|l| l.strip_prefix(name))
                 .map_or("?".to_string(), |v| v.trim().to_string())
         };
+        let timing = engine.timing();
         eprintln!(
-            "rank {rank}: layers {lo}..{hi} held, {:?} owned; {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI; VmHWM {}, RssAnon {}, RssFile {}",
+            "rank {rank}: layers {lo}..{hi} held, {:?} owned; {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI; {:.3} s stepping, {:.3} s of it sweeping its runs; VmHWM {}, RssAnon {}, RssFile {}",
             self.layout.owned[rank],
+            timing.total,
+            timing.jobs,
             field("VmHWM:"),
             field("RssAnon:"),
             field("RssFile:")

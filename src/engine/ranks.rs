@@ -303,10 +303,13 @@ impl Engine {
             }
         };
         let items: Vec<_> = work.into_iter().zip(results.iter_mut()).collect();
+        let start = std::time::Instant::now();
         match team {
             Some(team) if items.len() > 1 => team.each(items, sweep),
             _ => items.into_iter().for_each(sweep),
         }
+        // On ranks, `jobs` is the time this rank spent sweeping its runs.
+        self.timing.jobs += start.elapsed().as_secs_f64();
         let mut mine = MoveCounts::default();
         let mut bytes = vec![0; COUNTS_BYTES];
         for (counts, changes) in &results {
