@@ -39,6 +39,10 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         slab_limit: args.slabs,
         cache_bytes: args.sprite_cache_mib.saturating_mul(1 << 20),
     };
+    #[cfg(feature = "mpi")]
+    if voxpack::distributed::running() {
+        voxpack::distributed::check(&setup)?;
+    }
     // Under MPI, rank 0's whole box is the mapped box.bits, which every
     // rank writes its layers into (docs/distributed.md).
     #[cfg(feature = "mpi")]

@@ -85,7 +85,7 @@ fn share(message: Option<&Message>) -> Result<Message> {
     crate::engine::Exchange::broadcast(&mut net, 0, &mut bytes);
     STARTED.store(true, std::sync::atomic::Ordering::SeqCst);
     serde_json::from_slice(&bytes)
-        .map_err(|e| Error::value("mpi", format!("rank 0's start message: {e}")))
+        .map_err(|e| Error::corrupt("rank 0's start message", e.to_string()))
 }
 
 /// Rank 0 failed with exit code `code` (its error printed): before its
@@ -98,6 +98,18 @@ pub fn failed(code: i32) {
     let _ = share(Some(&Message::Fail(code)));
 }
 
+/// Refuses what a distributed run cannot do yet: a scene with sleeping
+/// (its change stamps are not exchanged).
+pub fn check(setup: &Setup) -> Result<()> {
+    if setup.scene().sleeping.is_some() {
+        return Err(Error::value(
+            "sleeping",
+            "a distributed run (MPI) does not support [sleeping] yet; run it in one process",
+        ));
+    }
+    Ok(())
+}
+
 /// Rank 0: drives `session` to its end with the other ranks (the
 /// distributed [`crate::run::drive`]).
 pub fn drive(
@@ -106,12 +118,7 @@ pub fn drive(
     progress: &mut dyn Progress,
 ) -> Result<Outcome> {
     let e = session.engine();
-    if e.stamps().is_some() {
-        return Err(Error::value(
-            "sleeping",
-            "a distributed run (MPI) does not support [sleeping] yet; run it in one process",
-        ));
-    }
+    check(e.setup())?;
     let dir = session.dir().to_path_buf();
     // box.bits holds the box of the session's checkpoint, which each rank
     // reads its window from.
@@ -244,7 +251,7 @@ impl Ranks {
                 if panic {
                     panic!("injected fault at step {step}");
                 }
-                return Err(Error::value(
+                return Err(Error::option(
                     "VOXPACK_TEST_FAULT",
                     format!("injected error at step {step}"),
                 ));

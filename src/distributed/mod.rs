@@ -19,6 +19,6 @@ mod layout;
 mod window;
 mod world;
 
-pub use driver::{drive, failed, follow};
+pub use driver::{check, drive, failed, follow};
 pub use layout::Layout;
 pub use world::{abort, finish, launched, rank_and_size, running, start};

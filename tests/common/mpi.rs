@@ -42,7 +42,8 @@ pub fn mpirun(test: &str) -> Option<PathBuf> {
 }
 
 /// `mpirun -np ranks voxpack args`, oversubscribed (more ranks than cores
-/// are fine for correctness), allowed as root, with `env` set.
+/// are fine for correctness), allowed as root, waiting ranks yielding,
+/// with `env` set.
 pub fn command(mpirun: &Path, ranks: usize, args: &[&str], env: &[(&str, &str)]) -> Command {
     let mut c = Command::new(mpirun);
     c.args([

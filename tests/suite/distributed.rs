@@ -50,11 +50,13 @@ fn one_to_four_ranks_give_the_one_process_bits() {
             on_ranks(&mpirun, ranks, threads, &out, &[]),
             LIMIT,
         ));
-        assert!(
-            o.stdout.is_empty() && o.stderr.is_empty(),
-            "-q prints nothing, once per job:\n{}",
-            text(&o)
-        );
+        // -q prints nothing on stdout; a note (more threads than the
+        // cores a rank has here) comes once for the job, not per rank.
+        let err = crate::common::stderr(&o);
+        assert!(o.stdout.is_empty(), "-q: {}", text(&o));
+        for line in err.lines() {
+            assert_eq!(err.matches(line).count(), 1, "once per job:\n{err}");
+        }
         assert_same_results(
             &plain,
             &out,
@@ -218,4 +220,25 @@ fn a_build_without_mpi_refuses_to_run_as_several_ranks() {
         "rank 0 says it, once:\n{all}"
     );
     assert!(!out.join("state.json").exists(), "nothing is run");
+}
+
+#[test]
+fn a_scene_with_sleeping_is_refused_on_ranks_before_anything_is_written() {
+    let Some(mpirun) = mpi::mpirun("a_scene_with_sleeping_is_refused_on_ranks") else {
+        return;
+    };
+    let dir = tempdir();
+    let body = std::fs::read_to_string(scene()).unwrap() + "\n[sleeping]\nafter = 10\ncell = 4\n";
+    let sleepy = crate::common::write_file(dir.path(), "sleepy.toml", body);
+    let out = dir.path().join("out");
+    let args = ["run", s(&sleepy), "--out", s(&out), "-q", "--threads", "1"];
+    let o = mpi::run(command(&mpirun, 2, &args, &[]), LIMIT);
+    let all = text(&o);
+    assert!(!o.status.success(), "{all}");
+    assert_eq!(
+        all.matches("does not support [sleeping]").count(),
+        1,
+        "once:\n{all}"
+    );
+    assert!(!out.exists(), "nothing written:\n{all}");
 }
