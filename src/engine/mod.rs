@@ -13,7 +13,7 @@
 use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
 use crate::error::{Error, Result, Setting};
 use crate::fixed::Fixed;
-use crate::grid::{Dims, Grid, GridView};
+use crate::grid::{Dims, Grid};
 use crate::limits::MAX_THREADS;
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
@@ -29,6 +29,8 @@ mod costs;
 pub(crate) mod kernel;
 pub(crate) mod motion;
 mod pipeline;
+#[cfg(feature = "mpi")]
+mod ranks;
 pub mod saved;
 mod slabs;
 mod sleep;
@@ -40,6 +42,8 @@ mod visit;
 
 pub use cells::Room;
 use kernel::Effects;
+#[cfg(feature = "mpi")]
+pub(crate) use ranks::Exchange;
 pub use saved::EngineState;
 pub use sleep::Stamps;
 use team::Team;
@@ -422,7 +426,8 @@ impl Engine {
                 span(1, dims.ny, dims.periodic_y),
             );
             let z = dims.nz as i64 - hi[2];
-            let mut view = GridView::new(dims, 0, self.grid.words_mut());
+            // The whole box, or a rank's window holding the top layers.
+            let mut view = self.grid.view();
             let mut spot = None;
             for _ in 0..self.setup.scene().insertion.attempts {
                 let x = sx.0 + below(&mut rng, sx.1) as i64;

@@ -25,8 +25,8 @@ pub struct StepBuffers {
     skip: Vec<bool>,
     scratch: cells::Scratch,
     /// The table in the decomposition's order, and the moved flags.
-    gathered: Vec<Particle>,
-    moved: Vec<bool>,
+    pub(super) gathered: Vec<Particle>,
+    pub(super) moved: Vec<bool>,
 }
 
 impl Engine {
@@ -34,34 +34,8 @@ impl Engine {
     /// serially those that fit no job.
     pub(super) fn sweep(&mut self, team: Option<&Team>) {
         let dims = self.grid.dims();
-        // Particles enter falling.
-        let words = self.particles.len().div_ceil(64);
-        if self.falling.len() < words {
-            self.falling.resize_with(words, || AtomicU64::new(!0));
-        }
         let mut b = std::mem::take(&mut self.step_buffers);
-        b.skip.clear();
-        b.skip.resize(self.particles.len(), false);
-        // Sleepers make no trial. A shaking box wakes everyone.
-        if let Some(stamps) = &self.stamps
-            && !self.shaking()
-        {
-            self.moves.slept +=
-                stamps.mark_sleepers(&self.particles, &self.catalog, self.step, &mut b.skip, team);
-        }
-        let d = cells::decompose(
-            &self.particles,
-            &b.skip,
-            &self.catalog,
-            dims,
-            self.slab_limit,
-            &mut b.scratch,
-        );
-        b.gathered.clear();
-        b.gathered
-            .extend(d.order.iter().map(|&i| self.particles[i as usize]));
-        b.moved.clear();
-        b.moved.resize(d.order.len(), false);
+        let d = self.decompose_step(team, &mut b);
         let jobs = d.remainder.start;
         let counts = self.phases(team, &d, &mut b.gathered[..jobs], &mut b.moved[..jobs]);
         self.moves += counts;
@@ -78,10 +52,54 @@ impl Engine {
         );
         counts.serial = counts.trials;
         self.moves += counts;
+        self.scatter(&d, &b);
+        self.step_buffers = b;
+    }
+
+    /// The step's decomposition, with the table gathered in its order into
+    /// `b.gathered` and `b.moved` all clear (a distributed rank's step,
+    /// `engine/ranks.rs`, starts the same way).
+    pub(super) fn decompose_step(
+        &mut self,
+        team: Option<&Team>,
+        b: &mut StepBuffers,
+    ) -> Decomposition {
+        // Particles enter falling.
+        let words = self.particles.len().div_ceil(64);
+        if self.falling.len() < words {
+            self.falling.resize_with(words, || AtomicU64::new(!0));
+        }
+        b.skip.clear();
+        b.skip.resize(self.particles.len(), false);
+        // Sleepers make no trial. A shaking box wakes everyone.
+        if let Some(stamps) = &self.stamps
+            && !self.shaking()
+        {
+            self.moves.slept +=
+                stamps.mark_sleepers(&self.particles, &self.catalog, self.step, &mut b.skip, team);
+        }
+        let d = cells::decompose(
+            &self.particles,
+            &b.skip,
+            &self.catalog,
+            self.grid.dims(),
+            self.slab_limit,
+            &mut b.scratch,
+        );
+        b.gathered.clear();
+        b.gathered
+            .extend(d.order.iter().map(|&i| self.particles[i as usize]));
+        b.moved.clear();
+        b.moved.resize(d.order.len(), false);
+        d
+    }
+
+    /// Puts the swept particles of `b.gathered` back in their places of
+    /// the table.
+    pub(super) fn scatter(&mut self, d: &Decomposition, b: &StepBuffers) {
         for (&i, p) in d.order.iter().zip(&b.gathered) {
             self.particles[i as usize] = *p;
         }
-        self.step_buffers = b;
     }
 
     /// The phases of `d` on `team` (or this thread), pipelined; the moves

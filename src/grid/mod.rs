@@ -94,10 +94,13 @@ enum Store {
     Mapped(MappedWords),
 }
 
-/// The whole box.
+/// The whole box, or (for a rank of a distributed run) a window of its
+/// whole layers from `z0` on.
 pub struct Grid {
     dims: Dims,
     store: Store,
+    /// First layer held: 0 for the whole box.
+    z0: u32,
 }
 
 impl Grid {
@@ -125,7 +128,7 @@ impl Grid {
                 Store::Mapped(MappedWords::create(path, words, lock)?)
             }
         };
-        Ok(Grid { dims, store })
+        Ok(Grid { dims, store, z0: 0 })
     }
 
     /// An empty in-memory box.
@@ -133,6 +136,7 @@ impl Grid {
         Grid {
             dims,
             store: Store::Memory(vec![0; dims.total_words()]),
+            z0: 0,
         }
     }
 
@@ -145,6 +149,7 @@ impl Grid {
         Ok(Grid {
             dims,
             store: Store::Mapped(store),
+            z0: 0,
         })
     }
 
@@ -158,11 +163,35 @@ impl Grid {
         Ok(Grid {
             dims,
             store: Store::Mapped(store),
+            z0: 0,
+        })
+    }
+
+    /// An empty in-memory window of the box's layers `[z0, z1)`: its words
+    /// are those layers only, and its views address them by absolute z.
+    pub fn window(dims: Dims, z0: u32, z1: u32) -> Result<Grid> {
+        debug_assert!(z0 <= z1 && z1 <= dims.nz);
+        let words = (z1 - z0) as usize * dims.layer_words();
+        let mut v = Vec::new();
+        v.try_reserve_exact(words).map_err(|_| Error::TooLarge {
+            bytes: words as u64 * 8,
+            message: "memory allocation failed for this rank's layers".into(),
+        })?;
+        v.resize(words, 0);
+        Ok(Grid {
+            dims,
+            store: Store::Memory(v),
+            z0,
         })
     }
 
     pub fn dims(&self) -> Dims {
         self.dims
+    }
+
+    /// First layer held (0 unless a [`Grid::window`]).
+    pub fn z0(&self) -> u32 {
+        self.z0
     }
 
     /// Whether the words are memory-mapped.
@@ -186,19 +215,19 @@ impl Grid {
 
     /// A view of the whole box.
     pub fn view(&mut self) -> GridView<'_> {
-        let dims = self.dims;
-        GridView::new(dims, 0, self.words_mut())
+        let (dims, z0) = (self.dims, self.z0);
+        GridView::new(dims, z0, self.words_mut())
     }
 
     /// Whether voxel (x, y, z) is solid.
     pub fn get(&self, x: u32, y: u32, z: u32) -> bool {
-        let (w, b) = self.dims.locate(x, y, z);
+        let (w, b) = self.dims.locate(x, y, z - self.z0);
         self.words()[w] >> b & 1 == 1
     }
 
     /// Sets voxel (x, y, z) solid or void.
     pub fn put(&mut self, x: u32, y: u32, z: u32, solid: bool) {
-        let (w, b) = self.dims.locate(x, y, z);
+        let (w, b) = self.dims.locate(x, y, z - self.z0);
         let word = &mut self.words_mut()[w];
         if solid {
             *word |= 1 << b;
@@ -241,9 +270,10 @@ pub struct GridView<'a> {
 enum Window<'a> {
     /// Whole layers `z0..z1`, one after the other, owned.
     Layers(&'a mut [u64]),
-    /// The whole box from layer 0 as atomic words, of which the view may
-    /// touch rows `y0..y1` of layers `z0..z1`.
+    /// The box from layer `base` on (0: the whole box) as atomic words, of
+    /// which the view may touch rows `y0..y1` of layers `z0..z1`.
     Shared {
+        base: u32,
         y0: u32,
         y1: u32,
         words: &'a [AtomicU64],
@@ -271,17 +301,35 @@ impl<'a> GridView<'a> {
     /// must touch disjoint words for the result not to depend on timing.
     pub fn shared(
         dims: Dims,
+        layers: (u32, u32),
+        rows: (u32, u32),
+        words: &'a [AtomicU64],
+    ) -> GridView<'a> {
+        GridView::shared_from(dims, 0, layers, rows, words)
+    }
+
+    /// [`GridView::shared`] over words that hold the layers from `base` on
+    /// (a rank's window of the box, [`Grid::window`]).
+    pub fn shared_from(
+        dims: Dims,
+        base: u32,
         (z0, z1): (u32, u32),
         (y0, y1): (u32, u32),
         words: &'a [AtomicU64],
     ) -> GridView<'a> {
-        assert!(z0 <= z1 && z1 as usize * dims.layer_words() <= words.len());
+        assert!(base <= z0 && z0 <= z1);
+        assert!((z1 - base) as usize * dims.layer_words() <= words.len());
         assert!(y0 < y1 && y1 <= dims.ny);
         GridView {
             dims,
             z0,
             z1,
-            words: Window::Shared { y0, y1, words },
+            words: Window::Shared {
+                base,
+                y0,
+                y1,
+                words,
+            },
         }
     }
 
@@ -379,14 +427,19 @@ impl<'a> GridView<'a> {
                 debug_assert!(inside_z);
                 visit_words::<WRITE>(d, self.z0, &mut **words, segs, origin, bits_of, f)
             }
-            Window::Shared { y0, y1, words } => {
+            Window::Shared {
+                base,
+                y0,
+                y1,
+                words,
+            } => {
                 assert!(inside_z, "a job's particle reaches past its layers");
                 let whole = (*y0, *y1) == (0, d.ny);
                 assert!(
                     whole || (oy + segs.lo[1] >= *y0 as i64 && oy + segs.hi[1] <= *y1 as i64),
                     "a strip's particle reaches past its rows"
                 );
-                visit_words::<WRITE>(d, 0, *words, segs, origin, bits_of, f)
+                visit_words::<WRITE>(d, *base, *words, segs, origin, bits_of, f)
             }
         }
     }
