@@ -34,6 +34,94 @@ pub struct Sprite {
     /// void to solid (leading) and solid to void (trailing), so that an
     /// accepted move updates the box in one pass.
     pub change: Vec<SegList>,
+    /// The change list per direction index again, each segment with its
+    /// leading voxels beside it, so that one pass tests and flips a move
+    /// (see [`StepList`]).
+    pub step: Vec<StepList>,
+}
+
+/// One segment of a [`StepList`]: the voxels of one row that a move flips
+/// (`change`), and the leading ones among them (`lead`, a subset), both as
+/// masks whose bit 0 is at x offset `x` from the origin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepSeg {
+    pub lead: u64,
+    pub change: u64,
+    /// Word offset of the row in a box without wrapping (as [`Seg::row_off`]).
+    pub row_off: i64,
+    pub x: i32,
+    pub dy: i16,
+    pub dz: i16,
+}
+
+/// The voxels one move flips, as segments that carry the leading voxels
+/// they hold: the first `leading` segments hold some, farthest ahead in
+/// the direction of the move first (where a trial collides, it most often
+/// does so there); the rest hold trailing voxels only. A move is then one
+/// pass: test a segment's leading voxels, flip its changed ones, next;
+/// undone by flipping the ones passed again when a later one collides
+/// (`crate::engine::motion::try_shell_move`).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct StepList {
+    pub segs: Vec<StepSeg>,
+    pub leading: usize,
+}
+
+impl StepList {
+    /// The list of the move `d` of `map` (extent `e`), from its change list.
+    fn build(change: &SegList, d: [i64; 3], e: [i64; 3], map: &VoxelMap) -> StepList {
+        let lead_at =
+            |i: i64, j: i64, k: i64| map.get(i - d[0], j - d[1], k - d[2]) && !map.get(i, j, k);
+        let mut segs: Vec<StepSeg> = change
+            .segs
+            .iter()
+            .map(|c| {
+                let (j, k) = (c.dy as i64, c.dz as i64);
+                let lead = (0..64)
+                    .filter(|&b| c.bits >> b & 1 == 1 && lead_at(c.x as i64 + b, j, k))
+                    .fold(0u64, |m, b| m | 1 << b);
+                StepSeg {
+                    lead,
+                    change: c.bits,
+                    row_off: c.row_off,
+                    x: c.x,
+                    dy: c.dy,
+                    dz: c.dz,
+                }
+            })
+            .collect();
+        // Leading segments first, farthest ahead first (as `Seg`s of their
+        // leading voxels: the order `SegList::order_farthest_ahead` gives).
+        segs.sort_by_key(|s| (s.lead == 0, ahead_key(s, d, e)));
+        let leading = segs.iter().filter(|s| s.lead != 0).count();
+        StepList { segs, leading }
+    }
+
+    /// Voxels flipped (leading and trailing).
+    pub fn voxels(&self) -> u64 {
+        self.segs.iter().map(|s| s.change.count_ones() as u64).sum()
+    }
+}
+
+/// How far behind the front of the move `d` the leading voxels of `s` lie
+/// (twice the offset from the centre of a sprite of extent `e`, negated,
+/// so that sorting by it puts the farthest ahead first); 0 for none.
+fn ahead_key(s: &StepSeg, d: [i64; 3], e: [i64; 3]) -> i64 {
+    if s.lead == 0 {
+        return 0;
+    }
+    let x = s.x as i64
+        + if d[0] > 0 {
+            63 - s.lead.leading_zeros() as i64
+        } else {
+            s.lead.trailing_zeros() as i64
+        };
+    let off = [
+        2 * x + 1 - e[0],
+        2 * s.dy as i64 + 1 - e[1],
+        2 * s.dz as i64 + 1 - e[2],
+    ];
+    -(d[0] * off[0] + d[1] * off[1] + d[2] * off[2])
 }
 
 impl Sprite {
@@ -44,12 +132,14 @@ impl Sprite {
         let mut lead = Vec::with_capacity(27);
         let mut trail = Vec::with_capacity(27);
         let mut change = Vec::with_capacity(27);
+        let mut step = Vec::with_capacity(27);
         for idx in 0..27i64 {
             let d = [idx / 9 - 1, idx / 3 % 3 - 1, idx % 3 - 1];
             if d == [0, 0, 0] {
                 lead.push(SegList::default());
                 trail.push(SegList::default());
                 change.push(SegList::default());
+                step.push(StepList::default());
                 continue;
             }
             let (lo, hi) = ([-1; 3], [e[0] + 1, e[1] + 1, e[2] + 1]);
@@ -61,9 +151,9 @@ impl Sprite {
             trail.push(SegList::build(dims, lo, hi, |i, j, k| {
                 map.get(i, j, k) && !moved(i, j, k)
             }));
-            change.push(SegList::build(dims, lo, hi, |i, j, k| {
-                map.get(i, j, k) != moved(i, j, k)
-            }));
+            let flips = SegList::build(dims, lo, hi, |i, j, k| map.get(i, j, k) != moved(i, j, k));
+            step.push(StepList::build(&flips, d, e, map));
+            change.push(flips);
         }
         Sprite {
             extent: map.extent(),
@@ -73,6 +163,7 @@ impl Sprite {
             lead,
             trail,
             change,
+            step,
         }
     }
 
@@ -93,6 +184,7 @@ impl Sprite {
             lead: Vec::new(),
             trail: Vec::new(),
             change: Vec::new(),
+            step: Vec::new(),
         }
     }
 
@@ -144,6 +236,7 @@ impl Sprite {
             lead: Vec::new(),
             trail: Vec::new(),
             change: Vec::new(),
+            step: Vec::new(),
         }
     }
 
@@ -161,7 +254,8 @@ impl Sprite {
             .chain(&self.trail)
             .chain(&self.change)
             .chain(std::iter::once(&self.full));
-        lists.map(|l| l.segs.len() * seg).sum()
+        let steps: usize = self.step.iter().map(|l| l.segs.len()).sum();
+        lists.map(|l| l.segs.len() * seg).sum::<usize>() + steps * std::mem::size_of::<StepSeg>()
     }
 }
 
@@ -201,6 +295,15 @@ mod tests {
                     2 * s.lead[idx].voxels(),
                     "{spec:?} {idx}"
                 );
+                // The step list flips the change list's voxels and tests
+                // exactly the leading shell's.
+                let step = &s.step[idx];
+                assert_eq!(step.voxels(), s.change[idx].voxels(), "{spec:?} {idx}");
+                let lead: u64 = step.segs.iter().map(|g| g.lead.count_ones() as u64).sum();
+                assert_eq!(lead, s.lead[idx].voxels(), "{spec:?} {idx}");
+                assert!(step.segs.iter().all(|g| g.lead & !g.change == 0));
+                assert!(step.segs[..step.leading].iter().all(|g| g.lead != 0));
+                assert!(step.segs[step.leading..].iter().all(|g| g.lead == 0));
             }
         }
     }

@@ -12,8 +12,10 @@
 //! neither.
 
 use super::MoveCounts;
+use super::hints::Hints;
 use super::motion::{
-    MoveRule, try_naive_move, try_shell_move, try_turn_move, try_turn_move_redrawing,
+    MoveRule, try_naive_move, try_shell_move_eager, try_shell_move_hinted, try_turn_move,
+    try_turn_move_redrawing,
 };
 use super::slabs;
 use super::sleep::Stamps;
@@ -22,7 +24,6 @@ use crate::catalog::Catalog;
 use crate::grid::GridView;
 use crate::particle::Particle;
 use crate::rng::{entry_stream, stream};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The effects the sweep kernel is compiled for, a set of flags
 /// (`Engine::effects` gives a scene's). `turn` must be set when
@@ -46,12 +47,10 @@ pub struct SweepContext<'a> {
     pub step: u64,
     /// The stamp grid, when sleeping is on.
     pub stamps: Option<&'a Stamps>,
-    /// Per particle id, one bit: whether its last trial was accepted, a
-    /// hint that picks the cheaper of two equivalent ways to try a turning
-    /// particle's move. It never changes an outcome; ids beyond it count as
-    /// settled. Bits, not bytes, so that the hints of a million particles
-    /// stay in the cache.
-    pub falling: &'a [AtomicU64],
+    /// What the sweep remembers of each particle's last trials: hints that
+    /// pick the cheaper of equivalent ways to try a move, never changing an
+    /// outcome (see `super::hints`).
+    pub hints: &'a Hints,
 }
 
 impl<'a> SweepContext<'a> {
@@ -60,7 +59,7 @@ impl<'a> SweepContext<'a> {
     pub(super) fn of(
         catalog: &'a Catalog,
         stamps: &'a Option<Stamps>,
-        falling: &'a [AtomicU64],
+        hints: &'a Hints,
         rule: MoveRule,
         step: u64,
     ) -> Self {
@@ -69,7 +68,7 @@ impl<'a> SweepContext<'a> {
             rule,
             step,
             stamps: stamps.as_ref(),
-            falling,
+            hints,
         }
     }
 }
@@ -122,7 +121,7 @@ fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
         rule,
         step,
         stamps,
-        falling,
+        hints,
     } = cx;
     let (z0, z1, nz) = (view.z0(), view.z1(), view.dims().nz);
     let mut counts = MoveCounts::default();
@@ -139,8 +138,12 @@ fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
         let before = *p;
         let sprite = catalog.get(p.species, p.orient);
         let turning = if TURN { catalog.rule(p.species) } else { None };
+        // Two ways to the same outcome: the cheaper one for a particle
+        // that moved last time, the other for one that did not.
+        let was_falling = hints.was_falling(p.id);
         let accepted = match turning {
-            None => try_shell_move(view, sprite, p, d),
+            None if was_falling => try_shell_move_eager(view, sprite, p, d),
+            None => try_shell_move_hinted(view, sprite, p, d, hints),
             Some(turn) => {
                 // Only limits need the entry orientation (and its trigonometry).
                 let initial = if turn.is_limited() {
@@ -148,12 +151,8 @@ fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
                 } else {
                     p.orient
                 };
-                // Two ways to the same outcome: the cheaper one for a
-                // particle that moved last time, the other for one that
-                // did not (see `super::motion::try_turn_move_redrawing`).
-                let (hint, bit) = (falling.get(p.id as usize / 64), 1u64 << (p.id % 64));
-                let was_falling = hint.is_some_and(|h| h.load(Ordering::Relaxed) & bit != 0);
-                let accepted = match turn.draw(p.orient, initial, &mut rng) {
+                // See `super::motion::try_turn_move_redrawing`.
+                match turn.draw(p.orient, initial, &mut rng) {
                     Some(o) => {
                         let turned = catalog.get(p.species, o);
                         // An orientation at which the digitised shape
@@ -167,21 +166,10 @@ fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
                     }
                     None if was_falling => try_naive_move(view, sprite, p, d),
                     None => try_turn_move(view, sprite, sprite, p, d, p.orient),
-                };
-                // Another slab's particle may share the word: set or clear
-                // the bit atomically, and only when it changes.
-                if let Some(h) = hint
-                    && accepted != was_falling
-                {
-                    if accepted {
-                        h.fetch_or(bit, Ordering::Relaxed);
-                    } else {
-                        h.fetch_and(!bit, Ordering::Relaxed);
-                    }
                 }
-                accepted
             }
         };
+        hints.set_falling(p.id, was_falling, accepted);
         counts.accepted += accepted as u64;
         if SLEEP
             && accepted

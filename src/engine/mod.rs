@@ -24,6 +24,7 @@ use motion::MoveRule;
 
 mod box_sums;
 mod costs;
+mod hints;
 pub(crate) mod kernel;
 pub(crate) mod motion;
 mod pipeline;
@@ -127,10 +128,9 @@ pub struct Engine {
     sorter: sort::SweepSorter,
     /// The change stamps, when the scene asks for sleeping.
     stamps: Option<Stamps>,
-    /// Per particle id, a bit: whether its last trial was accepted (a hint
-    /// of the sweep, see [`kernel::SweepContext`]; not saved: it never changes a
-    /// result).
-    falling: Vec<std::sync::atomic::AtomicU64>,
+    /// What the sweep remembers of each particle's last trials (see
+    /// `engine/hints.rs`; not saved: it never changes a result).
+    hints: hints::Hints,
     /// The seconds each slab job of phases A and B took in the last step:
     /// a scheduling hint only, never part of the result.
     job_costs: [costs::JobCosts; 2],
@@ -210,7 +210,7 @@ impl Engine {
             ignore_settled: false,
             sorter: sort::SweepSorter::default(),
             stamps,
-            falling: Vec::new(),
+            hints: hints::Hints::default(),
             job_costs: Default::default(),
             step_buffers: (Vec::new(), Vec::new()),
             box_sums: box_sums::BoxSums::new(dims),

@@ -5,10 +5,11 @@
 //! becomes 0. A trial that would put any voxel into another particle, a
 //! wall, the floor or past the top of the box is rejected.
 
-use crate::grid::{Dims, GridView, SegList};
+use super::hints::Hints;
+use crate::grid::{Dims, GridView, Seg, SegList};
 use crate::particle::Particle;
 use crate::rng::{stream, unit_f64};
-use crate::sprite::{Sprite, direction_index};
+use crate::sprite::{Sprite, StepList, StepSeg, direction_index};
 use rand_xoshiro::rand_core::Rng;
 
 /// The parameters of the reference rule.
@@ -96,6 +97,142 @@ pub fn try_shell_move(view: &mut GridView, sprite: &Sprite, p: &mut Particle, d:
     view.flip(&sprite.change[dir], origin);
     p.pos = new.map(|v| v as i32);
     true
+}
+
+/// [`try_shell_move`] in one pass, with the same outcome and the same box
+/// after it: each segment of the move's [`StepList`] has its leading
+/// voxels tested and its changed voxels flipped before the next is looked
+/// at; a collision flips the segments passed back. An accepted move so
+/// walks the rows it changes once instead of testing the leading shell and
+/// then flipping both shells (250 segments instead of 157 + 250 for a
+/// diagonal move of a sphere of d = 17), a rejected one walks twice what
+/// it tested: the cheaper of the two for a particle that moved last time
+/// (falling), the dearer for a settled one. A move that wraps a periodic
+/// axis takes [`try_shell_move`].
+#[inline]
+pub fn try_shell_move_eager(
+    view: &mut GridView,
+    sprite: &Sprite,
+    p: &mut Particle,
+    d: [i64; 3],
+) -> bool {
+    let origin = p.origin();
+    let Some(new) = moved_origin(&view.dims(), &sprite.full, origin, d) else {
+        return false;
+    };
+    let dir = direction_index(d);
+    let (from, to) = touched(sprite, d);
+    let Some((words, base)) = view.unwrapped(from, to, origin) else {
+        return try_shell_move(view, sprite, p, d);
+    };
+    if !step_in_one_pass(words, base, origin[0], &sprite.step[dir]) {
+        return false;
+    }
+    p.pos = new.map(|v| v as i32);
+    true
+}
+
+/// Tests and flips the segments of `list` at row index `base` and x anchor
+/// `ox` one by one (see [`try_shell_move_eager`]); on a collision flips
+/// back those passed and returns false.
+#[inline]
+fn step_in_one_pass(words: &mut [u64], base: i64, ox: i64, list: &StepList) -> bool {
+    let (leading, trailing) = list.segs.split_at(list.leading);
+    for (k, s) in leading.iter().enumerate() {
+        let (i, lo, hi) = place(base, ox, s.row_off, s.x, s.lead);
+        if words[i] & lo != 0 || (hi != 0 && words[i + 1] & hi != 0) {
+            for s in &leading[..k] {
+                flip_step_seg(words, base, ox, s);
+            }
+            return false;
+        }
+        flip_step_seg(words, base, ox, s);
+    }
+    for s in trailing {
+        flip_step_seg(words, base, ox, s);
+    }
+    true
+}
+
+/// [`try_shell_move`] for particle `p` with the segment that blocked its
+/// last trial of this move tested first ([`Hints`]), and the segment that
+/// blocks this one remembered: the same outcome and the same box after it.
+/// A move that wraps a periodic axis takes [`try_shell_move`].
+#[inline]
+pub fn try_shell_move_hinted(
+    view: &mut GridView,
+    sprite: &Sprite,
+    p: &mut Particle,
+    d: [i64; 3],
+    hints: &Hints,
+) -> bool {
+    let origin = p.origin();
+    let Some(new) = moved_origin(&view.dims(), &sprite.full, origin, d) else {
+        return false;
+    };
+    let dir = direction_index(d);
+    let (from, to) = touched(sprite, d);
+    let Some((words, base)) = view.unwrapped(from, to, origin) else {
+        return try_shell_move(view, sprite, p, d);
+    };
+    let lead = &sprite.lead[dir].segs;
+    let ox = origin[0];
+    if let Some(s) = hints.blocker(p.id, d).and_then(|k| lead.get(k))
+        && seg_hits(words, base, ox, s)
+    {
+        return false;
+    }
+    if let Some(k) = lead.iter().position(|s| seg_hits(words, base, ox, s)) {
+        hints.set_blocker(p.id, d, k);
+        return false;
+    }
+    for s in &sprite.step[dir].segs {
+        flip_step_seg(words, base, ox, s);
+    }
+    p.pos = new.map(|v| v as i32);
+    true
+}
+
+/// The voxels a move by `d` of `sprite` touches, from its anchor: the
+/// footprint at both places.
+#[inline]
+fn touched(sprite: &Sprite, d: [i64; 3]) -> ([i64; 3], [i64; 3]) {
+    let (lo, hi) = (sprite.full.lo, sprite.full.hi);
+    (
+        std::array::from_fn(|a| lo[a] + d[a].min(0)),
+        std::array::from_fn(|a| hi[a] + d[a].max(0)),
+    )
+}
+
+/// The word index of `bits` of a segment at x offset `x` and row offset
+/// `row_off`, placed at row index `base` and x anchor `ox`, and the two
+/// words' parts of it (the second 0 when nothing spills).
+#[inline(always)]
+fn place(base: i64, ox: i64, row_off: i64, x: i32, bits: u64) -> (usize, u64, u64) {
+    let x = ox + x as i64;
+    let sh = (x & 63) as u32;
+    (
+        (base + row_off + (x >> 6)) as usize,
+        bits << sh,
+        (bits >> 1) >> (63 - sh),
+    )
+}
+
+/// Whether a voxel of segment `s` is solid (unwrapped placement).
+#[inline(always)]
+fn seg_hits(words: &[u64], base: i64, ox: i64, s: &Seg) -> bool {
+    let (i, lo, hi) = place(base, ox, s.row_off, s.x, s.bits);
+    words[i] & lo != 0 || (hi != 0 && words[i + 1] & hi != 0)
+}
+
+/// Flips the changed voxels of `s` (unwrapped placement).
+#[inline(always)]
+fn flip_step_seg(words: &mut [u64], base: i64, ox: i64, s: &StepSeg) {
+    let (i, lo, hi) = place(base, ox, s.row_off, s.x, s.change);
+    words[i] ^= lo;
+    if hi != 0 {
+        words[i + 1] ^= hi;
+    }
 }
 
 /// The reference the shell move must equal: remove the particle, test its
@@ -249,5 +386,93 @@ mod tests {
             moved_origin(&periodic, c, [0, 36, 5], [-1, 1, 0]),
             Some([99, 0, 5])
         );
+    }
+
+    /// A box of `dims` with random solid voxels at density `fill`, and a
+    /// particle of `sprite` drawn at a random place that fits.
+    fn cluttered(dims: Dims, sprite: &Sprite, fill: f64, seed: u64) -> (Vec<u64>, Particle) {
+        use crate::rng::{below, unit_f64};
+        let mut rng = stream(seed, 0, 0);
+        let mut words = vec![0u64; dims.total_words()];
+        for z in 0..dims.nz {
+            for y in 0..dims.ny {
+                for x in 0..dims.nx {
+                    if unit_f64(&mut rng) < fill {
+                        let (w, b) = dims.locate(x, y, z);
+                        words[w] |= 1 << b;
+                    }
+                }
+            }
+        }
+        let e = sprite.extent;
+        let mut at = |n: u32, e: u32| below(&mut rng, (n - e + 1) as u64) as i32;
+        let pos = [at(dims.nx, e[0]), at(dims.ny, e[1]), at(dims.nz, e[2])];
+        let p = Particle {
+            id: 3,
+            species: 0,
+            orient: 0,
+            pos,
+        };
+        let mut view = GridView::new(dims, 0, &mut words);
+        view.erase(&sprite.full, p.origin());
+        view.draw(&sprite.full, p.origin());
+        (words, p)
+    }
+
+    #[test]
+    fn one_pass_and_hinted_moves_equal_the_shell_move() {
+        let spec = crate::shape::ShapeSpec::Sphere { diameter: 9.0 };
+        let mut hints = Hints::default();
+        hints.grow(4);
+        let (mut accepted, mut rejected) = (0, 0);
+        for (k, periodic) in [false, true].into_iter().enumerate() {
+            // Wide enough that rows span two words; periodic boxes wrap.
+            let dims = Dims::new(70, 14, 16, periodic, periodic);
+            let sprite = Sprite::new(&spec.voxelise(), &dims);
+            for trial in 0..400u64 {
+                let fill = [0.0, 0.002, 0.01, 0.05][trial as usize % 4];
+                let (words, p) = cluttered(dims, &sprite, fill, 100 * k as u64 + trial);
+                let d = MoveRule {
+                    seed: trial,
+                    rebound: 0.5,
+                    kick: 0.0,
+                }
+                .draw(3, trial);
+                let mut reference = (words.clone(), p);
+                let ok = try_shell_move(
+                    &mut GridView::new(dims, 0, &mut reference.0),
+                    &sprite,
+                    &mut reference.1,
+                    d,
+                );
+                let mut eager = (words.clone(), p);
+                let ok_eager = try_shell_move_eager(
+                    &mut GridView::new(dims, 0, &mut eager.0),
+                    &sprite,
+                    &mut eager.1,
+                    d,
+                );
+                // Twice: with whatever the hints hold, then with what the
+                // first trial left in them.
+                for _ in 0..2 {
+                    let mut hinted = (words.clone(), p);
+                    let ok_hinted = try_shell_move_hinted(
+                        &mut GridView::new(dims, 0, &mut hinted.0),
+                        &sprite,
+                        &mut hinted.1,
+                        d,
+                        &hints,
+                    );
+                    assert_eq!((ok_hinted, &hinted), (ok, &reference), "{trial} {d:?}");
+                }
+                assert_eq!((ok_eager, &eager), (ok, &reference), "{trial} {d:?}");
+                if ok {
+                    accepted += 1;
+                } else {
+                    rejected += 1;
+                }
+            }
+        }
+        assert!(accepted > 100 && rejected > 100, "{accepted} {rejected}");
     }
 }

@@ -12,18 +12,13 @@ use super::team::Team;
 use super::{Engine, MoveCounts};
 use crate::grid::GridView;
 use crate::particle::Particle;
-use std::sync::atomic::AtomicU64;
 
 impl Engine {
     /// Every particle tries one move: phase A's slabs, phase B's slabs, then
     /// serially those that fit neither.
     pub(super) fn sweep(&mut self, team: Option<&Team>) {
         let dims = self.grid.dims();
-        // Particles enter falling.
-        let words = self.particles.len().div_ceil(64);
-        if self.falling.len() < words {
-            self.falling.resize_with(words, || AtomicU64::new(!0));
-        }
+        self.hints.grow(self.particles.len());
         let plan: SlabPlan = slabs::plan(&self.particles, &self.catalog, dims.nz, self.slab_limit);
         // Heights at the start of the step, sorted: they cut the particle
         // table into the slabs' ranges in both phases.
@@ -53,7 +48,7 @@ impl Engine {
             }
         }
         let (effects, rule) = (self.effects(), self.rule_at(self.step));
-        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
+        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.hints, rule, self.step);
         let mut view = GridView::new(dims, 0, self.grid.words_mut());
         let mut counts = sweep_slab(effects, &mut view, &mut self.particles, &mut moved, cx);
         counts.serial = counts.trials;
@@ -83,7 +78,7 @@ impl Engine {
             })
             .collect();
         let order = self.job_costs[0].longest_first(borders, &sizes);
-        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
+        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.hints, rule, self.step);
         let start = std::time::Instant::now();
         let (counts, seconds) = super::pipeline::sweep_pipelined(
             team,
@@ -132,7 +127,7 @@ impl Engine {
             (words, particles, flags, first) = (w_rest, p_rest, f_rest, end);
             jobs.push((GridView::new(dims, borders[k], w), p, f));
         }
-        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
+        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.hints, rule, self.step);
         let run = |(mut view, ps, flags): (GridView, &mut [Particle], &mut [bool])| {
             sweep_slab(effects, &mut view, ps, flags, cx)
         };

@@ -251,6 +251,30 @@ impl<'a> GridView<'a> {
         self.z0 + (self.words.len() / self.dims.layer_words()) as u32
     }
 
+    /// The view's words and the index of the word of offset 0 of the row
+    /// of `origin`, when voxels `lo..hi` from `origin` stay inside the box
+    /// on x and y (no wrapping) and inside the view's layers; `None`
+    /// otherwise. The seam for a pass over segments of another kind than
+    /// [`SegList`]'s (the one-pass move of `engine::motion`).
+    #[inline]
+    pub fn unwrapped(
+        &mut self,
+        lo: [i64; 3],
+        hi: [i64; 3],
+        origin: [i64; 3],
+    ) -> Option<(&mut [u64], i64)> {
+        let d = self.dims;
+        let [ox, oy, oz] = origin;
+        let inside = ox + lo[0] >= 0
+            && ox + hi[0] <= d.nx as i64
+            && oy + lo[1] >= 0
+            && oy + hi[1] <= d.ny as i64
+            && oz + lo[2] >= self.z0 as i64
+            && oz + hi[2] <= self.z1() as i64;
+        let base = ((oz - self.z0 as i64) * d.ny as i64 + oy) * d.wpr as i64;
+        inside.then_some((&mut *self.words, base))
+    }
+
     /// Whether any voxel of `segs` placed at `origin` is solid.
     #[inline]
     pub fn hits(&mut self, segs: &SegList, origin: [i64; 3]) -> bool {

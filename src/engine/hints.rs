@@ -1,0 +1,168 @@
+//! What the sweep remembers of each particle's last trials, to try its
+//! next one faster: whether its last trial was accepted (it is falling:
+//! the one-pass move suits it), and for each of the twelve moves of the
+//! rule (±1 on x and y, −1, 0 or +1 on z) which segment of its leading
+//! shell blocked the last trial that way.
+//!
+//! A hint never changes an outcome, only which equivalent test runs first:
+//! a blocking segment is tested again before the whole shell (in a settled
+//! bed what blocked a move last time mostly still does, and one segment
+//! then rejects the trial instead of a scan of about 24), and any segment
+//! found void sends the trial on to the full test. So hints are not saved
+//! with a checkpoint, and a stale one (another thread's particle sharing a
+//! word, a resumed run starting without them) costs time only. They are
+//! kept per particle id, read and written only while that particle makes
+//! its trial, by the job that moves it.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Moves of the rule with a memory slot: x and y ±1, z −1, 0 or +1.
+const SLOTS: usize = 12;
+/// The blocking segments of one particle: twelve 16-bit indices in three
+/// words.
+const WORDS_PER_PARTICLE: usize = SLOTS.div_ceil(4);
+/// No segment remembered.
+const NONE: u16 = u16::MAX;
+
+/// The sweep's hints for every particle id.
+#[derive(Debug, Default)]
+pub struct Hints {
+    /// One bit per id: whether its last trial was accepted.
+    falling: Vec<AtomicU64>,
+    /// Per id, the blocking segment of each move (see [`slot`]).
+    blockers: Vec<AtomicU64>,
+}
+
+impl Hints {
+    /// Room for ids below `particles`; new ones enter falling, with no
+    /// blocking segment known.
+    pub fn grow(&mut self, particles: usize) {
+        let words = particles.div_ceil(64);
+        if self.falling.len() < words {
+            self.falling.resize_with(words, || AtomicU64::new(!0));
+        }
+        let slots = particles * WORDS_PER_PARTICLE;
+        if self.blockers.len() < slots {
+            self.blockers.resize_with(slots, || AtomicU64::new(!0));
+        }
+    }
+
+    /// Whether the last trial of `id` was accepted (true for an id beyond
+    /// the hints: as if it had just entered).
+    #[inline]
+    pub fn was_falling(&self, id: u32) -> bool {
+        self.falling
+            .get(id as usize / 64)
+            .is_none_or(|w| w.load(Ordering::Relaxed) & 1 << (id % 64) != 0)
+    }
+
+    /// Records whether the trial of `id` was accepted, given what
+    /// [`Hints::was_falling`] said. Another slab's particle may share the
+    /// word: the bit is set or cleared atomically, and only when it changes.
+    #[inline]
+    pub fn set_falling(&self, id: u32, was: bool, accepted: bool) {
+        if accepted == was {
+            return;
+        }
+        if let Some(w) = self.falling.get(id as usize / 64) {
+            let bit = 1u64 << (id % 64);
+            if accepted {
+                w.fetch_or(bit, Ordering::Relaxed);
+            } else {
+                w.fetch_and(!bit, Ordering::Relaxed);
+            }
+        }
+    }
+
+    /// The segment of the leading shell of move `d` that blocked the last
+    /// trial of `id` that way, if one is remembered.
+    #[inline]
+    pub fn blocker(&self, id: u32, d: [i64; 3]) -> Option<usize> {
+        let (word, shift) = self.place(id, d)?;
+        let k = (word.load(Ordering::Relaxed) >> shift) as u16;
+        (k != NONE).then_some(k as usize)
+    }
+
+    /// Remembers segment `k` as blocking move `d` of `id` (an index too
+    /// large to hold is not remembered).
+    #[inline]
+    pub fn set_blocker(&self, id: u32, d: [i64; 3], k: usize) {
+        if let Some((word, shift)) = self.place(id, d)
+            && k < NONE as usize
+        {
+            // Only this particle's trial writes its words.
+            let old = word.load(Ordering::Relaxed);
+            let new = old & !(0xffff << shift) | (k as u64) << shift;
+            word.store(new, Ordering::Relaxed);
+        }
+    }
+
+    /// The word and bit offset of the slot of move `d` of `id`.
+    #[inline]
+    fn place(&self, id: u32, d: [i64; 3]) -> Option<(&AtomicU64, u32)> {
+        let s = slot(d)?;
+        let word = self
+            .blockers
+            .get(id as usize * WORDS_PER_PARTICLE + s / 4)?;
+        Some((word, (s % 4) as u32 * 16))
+    }
+}
+
+/// The slot of move `d`, if it is one of the rule's twelve.
+#[inline]
+fn slot(d: [i64; 3]) -> Option<usize> {
+    let xy = match (d[0], d[1]) {
+        (-1, -1) => 0,
+        (-1, 1) => 1,
+        (1, -1) => 2,
+        (1, 1) => 3,
+        _ => return None,
+    };
+    (-1..=1)
+        .contains(&d[2])
+        .then(|| xy * 3 + (d[2] + 1) as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_move_of_each_particle_has_its_own_slot() {
+        let mut h = Hints::default();
+        h.grow(130);
+        let moves: Vec<[i64; 3]> = [-1, 1]
+            .into_iter()
+            .flat_map(|x| {
+                [-1, 1]
+                    .into_iter()
+                    .flat_map(move |y| (-1..=1).map(move |z| [x, y, z]))
+            })
+            .collect();
+        assert_eq!(moves.len(), SLOTS);
+        for id in [0u32, 1, 63, 64, 129] {
+            for (i, &d) in moves.iter().enumerate() {
+                assert_eq!(h.blocker(id, d), None);
+                h.set_blocker(id, d, 500 * id as usize + i);
+            }
+        }
+        for id in [0u32, 1, 63, 64, 129] {
+            for (i, &d) in moves.iter().enumerate() {
+                assert_eq!(h.blocker(id, d), Some(500 * id as usize + i));
+            }
+        }
+        // Moves outside the rule, indices too large and unknown ids are
+        // not remembered.
+        h.set_blocker(2, [0, 1, -1], 5);
+        assert_eq!(h.blocker(2, [0, 1, -1]), None);
+        h.set_blocker(3, [1, 1, 1], 70_000);
+        assert_eq!(h.blocker(3, [1, 1, 1]), None);
+        assert_eq!(h.blocker(500, [1, 1, 1]), None);
+        // Falling bits: new ids fall; a change is recorded, in its word only.
+        assert!(h.was_falling(64) && h.was_falling(10_000));
+        h.set_falling(64, true, false);
+        assert!(!h.was_falling(64) && h.was_falling(65) && h.was_falling(63));
+        h.set_falling(64, false, true);
+        assert!(h.was_falling(64));
+    }
+}
