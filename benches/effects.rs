@@ -25,7 +25,7 @@
 use criterion::{BatchSize, Criterion, Throughput};
 use std::hint::black_box;
 use std::time::Duration;
-use voxpack::bench::{Effects, MoveRule, Stamps, SweepContext, sweep_slab, try_shell_move};
+use voxpack::bench::{Effects, Hints, MoveRule, Stamps, SweepContext, sweep_slab, try_shell_move};
 use voxpack::grid::Grid;
 use voxpack::rng::stream;
 use voxpack::scene::Sleeping;
@@ -116,7 +116,7 @@ fn sweep_all(
         s.mark_sleepers(&particles, bed.engine.catalog(), step, &mut moved, None);
     }
     let cx = SweepContext {
-        falling: &[],
+        hints: &Hints::default(),
         catalog: bed.engine.catalog(),
         rule,
         step,

@@ -60,8 +60,10 @@ pub use units::Units;
 #[doc(hidden)]
 pub mod bench {
     pub use crate::engine::Stamps;
+    pub use crate::engine::hints::Hints;
     pub use crate::engine::kernel::{Effects, SweepContext, sweep_slab};
     pub use crate::engine::motion::{
-        MoveRule, try_naive_move, try_shell_move, try_turn_move, try_turn_move_redrawing,
+        MoveRule, try_naive_move, try_shell_move, try_shell_move_eager, try_shell_move_hinted,
+        try_turn_move, try_turn_move_redrawing,
     };
 }

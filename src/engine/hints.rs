@@ -47,13 +47,13 @@ impl Hints {
         }
     }
 
-    /// Whether the last trial of `id` was accepted (true for an id beyond
-    /// the hints: as if it had just entered).
+    /// Whether the last trial of `id` was accepted (false for an id beyond
+    /// the hints: [`Hints::grow`] makes room for those that enter).
     #[inline]
     pub fn was_falling(&self, id: u32) -> bool {
         self.falling
             .get(id as usize / 64)
-            .is_none_or(|w| w.load(Ordering::Relaxed) & 1 << (id % 64) != 0)
+            .is_some_and(|w| w.load(Ordering::Relaxed) & 1 << (id % 64) != 0)
     }
 
     /// Records whether the trial of `id` was accepted, given what
@@ -159,7 +159,7 @@ mod tests {
         assert_eq!(h.blocker(3, [1, 1, 1]), None);
         assert_eq!(h.blocker(500, [1, 1, 1]), None);
         // Falling bits: new ids fall; a change is recorded, in its word only.
-        assert!(h.was_falling(64) && h.was_falling(10_000));
+        assert!(h.was_falling(64) && !h.was_falling(10_000));
         h.set_falling(64, true, false);
         assert!(!h.was_falling(64) && h.was_falling(65) && h.was_falling(63));
         h.set_falling(64, false, true);

@@ -24,7 +24,7 @@ use motion::MoveRule;
 
 mod box_sums;
 mod costs;
-mod hints;
+pub(crate) mod hints;
 pub(crate) mod kernel;
 pub(crate) mod motion;
 mod pipeline;
