@@ -7,11 +7,12 @@
 # seconds of the whole command (user + sys, /usr/bin/time: waiting threads
 # spin, so this counts waits too); then the exponents of
 # trial moves and of time fitted over the cubes' side L.
-# Usage: runs/deep/measure.sh BEFORE AFTER [ROUNDS] [SCENE...]
+# Usage: [THREADS=N] runs/deep/measure.sh BEFORE AFTER [ROUNDS] [SCENE...]
 #   (from the repo root; BEFORE and AFTER are voxpack binaries; scenes are
 #   names of this folder without .toml, by default every cube up to L = 400
-#   and the tall box)
+#   and the tall box; THREADS, default 2, is the --threads of every run)
 set -euo pipefail
+threads=${THREADS:-2}
 before=$1
 after=$2
 rounds=${3:-3}
@@ -28,7 +29,7 @@ for scene in "${scenes[@]}"; do
       [ $build = after ] && bin=$after
       out="$work/$scene-$build-$round"
       /usr/bin/time -f "%U %S" -o "$work/$scene-$build-$round.cpu" \
-        "$bin" run "$here/$scene.toml" --out "$out" -j2 --backing memory \
+        "$bin" run "$here/$scene.toml" --out "$out" -j"$threads" --backing memory \
         --checkpoint-seconds 0 --quiet >/dev/null || [ $? -eq 3 ]
       # Keep one result folder per build for the comparison, the summary of
       # every round.
@@ -44,15 +45,15 @@ for scene in "${scenes[@]}"; do
   echo "$same" > "$work/$scene.same"
   rm -rf "$work/$scene-before-1" "$work/$scene-after-1"
 done
-python3 - "$work" "$rounds" "${scenes[@]}" <<'PY'
+python3 - "$work" "$rounds" "$threads" "${scenes[@]}" <<'PY'
 import json, math, sys
-work, rounds, scenes = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
+work, rounds, threads, scenes = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4:]
 def median(v):
     v = sorted(v)
     n = len(v)
     return v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2
 rows = {}
-print(f"two threads, {rounds} rounds alternating; wall: stepping seconds (summary.json wall_seconds), medians\n")
+print(f"--threads {threads}, {rounds} rounds alternating; wall: stepping seconds (summary.json wall_seconds), medians\n")
 print("| scene | particles | steps | trial moves | trials / particle | accepted | wall before | wall after | before / after | CPU s before | CPU s after | same bits |")
 print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
 for s in scenes:
