@@ -334,9 +334,10 @@ const EXACT_SPRITE_VOXELS: u64 = 1 << 21;
 /// The bytes of a translation-only sprite of `map`, estimated in one scan:
 /// its full list holds a segment per 64 voxels of each row's span, and
 /// each of the 78 shell lists (lead, trail, change for 26 directions)
+/// and of the 26 step lists (the change lists with their leading voxels)
 /// about one segment per row (the ends a move uncovers or covers; a
-/// sphere of d = 300: 131.6 MiB built, about 132 MiB estimated; d = 130:
-/// 10 % over).
+/// sphere of d = 300 before the step lists: 131.6 MiB built, about 132 MiB
+/// estimated; d = 130: 10 % over).
 fn estimated_sprite_bytes(map: &crate::shape::VoxelMap) -> usize {
     let [nx, ny, nz] = map.extent().map(|e| e as usize);
     let voxels = map.voxels();
@@ -348,6 +349,7 @@ fn estimated_sprite_bytes(map: &crate::shape::VoxelMap) -> usize {
         }
     }
     (full + 78 * rows) * std::mem::size_of::<crate::grid::Seg>()
+        + 26 * rows * std::mem::size_of::<crate::sprite::StepSeg>()
 }
 
 /// One line per scene species with a size distribution or a mixture
