@@ -255,7 +255,7 @@ impl Engine {
         let me = net.rank();
         let dims = self.grid.dims();
         let (effects, rule) = (self.effects(), self.rule_at(self.step));
-        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
+        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.hints, rule, self.step);
         let base = self.grid.z0();
         // The runs of a round lie in disjoint cells of the window.
         let words = crate::raw::atomic_words(self.grid.words_mut());

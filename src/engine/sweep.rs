@@ -15,7 +15,6 @@ use super::team::Team;
 use super::{Engine, MoveCounts};
 use crate::grid::GridView;
 use crate::particle::Particle;
-use std::sync::atomic::AtomicU64;
 
 /// The sweep's buffers, kept from step to step: fresh ones would cost page
 /// faults.
@@ -40,7 +39,7 @@ impl Engine {
         let counts = self.phases(team, &d, &mut b.gathered[..jobs], &mut b.moved[..jobs]);
         self.moves += counts;
         let (effects, rule) = (self.effects(), self.rule_at(self.step));
-        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
+        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.hints, rule, self.step);
         let mut view = GridView::new(dims, 0, self.grid.words_mut());
         let rest = d.remainder.clone();
         let mut counts = sweep_slab(
@@ -65,10 +64,7 @@ impl Engine {
         b: &mut StepBuffers,
     ) -> Decomposition {
         // Particles enter falling.
-        let words = self.particles.len().div_ceil(64);
-        if self.falling.len() < words {
-            self.falling.resize_with(words, || AtomicU64::new(!0));
-        }
+        self.hints.grow(self.particles.len());
         b.skip.clear();
         b.skip.resize(self.particles.len(), false);
         // Sleepers make no trial. A shaking box wakes everyone.
@@ -128,7 +124,7 @@ impl Engine {
             order.sort_by_key(|&j| std::cmp::Reverse(phase0.jobs[j].particles.len()));
             order
         };
-        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.falling, rule, self.step);
+        let cx = SweepContext::of(&self.catalog, &self.stamps, &self.hints, rule, self.step);
         let start = std::time::Instant::now();
         let swept = super::pipeline::sweep_phases(
             team,

@@ -280,6 +280,48 @@ enum Window<'a> {
     },
 }
 
+/// A view's words as [`GridView::unwrapped`] lends them.
+pub enum RawWords<'v> {
+    /// Whole layers, owned.
+    Owned(&'v mut [u64]),
+    /// The box shared with other jobs as atomic words (see
+    /// [`GridView::shared`]).
+    Shared(&'v [AtomicU64]),
+}
+
+/// Reading and flipping box words one at a time, on owned or shared words
+/// (a shared word is touched by no other job meanwhile: relaxed loads and
+/// stores).
+pub trait RowWords {
+    fn load(&self, idx: usize) -> u64;
+    fn xor(&mut self, idx: usize, mask: u64);
+}
+
+impl RowWords for &mut [u64] {
+    #[inline(always)]
+    fn load(&self, idx: usize) -> u64 {
+        self[idx]
+    }
+
+    #[inline(always)]
+    fn xor(&mut self, idx: usize, mask: u64) {
+        self[idx] ^= mask;
+    }
+}
+
+impl RowWords for &[AtomicU64] {
+    #[inline(always)]
+    fn load(&self, idx: usize) -> u64 {
+        self[idx].load(Ordering::Relaxed)
+    }
+
+    #[inline(always)]
+    fn xor(&mut self, idx: usize, mask: u64) {
+        let w = &self[idx];
+        w.store(w.load(Ordering::Relaxed) ^ mask, Ordering::Relaxed);
+    }
+}
+
 impl<'a> GridView<'a> {
     /// A view of the layers starting at `z0` held in `words`.
     pub fn new(dims: Dims, z0: u32, words: &'a mut [u64]) -> GridView<'a> {
@@ -345,6 +387,42 @@ impl<'a> GridView<'a> {
     /// One past the last layer of the view.
     pub fn z1(&self) -> u32 {
         self.z1
+    }
+
+    /// The view's words and the index of the word of offset 0 of the row
+    /// of `origin`, when voxels `lo..hi` from `origin` stay inside the box
+    /// on x, inside the view's rows (the whole box's without wrapping) and
+    /// inside the view's layers; `None` otherwise. The seam for a pass over
+    /// segments of another kind than [`SegList`]'s (the one-pass move of
+    /// `engine::motion`), on owned or shared words alike.
+    #[inline]
+    pub fn unwrapped(
+        &mut self,
+        lo: [i64; 3],
+        hi: [i64; 3],
+        origin: [i64; 3],
+    ) -> Option<(RawWords<'_>, i64)> {
+        let d = self.dims;
+        let [ox, oy, oz] = origin;
+        let (y0, y1, first) = match &self.words {
+            Window::Layers(_) => (0, d.ny, self.z0),
+            Window::Shared { base, y0, y1, .. } => (*y0, *y1, *base),
+        };
+        let inside = ox + lo[0] >= 0
+            && ox + hi[0] <= d.nx as i64
+            && oy + lo[1] >= y0 as i64
+            && oy + hi[1] <= y1 as i64
+            && oz + lo[2] >= self.z0 as i64
+            && oz + hi[2] <= self.z1 as i64;
+        if !inside {
+            return None;
+        }
+        let base = ((oz - first as i64) * d.ny as i64 + oy) * d.wpr as i64;
+        let words = match &mut self.words {
+            Window::Layers(words) => RawWords::Owned(&mut **words),
+            Window::Shared { words, .. } => RawWords::Shared(*words),
+        };
+        Some((words, base))
     }
 
     /// Whether any voxel of `segs` placed at `origin` is solid.
