@@ -419,8 +419,8 @@ impl<'a> GridView<'a> {
         }
         let base = ((oz - first as i64) * d.ny as i64 + oy) * d.wpr as i64;
         let words = match &mut self.words {
-            Window::Layers(words) => RawWords::Owned(&mut **words),
-            Window::Shared { words, .. } => RawWords::Shared(*words),
+            Window::Layers(words) => RawWords::Owned(words),
+            Window::Shared { words, .. } => RawWords::Shared(words),
         };
         Some((words, base))
     }
