@@ -2,7 +2,7 @@
 //! tries one move, and the stop rule.
 //!
 //! The sweep's unit of work is a horizontal slab: a range of z layers with
-//! its own [`GridView`](crate::grid::GridView) and the particles whose reach lies inside it: a
+//! its own [`GridView`] and the particles whose reach lies inside it: a
 //! range of the table, sorted bottom to top ([`Particle::sweep_key`]),
 //! visited in a fixed order by bricks of layers ([`visit`]).
 //! A step sweeps the slabs of two phases (see `engine/slabs.rs`) in parallel,
@@ -13,7 +13,7 @@
 use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
 use crate::error::{Error, Result, Setting};
 use crate::fixed::Fixed;
-use crate::grid::{Dims, Grid};
+use crate::grid::{Dims, Grid, GridView};
 use crate::limits::MAX_THREADS;
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
@@ -424,7 +424,7 @@ impl Engine {
             );
             let z = dims.nz as i64 - hi[2];
             // The whole box, or a rank's window holding the top layers.
-            let mut view = self.grid.view();
+            let mut view: GridView = self.grid.view();
             let mut spot = None;
             for _ in 0..self.setup.scene().insertion.attempts {
                 let x = sx.0 + below(&mut rng, sx.1) as i64;
