@@ -13,7 +13,7 @@
 use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
 use crate::error::{Error, Result, Setting};
 use crate::fixed::Fixed;
-use crate::grid::{Dims, Grid};
+use crate::grid::{Dims, Grid, GridView};
 use crate::limits::MAX_THREADS;
 use crate::particle::Particle;
 use crate::rng::{INSERTION_STREAM, SCHEDULE_STREAM, below, entry_stream, stream};
@@ -427,7 +427,7 @@ impl Engine {
             );
             let z = dims.nz as i64 - hi[2];
             // The whole box, or a rank's window holding the top layers.
-            let mut view = self.grid.view();
+            let mut view: GridView = self.grid.view();
             let mut spot = None;
             for _ in 0..self.setup.scene().insertion.attempts {
                 let x = sx.0 + below(&mut rng, sx.1) as i64;
