@@ -1,14 +1,14 @@
 //! Time stepping: insertion at the top, the sweep in which every particle
 //! tries one move, and the stop rule.
 //!
-//! The sweep's unit of work is a horizontal slab: a range of z layers with
-//! its own [`GridView`] and the particles whose reach lies inside it: a
-//! range of the table, sorted bottom to top ([`Particle::sweep_key`]),
-//! visited in a fixed order by bricks of layers ([`visit`]).
-//! A step sweeps the slabs of two phases (see `engine/slabs.rs`) in parallel,
-//! then serially the particles that fit no slab. Every random number comes
-//! from a stream keyed by (seed, particle id, step) and the slabs from the
-//! state, so the result is the same on any number of threads.
+//! The sweep's unit of work is a job: a cell of layers in z (a slab) and,
+//! in a wide shallow bed, rows in y (a strip), with its own [`GridView`]
+//! and the particles whose reach lies inside it, visited in a fixed order
+//! by bricks of layers ([`visit`]). A step sweeps the jobs of its phases
+//! (see `engine/cells.rs`) in parallel, then serially the particles that
+//! fit no job. Every random number comes from a stream keyed by (seed,
+//! particle id, step) and the cells from the state, so the result is the
+//! same on any number of threads.
 
 use crate::catalog::{Catalog, DEFAULT_CACHE_BYTES};
 use crate::error::{Error, Result, Setting};
@@ -22,11 +22,16 @@ use crate::scene::{Scene, Setup};
 use crate::sprite::Sprite;
 use motion::MoveRule;
 
+pub mod available;
 mod box_sums;
+pub(crate) mod cells;
 mod costs;
+pub(crate) mod hints;
 pub(crate) mod kernel;
 pub(crate) mod motion;
 mod pipeline;
+#[cfg(feature = "mpi")]
+mod ranks;
 pub mod saved;
 mod slabs;
 mod sleep;
@@ -36,7 +41,10 @@ mod sweep;
 mod team;
 mod visit;
 
+pub use cells::Room;
 use kernel::Effects;
+#[cfg(feature = "mpi")]
+pub(crate) use ranks::Exchange;
 pub use saved::EngineState;
 pub use sleep::Stamps;
 use team::Team;
@@ -127,15 +135,16 @@ pub struct Engine {
     sorter: sort::SweepSorter,
     /// The change stamps, when the scene asks for sleeping.
     stamps: Option<Stamps>,
-    /// Per particle id, a bit: whether its last trial was accepted (a hint
-    /// of the sweep, see [`kernel::SweepContext`]; not saved: it never changes a
-    /// result).
-    falling: Vec<std::sync::atomic::AtomicU64>,
+    /// What the sweep remembers of each particle's last trials (see
+    /// `engine/hints.rs`; not saved: it never changes a result).
+    hints: hints::Hints,
     /// The seconds each slab job of phases A and B took in the last step:
     /// a scheduling hint only, never part of the result.
     job_costs: [costs::JobCosts; 2],
-    /// The sweep's step-start heights and moved flags, reused each step.
-    step_buffers: (Vec<i32>, Vec<bool>),
+    /// The sweep's buffers, reused each step.
+    step_buffers: sweep::StepBuffers,
+    /// The parallelism the steps so far offered (a measure only).
+    available: available::Available,
     /// The box's checksum per chunk of layers, for checkpoints.
     box_sums: box_sums::BoxSums,
 }
@@ -215,9 +224,10 @@ impl Engine {
             ignore_settled: false,
             sorter: sort::SweepSorter::default(),
             stamps,
-            falling: Vec::new(),
+            hints: hints::Hints::default(),
             job_costs: Default::default(),
-            step_buffers: (Vec::new(), Vec::new()),
+            step_buffers: Default::default(),
+            available: Default::default(),
             box_sums: box_sums::BoxSums::new(dims),
         })
     }
@@ -250,19 +260,16 @@ impl Engine {
         self.team.as_ref().map_or(1, Team::threads)
     }
 
-    /// Caps the number of slabs per phase; `Some(1)` gives the serial
-    /// reference sweep. This changes the result (the order of moves).
-    /// The most slabs a phase can have in a bed whose particles reach up
-    /// to layer `height` (1: every move is serialised), and the thinnest
-    /// slab, in layers (see `engine/slabs.rs`).
-    pub fn slab_room(&self, height: u32) -> (usize, u32) {
+    /// The cells a phase can have in a bed whose particles reach up to
+    /// layer `height`: slabs (1: every move is serialised), strips beside
+    /// them, and their least thickness and width (see `engine/cells.rs`).
+    pub fn slab_room(&self, height: u32) -> cells::Room {
         let n = self.schedule.len();
-        (
-            slabs::most_slabs(&self.catalog, height, n, self.slab_limit),
-            slabs::min_thickness(&self.catalog),
-        )
+        cells::room(&self.catalog, self.grid.dims(), height, n, self.slab_limit)
     }
 
+    /// Caps the number of slabs per phase; `Some(1)` gives the serial
+    /// reference sweep. This changes the result (the order of moves).
     pub fn set_slab_limit(&mut self, limit: Option<usize>) {
         self.slab_limit = limit;
     }
@@ -424,7 +431,8 @@ impl Engine {
                 span(1, dims.ny, dims.periodic_y),
             );
             let z = dims.nz as i64 - hi[2];
-            let mut view = GridView::new(dims, 0, self.grid.words_mut());
+            // The whole box, or a rank's window holding the top layers.
+            let mut view: GridView = self.grid.view();
             let mut spot = None;
             for _ in 0..self.setup.scene().insertion.attempts {
                 let x = sx.0 + below(&mut rng, sx.1) as i64;

@@ -1,13 +1,14 @@
-//! Slab borders for the parallel sweep (docs/design.md, §4).
+//! Slab borders for the parallel sweep (docs/design.md, §4): the z cuts of
+//! the step's decomposition (`engine/cells.rs`, which adds strips in y).
 //!
-//! A step has two parallel phases. Phase A cuts the box into horizontal
-//! slabs with borders balanced by particle count; phase B uses borders half
-//! a slab away (the midpoints of A's). A particle moves in the first phase
-//! whose slab holds its whole reach for the step — its footprint and one
-//! voxel of translation on each side in z — and in the serial phase only if
-//! neither does. Slabs are at least twice the largest reach thick, so a
-//! particle cut by an A border sits inside a B slab. Borders depend on the
-//! particle positions only, never on the thread count.
+//! Grid A cuts the box into horizontal slabs with borders balanced by
+//! particle count; grid B uses borders half a slab away (the midpoints of
+//! A's). A particle moves in the first phase whose cell holds its whole
+//! reach for the step — its footprint and one voxel of translation on each
+//! side in z — and in the serial phase only if none does. Slabs are at
+//! least twice the largest reach thick, so a particle cut by an A border
+//! sits inside a B slab. Borders depend on the particle positions only,
+//! never on the thread count.
 
 use crate::catalog::Catalog;
 use crate::particle::Particle;
@@ -19,11 +20,13 @@ pub const MAX_SLABS: usize = 256;
 const MIN_PARTICLES_PER_SLAB: usize = 16;
 
 /// The z layers of one step's two phases: `borders[k]..borders[k + 1]` is
-/// slab k; the first border is 0 and the last nz.
+/// slab k; the first border is 0 and the last nz. No particle of the step
+/// reaches above layer `top`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SlabPlan {
     pub a: Vec<u32>,
     pub b: Vec<u32>,
+    pub top: u32,
 }
 
 /// The z range a particle can touch this step, in any orientation its turn
@@ -61,7 +64,12 @@ pub fn min_thickness(catalog: &Catalog) -> u32 {
 /// up to layer `height`, under the cap `limit`: 1 means the whole step is
 /// serial.
 pub fn most_slabs(catalog: &Catalog, height: u32, particles: usize, limit: Option<usize>) -> usize {
-    let by_height = (height / min_thickness(catalog)) as usize;
+    slabs_for(min_thickness(catalog), height, particles, limit)
+}
+
+/// [`most_slabs`] for slabs at least `thickness` layers thick.
+pub fn slabs_for(thickness: u32, height: u32, particles: usize, limit: Option<usize>) -> usize {
+    let by_height = (height / thickness.max(1)) as usize;
     let by_count = particles / MIN_PARTICLES_PER_SLAB;
     by_height
         .min(by_count)
@@ -100,7 +108,7 @@ pub fn plan(particles: &[Particle], catalog: &Catalog, nz: u32, limit: Option<us
     b.extend(a.windows(2).map(|w| (w[0] + w[1]) / 2).filter(|&z| z > 0));
     b.push(nz);
     b.dedup();
-    SlabPlan { a, b }
+    SlabPlan { a, b, top }
 }
 
 #[cfg(test)]
