@@ -14,7 +14,7 @@ import voxpack
 
 # Slow enough (a few seconds on one thread; 2,500 steps could end within the
 # 0.3 s the test waits, the signal then landing after the run) that SIGINT
-# lands mid-run: many particles, and no settling before max_steps.
+# lands mid-run: many particles, and a settle tolerance of 0.
 LONG_SCENE = """\
 seed = 9
 [box]
@@ -69,8 +69,9 @@ def test_sigint_writes_a_checkpoint_and_resume_ends_as_an_unbroken_run(tmp_path)
     assert p.stop is None and 0 < p.step < 6000
     assert voxpack.verify(out)
     resumed = voxpack.resume(out, threads=2, progress=False)
-    assert resumed.step == 6000
     whole = voxpack.run(LONG_SCENE, progress=False)
+    # The same end, at max_steps or settled, at the same step.
+    assert resumed.step == whole.step and resumed.stop == whole.stop
     assert np.array_equal(resumed.solid, whole.solid)
 
 
