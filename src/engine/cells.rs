@@ -474,6 +474,24 @@ mod tests {
         ps
     }
 
+    /// The decomposition of `ps` with no particle asleep.
+    fn decompose_awake(
+        ps: &[Particle],
+        catalog: &Catalog,
+        dims: Dims,
+        slab_limit: Option<usize>,
+    ) -> Decomposition {
+        let skip = vec![false; ps.len()];
+        decompose(
+            ps,
+            &skip,
+            catalog,
+            dims,
+            slab_limit,
+            &mut Scratch::default(),
+        )
+    }
+
     /// Every particle lies in exactly one job or the remainder, its reach
     /// inside its job's cell; no two jobs of a phase overlap.
     fn assert_valid(d: &Decomposition, ps: &[Particle], catalog: &Catalog, dims: Dims) {
@@ -512,14 +530,7 @@ mod tests {
         // A column 40 wide (two strips need 2 x 2 x 10 rows) and 1000 deep.
         let (catalog, dims) = spheres(40, 40, 1000, false);
         let ps = scattered(3000, 40, 40, 990);
-        let d = decompose(
-            &ps,
-            &vec![false; ps.len()],
-            &catalog,
-            dims,
-            None,
-            &mut Scratch::default(),
-        );
+        let d = decompose_awake(&ps, &catalog, dims, None);
         assert_valid(&d, &ps, &catalog, dims);
         assert!(!d.has_strips() && d.slabs > 10, "{} slabs", d.slabs);
         let cuts: Vec<_> = d.phases.iter().map(|p| p.cuts).collect();
@@ -528,14 +539,7 @@ mod tests {
         // Deep enough for SLABS_ENOUGH slabs: slabs, however wide.
         let (catalog, dims) = spheres(400, 400, 1400, false);
         let ps = scattered(20_000, 400, 400, 1390);
-        let d = decompose(
-            &ps,
-            &vec![false; ps.len()],
-            &catalog,
-            dims,
-            None,
-            &mut Scratch::default(),
-        );
+        let d = decompose_awake(&ps, &catalog, dims, None);
         assert!(
             !d.has_strips() && d.slabs >= SLABS_ENOUGH,
             "{} slabs",
@@ -544,14 +548,7 @@ mod tests {
         // A wide shallow bed: one slab, many strips, four phases.
         let (catalog, dims) = spheres(1024, 1024, 60, false);
         let ps = scattered(4000, 1024, 1024, 12);
-        let d = decompose(
-            &ps,
-            &vec![false; ps.len()],
-            &catalog,
-            dims,
-            None,
-            &mut Scratch::default(),
-        );
+        let d = decompose_awake(&ps, &catalog, dims, None);
         assert_valid(&d, &ps, &catalog, dims);
         assert_eq!(d.slabs, 1);
         assert!(d.strips >= 40, "{} strips", d.strips);
@@ -560,14 +557,7 @@ mod tests {
         assert!(d.phases[0].jobs.len() >= 40);
         assert!(d.remainder.is_empty());
         // A cap on the slabs asks for the slabs alone.
-        let d = decompose(
-            &ps,
-            &vec![false; ps.len()],
-            &catalog,
-            dims,
-            Some(1),
-            &mut Scratch::default(),
-        );
+        let d = decompose_awake(&ps, &catalog, dims, Some(1));
         assert!(!d.has_strips() && d.phases.len() == 1 && d.phases[0].jobs.len() == 1);
     }
 
@@ -597,15 +587,7 @@ mod tests {
         // The seam at y = 0 cuts only the particles within a reach of it.
         assert!(whole > 0 && whole * 20 < ps.len(), "{whole}");
         assert!(d.remainder.is_empty());
-        let ps_all: Vec<Particle> = ps.clone();
-        let d = decompose(
-            &ps_all,
-            &vec![false; ps.len()],
-            &catalog,
-            dims,
-            None,
-            &mut Scratch::default(),
-        );
-        assert_valid(&d, &ps_all, &catalog, dims);
+        let d = decompose_awake(&ps, &catalog, dims, None);
+        assert_valid(&d, &ps, &catalog, dims);
     }
 }
