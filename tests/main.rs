@@ -25,6 +25,7 @@ mod suite {
     mod sleeping;
     mod stats;
     mod stats_cli;
+    mod stats_parallel;
     mod units;
     mod voxelise_once;
 }

@@ -26,6 +26,7 @@ use crate::fsio::atomic;
 use crate::stats::{self, Measures, Packing, ZIndex};
 use chart::{Drawing, Formats};
 use picture::{ColourBy, Plane};
+use rayon::prelude::*;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -157,6 +158,38 @@ pub(crate) fn put_picture(
     Ok(())
 }
 
+/// Each picture of `pictures` (name of its PNG, drawing) in `formats`, as
+/// the files (name, bytes) to write in this order (each PNG before its
+/// SVG), drawn on every core.
+fn draw_all(
+    pictures: &[(&str, Box<dyn Drawing + Sync + '_>)],
+    formats: Formats,
+) -> Result<Vec<(String, Vec<u8>)>> {
+    let jobs: Vec<(usize, bool)> = (0..pictures.len())
+        .flat_map(|i| {
+            [(i, true), (i, false)]
+                .into_iter()
+                .filter(|&(_, png)| if png { formats.png() } else { formats.svg() })
+        })
+        .collect();
+    jobs.par_iter()
+        .map(|&(i, png)| {
+            let (name, d) = &pictures[i];
+            let mut bytes = Vec::new();
+            let file = if png {
+                chart::surface::write_png(d.as_ref(), &mut bytes)
+                    .map_err(|e| Error::io(Path::new(name), e))?;
+                name.to_string()
+            } else {
+                chart::svg::write_svg(d.as_ref(), &mut bytes)
+                    .map_err(|e| Error::io(Path::new(name), e))?;
+                svg_name(name)
+            };
+            Ok((file, bytes))
+        })
+        .collect()
+}
+
 /// The layer of the horizontal slice: the middle of the bulk region, or of
 /// the bed below the mean surface without one.
 pub fn slice_layer(m: &Measures, nz: u32) -> u32 {
@@ -219,22 +252,10 @@ pub fn write_measured(
         written.files.push(write_atomic(dir, name, &mut with_line)?);
         Ok(())
     };
-    put(PARTICLES_CSV, &mut |w| csv::write_particles(w, engine))?;
-    put(PROFILE_CSV, &mut |w| csv::write_profile(w, &m.profile))?;
-    put(PROFILE_SPECIES_CSV, &mut |w| {
-        csv::write_species_profile(w, gm, gnames, d.nx as u64 * d.ny as u64)
-    })?;
-    put(PARTICLE_STATS_CSV, &mut |w| {
-        csv::write_particle_stats(w, &packing, m)
-    })?;
-    put(COORDINATION_CSV, &mut |w| {
-        csv::write_coordination(w, &packing, m, &names)
-    })?;
-    put(HEIGHTMAP_CSV, &mut |w| {
-        csv::write_height_map(w, &m.heights, d.nx)
-    })?;
+    // The pictures are drawn on every core into memory while the tables
+    // are written, then written in their order.
     let index = ZIndex::new(&packing);
-    for (plane, by_id, by_species) in [
+    let planes = [
         (Plane::Xz { y: d.ny / 2 }, SLICE_PNG, SLICE_SPECIES_PNG),
         (
             Plane::Xy {
@@ -243,30 +264,62 @@ pub fn write_measured(
             SLICE_XY_PNG,
             SLICE_XY_SPECIES_PNG,
         ),
-    ] {
-        let (w, h) = match plane {
-            Plane::Xz { .. } => (d.nx, d.nz),
-            Plane::Xy { .. } => (d.nx, d.ny),
-        };
-        let sampled = picture::sample(&packing, &index, plane, picture::fit(w, h).1);
-        for (name, by) in [(by_id, ColourBy::Id), (by_species, ColourBy::Species)] {
-            let figure =
-                picture::slice_figure_grouped(&packing, &sampled, by, gnames, groups, &unit);
-            put_picture(&mut put, formats, name, &figure)?;
-        }
-    }
+    ];
+    let sampled: Vec<picture::Sampled> = planes
+        .par_iter()
+        .map(|&(plane, _, _)| {
+            let (w, h) = match plane {
+                Plane::Xz { .. } => (d.nx, d.nz),
+                Plane::Xy { .. } => (d.nx, d.ny),
+            };
+            picture::sample(&packing, &index, plane, picture::fit(w, h).1)
+        })
+        .collect();
     drop(index);
     let open = |x, y| packing.fixed.is_none_or(|f| f.open(x, y));
+    let mut pictures: Vec<(&str, Box<dyn Drawing + Sync + '_>)> = Vec::new();
+    for ((_, by_id, by_species), sampled) in planes.iter().zip(&sampled) {
+        for (name, by) in [(*by_id, ColourBy::Id), (*by_species, ColourBy::Species)] {
+            let figure =
+                picture::slice_figure_grouped(&packing, sampled, by, gnames, groups, &unit);
+            pictures.push((name, Box::new(figure)));
+        }
+    }
     let figure = picture::height_figure_over(d, &m.heights, &m.surface, &open, &unit);
-    put_picture(&mut put, formats, HEIGHTMAP_PNG, &figure)?;
+    pictures.push((HEIGHTMAP_PNG, Box::new(figure)));
     let chart = picture::profile_chart(gm, gnames, d, &unit);
-    put_picture(&mut put, formats, PROFILE_PNG, &chart)?;
+    pictures.push((PROFILE_PNG, Box::new(chart)));
     // No chart without data: none of the coordination numbers of an empty
     // box, none of the orientation where no particle has a shape axis.
     if m.contacts.particles > 0 {
         let (_, bulk) = stats::contacts::coordination_counts(&packing, m);
         let chart = picture::coordination_chart(m, &bulk);
-        put_picture(&mut put, formats, COORDINATION_PNG, &chart)?;
+        pictures.push((COORDINATION_PNG, Box::new(chart)));
+    }
+    let tables = |put: &mut Put<'_>| -> Result<()> {
+        put(PARTICLES_CSV, &mut |w| csv::write_particles(w, engine))?;
+        put(PROFILE_CSV, &mut |w| csv::write_profile(w, &m.profile))?;
+        put(PROFILE_SPECIES_CSV, &mut |w| {
+            csv::write_species_profile(w, gm, gnames, d.nx as u64 * d.ny as u64)
+        })?;
+        put(PARTICLE_STATS_CSV, &mut |w| {
+            csv::write_particle_stats(w, &packing, m)
+        })?;
+        put(COORDINATION_CSV, &mut |w| {
+            csv::write_coordination(w, &packing, m, &names)
+        })?;
+        put(HEIGHTMAP_CSV, &mut |w| {
+            csv::write_height_map(w, &m.heights, d.nx)
+        })
+    };
+    let (written_tables, drawn) = std::thread::scope(|scope| {
+        let drawing = scope.spawn(|| draw_all(&pictures, formats));
+        (tables(&mut put), drawing.join())
+    });
+    written_tables?;
+    let drawn = drawn.map_err(|_| Error::io(dir, std::io::Error::other("drawing the pictures failed")))?;
+    for (file, bytes) in drawn? {
+        put(&file, &mut |w| w.write_all(&bytes))?;
     }
     sizes::write(engine, &mut put, formats)?;
     let summary = Summary::new(engine, info, m);

@@ -4,15 +4,22 @@
 //! too. The coordination number of a particle is how many other particles
 //! it touches; the floor and the walls are counted apart, not as contacts.
 //!
-//! The owners of the voxels are re-drawn from the particle table into a
-//! label slab of whole layers ([`super::labels`]), one slab at a time, with
-//! one layer more on top for the contacts across the slab's upper face: the
-//! memory is the slab's, bounded by the budget given, whatever the box.
+//! [`count`] finds them from the particles' shells on every core
+//! ([`super::touching`]), with an index of a few bytes per particle
+//! ([`super::owners`]); where that index does not fit the memory budget, or
+//! a particle is wider than a periodic box, from label slabs ([`contacts`]):
+//! the owners of the voxels re-drawn from the particle table into a label
+//! slab of whole layers ([`super::labels`]), one slab at a time, with one
+//! layer more on top for the contacts across the slab's upper face, the
+//! memory the slab's, bounded by the budget given, whatever the box. Both
+//! give the same contacts.
 
 use super::count;
 use super::labels::{self, ZIndex};
+use super::owners::Owners;
 use super::packing::Packing;
 use super::region::Region;
+use super::shells::Shells;
 use crate::error::{Error, Result, Setting};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -41,7 +48,9 @@ pub struct Contacts {
     /// Particles with a voxel against a wall (x or y at the box's edge on a
     /// wall axis).
     pub touching_wall: u64,
-    /// Layers per label slab, and the bytes of that slab.
+    /// Layers per label slab, and the bytes of that slab; 0 layers when
+    /// the contacts were found from the particles' shells, with the bytes
+    /// of the index of their owners.
     pub slab_layers: u32,
     pub slab_bytes: u64,
     /// Coordination number of each particle, by index in the table.
@@ -59,6 +68,34 @@ pub struct Contacts {
     pub pair_list: Vec<(u32, u32)>,
 }
 
+/// Counts the contacts of `packing` within `budget_bytes`: from the
+/// particles' shells (`shells`) when the index of their owners fits the
+/// budget and every particle is narrower than the box on a periodic axis,
+/// else from label slabs ([`contacts`]). The result does not depend on the
+/// way.
+pub fn count(packing: &Packing, shells: &Shells, budget_bytes: u64) -> Result<Contacts> {
+    let n = packing.particles.len();
+    check_labels(n)?;
+    let bytes = Owners::bytes_for(packing, shells);
+    if bytes > budget_bytes || !Owners::fits(packing, shells) {
+        return contacts(packing, &ZIndex::new(packing), budget_bytes);
+    }
+    let owners = Owners::new(packing, shells);
+    let found = super::touching::find(packing, shells, &owners);
+    Ok(finish(n, found.keys, found.floor, found.wall, 0, bytes))
+}
+
+/// Labels hold table indices + 1 in a `u32`.
+fn check_labels(n: usize) -> Result<()> {
+    if n >= u32::MAX as usize {
+        return Err(Error::value(
+            "particles",
+            format!("{n} particles; labels hold at most {}", u32::MAX - 1),
+        ));
+    }
+    Ok(())
+}
+
 /// Counts the contacts of `packing`, with label blocks of at most
 /// `budget_bytes`: slabs of whole layers when two layers of `u32` labels
 /// fit, else bands of rows of one layer (and the one above), at least two
@@ -67,12 +104,7 @@ pub struct Contacts {
 pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<Contacts> {
     let d = packing.dims();
     let n = packing.particles.len();
-    if n >= u32::MAX as usize {
-        return Err(Error::value(
-            "particles",
-            format!("{n} particles; labels hold at most {}", u32::MAX - 1),
-        ));
-    }
+    check_labels(n)?;
     let (nx, ny, nz) = (d.nx as usize, d.ny as usize, d.nz as usize);
     let row_bytes = nx as u64 * 4;
     let layer_bytes = row_bytes * ny as u64;
@@ -176,12 +208,26 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
     keys.sort_unstable();
     keys.dedup();
     let slab_bytes = ((buf.len() + wrap.len()) * 4) as u64;
-    let pairs = keys;
+    Ok(finish(n, keys, floor, wall, k as u32, slab_bytes))
+}
+
+/// The [`Contacts`] of `n` particles from their touching pairs `keys`
+/// (sorted, unique, `(a + 1) << 32 | (b + 1)` for table indices `a < b`)
+/// and whether each is on the floor and against a wall.
+fn finish(
+    n: usize,
+    keys: Vec<u64>,
+    floor: Vec<bool>,
+    wall: Vec<bool>,
+    slab_layers: u32,
+    slab_bytes: u64,
+) -> Contacts {
     // Sorted and unique: the keys order as the pairs do.
-    let pair_list: Vec<(u32, u32)> = pairs
+    let pair_list: Vec<(u32, u32)> = keys
         .iter()
         .map(|&k| ((k >> 32) as u32 - 1, (k & 0xffff_ffff) as u32 - 1))
         .collect();
+    drop(keys);
     let mut coordination = vec![0u32; n];
     for &(a, b) in &pair_list {
         coordination[a as usize] += 1;
@@ -195,7 +241,7 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
     if n == 0 {
         distribution.clear();
     }
-    Ok(Contacts {
+    Contacts {
         definition: DEFINITION,
         particles: n as u64,
         pairs: pair_list.len() as u64,
@@ -204,13 +250,13 @@ pub fn contacts(packing: &Packing, index: &ZIndex, budget_bytes: u64) -> Result<
         distribution,
         touching_floor: floor.iter().filter(|&&f| f).count() as u64,
         touching_wall: wall.iter().filter(|&&f| f).count() as u64,
-        slab_layers: k as u32,
+        slab_layers,
         slab_bytes,
         coordination,
         floor,
         wall,
         pair_list,
-    })
+    }
 }
 
 /// What rows of a label block show: touching pairs (as keys

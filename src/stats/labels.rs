@@ -101,6 +101,12 @@ pub fn draw<T: Copy>(
         if zhi <= block.z[0] as i64 || zlo >= block.z[1] as i64 {
             continue;
         }
+        // A band of rows (a slice's) meets few of the particles of its
+        // layers.
+        let ylo = p.pos[1] as i64 + segs.lo[1];
+        if !meets(ylo, segs.hi[1] - segs.lo[1], block.y, d.ny, d.periodic_y) {
+            continue;
+        }
         let v = value(i, p);
         let _ = for_each_row(d, segs, p.origin(), |y, z, x0, bits| {
             if !(block.z[0]..block.z[1]).contains(&z) || !(block.y[0]..block.y[1]).contains(&y) {
@@ -120,6 +126,21 @@ pub fn draw<T: Copy>(
         });
     }
     drawn
+}
+
+/// Whether the rows `lo..lo + len` (wrapped on a periodic axis of `n`)
+/// meet the rows `r[0]..r[1]` of the box.
+fn meets(lo: i64, len: i64, r: [u32; 2], n: u32, periodic: bool) -> bool {
+    let (r0, r1, n) = (r[0] as i64, r[1] as i64, n as i64);
+    if !periodic {
+        return lo < r1 && r0 < lo + len;
+    }
+    if len >= n {
+        return true;
+    }
+    let l = lo.rem_euclid(n);
+    let turn = |v: i64| if v < 0 { v + n } else { v };
+    turn(r0 - l) < len || turn(l - r0) < r1 - r0
 }
 
 /// Label of a fixed voxel (container, base) in a `u32` label export.

@@ -31,14 +31,17 @@ mod count;
 pub mod free;
 pub mod labels;
 pub mod orientation;
+pub mod owners;
 pub mod packing;
 pub mod profile;
 pub mod region;
 pub mod report;
 pub mod settling;
+pub mod shells;
 pub mod sizes;
 pub mod species;
 pub mod surface;
+pub mod touching;
 
 pub use bed::{BedStats, bed_stats};
 pub use bulk::{Bulk, BulkChoice, bulk_margin};
@@ -47,11 +50,13 @@ pub use labels::ZIndex;
 pub use packing::{Packing, Sprites};
 pub use region::{Region, RegionSpec};
 pub use settling::Settling;
+pub use shells::Shells;
 pub use species::SpeciesFraction;
 pub use surface::{Surface, height_map};
 
 use crate::engine::Engine;
 use crate::error::Result;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Default memory budget of the label slabs, in MiB.
@@ -188,13 +193,12 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
     if let Some(f) = packing.fixed {
         bed.fixed = Some(free::fixed_stats(packing, f, &heights));
     }
-    let index = ZIndex::new(packing);
-    let contacts = contacts::contacts(packing, &index, opts.memory_bytes)?;
-    drop(index);
-    let species = species::species_fractions(packing, bed.bulk.as_ref());
+    let shells = Shells::new(packing);
+    let contacts = contacts::count(packing, &shells, opts.memory_bytes)?;
+    let species = species::species_fractions_with(packing, &shells, bed.bulk.as_ref());
     let in_bulk: Vec<bool> = packing
         .particles
-        .iter()
+        .par_iter()
         .map(|p| {
             let c = centroid(packing, p);
             bed.bulk.as_ref().is_some_and(|b| b.holds(c, packing.fixed))
@@ -203,7 +207,7 @@ pub fn measure(packing: &Packing, opts: &Options) -> Result<Measures> {
     let (n, mean) = contacts::mean_of(&contacts, |i| in_bulk[i]);
     Ok(Measures {
         profile: profile::profile_free(grid, packing.fixed, &layers),
-        settling: settling::settling(packing),
+        settling: settling::settling_with(packing, &shells),
         bed,
         surface,
         heights,

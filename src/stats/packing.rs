@@ -12,8 +12,9 @@ use crate::scene::Setup;
 use crate::sprite::Sprite;
 use std::ops::ControlFlow;
 
-/// The sprite of a particle (its species at its orientation).
-pub trait Sprites {
+/// The sprite of a particle (its species at its orientation); shared by
+/// the threads of the measures.
+pub trait Sprites: Sync {
     fn sprite(&self, p: &Particle) -> &Sprite;
 }
 

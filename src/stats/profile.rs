@@ -1,9 +1,11 @@
 //! The solid-fraction profile along z: the fraction of each layer, over all
-//! its voxels or over those that are not fixed (container, base).
+//! its voxels or over those that are not fixed (container, base), the
+//! layers counted on every core.
 
 use super::count::count_layers;
 use crate::fixed::Fixed;
 use crate::grid::Grid;
+use rayon::prelude::*;
 
 /// Solid fraction of each z layer, bottom first.
 pub fn profile(grid: &Grid) -> Vec<f64> {
@@ -16,6 +18,7 @@ fn profile_over(grid: &Grid, layers: &[bool]) -> Vec<f64> {
     let d = grid.dims();
     let per_layer = d.nx as f64 * d.ny as f64;
     (0..d.nz)
+        .into_par_iter()
         .map(|z| {
             if layers[z as usize] {
                 count_layers(grid, z, z + 1) as f64 / per_layer
@@ -38,7 +41,7 @@ pub fn profile_free(grid: &Grid, fixed: Option<&Fixed>, layers: &[bool]) -> Vec<
     let d = grid.dims();
     let per_layer = d.nx as u64 * d.ny as u64;
     f.layers()
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(z, &fl)| {
             let z = z as u32;

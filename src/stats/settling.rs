@@ -12,9 +12,10 @@
 //! only; turns are not tried.
 
 use super::packing::{Packing, for_each_row};
+use super::shells::{FIRST_DOWNWARD, Shells};
 use crate::engine::motion::moved_origin;
 use crate::grid::{Grid, SegList};
-use crate::sprite::direction_index;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::ops::ControlFlow;
 
@@ -59,33 +60,37 @@ pub fn hits(grid: &Grid, segs: &SegList, origin: [i64; 3]) -> bool {
     .is_break()
 }
 
-/// Whether particle `i` of `packing` has a free downward move; `scratch`
-/// is reused between calls.
-pub fn can_sink(packing: &Packing, i: usize, scratch: &mut SegList) -> bool {
+/// Whether particle `i` of `packing` has a free downward move, its shells
+/// those of `shells`.
+pub fn can_sink(packing: &Packing, shells: &Shells, i: usize) -> bool {
     let p = &packing.particles[i];
-    let sprite = packing.sprite(p);
+    let sprite = shells.sprite(i);
     let d = packing.dims();
     let origin = p.origin();
-    DOWNWARD.iter().any(|&m| {
-        let Some(to) = moved_origin(&d, &sprite.full, origin, m) else {
+    DOWNWARD.iter().enumerate().any(|(k, &m)| {
+        if moved_origin(&d, &sprite.full, origin, m).is_none() {
             return false;
-        };
-        if sprite.has_shells() {
-            // The leading shell, relative to the old anchor.
-            !hits(packing.grid, &sprite.lead[direction_index(m)], origin)
-        } else {
-            // What the footprint newly covers at the new anchor.
-            sprite.full.subtract_into(&sprite.full, m, scratch);
-            !hits(packing.grid, scratch, to)
         }
+        // The leading shell: the sprite's own, relative to the old anchor,
+        // or what the footprint newly covers, relative to the new one.
+        let (shell, off) = shells.lead(i, FIRST_DOWNWARD + k);
+        let at = [origin[0] + off[0], origin[1] + off[1], origin[2] + off[2]];
+        !hits(packing.grid, shell, at)
     })
 }
 
 /// Settled and moving particles of `packing`.
 pub fn settling(packing: &Packing) -> Settling {
-    let mut scratch = SegList::default();
+    settling_with(packing, &Shells::new(packing))
+}
+
+/// Settled and moving particles of `packing`, whose shells are `shells`,
+/// tested on every core.
+pub fn settling_with(packing: &Packing, shells: &Shells) -> Settling {
     let can: Vec<bool> = (0..packing.particles.len())
-        .map(|i| can_sink(packing, i, &mut scratch))
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|i| can_sink(packing, shells, i))
         .collect();
     let moving = can.iter().filter(|&&c| c).count() as u64;
     Settling {

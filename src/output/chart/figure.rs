@@ -60,7 +60,7 @@ pub struct Figure<'a> {
     pub rows: u32,
     pub scale: u32,
     /// Colour of cell (col, row from the bottom).
-    pub pixel: Box<dyn Fn(u32, u32) -> Rgb + 'a>,
+    pub pixel: Box<dyn Fn(u32, u32) -> Rgb + Sync + 'a>,
     pub legend: Vec<(Rgb, String)>,
     pub bar: Option<ColourBar>,
 }

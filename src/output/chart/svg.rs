@@ -219,32 +219,48 @@ impl Surface for Svg {
         // Runs of one colour along each row (from the top), a run carried
         // down while the next row has the same one.
         let mut paths: BTreeMap<Rgb, String> = BTreeMap::new();
-        let mut open: BTreeMap<(u32, u32, Rgb), u32> = BTreeMap::new();
+        // The runs still open, by x: (run, its top row).
+        let mut open: Vec<((u32, u32, Rgb), u32)> = Vec::new();
         let close =
             |paths: &mut BTreeMap<Rgb, String>, (x0, x1, c): (u32, u32, Rgb), y0: u32, y1| {
                 let d = paths.entry(c).or_default();
                 let _ = write!(d, "M{x0} {y0}h{}v{}h-{}z", x1 - x0, y1 - y0, x1 - x0);
             };
+        let mut runs = Vec::new();
         for y in 0..rows {
             let row = rows - 1 - y;
-            let mut runs = Vec::new();
+            runs.clear();
             let mut x = 0;
             while x < cols {
                 let c = pixel(x, row);
                 let start = x;
+                x += 1;
                 while x < cols && pixel(x, row) == c {
                     x += 1;
                 }
                 runs.push((start, x, c));
             }
-            let mut next = BTreeMap::new();
-            for run in runs {
-                let top = open.remove(&run).unwrap_or(y);
-                next.insert(run, top);
+            // Both lists are in x order: a run open above goes on when
+            // this row has the same one, and is closed (in x order) when
+            // not.
+            let mut next = Vec::with_capacity(runs.len());
+            let mut k = 0;
+            for &run in &runs {
+                while k < open.len() && open[k].0.0 < run.0 {
+                    close(&mut paths, open[k].0, open[k].1, y);
+                    k += 1;
+                }
+                if k < open.len() && open[k].0 == run {
+                    next.push((run, open[k].1));
+                    k += 1;
+                } else {
+                    next.push((run, y));
+                }
             }
-            for (run, top) in std::mem::replace(&mut open, next) {
+            for &(run, top) in &open[k..] {
                 close(&mut paths, run, top, y);
             }
+            open = next;
         }
         for (run, top) in std::mem::take(&mut open) {
             close(&mut paths, run, top, rows);

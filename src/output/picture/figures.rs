@@ -155,7 +155,7 @@ pub fn height_figure_over<'a>(
     d: Dims,
     heights: &'a [u32],
     surface: &Surface,
-    open: &'a dyn Fn(u32, u32) -> bool,
+    open: &'a (dyn Fn(u32, u32) -> bool + Sync),
     unit: &LengthUnit,
 ) -> Figure<'a> {
     let (scale, stride) = fit(d.nx, d.ny);
