@@ -4,7 +4,7 @@
 //! a place lie in at most three cells per axis; a voxel's owner is the one
 //! of those whose box holds it and whose sprite has the voxel (a binary
 //! search of the sprite's rows, which also gives the owner's other voxels
-//! of that row). The index holds about 28 bytes per
+//! of that row). The index holds about 32 bytes per
 //! particle and 4 per cell, whatever the size of the box.
 
 use super::packing::Packing;
@@ -19,6 +19,8 @@ pub struct Entry {
     pub ext: [u32; 3],
     /// Index in the table.
     pub index: u32,
+    /// Its sprite's slot in [`Shells::distinct`].
+    pub slot: u32,
 }
 
 /// The cell index of a packing's particles.
@@ -112,6 +114,7 @@ impl Owners {
                         lo,
                         ext,
                         index: i as u32,
+                        slot: shells.slot(i) as u32,
                     },
                 )
             })
@@ -130,6 +133,7 @@ impl Owners {
                 lo: [0; 3],
                 ext: [0; 3],
                 index: 0,
+                slot: 0,
             };
             keyed.len()
         ];
@@ -140,6 +144,12 @@ impl Owners {
         o.start = start;
         o.entries = entries;
         o
+    }
+
+    /// Every particle's entry, cell by cell (z, then y, then x): particles
+    /// next to each other here lie near each other in the box.
+    pub fn entries(&self) -> &[Entry] {
+        &self.entries
     }
 
     /// `v` wrapped into the box on a periodic axis `a`.

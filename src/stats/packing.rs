@@ -148,6 +148,22 @@ pub fn for_each_row(
     mut f: impl FnMut(u32, u32, u32, u64) -> ControlFlow<()>,
 ) -> ControlFlow<()> {
     let (nx, ny, nz) = (d.nx as i64, d.ny as i64, d.nz as i64);
+    // Most lists lie whole in the box: nothing to wrap nor cut, each
+    // segment one run.
+    let size = [nx, ny, nz];
+    if (0..3).all(|a| origin[a] + segs.lo[a] >= 0 && origin[a] + segs.hi[a] <= size[a]) {
+        for s in &segs.segs {
+            if s.bits != 0 {
+                f(
+                    (origin[1] + s.dy as i64) as u32,
+                    (origin[2] + s.dz as i64) as u32,
+                    (origin[0] + s.x as i64) as u32,
+                    s.bits,
+                )?;
+            }
+        }
+        return ControlFlow::Continue(());
+    }
     for s in &segs.segs {
         let z = origin[2] + s.dz as i64;
         if !(0..nz).contains(&z) {

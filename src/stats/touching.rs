@@ -29,31 +29,31 @@ pub struct Found {
 /// The contacts of `packing` from its shells and the index `owners`.
 pub fn find(packing: &Packing, shells: &Shells, owners: &Owners) -> Found {
     let n = packing.particles.len();
-    let parts: Vec<(Vec<u64>, Vec<(bool, bool)>)> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
+    // Particles in the order of the index's cells, so that a task's
+    // particles, and the box and the entries they read, lie together.
+    let parts: Vec<Vec<u64>> = owners
+        .entries()
+        .par_chunks(CHUNK)
+        .map(|chunk| {
             let mut scratch = Scratch::default();
             let mut keys = Vec::new();
-            let edges = (c * CHUNK..((c + 1) * CHUNK).min(n))
-                .map(|i| {
-                    touching(packing, shells, owners, i, &mut scratch, &mut keys);
-                    edges(packing, shells, i)
-                })
-                .collect();
-            (keys, edges)
+            for e in chunk {
+                touching(packing, shells, owners, e.index as usize, &mut scratch, &mut keys);
+            }
+            keys
         })
         .collect();
-    let mut keys = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
-    let (mut floor, mut wall) = (Vec::with_capacity(n), Vec::with_capacity(n));
-    for (k, e) in parts {
+    let mut keys = Vec::with_capacity(parts.iter().map(|p| p.len()).sum());
+    for k in parts {
         keys.extend_from_slice(&k);
-        for (f, w) in e {
-            floor.push(f);
-            wall.push(w);
-        }
     }
     keys.par_sort_unstable();
     keys.dedup();
+    let (floor, wall) = (0..n)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| edges(packing, shells, i))
+        .unzip();
     Found { keys, floor, wall }
 }
 
@@ -135,7 +135,7 @@ fn owner(shells: &Shells, owners: &Owners, near: &mut [Entry], u: [i64; 3]) -> O
         let Some(o) = owners.offset_in(&e, u) else {
             continue;
         };
-        let full = &shells.sprite(e.index as usize).full;
+        let full = &shells.distinct()[e.slot as usize].full;
         let v = [full.lo[0] + o[0], full.lo[1] + o[1], full.lo[2] + o[2]];
         let mask = row_from(full, v);
         if mask & 1 == 1 {

@@ -107,10 +107,16 @@ impl Surface for Canvas {
     fn cells(&mut self, at: [i64; 2], size: [u32; 2], scale: u32, pixel: &dyn Fn(u32, u32) -> Rgb) {
         let [cols, rows] = size;
         let scale = scale.max(1);
-        for j in 0..(rows * scale) as i64 {
-            let row = rows - 1 - (j as u32 / scale);
-            for i in 0..(cols * scale) as i64 {
-                self.set(at[0] + i, at[1] + j, pixel(i as u32 / scale, row));
+        // Each cell's colour once, for its `scale` × `scale` px.
+        let mut line = Vec::with_capacity(cols as usize);
+        for r in 0..rows {
+            let row = rows - 1 - r;
+            line.clear();
+            line.extend((0..cols).map(|i| pixel(i, row)));
+            for j in (r * scale) as i64..((r + 1) * scale) as i64 {
+                for i in 0..(cols * scale) as i64 {
+                    self.set(at[0] + i, at[1] + j, line[i as usize / scale as usize]);
+                }
             }
         }
     }
