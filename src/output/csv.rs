@@ -15,9 +15,9 @@
 
 use crate::engine::Engine;
 use crate::orient::quaternion;
+use crate::particle::Particle;
 use crate::stats::contacts::coordination_counts;
 use crate::stats::orientation::rotation;
-use crate::particle::Particle;
 use crate::stats::{Measures, Packing};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -253,20 +253,25 @@ pub fn write_species_profile(
 /// Writes `heightmap.csv`: row y holds the heights of x = 0..nx.
 pub fn write_height_map(w: &mut impl Write, heights: &[u32], nx: u32) -> io::Result<()> {
     let rows: Vec<&[u32]> = heights.chunks(nx.max(1) as usize).collect();
-    in_blocks(w, &rows, BLOCK_VALUES / nx.max(1) as usize, |_, rows, bytes| {
-        let mut line = String::new();
-        for row in rows {
-            for (i, h) in row.iter().enumerate() {
-                if i > 0 {
-                    line.push(',');
+    in_blocks(
+        w,
+        &rows,
+        BLOCK_VALUES / nx.max(1) as usize,
+        |_, rows, bytes| {
+            let mut line = String::new();
+            for row in rows {
+                for (i, h) in row.iter().enumerate() {
+                    if i > 0 {
+                        line.push(',');
+                    }
+                    // Into the line itself: no string per value (a wide box
+                    // has tens of millions of columns).
+                    let _ = std::fmt::Write::write_fmt(&mut line, format_args!("{h}"));
                 }
-                // Into the line itself: no string per value (a wide box
-                // has tens of millions of columns).
-                let _ = std::fmt::Write::write_fmt(&mut line, format_args!("{h}"));
+                line.push('\n');
             }
-            line.push('\n');
-        }
-        bytes.extend_from_slice(line.as_bytes());
-        Ok(())
-    })
+            bytes.extend_from_slice(line.as_bytes());
+            Ok(())
+        },
+    )
 }

@@ -317,7 +317,8 @@ pub fn write_measured(
         (tables(&mut put), drawing.join())
     });
     written_tables?;
-    let drawn = drawn.map_err(|_| Error::io(dir, std::io::Error::other("drawing the pictures failed")))?;
+    let drawn =
+        drawn.map_err(|_| Error::io(dir, std::io::Error::other("drawing the pictures failed")))?;
     for (file, bytes) in drawn? {
         put(&file, &mut |w| w.write_all(&bytes))?;
     }

@@ -78,8 +78,7 @@ impl Owners {
         let size = [d.nx as i64, d.ny as i64, d.nz as i64];
         let (_, cells) = Owners::layout(packing, reach(shells), size);
         let n = packing.particles.len() as u64;
-        (cells.iter().product::<usize>() as u64 + 1) * 4
-            + n * std::mem::size_of::<Entry>() as u64
+        (cells.iter().product::<usize>() as u64 + 1) * 4 + n * std::mem::size_of::<Entry>() as u64
     }
 
     /// The index of `packing`'s particles.
@@ -105,7 +104,8 @@ impl Owners {
             .map(|(i, p)| {
                 let full = &shells.sprite(i).full;
                 let origin = p.origin();
-                let lo: [i32; 3] = std::array::from_fn(|a| o.wrap(a, origin[a] + full.lo[a]) as i32);
+                let lo: [i32; 3] =
+                    std::array::from_fn(|a| o.wrap(a, origin[a] + full.lo[a]) as i32);
                 let ext: [u32; 3] = std::array::from_fn(|a| (full.hi[a] - full.lo[a]) as u32);
                 let c = o.cell_of(lo.map(|v| v as i64));
                 (
@@ -209,7 +209,13 @@ impl Owners {
 
     /// Fills `out` with the entries whose box meets the box `lo..hi` (in
     /// box coordinates, unwrapped), `cells` being scratch.
-    pub fn near(&self, lo: [i64; 3], hi: [i64; 3], cells: &mut [Vec<usize>; 3], out: &mut Vec<Entry>) {
+    pub fn near(
+        &self,
+        lo: [i64; 3],
+        hi: [i64; 3],
+        cells: &mut [Vec<usize>; 3],
+        out: &mut Vec<Entry>,
+    ) {
         out.clear();
         for a in 0..3 {
             let (l, h) = (lo[a], hi[a]);
@@ -257,8 +263,8 @@ impl Owners {
 fn reach(shells: &Shells) -> [i64; 3] {
     let mut r = [1i64; 3];
     for s in shells.distinct() {
-        for a in 0..3 {
-            r[a] = r[a].max(s.full.hi[a] - s.full.lo[a]);
+        for (a, r) in r.iter_mut().enumerate() {
+            *r = (*r).max(s.full.hi[a] - s.full.lo[a]);
         }
     }
     r

@@ -38,7 +38,14 @@ pub fn find(packing: &Packing, shells: &Shells, owners: &Owners) -> Found {
             let mut scratch = Scratch::default();
             let mut keys = Vec::new();
             for e in chunk {
-                touching(packing, shells, owners, e.index as usize, &mut scratch, &mut keys);
+                touching(
+                    packing,
+                    shells,
+                    owners,
+                    e.index as usize,
+                    &mut scratch,
+                    &mut keys,
+                );
             }
             keys
         })
@@ -213,7 +220,10 @@ mod tests {
                 let found = count(&packing, &shells, 1 << 24).unwrap();
                 assert_eq!(found.slab_layers, 0, "{axes} {extra}: the shells' way");
                 assert!(labels.pairs > 10 || steps == 30, "{} pairs", labels.pairs);
-                assert_eq!(found.pair_list, labels.pair_list, "{axes} {extra} step {steps}");
+                assert_eq!(
+                    found.pair_list, labels.pair_list,
+                    "{axes} {extra} step {steps}"
+                );
                 assert_eq!(found.floor, labels.floor, "{axes} {extra} step {steps}");
                 assert_eq!(found.wall, labels.wall, "{axes} {extra} step {steps}");
                 assert_eq!(found.coordination, labels.coordination);
