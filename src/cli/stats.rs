@@ -25,10 +25,11 @@ pub struct StatsArgs {
     /// left out follows the margin rule (e.g. `:,:,20:120` fixes z only).
     #[arg(long, value_name = "X0:X1,Y0:Y1,Z0:Z1")]
     pub bulk: Option<String>,
-    /// Memory for the label blocks of the contact count, in MiB: slabs of
-    /// layers when two layers of 4-byte labels fit, else bands of rows (at
-    /// least three rows of two layers). Default: 64, or those three rows
-    /// when they need more (as `voxpack run` does).
+    /// Memory for the contact count, in MiB: the index of the particles'
+    /// owners (about 32 bytes per particle), else, when that does not fit,
+    /// label blocks: slabs of layers when two layers of 4-byte labels fit,
+    /// else bands of rows (at least three rows of two layers). Default: 64,
+    /// or those three rows when they need more (as `voxpack run` does).
     #[arg(long, value_name = "MIB")]
     pub memory_mib: Option<u64>,
     /// Measure and print the report, but write no file.
