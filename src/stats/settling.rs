@@ -23,8 +23,9 @@ use std::ops::ControlFlow;
 pub const DEFINITION: &str = "settled: none of the particle's four downward moves (+-1, +-1, -1) of the movement rule is free in the final box \
      (each would overlap another particle, a wall or the floor), so it cannot sink; still moving: at least one is free";
 
-/// The four downward moves of the movement rule.
-pub const DOWNWARD: [[i64; 3]; 4] = [[-1, -1, -1], [1, -1, -1], [-1, 1, -1], [1, 1, -1]];
+// The four downward moves of the movement rule, beside the other shells
+// the measures test.
+pub use super::shells::DOWNWARD;
 
 /// Settled and moving particles.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -9,7 +9,6 @@
 //! particles has a few hundred distinct sprites.
 
 use super::packing::Packing;
-use super::settling::DOWNWARD;
 use crate::grid::SegList;
 use crate::sprite::{Sprite, direction_index};
 use rayon::prelude::*;
@@ -18,6 +17,10 @@ use std::collections::HashMap;
 /// The face moves toward +x, +y and +z: a contact shows in one of them
 /// from one of its two particles.
 pub const FACES: [[i64; 3]; 3] = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
+
+/// The four downward moves of the movement rule (see
+/// [`super::settling`]).
+pub const DOWNWARD: [[i64; 3]; 4] = [[-1, -1, -1], [1, -1, -1], [-1, 1, -1], [1, 1, -1]];
 
 /// The moves whose shells [`Shells`] holds: [`FACES`], then [`DOWNWARD`].
 pub const MOVES: [[i64; 3]; 7] = [
