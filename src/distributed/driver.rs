@@ -10,6 +10,7 @@
 //! file, and the ordinary checkpoint and results code runs on it.
 
 use super::layout::Layout;
+use super::sums::{self, OwnedSums};
 use super::window;
 use super::world::{Net, Traffic};
 use crate::checkpoint::table;
@@ -65,8 +66,12 @@ impl Host<'_> {
 struct Ranks {
     net: Net,
     layout: Layout,
+    /// This rank's sums of its owned layers, for the checkpoints' CRC.
+    sums: OwnedSums,
     dir: PathBuf,
     saved_step: Option<u64>,
+    /// How many times the layout was changed at a checkpoint.
+    relaid: u64,
     /// A fault to inject, for the tests of a failing rank.
     fault: Option<(usize, u64, bool)>,
 }
@@ -77,7 +82,8 @@ static STARTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::n
 
 /// Broadcasts rank 0's message (rank 0 passes it; the others get it).
 fn share(message: Option<&Message>) -> Result<Message> {
-    let mut net = Net::new(vec![(0, 0); super::world::rank_and_size().1]);
+    let none = vec![(0, 0); super::world::rank_and_size().1];
+    let mut net = Net::new(none.clone(), none);
     let mut bytes = match message {
         Some(m) => serde_json::to_vec(m).expect("a start encodes"),
         None => Vec::new(),
@@ -192,12 +198,20 @@ pub fn follow(interrupt: &Interrupt) -> Result<i32> {
     })
 }
 
+/// The layout of `engine`'s table on `ranks` ranks, balanced between its
+/// particles and the box's layers; the same on every rank.
+fn layout_of(engine: &Engine, ranks: usize) -> Result<Layout> {
+    let nz = engine.grid().dims().nz;
+    let centres = engine.reach_centres();
+    Layout::balanced(nz, ranks, engine.halo_layers(), centres.into_iter())
+}
+
 impl Ranks {
     /// Every rank's engine over its window, from rank 0's `start` and its
     /// encoded table `particles` (rank 0 passes it; the others get it).
     fn open(start: Start, particles: &mut Vec<u8>) -> Result<(Ranks, Engine)> {
         let (rank, size) = super::world::rank_and_size();
-        let mut net = Net::new(vec![(0, 0); size]);
+        let mut net = Net::new(vec![(0, 0); size], vec![(0, 0); size]);
         crate::engine::Exchange::broadcast(&mut net, 0, particles);
         let dir = start.dir;
         let table_path = dir.join(crate::run::layout::TABLE_FILE);
@@ -210,7 +224,7 @@ impl Ranks {
         let dims = setup.dims();
         // The engine first over no layers: its reach sets the halo.
         let mut engine = Engine::resume(setup, Grid::window(dims, 0, 0)?, particles, start.state)?;
-        let layout = Layout::new(dims.nz, size, engine.halo_layers())?;
+        let layout = layout_of(&engine, size)?;
         engine.set_window(window::read(
             &dir.join(BOX_FILE),
             dims,
@@ -226,10 +240,12 @@ impl Ranks {
             Some((it.next()?.parse().ok()?, it.next()?.parse().ok()?, panic))
         });
         let ranks = Ranks {
-            net: Net::new(layout.windows.clone()),
+            net: Net::new(layout.windows.clone(), layout.owned.clone()),
+            sums: OwnedSums::new(dims, layout.owned[rank]),
             layout,
             dir,
             saved_step: start.saved_step,
+            relaid: 0,
             fault,
         };
         Ok((ranks, engine))
@@ -292,40 +308,87 @@ impl Ranks {
     }
 
     /// A checkpoint of every rank's layers: each writes its owned layers
-    /// into `box.bits`; then rank 0 writes the checkpoint of a whole-box
-    /// engine over the file, mapped. With `last`, rank 0 keeps that engine
-    /// in its session for the results; with `written` too, the folder
-    /// already holds this step's checkpoint and only the engine is made.
+    /// into `box.bits` and sums them; then rank 0 writes the checkpoint of a
+    /// whole-box engine over the file, mapped, with the ranks' sums
+    /// combined for its CRC. With `last`, rank 0 keeps that engine in its
+    /// session for the results; with `written` too, the folder already
+    /// holds this step's checkpoint and only the engine is made. Otherwise
+    /// the ranks then take the layout of the table as it is now, each
+    /// reading its new window from the file just written.
     fn checkpoint(&mut self, host: &mut Host, written: bool) -> Result<()> {
         let rank = crate::engine::Exchange::rank(&self.net);
         let path = self.dir.join(BOX_FILE);
         let step = host.engine().step();
         let last = host.engine().stop_reason().is_some() || written;
-        if !written {
-            window::write_owned(&path, host.engine().grid(), self.layout.owned[rank])?;
-        }
-        self.net.barrier();
-        self.saved_step = Some(step);
-        let Host::Lead(s, _) = host else {
-            return Ok(());
-        };
-        let dims = s.engine().grid().dims();
-        if last {
-            // The window's layers are in the file and no longer needed:
-            // let them go before the whole box is mapped.
-            s.engine_mut().set_window(Grid::window(dims, 0, 0)?);
-        }
-        let grid = Grid::open_mapped(dims, &path, s.folder().lock())?;
-        let whole = s.engine().with_grid(grid)?;
-        let window = s.swap_engine(whole);
-        let saved = if written { Ok(()) } else { s.checkpoint() };
-        if last {
-            // The window goes; the results are measured on the whole box.
-            drop(window);
+        let mut crc = None;
+        if written {
+            self.net.barrier();
         } else {
-            drop(s.swap_engine(window));
+            let e = host.engine();
+            window::write_owned(&path, e.grid(), self.layout.owned[rank])?;
+            let (sum, len) = self.sums.crc(e.grid(), e.particles(), e.catalog());
+            let mut mine = sum.to_le_bytes().to_vec();
+            mine.extend(len.to_le_bytes());
+            // Every rank's layers are in the file once this returns.
+            let all = crate::engine::Exchange::gather_all(&mut self.net, &mine);
+            let parts: Vec<(u32, u64)> = all
+                .iter()
+                .map(|m| {
+                    let crc = u32::from_le_bytes(m[..4].try_into().expect("4 bytes"));
+                    (crc, u64::from_le_bytes(m[4..12].try_into().expect("8 bytes")))
+                })
+                .collect();
+            crc = Some(sums::combine(&parts));
         }
-        saved
+        self.saved_step = Some(step);
+        if let Host::Lead(s, _) = host {
+            let dims = s.engine().grid().dims();
+            if last {
+                // The window's layers are in the file and no longer needed:
+                // let them go before the whole box is mapped.
+                s.engine_mut().set_window(Grid::window(dims, 0, 0)?);
+            }
+            let grid = Grid::open_mapped(dims, &path, s.folder().lock())?;
+            let mut whole = s.engine().with_grid(grid)?;
+            if let Some(crc) = crc {
+                whole.know_box_crc(crc);
+            }
+            let window = s.swap_engine(whole);
+            let saved = if written { Ok(()) } else { s.checkpoint() };
+            if last {
+                // The window goes; the results are measured on the whole box.
+                drop(window);
+            } else {
+                drop(s.swap_engine(window));
+            }
+            saved?;
+        }
+        if !last {
+            self.relayout(host.engine())?;
+        }
+        Ok(())
+    }
+
+    /// Takes the layout of the table as it is now, if it differs: each
+    /// rank reads its new window from `box.bits`, which holds this step's
+    /// box (a checkpoint was just written).
+    fn relayout(&mut self, engine: &mut Engine) -> Result<()> {
+        let rank = crate::engine::Exchange::rank(&self.net);
+        let layout = layout_of(engine, self.layout.owned.len())?;
+        if layout == self.layout {
+            return Ok(());
+        }
+        let dims = engine.grid().dims();
+        // The old window goes before the new one is read.
+        engine.set_window(Grid::window(dims, 0, 0)?);
+        let path = self.dir.join(BOX_FILE);
+        engine.set_window(window::read(&path, dims, layout.windows[rank])?);
+        self.net
+            .set_layers(layout.windows.clone(), layout.owned.clone());
+        self.sums = OwnedSums::new(dims, layout.owned[rank]);
+        self.layout = layout;
+        self.relaid += 1;
+        Ok(())
     }
 
     /// With `VOXPACK_MPI_REPORT=1`, one line per rank on stderr: its
@@ -354,8 +417,9 @@ impl Ranks {
         };
         let timing = engine.timing();
         eprintln!(
-            "rank {rank}: layers {lo}..{hi} held, {:?} owned; {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI; {:.3} s stepping, {:.3} s of it sweeping its runs; VmHWM {}, RssAnon {}, RssFile {}",
+            "rank {rank}: layers {lo}..{hi} held, {:?} owned (layout changed {} times); {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI; {:.3} s stepping, {:.3} s of it sweeping its runs; VmHWM {}, RssAnon {}, RssFile {}",
             self.layout.owned[rank],
+            self.relaid,
             timing.total,
             timing.jobs,
             field("VmHWM:"),

@@ -16,6 +16,7 @@
 
 mod driver;
 mod layout;
+mod sums;
 mod window;
 mod world;
 

@@ -85,20 +85,28 @@ pub struct Net {
     world: SimpleCommunicator,
     rank: usize,
     windows: Vec<(u32, u32)>,
+    owned: Vec<(u32, u32)>,
     pub traffic: Traffic,
 }
 
 impl Net {
-    /// The world, each rank holding the layers `windows[rank]`.
-    pub fn new(windows: Vec<(u32, u32)>) -> Net {
+    /// The world, each rank holding the layers `windows[rank]` and owning
+    /// `owned[rank]`.
+    pub fn new(windows: Vec<(u32, u32)>, owned: Vec<(u32, u32)>) -> Net {
         let world = SimpleCommunicator::world();
         let rank = world.rank() as usize;
         Net {
             world,
             rank,
             windows,
+            owned,
             traffic: Traffic::default(),
         }
+    }
+
+    /// Takes a new layout of the ranks' layers.
+    pub fn set_layers(&mut self, windows: Vec<(u32, u32)>, owned: Vec<(u32, u32)>) {
+        (self.windows, self.owned) = (windows, owned);
     }
 
     /// Counts one call of `sent` and `received` bytes since `t`.
@@ -134,6 +142,10 @@ impl Exchange for Net {
 
     fn windows(&self) -> &[(u32, u32)] {
         &self.windows
+    }
+
+    fn owned(&self) -> &[(u32, u32)] {
+        &self.owned
     }
 
     fn gather_all(&mut self, mine: &[u8]) -> Vec<Vec<u8>> {

@@ -147,6 +147,9 @@ pub struct Engine {
     available: available::Available,
     /// The box's checksum per chunk of layers, for checkpoints.
     box_sums: box_sums::BoxSums,
+    /// A checksum of the box known from elsewhere (a distributed run's
+    /// ranks' sums), which the next [`Engine::box_crc`] gives instead.
+    known_box_crc: Option<u32>,
 }
 
 /// Where a run's time went, for the scaling report.
@@ -229,6 +232,7 @@ impl Engine {
             step_buffers: Default::default(),
             available: Default::default(),
             box_sums: box_sums::BoxSums::new(dims),
+            known_box_crc: None,
         })
     }
 
@@ -316,6 +320,9 @@ impl Engine {
     /// particles changed since the last call are read (all, the first
     /// time): see `engine/box_sums.rs`.
     pub fn box_crc(&mut self) -> u32 {
+        if let Some(crc) = self.known_box_crc.take() {
+            return crc;
+        }
         self.box_sums
             .crc(&self.grid, &self.particles, &self.catalog)
     }

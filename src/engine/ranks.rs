@@ -40,6 +40,9 @@ pub trait Exchange {
     fn rank(&self) -> usize;
     /// The layers `[lo, hi)` each rank holds, by rank.
     fn windows(&self) -> &[(u32, u32)];
+    /// The layers `[lo, hi)` each rank owns, by rank: they tile the box in
+    /// rank order, each inside its window.
+    fn owned(&self) -> &[(u32, u32)];
     /// Every rank's `mine`, by rank.
     fn gather_all(&mut self, mine: &[u8]) -> Vec<Vec<u8>>;
     /// Rank `root`'s `bytes`, on every rank.
@@ -84,6 +87,25 @@ impl Engine {
     /// every insertion at the top, lies inside one rank's window.
     pub(crate) fn halo_layers(&self) -> u32 {
         slabs::min_thickness(&self.catalog) / 2
+    }
+
+    /// Gives `crc` as the next [`Engine::box_crc`], unread: the ranks'
+    /// sums of their owned layers, combined (`distributed/sums.rs`).
+    pub(crate) fn know_box_crc(&mut self, crc: u32) {
+        self.known_box_crc = Some(crc);
+    }
+
+    /// The middle layer of each particle's reach, in table order: where
+    /// the work of the rank layout lies (`distributed/layout.rs`).
+    pub(crate) fn reach_centres(&self) -> Vec<u32> {
+        let nz = self.grid.dims().nz;
+        self.particles
+            .iter()
+            .map(|p| {
+                let (lo, hi) = reach(p, &self.catalog, nz);
+                (lo + hi) / 2
+            })
+            .collect()
     }
 
     /// The cap on slabs per phase (`None`: chosen from the state).
@@ -181,7 +203,7 @@ impl Engine {
         let dims = self.grid.dims();
         let mut b = std::mem::take(&mut self.step_buffers);
         let d = self.decompose_step(team, &mut b);
-        let windows = net.windows().to_vec();
+        let (windows, owned) = (net.windows().to_vec(), net.owned().to_vec());
         // The serial remainder is one job of the whole box.
         let remainder = [Job {
             z: 0..dims.nz,
@@ -193,7 +215,7 @@ impl Engine {
         let parallel = d.phases.iter().any(|p| p.jobs.len() > 1);
         for (k, jobs) in phases.chain([&remainder[..]]).enumerate() {
             let start = std::time::Instant::now();
-            let mut counts = self.phase_on_ranks(team, net, jobs, &windows, &mut b.gathered);
+            let mut counts = self.phase_on_ranks(team, net, jobs, (&windows, &owned), &mut b.gathered);
             // As in one process: a phase of one job, and the remainder,
             // count as serial.
             if jobs.len() < 2 {
@@ -216,7 +238,7 @@ impl Engine {
         team: Option<&Team>,
         net: &mut dyn Exchange,
         jobs: &[Job],
-        windows: &[(u32, u32)],
+        (windows, owned): (&[(u32, u32)], &[(u32, u32)]),
         table: &mut [Particle],
     ) -> MoveCounts {
         let nz = self.grid.dims().nz;
@@ -230,7 +252,7 @@ impl Engine {
                     let (lo, hi) = reach(&table[at], &self.catalog, nz);
                     (at, lo, hi)
                 });
-                cut_runs(movers, windows)
+                cut_runs(movers, windows, owned)
             })
             .collect();
         let rounds = runs.iter().map(Vec::len).max().unwrap_or(0);
@@ -362,9 +384,14 @@ impl Engine {
 
 /// Cuts a job's movers (table position and reach, in visiting order) into
 /// runs that each fit one rank's window: a run grows while some window
-/// holds all its reaches, and goes to the holder that owns the middle of
-/// its layers if one does, else to the lowest holder.
-fn cut_runs(movers: impl Iterator<Item = (usize, u32, u32)>, windows: &[(u32, u32)]) -> Vec<Run> {
+/// holds all its reaches, and goes to the rank that owns the middle of its
+/// layers if that rank's window holds it, else to the holder whose window
+/// is most centred on it (`owned`: each rank's owned layers).
+fn cut_runs(
+    movers: impl Iterator<Item = (usize, u32, u32)>,
+    windows: &[(u32, u32)],
+    owned: &[(u32, u32)],
+) -> Vec<Run> {
     let holds = |lo: u32, hi: u32| windows.iter().any(|w| w.0 <= lo && hi <= w.1);
     let mut runs: Vec<Run> = Vec::new();
     let mut cur: Option<Run> = None;
@@ -387,14 +414,20 @@ fn cut_runs(movers: impl Iterator<Item = (usize, u32, u32)>, windows: &[(u32, u3
     }
     runs.extend(cur);
     for run in &mut runs {
-        run.rank = holder(windows, run.lo, run.hi);
+        run.rank = holder(windows, owned, run.lo, run.hi);
     }
     runs
 }
 
-/// The rank to sweep layers `[lo, hi)`: of the ranks whose window holds
-/// them, the one whose window is most centred on them, the lowest on a tie.
-fn holder(windows: &[(u32, u32)], lo: u32, hi: u32) -> usize {
+/// The rank to sweep layers `[lo, hi)`: the owner of their middle layer
+/// if its window holds them, else, of the ranks whose window holds them,
+/// the one whose window is most centred on them, the lowest on a tie.
+fn holder(windows: &[(u32, u32)], owned: &[(u32, u32)], lo: u32, hi: u32) -> usize {
+    let middle = (lo + hi.max(lo + 1) - 1) / 2;
+    let owner = owned.partition_point(|o| o.1 <= middle);
+    if owner < windows.len() && windows[owner].0 <= lo && hi <= windows[owner].1 {
+        return owner;
+    }
     let mid = lo as i64 + hi as i64;
     (0..windows.len())
         .filter(|&r| windows[r].0 <= lo && hi <= windows[r].1)
@@ -475,8 +508,9 @@ mod tests {
     #[test]
     fn runs_fit_a_window_and_keep_the_order() {
         let windows = [(0, 30), (10, 50), (30, 60)];
+        let owned = [(0, 20), (20, 40), (40, 60)];
         let movers = [(0, 2, 8), (1, 5, 25), (2, 20, 40), (3, 35, 45), (4, 44, 58)];
-        let runs = cut_runs(movers.into_iter(), &windows);
+        let runs = cut_runs(movers.into_iter(), &windows, &owned);
         let order: Vec<usize> = runs.iter().flat_map(|r| r.movers.clone()).collect();
         assert_eq!(order, vec![0, 1, 2, 3, 4]);
         for r in &runs {
@@ -484,6 +518,13 @@ mod tests {
             assert!(w.0 <= r.lo && r.hi <= w.1, "{:?}", (r.lo, r.hi, w));
         }
         assert_eq!(runs.len(), 3);
-        assert_eq!(holder(&windows, 0, 8), 0);
+        assert_eq!(holder(&windows, &owned, 0, 8), 0);
+        // The owner of the middle sweeps what its window holds, however
+        // off-centre its window is.
+        assert_eq!(holder(&windows, &owned, 22, 28), 1);
+        assert_eq!(holder(&[(0, 10), (0, 100)], &[(0, 5), (5, 100)], 4, 9), 1);
+        // Else the most centred holder.
+        assert_eq!(holder(&windows, &owned, 12, 30), 1);
+        assert_eq!(holder(&windows, &owned, 35, 58), 2);
     }
 }

@@ -152,4 +152,20 @@ pub fn assert_same_results(a: &Path, b: &Path, what: &str) {
         summary_measures(b),
         "{what}: summary.json's measures differ"
     );
+    // The checkpoint's checksum of box.bits (on ranks, the ranks' sums of
+    // their layers combined) is the one-process run's.
+    assert_eq!(
+        box_crc(a),
+        box_crc(b),
+        "{what}: state.json's CRC-32 of box.bits differs"
+    );
+}
+
+/// The CRC-32 of `box.bits` that `state.json` in `dir` records.
+pub fn box_crc(dir: &Path) -> u64 {
+    let text = std::fs::read_to_string(dir.join("state.json")).expect("state.json");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("state.json parses");
+    v["state"]["box_file"]["crc32"]
+        .as_u64()
+        .unwrap_or_else(|| panic!("{}: no box_file.crc32 in state.json", dir.display()))
 }

@@ -117,6 +117,60 @@ fn a_wide_shallow_bed_in_strips_gives_the_one_process_bits_on_ranks() {
     }
 }
 
+/// The owned layers `(lo, hi)` and the layout changes of each rank, from
+/// the `VOXPACK_MPI_REPORT` lines of `err`, by rank.
+fn reported_layers(err: &str) -> Vec<((u32, u32), u64)> {
+    let mut out: Vec<(usize, (u32, u32), u64)> = err
+        .lines()
+        .filter_map(|l| {
+            let rest = l.strip_prefix("rank ")?;
+            let (rank, rest) = rest.split_once(':')?;
+            let (_, owned) = rest.split_once("held, (")?;
+            let (owned, rest) = owned.split_once(')')?;
+            let (lo, hi) = owned.split_once(", ")?;
+            let (_, times) = rest.split_once("changed ")?;
+            let times = times.split_whitespace().next()?;
+            Some((
+                rank.parse().ok()?,
+                (lo.parse().ok()?, hi.parse().ok()?),
+                times.parse().ok()?,
+            ))
+        })
+        .collect();
+    out.sort();
+    out.into_iter().map(|(_, o, t)| (o, t)).collect()
+}
+
+#[test]
+fn the_layout_follows_the_bed_at_checkpoints_to_the_same_bits() {
+    let Some(mpirun) = mpi::mpirun("the_layout_follows_the_bed_at_checkpoints") else {
+        return;
+    };
+    let dir = tempdir();
+    let plain = dir.path().join("plain");
+    one_process(&plain, &[]);
+    for (ranks, threads) in [(2, 1), (3, 2)] {
+        let out = dir.path().join(format!("r{ranks}"));
+        let mut c = on_ranks(&mpirun, ranks, threads, &out, &["--checkpoint-steps", "25"]);
+        c.env("VOXPACK_MPI_REPORT", "1");
+        let o = ok(mpi::run(c, LIMIT));
+        let layers = reported_layers(&crate::common::stderr(&o));
+        assert_eq!(layers.len(), ranks, "one line per rank:\n{}", text(&o));
+        // The owned layers tile the box, and the layout taken at the
+        // checkpoints from the particles is not the even split of the
+        // start (120 layers).
+        assert_eq!(layers[0].0.0, 0);
+        assert_eq!(layers[ranks - 1].0.1, 120);
+        for w in layers.windows(2) {
+            assert_eq!(w[0].0.1, w[1].0.0, "{layers:?}");
+        }
+        assert_ne!(layers[0].0.1, 120 / ranks as u32, "{layers:?}");
+        assert!(layers.iter().all(|l| l.1 >= 2), "re-laid: {layers:?}");
+        assert_same_results(&plain, &out, &format!("re-laid on {ranks} ranks"));
+        ok(voxpack(&["verify", s(&out)]));
+    }
+}
+
 #[test]
 fn the_closing_report_prints_once_on_three_ranks() {
     let Some(mpirun) = mpi::mpirun("the_closing_report_prints_once_on_three_ranks") else {
