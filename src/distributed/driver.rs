@@ -335,7 +335,10 @@ impl Ranks {
                 .iter()
                 .map(|m| {
                     let crc = u32::from_le_bytes(m[..4].try_into().expect("4 bytes"));
-                    (crc, u64::from_le_bytes(m[4..12].try_into().expect("8 bytes")))
+                    (
+                        crc,
+                        u64::from_le_bytes(m[4..12].try_into().expect("8 bytes")),
+                    )
                 })
                 .collect();
             crc = Some(sums::combine(&parts));

@@ -215,7 +215,8 @@ impl Engine {
         let parallel = d.phases.iter().any(|p| p.jobs.len() > 1);
         for (k, jobs) in phases.chain([&remainder[..]]).enumerate() {
             let start = std::time::Instant::now();
-            let mut counts = self.phase_on_ranks(team, net, jobs, (&windows, &owned), &mut b.gathered);
+            let mut counts =
+                self.phase_on_ranks(team, net, jobs, (&windows, &owned), &mut b.gathered);
             // As in one process: a phase of one job, and the remainder,
             // count as serial.
             if jobs.len() < 2 {

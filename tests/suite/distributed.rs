@@ -117,28 +117,39 @@ fn a_wide_shallow_bed_in_strips_gives_the_one_process_bits_on_ranks() {
     }
 }
 
-/// The owned layers `(lo, hi)` and the layout changes of each rank, from
-/// the `VOXPACK_MPI_REPORT` lines of `err`, by rank.
-fn reported_layers(err: &str) -> Vec<((u32, u32), u64)> {
-    let mut out: Vec<(usize, (u32, u32), u64)> = err
+/// What a rank reports with `VOXPACK_MPI_REPORT`: the layers it held and
+/// owned at the end, and how many times its layout changed.
+#[derive(Debug)]
+struct Reported {
+    held: (u32, u32),
+    owned: (u32, u32),
+    changes: u64,
+}
+
+/// The `VOXPACK_MPI_REPORT` lines of `err`, by rank.
+fn reported_layers(err: &str) -> Vec<Reported> {
+    let pair = |t: &str, sep: &str| -> Option<(u32, u32)> {
+        let (a, b) = t.split_once(sep)?;
+        Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+    };
+    let mut out: Vec<(usize, Reported)> = err
         .lines()
         .filter_map(|l| {
-            let rest = l.strip_prefix("rank ")?;
-            let (rank, rest) = rest.split_once(':')?;
-            let (_, owned) = rest.split_once("held, (")?;
-            let (owned, rest) = owned.split_once(')')?;
-            let (lo, hi) = owned.split_once(", ")?;
+            let (rank, rest) = l.strip_prefix("rank ")?.split_once(": layers ")?;
+            let (held, rest) = rest.split_once(" held, (")?;
+            let (owned, rest) = rest.split_once(')')?;
             let (_, times) = rest.split_once("changed ")?;
-            let times = times.split_whitespace().next()?;
-            Some((
-                rank.parse().ok()?,
-                (lo.parse().ok()?, hi.parse().ok()?),
-                times.parse().ok()?,
-            ))
+            let changes = times.split_whitespace().next()?.parse().ok()?;
+            let r = Reported {
+                held: pair(held, "..")?,
+                owned: pair(owned, ",")?,
+                changes,
+            };
+            Some((rank.parse().ok()?, r))
         })
         .collect();
-    out.sort();
-    out.into_iter().map(|(_, o, t)| (o, t)).collect()
+    out.sort_by_key(|r| r.0);
+    out.into_iter().map(|r| r.1).collect()
 }
 
 #[test]
@@ -156,16 +167,29 @@ fn the_layout_follows_the_bed_at_checkpoints_to_the_same_bits() {
         let o = ok(mpi::run(c, LIMIT));
         let layers = reported_layers(&crate::common::stderr(&o));
         assert_eq!(layers.len(), ranks, "one line per rank:\n{}", text(&o));
-        // The owned layers tile the box, and the layout taken at the
-        // checkpoints from the particles is not the even split of the
-        // start (120 layers).
-        assert_eq!(layers[0].0.0, 0);
-        assert_eq!(layers[ranks - 1].0.1, 120);
+        // The owned layers tile the box (120 layers), and the layout taken
+        // at the checkpoints from the particles is not the even split of
+        // the start.
+        assert_eq!(layers[0].owned.0, 0);
+        assert_eq!(layers[ranks - 1].owned.1, 120);
         for w in layers.windows(2) {
-            assert_eq!(w[0].0.1, w[1].0.0, "{layers:?}");
+            assert_eq!(w[0].owned.1, w[1].owned.0, "{layers:?}");
         }
-        assert_ne!(layers[0].0.1, 120 / ranks as u32, "{layers:?}");
-        assert!(layers.iter().all(|l| l.1 >= 2), "re-laid: {layers:?}");
+        assert_ne!(layers[0].owned.1, 120 / ranks as u32, "{layers:?}");
+        assert!(layers.iter().all(|l| l.changes >= 2), "re-laid: {layers:?}");
+        // Memory per rank: a window is its owned layers and the same halo
+        // on each side (clipped to the box), and no rank owns more than
+        // about twice its even share.
+        let halo = layers[0].held.1 - layers[0].owned.1;
+        assert!(halo > 0 && halo < 30, "{layers:?}");
+        for l in &layers {
+            assert_eq!(l.held.0, l.owned.0.saturating_sub(halo), "{layers:?}");
+            assert_eq!(l.held.1, (l.owned.1 + halo).min(120), "{layers:?}");
+            assert!(
+                l.owned.1 - l.owned.0 <= 2 * 120 / ranks as u32 + 1,
+                "{layers:?}"
+            );
+        }
         assert_same_results(&plain, &out, &format!("re-laid on {ranks} ranks"));
         ok(voxpack(&["verify", s(&out)]));
     }
