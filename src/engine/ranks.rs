@@ -77,6 +77,10 @@ struct RunWork<'a> {
     run: &'a Run,
 }
 
+/// The layers each rank holds and owns, by rank ([`Exchange::windows`],
+/// [`Exchange::owned`]).
+type RankLayers<'a> = (&'a [(u32, u32)], &'a [(u32, u32)]);
+
 /// What a run did: its counts and its changed records (table position,
 /// new record).
 type Swept = (MoveCounts, Vec<(usize, Particle)>);
@@ -239,7 +243,7 @@ impl Engine {
         team: Option<&Team>,
         net: &mut dyn Exchange,
         jobs: &[Job],
-        (windows, owned): (&[(u32, u32)], &[(u32, u32)]),
+        (windows, owned): RankLayers,
         table: &mut [Particle],
     ) -> MoveCounts {
         let nz = self.grid.dims().nz;
