@@ -286,11 +286,11 @@ impl Ranks {
                 if let Host::Lead(s, p) = host {
                     p.ended(s);
                 }
-                self.checkpoint(host, false)?;
+                self.checkpoint(host, false, false)?;
                 return Ok(None);
             }
             if flags & CHECKPOINT != 0 {
-                self.checkpoint(host, false)?;
+                self.checkpoint(host, false, true)?;
             }
             if let Host::Lead(s, p) = host {
                 p.stepped(s);
@@ -303,7 +303,7 @@ impl Ranks {
         let step = host.engine().step();
         // The last checkpoint, and on rank 0 the whole-box engine kept for
         // the results.
-        self.checkpoint(host, self.saved_step == Some(step))?;
+        self.checkpoint(host, self.saved_step == Some(step), false)?;
         Ok(stop)
     }
 
@@ -312,10 +312,11 @@ impl Ranks {
     /// whole-box engine over the file, mapped, with the ranks' sums
     /// combined for its CRC. With `last`, rank 0 keeps that engine in its
     /// session for the results; with `written` too, the folder already
-    /// holds this step's checkpoint and only the engine is made. Otherwise
-    /// the ranks then take the layout of the table as it is now, each
-    /// reading its new window from the file just written.
-    fn checkpoint(&mut self, host: &mut Host, written: bool) -> Result<()> {
+    /// holds this step's checkpoint and only the engine is made. With
+    /// `relay` (a checkpoint the run goes on from), the ranks then take
+    /// the layout of the table as it is now, each reading its new window
+    /// from the file just written.
+    fn checkpoint(&mut self, host: &mut Host, written: bool, relay: bool) -> Result<()> {
         let rank = crate::engine::Exchange::rank(&self.net);
         let path = self.dir.join(BOX_FILE);
         let step = host.engine().step();
@@ -366,7 +367,7 @@ impl Ranks {
             }
             saved?;
         }
-        if !last {
+        if relay && !last {
             self.relayout(host.engine())?;
         }
         Ok(())
@@ -419,8 +420,8 @@ impl Ranks {
                 .map_or("?".to_string(), |v| v.trim().to_string())
         };
         let timing = engine.timing();
-        eprintln!(
-            "rank {rank}: layers {lo}..{hi} held, {:?} owned (layout changed {} times); {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI; {:.3} s stepping, {:.3} s of it sweeping its runs; VmHWM {}, RssAnon {}, RssFile {}",
+        let line = format!(
+            "rank {rank}: layers {lo}..{hi} held, {:?} owned (layout changed {} times); {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI; {:.3} s stepping, {:.3} s of it sweeping its runs; VmHWM {}, RssAnon {}, RssFile {}\n",
             self.layout.owned[rank],
             self.relaid,
             timing.total,
@@ -429,5 +430,8 @@ impl Ranks {
             field("RssAnon:"),
             field("RssFile:")
         );
+        // One write, so that the ranks' lines, which the launcher
+        // forwards onto one stream, do not cut into each other.
+        let _ = std::io::Write::write_all(&mut std::io::stderr(), line.as_bytes());
     }
 }
