@@ -23,7 +23,7 @@ use super::visit::visit_order;
 use crate::catalog::Catalog;
 use crate::grid::GridView;
 use crate::particle::Particle;
-use crate::rng::{entry_stream, stream};
+use crate::rng::{TrialStream, entry_stream};
 
 /// The effects the sweep kernel is compiled for, a set of flags
 /// (`Engine::effects` gives a scene's). `turn` must be set when
@@ -132,7 +132,7 @@ fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
             continue;
         }
         *done = true;
-        let mut rng = stream(rule.seed, p.id as u64, step);
+        let mut rng = TrialStream::new(rule.seed, p.id as u64, step);
         let d = rule.draw_with::<KICK>(&mut rng);
         counts.trials += 1;
         let before = *p;
