@@ -263,11 +263,17 @@ impl Axis {
         }
     }
 
-    /// The cell of `cut` holding `[lo, hi)` (a non-empty range inside
-    /// `0..n`), if one does.
+    /// The halves holding the first and the last voxel of `[lo, hi)` (a
+    /// non-empty range inside `0..n`).
     #[inline]
-    fn cell(&self, cut: Cut, lo: usize, hi: usize) -> Option<usize> {
-        let (a, b) = (self.half[lo] as usize, self.half[hi - 1] as usize);
+    fn ends(&self, lo: usize, hi: usize) -> (usize, usize) {
+        (self.half[lo] as usize, self.half[hi - 1] as usize)
+    }
+
+    /// The cell of `cut` holding a range whose ends lie in halves `(a, b)`
+    /// ([`Axis::ends`]), if one does.
+    #[inline]
+    fn cell(cut: Cut, (a, b): (usize, usize)) -> Option<usize> {
         let (ca, cb) = match cut {
             Cut::A => (a / 2, b / 2),
             Cut::B => (a.div_ceil(2), b.div_ceil(2)),
@@ -356,6 +362,12 @@ pub fn decompose(
     let Scratch { cell_of, starts } = scratch;
     cell_of.clear();
     let none = u32::MAX;
+    // Per phase: its cuts, its first cell id and its cells along y.
+    let kinds: Vec<(Cut, Cut, usize, usize)> = kinds
+        .iter()
+        .zip(&first)
+        .map(|(&(cz, cy), &f)| (cz, cy, f, y.cells(cy)))
+        .collect();
     for (p, &skipped) in particles.iter().zip(skip) {
         if skipped {
             cell_of.push(none);
@@ -364,24 +376,25 @@ pub fn decompose(
         let (zl, zh) = slabs::reach(p, catalog, dims.nz);
         let (yl, yh) = reach_y(p, catalog, &dims);
         let y_inside = yl >= 0 && yh <= dims.ny as i64;
-        let (zl, zh, yl, yh) = (zl as usize, zh as usize, yl as usize, yh as usize);
+        // The halves of the reach's ends, looked up once for all phases.
+        let hz = z.ends(zl as usize, zh as usize);
+        let hy = if y_inside {
+            y.ends(yl as usize, yh as usize)
+        } else {
+            (0, 0)
+        };
         let mut id = remainder_id;
-        for (k, &(cz, cy)) in kinds.iter().enumerate() {
+        for &(cz, cy, first, y_cells) in &kinds {
             if cy != Cut::Whole && !y_inside {
                 continue;
             }
-            let Some(iz) = z.cell(cz, zl, zh) else {
+            let Some(iz) = Axis::cell(cz, hz) else {
                 continue;
             };
-            let iy = if cy == Cut::Whole {
-                0
-            } else {
-                match y.cell(cy, yl, yh) {
-                    Some(iy) => iy,
-                    None => continue,
-                }
+            let Some(iy) = Axis::cell(cy, hy) else {
+                continue;
             };
-            id = first[k] + iz * y.cells(cy) + iy;
+            id = first + iz * y_cells + iy;
             break;
         }
         cell_of.push(id as u32);
@@ -404,11 +417,11 @@ pub fn decompose(
         }
     }
     let mut phases = Vec::new();
-    for (k, &(cz, cy)) in kinds.iter().enumerate() {
+    for &(cz, cy, first, y_cells) in &kinds {
         let mut jobs = Vec::new();
         for iz in 0..z.cells(cz) {
-            for iy in 0..y.cells(cy) {
-                let id = first[k] + iz * y.cells(cy) + iy;
+            for iy in 0..y_cells {
+                let id = first + iz * y_cells + iy;
                 let range = starts[id]..starts[id + 1];
                 if range.is_empty() {
                     continue;

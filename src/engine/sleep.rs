@@ -27,6 +27,9 @@ use std::sync::atomic::{AtomicU32, Ordering};
 pub struct Stamps {
     after: u64,
     cell: i64,
+    /// log2 of `cell` when it is a power of two: a shift, not a division,
+    /// finds a voxel's cell.
+    shift: Option<u32>,
     /// Cells per axis.
     cells: [i64; 3],
     periodic: [bool; 2],
@@ -42,6 +45,7 @@ impl Stamps {
         Stamps {
             after: rule.after,
             cell,
+            shift: (cell as u64).is_power_of_two().then(|| cell.trailing_zeros()),
             cells,
             periodic: [dims.periodic_x, dims.periodic_y],
             stamps: (0..count).map(|_| AtomicU32::new(0)).collect(),
@@ -82,40 +86,62 @@ impl Stamps {
     /// axis: wrapped on a periodic axis, clipped to the box on the others.
     #[inline]
     fn ranges(&self, lo: [i64; 3], hi: [i64; 3]) -> [(i64, i64); 3] {
-        std::array::from_fn(|a| {
-            let (c0, c1) = (
-                lo[a].div_euclid(self.cell),
-                (hi[a] - 1).div_euclid(self.cell),
-            );
-            if a < 2 && self.periodic[a] {
-                // At most every cell once.
-                (c0, c1.min(c0 + self.cells[a] - 1))
-            } else {
-                (c0.max(0), c1.min(self.cells[a] - 1))
-            }
-        })
+        // Three calls, not `array::from_fn`, which was not inlined here.
+        [
+            self.range(0, lo[0], hi[0]),
+            self.range(1, lo[1], hi[1]),
+            self.range(2, lo[2], hi[2]),
+        ]
     }
 
-    /// Calls `f` with the index of every cell covering voxels `lo..hi`.
+    /// [`Stamps::ranges`] on axis `a`.
     #[inline]
-    fn for_cells(&self, lo: [i64; 3], hi: [i64; 3], mut f: impl FnMut(usize)) {
+    fn range(&self, a: usize, lo: i64, hi: i64) -> (i64, i64) {
+        let cell_of = |v: i64| match self.shift {
+            Some(s) => v >> s,
+            None => v.div_euclid(self.cell),
+        };
+        let (c0, c1) = (cell_of(lo), cell_of(hi - 1));
+        if a < 2 && self.periodic[a] {
+            // At most every cell once.
+            (c0, c1.min(c0 + self.cells[a] - 1))
+        } else {
+            (c0.max(0), c1.min(self.cells[a] - 1))
+        }
+    }
+
+    /// Calls `f` with the index of every cell covering voxels `lo..hi`
+    /// while it returns true; whether it always did. (Plain loops, and a
+    /// wrap only on a periodic axis: the sleepers' test runs for every
+    /// particle of every step.)
+    #[inline]
+    fn each_cell(&self, lo: [i64; 3], hi: [i64; 3], mut f: impl FnMut(usize) -> bool) -> bool {
         let [(x0, x1), (y0, y1), (z0, z1)] = self.ranges(lo, hi);
+        let [cx, cy, _] = self.cells;
+        let [px, py] = self.periodic;
         for z in z0..=z1 {
             for y in y0..=y1 {
-                let y = y.rem_euclid(self.cells[1]);
-                let row = (z * self.cells[1] + y) * self.cells[0];
+                let y = if py { y.rem_euclid(cy) } else { y };
+                let row = (z * cy + y) * cx;
                 for x in x0..=x1 {
-                    f((row + x.rem_euclid(self.cells[0])) as usize);
+                    let x = if px { x.rem_euclid(cx) } else { x };
+                    if !f((row + x) as usize) {
+                        return false;
+                    }
                 }
             }
         }
+        true
     }
 
     /// Records that voxels inside `lo..hi` changed at `step`.
     #[inline]
     pub fn mark(&self, lo: [i64; 3], hi: [i64; 3], step: u64) {
         let value = stamp_of(step);
-        self.for_cells(lo, hi, |i| self.stamps[i].store(value, Ordering::Relaxed));
+        self.each_cell(lo, hi, |i| {
+            self.stamps[i].store(value, Ordering::Relaxed);
+            true
+        });
     }
 
     /// Records the voxels of `p` (at its anchor) as changed at `step`.
@@ -134,11 +160,11 @@ impl Stamps {
         }
         let (lo, hi) = bounds(p, catalog);
         let limit = (step - self.after + 1) as u32;
-        let mut quiet = true;
-        self.for_cells(lo.map(|v| v - 1), hi.map(|v| v + 1), |i| {
-            quiet &= self.stamps[i].load(Ordering::Relaxed) < limit;
-        });
-        quiet
+        // Most particles of a bed that is still filling are awake: the
+        // first cell that changed says so.
+        self.each_cell(lo.map(|v| v - 1), hi.map(|v| v + 1), |i| {
+            self.stamps[i].load(Ordering::Relaxed) < limit
+        })
     }
 
     /// Marks in `skip` the particles that sleep at `step` (on the threads of
@@ -184,10 +210,11 @@ fn stamp_of(step: u64) -> u32 {
 #[inline]
 fn bounds(p: &Particle, catalog: &Catalog) -> ([i64; 3], [i64; 3]) {
     let segs = &catalog.get(p.species, p.orient).full;
-    let o = p.origin();
+    let o = [p.pos[0] as i64, p.pos[1] as i64, p.pos[2] as i64];
+    let (lo, hi) = (segs.lo, segs.hi);
     (
-        std::array::from_fn(|a| o[a] + segs.lo[a]),
-        std::array::from_fn(|a| o[a] + segs.hi[a]),
+        [o[0] + lo[0], o[1] + lo[1], o[2] + lo[2]],
+        [o[0] + hi[0], o[1] + hi[1], o[2] + hi[2]],
     )
 }
 
@@ -217,6 +244,35 @@ mod tests {
         // A box straddling cells touches each of them once.
         s.mark([15, 15, 15], [17, 17, 17], 7);
         assert_eq!(s.values().iter().filter(|&&x| x == 8).count(), 8);
+    }
+
+    #[test]
+    fn every_cell_side_finds_the_cells_of_each_voxel() {
+        // A power of two takes a shift, any other side a division.
+        for (cell, periodic) in [(16, true), (12, true), (16, false), (12, false)] {
+            let dims = Dims::new(64, 48, 40, periodic, periodic);
+            let s = Stamps::new(dims, &Sleeping { after: 1, cell });
+            let (lo, hi) = ([-2, 13, 25], [30, 14, 37]);
+            s.mark(lo, hi, 0);
+            let [cx, cy, cz] = s.cells().map(|c| c as i64);
+            let c = cell as i64;
+            let mut expected = vec![0u32; (cx * cy * cz) as usize];
+            for z in lo[2]..hi[2] {
+                for y in lo[1]..hi[1] {
+                    for x in lo[0]..hi[0] {
+                        let (x, y) = if periodic {
+                            (x.rem_euclid(64), y.rem_euclid(48))
+                        } else if x < 0 {
+                            continue;
+                        } else {
+                            (x, y)
+                        };
+                        expected[((z / c * cy + y / c) * cx + x / c) as usize] = 1;
+                    }
+                }
+            }
+            assert_eq!(s.values(), expected, "cell {cell}, periodic {periodic}");
+        }
     }
 
     #[test]
