@@ -45,7 +45,9 @@ impl Stamps {
         Stamps {
             after: rule.after,
             cell,
-            shift: (cell as u64).is_power_of_two().then(|| cell.trailing_zeros()),
+            shift: (cell as u64)
+                .is_power_of_two()
+                .then(|| cell.trailing_zeros()),
             cells,
             periodic: [dims.periodic_x, dims.periodic_y],
             stamps: (0..count).map(|_| AtomicU32::new(0)).collect(),

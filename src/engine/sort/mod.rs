@@ -57,9 +57,10 @@ impl SweepSorter {
             particles.sort_unstable_by_key(Particle::sweep_key);
             return;
         };
-        // Pass 1: by id.
-        self.by_id.clear();
-        self.by_id.extend_from_slice(particles);
+        // Pass 1: by id. Ids are exactly 0..n, so every slot is written:
+        // the buffer is only sized (not a copy of the table each step).
+        self.by_id.truncate(n);
+        self.by_id.resize(n, particles[0]);
         for p in particles.iter() {
             self.by_id[p.id as usize] = *p;
         }
