@@ -32,6 +32,8 @@ pub struct Stamps {
     shift: Option<u32>,
     /// Cells per axis.
     cells: [i64; 3],
+    /// Voxels along x and y, where a periodic axis wraps.
+    len: [i64; 2],
     periodic: [bool; 2],
     stamps: Vec<AtomicU32>,
 }
@@ -49,6 +51,7 @@ impl Stamps {
                 .is_power_of_two()
                 .then(|| cell.trailing_zeros()),
             cells,
+            len: [dims.nx as i64, dims.ny as i64],
             periodic: [dims.periodic_x, dims.periodic_y],
             stamps: (0..count).map(|_| AtomicU32::new(0)).collect(),
         }
@@ -103,12 +106,29 @@ impl Stamps {
             Some(s) => v >> s,
             None => v.div_euclid(self.cell),
         };
-        let (c0, c1) = (cell_of(lo), cell_of(hi - 1));
         if a < 2 && self.periodic[a] {
-            // At most every cell once.
-            (c0, c1.min(c0 + self.cells[a] - 1))
+            let (n, cells) = (self.len[a], self.cells[a]);
+            if hi - lo >= n {
+                return (0, cells - 1);
+            }
+            // Wrap the voxels, not the cells: where n is not a multiple of
+            // the cell side, voxel n + v lies in v's cell, not in cell
+            // (n + v) / side modulo the cell count.
+            let (first, last) = if lo >= 0 && hi <= n {
+                (lo, hi - 1)
+            } else {
+                (lo.rem_euclid(n), (hi - 1).rem_euclid(n))
+            };
+            let (c0, c1) = (cell_of(first), cell_of(last));
+            if first <= last {
+                (c0, c1)
+            } else {
+                // Across the seam: on to the last cell, then from cell 0
+                // (`each_cell` wraps the index), at most every cell once.
+                (c0, (c1 + cells).min(c0 + cells - 1))
+            }
         } else {
-            (c0.max(0), c1.min(self.cells[a] - 1))
+            (cell_of(lo).max(0), cell_of(hi - 1).min(self.cells[a] - 1))
         }
     }
 
@@ -287,6 +307,25 @@ mod tests {
         w.mark([-2, 0, -5], [1, 1, 1], 0);
         let v = w.values();
         assert_eq!((v[0], v[3]), (1, 0), "a wall clips");
+        // A side that does not divide the box: a voxel past the seam lies
+        // in the cell of its wrapped position (64 = 5 x 12 + 4).
+        let odd = Stamps::new(
+            Dims::new(64, 48, 40, true, true),
+            &Sleeping {
+                after: 10,
+                cell: 12,
+            },
+        );
+        odd.mark([62, 0, 0], [67, 1, 1], 0);
+        let v = odd.values();
+        assert_eq!(
+            &v[..6],
+            &[1, 0, 0, 0, 0, 1],
+            "x 62..67 is voxels 62, 63, 0, 1, 2"
+        );
+        odd.mark([-3, 13, 0], [-1, 14, 1], 5);
+        let v = odd.values();
+        assert_eq!((v[6 + 5], v[6 + 4]), (6, 0), "x -3..-1 is voxels 61, 62");
         // Wider than the box: every cell once, no index out of range.
         s.mark([-100, -100, 0], [200, 200, 1], 3);
         assert_eq!(s.values()[..12].iter().filter(|&&x| x == 4).count(), 12);
