@@ -17,6 +17,7 @@ mod suite {
     mod hard_cases;
     mod hardening;
     mod invariants;
+    mod large_boxes;
     mod parallel;
     mod provenance;
     mod reporting;

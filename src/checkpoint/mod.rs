@@ -17,6 +17,7 @@
 //!
 //! The files are little-endian; voxpack runs on little-endian machines.
 
+mod blocks;
 mod load;
 mod save;
 mod schedule;
@@ -30,7 +31,7 @@ pub use load::{Resumed, open_run};
 pub use save::{RunMeta, Saved, save};
 pub use schedule::Schedule;
 pub use shapes::shape_sums;
-pub use verify::{Check, Report, verify};
+pub use verify::{Check, DEFAULT_BUDGET, Report, verify, verify_within};
 
 /// The checkpoint's file names (kept here too for existing callers).
 pub use crate::run::layout::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT};

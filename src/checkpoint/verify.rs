@@ -1,17 +1,19 @@
 //! `verify`: checks a run folder without changing it. It reads the state,
-//! the scene copy, the particle table and the box; re-draws the fixed voxels
-//! of the container and base (if any) and every particle from the table
-//! into an empty box and compares it with `box.bits` bit for bit; checks
-//! that no two particles overlap, nor a particle a fixed voxel (the re-drawn
-//! box holds as many solid voxels as they together); and checks every file
-//! against the checksums of the state.
+//! the scene copy and the particle table; streams the box through a memory
+//! budget block by block ([`super::blocks`]), re-drawing into each block
+//! the fixed voxels of the container and base (if any) and the particles
+//! of the table that reach it and comparing it with `box.bits` bit for
+//! bit; checks that no two particles overlap, nor a particle a fixed voxel
+//! (the re-drawn box holds as many solid voxels as they together); and
+//! checks every file against the checksums of the state. It never holds a
+//! whole box in memory: the budget, the table and its block index.
 
+use super::blocks::{self, Blocks, Difference, Redraw};
 use super::load::{self, TableSource};
 use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::{Engine, EngineState};
-use crate::error::Result;
-use crate::fsio::checksum::crc32_words;
-use crate::grid::{Backing, Dims, Grid};
+use crate::error::{Error, Result};
+use crate::grid::{Dims, Grid};
 use crate::particle::Particle;
 use crate::run::layout::BOX_FILE;
 use crate::run::state::{BackingKind, RunState};
@@ -52,10 +54,22 @@ impl Report {
     }
 }
 
+/// Memory for the box's blocks when the caller names none (`verify`'s
+/// `--memory-mib` default).
+pub const DEFAULT_BUDGET: u64 = 256 << 20;
+
 /// Verifies the run folder `dir`, whose lock (shared or exclusive) the
-/// caller holds ([`crate::run::RunFolder::open_shared`]). Every finding
-/// about its files is in the report.
+/// caller holds ([`crate::run::RunFolder::open_shared`]), with
+/// [`DEFAULT_BUDGET`] for the box's blocks.
 pub fn verify(dir: &Path) -> Result<Report> {
+    verify_within(dir, DEFAULT_BUDGET)
+}
+
+/// Verifies the run folder `dir` (see [`verify`]) with at most `budget`
+/// bytes of box blocks in memory at once (at least one row per thread),
+/// on the current rayon pool. Every finding about its files is in the
+/// report.
+pub fn verify_within(dir: &Path, budget: u64) -> Result<Report> {
     let mut report = Report::default();
 
     let state = match load::read_state(dir) {
@@ -122,28 +136,45 @@ pub fn verify(dir: &Path) -> Result<Report> {
         return Ok(report);
     };
     let dims = setup.dims();
-    let file_box = check_box(dir, dims, state.as_ref(), &mut report);
+    let file = open_box(dir, dims, &mut report);
+    let blocks = Blocks::plan(dims, budget, rayon::current_num_threads());
+    let box_path = dir.join(BOX_FILE);
+    let stream = |redraw: Option<&Redraw>| {
+        blocks::pass(dims, blocks, file.as_ref(), redraw).map_err(|e| Error::io(&box_path, e))
+    };
     let Some(particles) = particles else {
+        // The file's checksum still says whether the box is the state's.
+        let pass = stream(None)?;
+        report_box_sum(dir, dims, state.as_ref(), pass.file_crc, &mut report);
         report.fail(format!("no re-draw: {TABLE_FILE} is unusable"));
         return Ok(report);
     };
 
     // The engine checks the table against the scene (ids, species of each
-    // id, positions inside the box) before anything is drawn.
+    // id, positions inside the box) before anything is drawn; it holds no
+    // box (a window of no layers).
     let engine_state = state
         .as_ref()
         .map_or_else(blank_state, |s| s.engine.clone());
-    let have_box = file_box.is_some();
-    let grid = file_box.unwrap_or_else(|| Grid::in_memory(dims));
-    let engine = match Engine::resume(setup, grid, particles, engine_state) {
+    let engine = Grid::window(dims, 0, 0)
+        .and_then(|none| Engine::resume(setup, none, particles, engine_state));
+    let engine = match engine {
         Ok(e) => e,
         Err(e) => {
+            let pass = stream(None)?;
+            report_box_sum(dir, dims, state.as_ref(), pass.file_crc, &mut report);
             report.fail(load::name_the_file(dir, e).to_string());
             return Ok(report);
         }
     };
-    let redrawn = engine.redrawn();
-    let solid = redrawn.count_solid();
+    let redraw = Redraw {
+        fixed: engine.fixed(),
+        catalog: engine.catalog(),
+        particles: engine.particles(),
+    };
+    let pass = stream(Some(&redraw))?;
+    report_box_sum(dir, dims, state.as_ref(), pass.file_crc, &mut report);
+    let solid = pass.solid;
     let claimed: u64 = engine
         .particles()
         .iter()
@@ -170,14 +201,8 @@ pub fn verify(dir: &Path) -> Result<Report> {
             (claimed + fixed).saturating_sub(solid)
         ));
     }
-    if have_box {
-        compare_boxes(
-            dir,
-            dims,
-            engine.grid().words(),
-            redrawn.words(),
-            &mut report,
-        );
+    if file.is_some() {
+        report_comparison(dir, dims, pass.difference, solid, &mut report);
     }
     Ok(report)
 }
@@ -246,72 +271,76 @@ fn check_table(dir: &Path, state: Option<&RunState>, report: &mut Report) -> Opt
     }
 }
 
-/// Reads the box file into memory and checks its size and checksum.
-fn check_box(
+/// Opens the box file and checks its size; `None` (reported) when it
+/// cannot be read or is not the box's size.
+fn open_box(dir: &Path, dims: Dims, report: &mut Report) -> Option<std::fs::File> {
+    let path = dir.join(BOX_FILE);
+    let opened = std::fs::File::open(&path)
+        .and_then(|f| f.metadata().map(|m| (f, m.len())))
+        .map_err(|e| Error::io(&path, e))
+        .and_then(|(f, len)| load::check_box_len(&path, len, dims).map(|()| f));
+    match opened {
+        Ok(f) => Some(f),
+        Err(e) => {
+            report.fail(e.to_string());
+            None
+        }
+    }
+}
+
+/// Reports whether the box file's CRC-32 (`None`: no file read) is the
+/// state's.
+fn report_box_sum(
     dir: &Path,
     dims: Dims,
     state: Option<&RunState>,
+    actual: Option<u32>,
     report: &mut Report,
-) -> Option<Grid> {
-    let path = dir.join(BOX_FILE);
-    let mut grid = match Grid::new(dims, &Backing::Memory, None) {
-        Ok(g) => g,
-        Err(e) => {
-            report.fail(e.to_string());
-            return None;
-        }
+) {
+    let (Some(s), Some(actual)) = (state, actual) else {
+        return;
     };
-    if let Err(e) = load::read_box_into(&path, &mut grid) {
-        report.fail(e.to_string());
-        return None;
+    let path = dir.join(BOX_FILE);
+    if actual == s.box_file.crc32 {
+        report.ok(format!(
+            "{BOX_FILE}: {} bytes, CRC-32 matches {STATE_FILE}",
+            dims.bytes()
+        ));
+    } else {
+        // What leaves it ahead depends on where the run kept its box.
+        let why = match s.backing {
+            BackingKind::Mmap => {
+                "a memory-mapped run that was killed between checkpoints leaves it ahead"
+            }
+            BackingKind::Memory => {
+                "a run with its box kept in memory that was killed during a checkpoint leaves it ahead, \
+                 since the box is renamed into place before the state"
+            }
+        };
+        report.fail(format!(
+            "{}: CRC-32 {actual}, but {STATE_FILE} says {} (step {}): the box was changed after the last \
+             checkpoint ({why}, or the file was damaged; `voxpack resume` re-draws it)",
+            path.display(),
+            s.box_file.crc32,
+            s.engine.step
+        ));
     }
-    if let Some(s) = state {
-        let actual = crc32_words(grid.words());
-        if actual == s.box_file.crc32 {
-            report.ok(format!(
-                "{BOX_FILE}: {} bytes, CRC-32 matches {STATE_FILE}",
-                dims.bytes()
-            ));
-        } else {
-            // What leaves it ahead depends on where the run kept its box.
-            let why = match s.backing {
-                BackingKind::Mmap => {
-                    "a memory-mapped run that was killed between checkpoints leaves it ahead"
-                }
-                BackingKind::Memory => {
-                    "a run with its box kept in memory that was killed during a checkpoint leaves it ahead, \
-                     since the box is renamed into place before the state"
-                }
-            };
-            report.fail(format!(
-                "{}: CRC-32 {actual}, but {STATE_FILE} says {} (step {}): the box was changed after the last \
-                 checkpoint ({why}, or the file was damaged; `voxpack resume` re-draws it)",
-                path.display(),
-                s.box_file.crc32,
-                s.engine.step
-            ));
-        }
-    }
-    Some(grid)
 }
 
-/// Compares the box file's words with the re-drawn ones.
-fn compare_boxes(dir: &Path, dims: Dims, file: &[u64], redrawn: &[u64], report: &mut Report) {
-    let mut differing = 0u64;
-    let mut first = None;
-    for (i, (a, b)) in file.iter().zip(redrawn).enumerate() {
-        let d = a ^ b;
-        if d != 0 {
-            differing += d.count_ones() as u64;
-            first.get_or_insert((i, d.trailing_zeros()));
-        }
-    }
-    match first {
+/// Reports the comparison of the box file with the re-drawn box.
+fn report_comparison(
+    dir: &Path,
+    dims: Dims,
+    difference: Option<Difference>,
+    solid: u64,
+    report: &mut Report,
+) {
+    match difference {
         None => report.ok(format!(
-            "{BOX_FILE} equals the box re-drawn from {TABLE_FILE}, bit for bit ({} solid voxels)",
-            redrawn.iter().map(|w| w.count_ones() as u64).sum::<u64>()
+            "{BOX_FILE} equals the box re-drawn from {TABLE_FILE}, bit for bit ({solid} solid voxels)"
         )),
-        Some((word, bit)) => {
+        Some(Difference { bits, word, bit }) => {
+            let word = word as usize;
             let layer = dims.layer_words();
             let (z, rest) = (word / layer, word % layer);
             let (y, x) = (rest / dims.wpr, (rest % dims.wpr) * 64 + bit as usize);
@@ -324,7 +353,7 @@ fn compare_boxes(dir: &Path, dims: Dims, file: &[u64], redrawn: &[u64], report: 
                 )
             };
             report.fail(format!(
-                "{}: differs from the box re-drawn from {TABLE_FILE} in {differing} voxel(s); {at}",
+                "{}: differs from the box re-drawn from {TABLE_FILE} in {bits} voxel(s); {at}",
                 dir.join(BOX_FILE).display()
             ));
         }

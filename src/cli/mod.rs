@@ -244,6 +244,11 @@ pub struct ResumeArgs {
 pub struct VerifyArgs {
     /// The run folder.
     pub dir: PathBuf,
+    /// Most memory the box takes while it is compared, in MiB: blocks of
+    /// its rows, two per thread (the file's and the re-drawn); the
+    /// particle table and an index of 4 bytes per particle come on top.
+    #[arg(long, value_name = "MIB", default_value_t = 256)]
+    pub memory_mib: u64,
     /// Print the checks as one JSON document on stdout.
     #[arg(long)]
     pub json: bool,

@@ -26,7 +26,7 @@ struct CheckJson<'a> {
 
 pub fn verify(args: VerifyArgs) -> anyhow::Result<()> {
     let report = RunFolder::open_shared(&args.dir)
-        .and_then(|folder| folder.verify())
+        .and_then(|folder| folder.verify_within(args.memory_mib.saturating_mul(1 << 20)))
         .map_err(|e| one_line(e.into()))?;
     let n = report.checks.len();
     if args.json {

@@ -145,6 +145,12 @@ impl RunFolder {
         checkpoint::verify(&self.dir)
     }
 
+    /// [`RunFolder::verify`] with at most `budget` bytes of the box in
+    /// memory at once (blocks of rows, at least one per thread).
+    pub fn verify_within(&self, budget: u64) -> Result<Report> {
+        checkpoint::verify_within(&self.dir, budget)
+    }
+
     /// The facts of the run in the folder, at the checkpoint `state` that
     /// `engine` was opened at, for its results written again: what the
     /// summary already in the folder says that the folder does not keep
