@@ -31,6 +31,9 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
     for note in &resumed.notes {
         eprintln!("note: {note}");
     }
+    for w in voxpack::fsio::reserve::take_notes() {
+        eprintln!("warning: {w}");
+    }
     if let Some(w) = voxpack::provenance::resume_warning(&resumed.state.builds) {
         eprintln!("warning: {}: {w}", dir.display());
     }

@@ -55,6 +55,10 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         ..opts
     };
     let mut session = start::begin(setup, &opts, &mut |w| eprintln!("warning: {w}"))?;
+    // A mapped box whose blocks the file system could not reserve.
+    for w in voxpack::fsio::reserve::take_notes() {
+        eprintln!("warning: {w}");
+    }
     session.set_figures(args.report.figures.into());
     let reason = pick_threads(&mut session, threads, how.talks())?;
     drive_and_report(session, &interrupt, how, "run", reason)

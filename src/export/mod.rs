@@ -309,7 +309,9 @@ pub fn plan(packing: &Packing, req: &Request) -> Result<Plan> {
     } else {
         0
     };
-    let fixed = data_files * WRITE_BUFFER as u64 + swap + index + SMALL_ALLOCATIONS;
+    // Which layers may hold a solid voxel, and its count while made.
+    let layers = packing.dims().nz as u64 * 9;
+    let fixed = data_files * WRITE_BUFFER as u64 + swap + index + layers + SMALL_ALLOCATIONS;
     let layer = r.size()[0] as u64 * r.size()[1] as u64 * bpv;
     let room = req.memory_bytes.saturating_sub(fixed) / layer;
     if room == 0 {

@@ -45,6 +45,55 @@ pub fn fill<T: Value>(
 ) {
     let cells = block.voxels() as usize;
     let slab = &mut slab[..cells];
+    fill_layers(packing, index, data, block, slab);
+}
+
+/// [`fill`], where `solid[z]` says whether layer `z` may hold a solid
+/// voxel ([`Packing::solid_layers`]): the runs of layers that hold none
+/// (above the bed, in a wide box nearly all) get the value of void
+/// without the box being read or a particle looked for.
+pub fn fill_skipping<T: Value>(
+    packing: &Packing,
+    index: Option<&ZIndex>,
+    data: Data,
+    block: &Region,
+    slab: &mut [T],
+    solid: &[bool],
+) {
+    let layer = (block.x[1] - block.x[0]) as usize * (block.y[1] - block.y[0]) as usize;
+    let void = T::from_u32((data == Data::Pores) as u32);
+    let mut z = block.z[0];
+    while z < block.z[1] {
+        // The next run of layers alike.
+        let kind = solid[z as usize];
+        let mut end = z + 1;
+        while end < block.z[1] && solid[end as usize] == kind {
+            end += 1;
+        }
+        let from = (z - block.z[0]) as usize * layer;
+        let part = &mut slab[from..from + (end - z) as usize * layer];
+        if kind {
+            let run = Region {
+                x: block.x,
+                y: block.y,
+                z: [z, end],
+            };
+            fill_layers(packing, index, data, &run, part);
+        } else {
+            part.fill(void);
+        }
+        z = end;
+    }
+}
+
+/// [`fill`] into `slab`, which holds exactly the block.
+fn fill_layers<T: Value>(
+    packing: &Packing,
+    index: Option<&ZIndex>,
+    data: Data,
+    block: &Region,
+    slab: &mut [T],
+) {
     match data {
         Data::Occupancy | Data::Pores => {
             // A pore is a clear bit; fixed voxels are set bits, so solid.

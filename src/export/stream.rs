@@ -86,6 +86,9 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
         None => None,
     };
     let index = req.data.from_table().then(|| ZIndex::new(packing));
+    // The layers no particle or fixed voxel reaches are written as void
+    // without reading them (one byte a layer).
+    let solid = packing.solid_layers();
     let layer = r.size()[0] as usize * r.size()[1] as usize;
     let mut slab: Vec<T> = vec![T::default(); plan.slab_layers as usize * layer];
     let mut swap: Vec<T> = if open.iter().any(|o| o.format == Format::Vtk) {
@@ -104,7 +107,7 @@ fn write_all<T: Value>(packing: &Packing, req: &Request, plan: &Plan) -> Result<
             z: [z0, z1],
         };
         let cells = block.voxels() as usize;
-        source::fill(packing, index.as_ref(), req.data, &block, &mut slab);
+        source::fill_skipping(packing, index.as_ref(), req.data, &block, &mut slab, &solid);
         let values = &slab[..cells];
         nonzero += values
             .iter()

@@ -17,7 +17,6 @@
 
 use crate::error::{Error, Result};
 use crate::fsio::lock::DirLock;
-use fs4::FileExt;
 use memmap2::{MmapMut, MmapOptions};
 use std::fs::{File, OpenOptions};
 use std::io;
@@ -68,7 +67,9 @@ impl MappedWords {
             .open(path)?;
         file.set_len(bytes)?;
         if reserve {
-            file.allocate(bytes)?;
+            // Where fallocate is not supported, the free space is checked
+            // instead and the run told (`fsio::reserve`).
+            crate::fsio::reserve::reserve(&file, bytes, path)?;
         }
         // SAFETY: see the module comment; the file is ours, in the folder
         // whose exclusive lock the caller holds (checked by `create_with`),
@@ -102,8 +103,9 @@ impl MappedWords {
         // The blocks of a file we did not just create may be missing (a
         // sparse copy); reserving them now keeps a full disk an error here
         // rather than a SIGBUS on a later write. Blocks already there cost
-        // nothing.
-        file.allocate(bytes)?;
+        // nothing (and where fallocate is not supported, the free space is
+        // checked instead).
+        crate::fsio::reserve::reserve(&file, bytes, path)?;
         // SAFETY: see the module comment. The file is a run folder's box,
         // which only one voxpack process at a time opens (the caller holds
         // the folder's exclusive lock, checked by `open`), and its length
