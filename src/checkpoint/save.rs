@@ -6,7 +6,8 @@
 //!    layers written into `box.bits` in place and synced, or, the first time
 //!    (or when the file is not the last checkpoint's size), is written whole
 //!    to `box.bits.tmp`, synced and renamed over `box.bits`.
-//! 2. The particle table is written to `particles.bin.next` and synced.
+//! 2. The particle table is written to `particles.bin.next` and synced
+//!    (on this thread while step 1 runs on another: both end before 3).
 //! 3. The state, naming the box, the table and the scene by size and
 //!    CRC-32, is written to `state.json.tmp` and synced; the folder is
 //!    synced; `state.json.tmp` is renamed over `state.json` and the folder
@@ -68,35 +69,19 @@ pub fn save(dir: &Path, engine: &mut Engine, meta: &RunMeta) -> Result<Saved> {
     let box_crc = engine.box_crc();
     let grid = engine.grid();
     let box_path = dir.join(BOX_FILE);
-    let backing = if grid.is_mapped() {
-        grid.save(&box_path)?;
-        BackingKind::Mmap
-    } else {
-        let bytes: &[u8] = bytemuck::cast_slice(grid.words());
-        let changed = engine.box_crc_ranges();
-        let read: usize = changed.iter().map(|r| r.len()).sum();
-        if read < bytes.len() && patchable(&box_path, bytes.len() as u64) {
-            // The file holds the box of the last checkpoint (or the one
-            // resumed from) but for the layers read again: those are written
-            // in place. A crash during it leaves a box that matches no
-            // checksum, which resume re-draws, as for a mapped box.
-            patch_synced(&box_path, bytes, changed)?;
-        } else {
-            let tmp = tmp_path(&box_path);
-            write_synced(&tmp, bytes)?;
-            rename(&tmp, &box_path)?;
-        }
-        BackingKind::Memory
-    };
-
-    let stamps = engine.stamps().map(|s| table::StampSection {
-        cell: s.cell(),
-        cells: s.cells(),
-        values: s.values(),
+    let changed = engine.box_crc_ranges();
+    // The box is written and synced on its own thread while the table is
+    // encoded, written and synced on this one: both are done before the
+    // state names them.
+    let (backing, table) = std::thread::scope(|scope| {
+        let boxed = scope.spawn(|| write_box(grid, &box_path, changed));
+        let table = write_table(dir, engine);
+        let backing = boxed
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (backing, table)
     });
-    let table = table::encode_with(engine.particles(), stamps.as_ref());
-    let next = dir.join(TABLE_NEXT);
-    write_synced(&next, &table)?;
+    let (backing, table) = (backing?, table?);
 
     let state = RunState {
         seed: engine.scene().seed,
@@ -129,10 +114,51 @@ pub fn save(dir: &Path, engine: &mut Engine, meta: &RunMeta) -> Result<Saved> {
     rename(&state_tmp, &state_path)?;
     sync_dir(dir)?;
 
-    rename(&next, &dir.join(TABLE_FILE))?;
+    rename(&dir.join(TABLE_NEXT), &dir.join(TABLE_FILE))?;
     sync_dir(dir)?;
     Ok(Saved {
         state,
         seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// Writes the box into `box.bits` (see the module documentation): a mapped
+/// box flushed, a box in memory patched in place at the byte ranges
+/// `changed` since the last checkpoint, or written whole.
+fn write_box(
+    grid: &crate::grid::Grid,
+    box_path: &Path,
+    changed: &[std::ops::Range<usize>],
+) -> Result<BackingKind> {
+    if grid.is_mapped() {
+        grid.save(box_path)?;
+        return Ok(BackingKind::Mmap);
+    }
+    let bytes: &[u8] = bytemuck::cast_slice(grid.words());
+    let read: usize = changed.iter().map(|r| r.len()).sum();
+    if read < bytes.len() && patchable(box_path, bytes.len() as u64) {
+        // The file holds the box of the last checkpoint (or the one
+        // resumed from) but for the layers read again: those are written
+        // in place. A crash during it leaves a box that matches no
+        // checksum, which resume re-draws, as for a mapped box.
+        patch_synced(box_path, bytes, changed)?;
+    } else {
+        let tmp = tmp_path(box_path);
+        write_synced(&tmp, bytes)?;
+        rename(&tmp, box_path)?;
+    }
+    Ok(BackingKind::Memory)
+}
+
+/// Encodes the engine's table and writes it to `particles.bin.next`,
+/// synced; returns its bytes.
+fn write_table(dir: &Path, engine: &Engine) -> Result<Vec<u8>> {
+    let stamps = engine.stamps().map(|s| table::StampSection {
+        cell: s.cell(),
+        cells: s.cells(),
+        values: s.values(),
+    });
+    let table = table::encode_with(engine.particles(), stamps.as_ref());
+    write_synced(&dir.join(TABLE_NEXT), &table)?;
+    Ok(table)
 }

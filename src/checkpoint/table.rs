@@ -58,16 +58,35 @@ pub fn encode(particles: &[Particle]) -> Vec<u8> {
 
 /// The table of `particles` and, for a run with sleeping, its stamps.
 pub fn encode_with(particles: &[Particle], stamps: Option<&StampSection>) -> Vec<u8> {
-    let mut sorted = particles.to_vec();
-    sorted.sort_unstable_by_key(|p| p.id);
-    let mut records = Vec::with_capacity(sorted.len() * RECORD_BYTES);
-    for p in &sorted {
-        records.extend_from_slice(&p.id.to_le_bytes());
-        records.extend_from_slice(&p.species.to_le_bytes());
-        records.extend_from_slice(&0u16.to_le_bytes());
-        records.extend_from_slice(&p.orient.to_le_bytes());
-        for v in p.pos {
-            records.extend_from_slice(&v.to_le_bytes());
+    let mut records = vec![0u8; particles.len() * RECORD_BYTES];
+    // A run's ids are 0..n without gaps, so each record goes straight to
+    // its place (a million in a few milliseconds, no sorted copy); any
+    // other set of ids is sorted.
+    let n = particles.len();
+    let mut seen = vec![false; n];
+    let dense = particles.iter().all(|p| {
+        let i = p.id as usize;
+        i < n && !std::mem::replace(&mut seen[i], true)
+    });
+    drop(seen);
+    let mut put = |slot: usize, p: &Particle| {
+        let r = &mut records[slot * RECORD_BYTES..(slot + 1) * RECORD_BYTES];
+        r[0..4].copy_from_slice(&p.id.to_le_bytes());
+        r[4..6].copy_from_slice(&p.species.to_le_bytes());
+        r[8..12].copy_from_slice(&p.orient.to_le_bytes());
+        for (k, v) in p.pos.iter().enumerate() {
+            r[12 + 4 * k..16 + 4 * k].copy_from_slice(&v.to_le_bytes());
+        }
+    };
+    if dense {
+        for p in particles {
+            put(p.id as usize, p);
+        }
+    } else {
+        let mut sorted = particles.to_vec();
+        sorted.sort_unstable_by_key(|p| p.id);
+        for (i, p) in sorted.iter().enumerate() {
+            put(i, p);
         }
     }
     let section_start = records.len();
@@ -82,7 +101,7 @@ pub fn encode_with(particles: &[Particle], stamps: Option<&StampSection>) -> Vec
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
     out.extend_from_slice(&(RECORD_BYTES as u32).to_le_bytes());
-    out.extend_from_slice(&(sorted.len() as u64).to_le_bytes());
+    out.extend_from_slice(&(n as u64).to_le_bytes());
     out.extend_from_slice(&crc32(&records).to_le_bytes());
     out.extend_from_slice(&section.to_le_bytes());
     out.extend_from_slice(&records);
@@ -236,6 +255,23 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_table_in_any_order_encodes_by_id() {
+        let mut particles = sample();
+        let by_id = encode(&particles);
+        particles.reverse();
+        assert_eq!(encode(&particles), by_id);
+        // Ids with gaps are sorted, not placed.
+        for (i, p) in particles.iter_mut().enumerate() {
+            p.id = 10 * i as u32 + 3;
+        }
+        let t = decode(Path::new("t"), &encode(&particles)).unwrap();
+        let ids: Vec<u32> = t.iter().map(|p| p.id).collect();
+        let mut want: Vec<u32> = particles.iter().map(|p| p.id).collect();
+        want.sort();
+        assert_eq!(ids, want);
+    }
 
     fn sample() -> Vec<Particle> {
         (0..5u32)

@@ -30,9 +30,13 @@ pub enum Reserved {
 
 /// Reserves `bytes` of blocks for `file` (at `path`, already `bytes` long).
 pub fn reserve(file: &File, bytes: u64, path: &Path) -> io::Result<Reserved> {
-    reserve_with(file, bytes, path, |f, n| fs4::FileExt::allocate(f, n), |dir| {
-        fs4::available_space(dir)
-    })
+    reserve_with(
+        file,
+        bytes,
+        path,
+        |f, n| fs4::FileExt::allocate(f, n),
+        |dir| fs4::available_space(dir),
+    )
 }
 
 /// [`reserve`] with the system calls given: `allocate` (fallocate) and
@@ -120,8 +124,14 @@ mod tests {
         );
         let notes = take_notes();
         assert_eq!(notes.len(), 1);
-        assert!(notes[0].contains("cannot reserve the box's blocks"), "{notes:?}");
-        assert!(notes[0].contains(&format!("for the {bytes} not yet on it")), "{notes:?}");
+        assert!(
+            notes[0].contains("cannot reserve the box's blocks"),
+            "{notes:?}"
+        );
+        assert!(
+            notes[0].contains(&format!("for the {bytes} not yet on it")),
+            "{notes:?}"
+        );
         assert_eq!(file.metadata().unwrap().len(), bytes);
         // Too little room: an error naming both sizes.
         let e = reserve_with(&file, bytes, &path, no_fallocate, |_| Ok(4096)).unwrap_err();
@@ -131,7 +141,13 @@ mod tests {
         // Blocks already on disk are not asked for again.
         std::fs::write(&path, vec![1u8; bytes as usize]).unwrap();
         let r = reserve_with(&file, bytes, &path, no_fallocate, |_| Ok(0)).unwrap();
-        assert_eq!(r, Reserved::Checked { missing: 0, free: 0 });
+        assert_eq!(
+            r,
+            Reserved::Checked {
+                missing: 0,
+                free: 0
+            }
+        );
         take_notes();
         // Any other failure of fallocate is the error it was.
         let full = |_: &File, _: u64| Err(io::Error::from_raw_os_error(28));

@@ -17,10 +17,19 @@
 
 use crate::error::{Error, Result};
 use crate::fsio::lock::DirLock;
-use memmap2::{MmapMut, MmapOptions};
+use memmap2::{Advice, MmapMut, MmapOptions};
 use std::fs::{File, OpenOptions};
 use std::io;
 use std::path::Path;
+
+/// Tells the kernel that the run's map is read and written at random: a
+/// page fault then brings in that page, not the read-around window of the
+/// disk's readahead (8 MiB on some virtual disks), which in a box wider
+/// than a page per row filled memory with untouched pages and made each
+/// fault cost milliseconds.
+fn random_access(map: &MmapMut) -> io::Result<()> {
+    map.advise(Advice::Random)
+}
 
 /// A file of `u64` words mapped read-write into memory.
 pub struct MappedWords {
@@ -75,6 +84,7 @@ impl MappedWords {
         // whose exclusive lock the caller holds (checked by `create_with`),
         // and sized above.
         let map = unsafe { MmapMut::map_mut(&file)? };
+        random_access(&map)?;
         Ok(MappedWords { map, _file: file })
     }
 
@@ -112,6 +122,7 @@ impl MappedWords {
         // was checked just above, so every page of the map lies inside the
         // file.
         let map = unsafe { MmapMut::map_mut(&file)? };
+        random_access(&map)?;
         Ok(MappedWords { map, _file: file })
     }
 
