@@ -22,13 +22,20 @@ use std::fs::{File, OpenOptions};
 use std::io;
 use std::path::Path;
 
-/// Tells the kernel that the run's map is read and written at random: a
-/// page fault then brings in that page, not the read-around window of the
-/// disk's readahead (8 MiB on some virtual disks), which in a box wider
-/// than a page per row filled memory with untouched pages and made each
-/// fault cost milliseconds.
+/// Tells the kernel that a map larger than the memory available is read
+/// and written at random: a page fault then brings in that page, not the
+/// read-around window of the disk's readahead (8 MiB on some virtual
+/// disks), which in a box beyond memory filled it with pages nobody
+/// touched (evicting the ones in use) and made each fault cost
+/// milliseconds. A box that fits keeps the default: its read-around pages
+/// stay cached, and the checkpoint's sequential CRC passes fault less.
 fn random_access(map: &MmapMut) -> io::Result<()> {
-    map.advise(Advice::Random)
+    let beyond = crate::memory::available()
+        .is_some_and(|avail| map.len() as u64 > crate::memory::limit(avail));
+    if beyond {
+        map.advise(Advice::Random)?;
+    }
+    Ok(())
 }
 
 /// A file of `u64` words mapped read-write into memory.
