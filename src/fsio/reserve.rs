@@ -30,13 +30,9 @@ pub enum Reserved {
 
 /// Reserves `bytes` of blocks for `file` (at `path`, already `bytes` long).
 pub fn reserve(file: &File, bytes: u64, path: &Path) -> io::Result<Reserved> {
-    reserve_with(
-        file,
-        bytes,
-        path,
-        |f, n| fs4::FileExt::allocate(f, n),
-        |dir| fs4::available_space(dir),
-    )
+    reserve_with(file, bytes, path, <File as fs4::FileExt>::allocate, |dir| {
+        fs4::available_space(dir)
+    })
 }
 
 /// [`reserve`] with the system calls given: `allocate` (fallocate) and
