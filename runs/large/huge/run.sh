@@ -69,7 +69,7 @@ phase run "$V" run "$S" --out "$D" --backing mmap -j2 --log-every 10
 phase resume "$V" resume "$D" -j2 --log-every 30
 phase verify "$V" verify "$D" --memory-mib 256
 phase stats "$V" stats "$D" --no-write
-phase export "$V" export "$D" --region 0:512,0:400000,0:32 --format raw,npy --out "$W/region"
+phase export "$V" export "$D" --region 0:512,0:100000,0:32 --format raw,npy --out "$W/region"
 ls -l "$W"/region.* >>"$LOG"
 rm -rf "$D" "$W"/region.*
 say "== removed; $(df -h --output=avail "$W" | tail -1 | tr -d ' ') free"
