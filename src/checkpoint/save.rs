@@ -5,7 +5,8 @@
 //!    is flushed to `box.bits` (and waited for); a box in memory has those
 //!    layers written into `box.bits` in place and synced, or, the first time
 //!    (or when the file is not the last checkpoint's size), is written whole
-//!    to `box.bits.tmp`, synced and renamed over `box.bits`.
+//!    to `box.bits.tmp` (its runs of zero words left as holes), synced and
+//!    renamed over `box.bits`.
 //! 2. The particle table is written to `particles.bin.next` and synced
 //!    (on this thread while step 1 runs on another: both end before 3).
 //! 3. The state, naming the box, the table and the scene by size and
@@ -28,7 +29,7 @@ use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::fsio::atomic::{rename, sync_dir, tmp_path, write_synced};
-use crate::fsio::patch::{patch_synced, patchable};
+use crate::fsio::patch::{patch_synced, patchable, write_sparse_synced};
 use crate::run::layout::BOX_FILE;
 use crate::run::state::{self, BackingKind, FileSum, RunState};
 use std::path::Path;
@@ -143,8 +144,10 @@ fn write_box(
         // checksum, which resume re-draws, as for a mapped box.
         patch_synced(box_path, bytes, changed)?;
     } else {
+        // Whole, but for its runs of zero words (a new box is nearly all
+        // of them): holes of the file, which read as zeros.
         let tmp = tmp_path(box_path);
-        write_synced(&tmp, bytes)?;
+        write_sparse_synced(&tmp, grid.words())?;
         rename(&tmp, box_path)?;
     }
     Ok(BackingKind::Memory)
