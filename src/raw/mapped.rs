@@ -17,11 +17,26 @@
 
 use crate::error::{Error, Result};
 use crate::fsio::lock::DirLock;
-use fs4::FileExt;
-use memmap2::{MmapMut, MmapOptions};
+use memmap2::{Advice, MmapMut, MmapOptions};
 use std::fs::{File, OpenOptions};
 use std::io;
 use std::path::Path;
+
+/// Tells the kernel that a map larger than the memory available is read
+/// and written at random: a page fault then brings in that page, not the
+/// read-around window of the disk's readahead (8 MiB on some virtual
+/// disks), which in a box beyond memory filled it with pages nobody
+/// touched (evicting the ones in use) and made each fault cost
+/// milliseconds. A box that fits keeps the default: its read-around pages
+/// stay cached, and the checkpoint's sequential CRC passes fault less.
+fn random_access(map: &MmapMut) -> io::Result<()> {
+    let beyond = crate::memory::available()
+        .is_some_and(|avail| map.len() as u64 > crate::memory::limit(avail));
+    if beyond {
+        map.advise(Advice::Random)?;
+    }
+    Ok(())
+}
 
 /// A file of `u64` words mapped read-write into memory.
 pub struct MappedWords {
@@ -68,12 +83,15 @@ impl MappedWords {
             .open(path)?;
         file.set_len(bytes)?;
         if reserve {
-            file.allocate(bytes)?;
+            // Where fallocate is not supported, the free space is checked
+            // instead and the run told (`fsio::reserve`).
+            crate::fsio::reserve::reserve(&file, bytes, path)?;
         }
         // SAFETY: see the module comment; the file is ours, in the folder
         // whose exclusive lock the caller holds (checked by `create_with`),
         // and sized above.
         let map = unsafe { MmapMut::map_mut(&file)? };
+        random_access(&map)?;
         Ok(MappedWords { map, _file: file })
     }
 
@@ -102,14 +120,16 @@ impl MappedWords {
         // The blocks of a file we did not just create may be missing (a
         // sparse copy); reserving them now keeps a full disk an error here
         // rather than a SIGBUS on a later write. Blocks already there cost
-        // nothing.
-        file.allocate(bytes)?;
+        // nothing (and where fallocate is not supported, the free space is
+        // checked instead).
+        crate::fsio::reserve::reserve(&file, bytes, path)?;
         // SAFETY: see the module comment. The file is a run folder's box,
         // which only one voxpack process at a time opens (the caller holds
         // the folder's exclusive lock, checked by `open`), and its length
         // was checked just above, so every page of the map lies inside the
         // file.
         let map = unsafe { MmapMut::map_mut(&file)? };
+        random_access(&map)?;
         Ok(MappedWords { map, _file: file })
     }
 
