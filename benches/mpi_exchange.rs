@@ -10,14 +10,13 @@
 //! - `allreduce u8`: the step's stop and checkpoint flags;
 //! - `allgatherv N B`: one round's changed records (a count, then the
 //!   records of every rank: each rank sends N bytes, receives R × N), as
-//!   `distributed/world.rs` makes it.
+//!   `distributed/world.rs` makes it (its `gather_varcount`, called here).
 //!
 //! A fixed number of repeats, not criterion's adaptive sampling: every rank
 //! must make the same calls in the same order, which a sampler that
 //! decides its iteration counts on each rank alone would not.
 
 use mpi::collective::SystemOperation;
-use mpi::datatype::PartitionMut;
 use mpi::traits::*;
 use std::time::Instant;
 
@@ -27,24 +26,6 @@ const REPEATS: usize = 2000;
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
-}
-
-fn allgatherv(world: &mpi::topology::SimpleCommunicator, mine: &[u8]) -> Vec<u8> {
-    let ranks = world.size() as usize;
-    let mut lens = vec![0 as mpi::Count; ranks];
-    world.all_gather_into(&(mine.len() as mpi::Count), &mut lens[..]);
-    let displs: Vec<mpi::Count> = lens
-        .iter()
-        .scan(0, |at, &n| {
-            let here = *at;
-            *at += n;
-            Some(here)
-        })
-        .collect();
-    let mut buf = vec![0u8; lens.iter().map(|&n| n as usize).sum()];
-    let mut parts = PartitionMut::new(&mut buf[..], &lens[..], &displs[..]);
-    world.all_gather_varcount_into(mine, &mut parts);
-    buf
 }
 
 fn main() {
@@ -75,7 +56,7 @@ fn main() {
     ] {
         let mine = vec![rank as u8; bytes];
         time(format!("allgatherv {bytes} B"), &mut || {
-            std::hint::black_box(allgatherv(&world, &mine));
+            std::hint::black_box(voxpack::distributed::gather_varcount(&world, &mine));
         });
     }
     if rank == 0 {

@@ -25,4 +25,4 @@ mod world;
 
 pub use driver::{check, drive, failed, follow};
 pub use layout::Layout;
-pub use world::{abort, finish, launched, rank_and_size, running, start};
+pub use world::{abort, finish, gather_varcount, launched, rank_and_size, running, start};

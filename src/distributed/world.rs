@@ -150,26 +150,9 @@ impl Exchange for Net {
 
     fn gather_all(&mut self, mine: &[u8]) -> Vec<Vec<u8>> {
         let t = Instant::now();
-        let ranks = self.windows.len();
-        let mut lens = vec![0 as mpi::Count; ranks];
-        let len = mine.len() as mpi::Count;
-        self.world.all_gather_into(&len, &mut lens[..]);
-        let displs: Vec<mpi::Count> = lens
-            .iter()
-            .scan(0, |at, &n| {
-                let here = *at;
-                *at += n;
-                Some(here)
-            })
-            .collect();
-        let total: usize = lens.iter().map(|&n| n as usize).sum();
-        let mut buf = vec![0u8; total];
-        {
-            let mut parts = PartitionMut::new(&mut buf[..], &lens[..], &displs[..]);
-            self.world.all_gather_varcount_into(mine, &mut parts);
-        }
-        self.count(t, mine.len(), total);
-        let mut out = Vec::with_capacity(ranks);
+        let (buf, lens, displs) = gather_varcount(&self.world, mine);
+        self.count(t, mine.len(), buf.len());
+        let mut out = Vec::with_capacity(lens.len());
         for (&at, &n) in displs.iter().zip(&lens) {
             out.push(buf[at as usize..(at + n) as usize].to_vec());
         }
@@ -187,4 +170,28 @@ impl Exchange for Net {
         }
         self.count(t, bytes.len() * (self.rank == root) as usize, bytes.len());
     }
+}
+
+/// Every rank's `mine`, gathered by every rank (a length each, then the
+/// bytes): the buffer, in rank order, with each rank's length and offset
+/// in it. The step's exchange of changed records, and what
+/// `benches/mpi_exchange.rs` times.
+pub fn gather_varcount(
+    world: &SimpleCommunicator,
+    mine: &[u8],
+) -> (Vec<u8>, Vec<mpi::Count>, Vec<mpi::Count>) {
+    let mut lens = vec![0 as mpi::Count; world.size() as usize];
+    world.all_gather_into(&(mine.len() as mpi::Count), &mut lens[..]);
+    let displs: Vec<mpi::Count> = lens
+        .iter()
+        .scan(0, |at, &n| {
+            let here = *at;
+            *at += n;
+            Some(here)
+        })
+        .collect();
+    let mut buf = vec![0u8; lens.iter().map(|&n| n as usize).sum()];
+    let mut parts = PartitionMut::new(&mut buf[..], &lens[..], &displs[..]);
+    world.all_gather_varcount_into(mine, &mut parts);
+    (buf, lens, displs)
 }

@@ -22,6 +22,22 @@ use std::fs::{File, OpenOptions};
 use std::io;
 use std::path::Path;
 
+/// An error unless `file` holds exactly `bytes` bytes: every page of a map
+/// of it then lies inside the file.
+fn check_len(file: &File, bytes: u64) -> io::Result<()> {
+    let len = file.metadata()?.len();
+    if len != bytes {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "{len} bytes, but the box of the scene needs {bytes} bytes \
+                 (the file is truncated or belongs to another box)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Tells the kernel that a map larger than the memory available is read
 /// and written at random: a page fault then brings in that page, not the
 /// read-around window of the disk's readahead (8 MiB on some virtual
@@ -107,16 +123,7 @@ impl MappedWords {
     fn open_file(path: &Path, words: usize) -> io::Result<MappedWords> {
         let bytes = (words as u64) * 8;
         let file = OpenOptions::new().read(true).write(true).open(path)?;
-        let len = file.metadata()?.len();
-        if len != bytes {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidData,
-                format!(
-                    "{len} bytes, but the box of the scene needs {bytes} bytes \
-                     (the file is truncated or belongs to another box)"
-                ),
-            ));
-        }
+        check_len(&file, bytes)?;
         // The blocks of a file we did not just create may be missing (a
         // sparse copy); reserving them now keeps a full disk an error here
         // rather than a SIGBUS on a later write. Blocks already there cost
@@ -150,16 +157,7 @@ impl MappedWords {
     fn open_private_file(path: &Path, words: usize) -> io::Result<MappedWords> {
         let bytes = (words as u64) * 8;
         let file = OpenOptions::new().read(true).open(path)?;
-        let len = file.metadata()?.len();
-        if len != bytes {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidData,
-                format!(
-                    "{len} bytes, but the box of the scene needs {bytes} bytes \
-                     (the file is truncated or belongs to another box)"
-                ),
-            ));
-        }
+        check_len(&file, bytes)?;
         // SAFETY: see the module comment. The file is a run folder's box,
         // which only one voxpack process at a time opens to write (the
         // caller holds the folder's exclusive lock, checked by
