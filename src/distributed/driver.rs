@@ -10,11 +10,11 @@
 //! file, and the ordinary checkpoint and results code runs on it.
 
 use super::layout::Layout;
-use super::sums::{self, OwnedSums};
+use super::sums::{self, BlockSums};
 use super::window;
 use super::world::{Net, Traffic};
 use crate::checkpoint::table;
-use crate::engine::{Engine, EngineState, StopReason};
+use crate::engine::{Block, Engine, EngineState, StopReason};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::output::{RunInfo, write_results};
@@ -66,8 +66,10 @@ impl Host<'_> {
 struct Ranks {
     net: Net,
     layout: Layout,
-    /// This rank's sums of its owned layers, for the checkpoints' CRC.
-    sums: OwnedSums,
+    /// The grid shape `VOXPACK_MPI_GRID` forces, if any.
+    forced: Option<(usize, usize)>,
+    /// This rank's sums of its owned block, for the checkpoints' CRC.
+    sums: BlockSums,
     dir: PathBuf,
     saved_step: Option<u64>,
     /// How many times the layout was changed at a checkpoint.
@@ -82,7 +84,7 @@ static STARTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::n
 
 /// Broadcasts rank 0's message (rank 0 passes it; the others get it).
 fn share(message: Option<&Message>) -> Result<Message> {
-    let none = vec![(0, 0); super::world::rank_and_size().1];
+    let none = vec![NO_BLOCK; super::world::rank_and_size().1];
     let mut net = Net::new(none.clone(), none);
     let mut bytes = match message {
         Some(m) => serde_json::to_vec(m).expect("a start encodes"),
@@ -198,12 +200,46 @@ pub fn follow(interrupt: &Interrupt) -> Result<i32> {
     })
 }
 
-/// The layout of `engine`'s table on `ranks` ranks, balanced between its
-/// particles and the box's layers; the same on every rank.
-fn layout_of(engine: &Engine, ranks: usize) -> Result<Layout> {
-    let nz = engine.grid().dims().nz;
-    let centres = engine.reach_centres();
-    Layout::balanced(nz, ranks, engine.halo_layers(), centres.into_iter())
+/// The block of a rank before the layout is known.
+const NO_BLOCK: Block = Block {
+    z: (0, 0),
+    y: (0, 0),
+};
+
+/// The layout of `engine`'s table on `ranks` ranks: its grid shape from the
+/// room of the table's decomposition (of an empty table, that of the bed
+/// the scene expects: `plan.rs`), or `forced`, each axis balanced between
+/// its particles and its length; the same on every rank.
+fn layout_of(engine: &Engine, ranks: usize, forced: Option<(usize, usize)>) -> Result<Layout> {
+    let dims = engine.grid().dims();
+    let room = if engine.particles().is_empty() {
+        let plan = crate::plan::Plan::new(engine.setup());
+        let depth = plan.bed_depth(engine.setup()).min(dims.nz as f64) as u32;
+        let n = plan.particles as usize;
+        crate::engine::cells::room(engine.catalog(), dims, depth, n, engine.slab_limit())
+    } else {
+        engine.room_now()
+    };
+    let halos = (engine.halo_rows(), engine.halo_layers());
+    Layout::chosen(dims, ranks, halos, &engine.reach_centres(), room, forced)
+}
+
+/// The grid shape `VOXPACK_MPI_GRID=RYxRZ` asks for (ranks along y and z),
+/// for measuring one shape against another.
+fn forced_grid() -> Result<Option<(usize, usize)>> {
+    let Ok(v) = std::env::var("VOXPACK_MPI_GRID") else {
+        return Ok(None);
+    };
+    let parsed = v
+        .split_once('x')
+        .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)));
+    match parsed {
+        Some((ry, rz)) if ry > 0 && rz > 0 => Ok(Some((ry, rz))),
+        _ => Err(Error::option(
+            "VOXPACK_MPI_GRID",
+            format!("{v:?} is not RYxRZ (ranks along y x ranks along z, e.g. 2x1)"),
+        )),
+    }
 }
 
 impl Ranks {
@@ -211,7 +247,7 @@ impl Ranks {
     /// encoded table `particles` (rank 0 passes it; the others get it).
     fn open(start: Start, particles: &mut Vec<u8>) -> Result<(Ranks, Engine)> {
         let (rank, size) = super::world::rank_and_size();
-        let mut net = Net::new(vec![(0, 0); size], vec![(0, 0); size]);
+        let mut net = Net::new(vec![NO_BLOCK; size], vec![NO_BLOCK; size]);
         crate::engine::Exchange::broadcast(&mut net, 0, particles);
         let dir = start.dir;
         let table_path = dir.join(crate::run::layout::TABLE_FILE);
@@ -224,11 +260,12 @@ impl Ranks {
         let dims = setup.dims();
         // The engine first over no layers: its reach sets the halo.
         let mut engine = Engine::resume(setup, Grid::window(dims, 0, 0)?, particles, start.state)?;
-        let layout = layout_of(&engine, size)?;
+        let forced = forced_grid()?;
+        let layout = layout_of(&engine, size, forced)?;
         engine.set_window(window::read(
             &dir.join(BOX_FILE),
             dims,
-            layout.windows[rank],
+            &layout.windows[rank],
         )?);
         engine.set_limits(start.max_steps, start.ignore_settled);
         engine.set_slab_limit(start.slab_limit);
@@ -241,8 +278,9 @@ impl Ranks {
         });
         let ranks = Ranks {
             net: Net::new(layout.windows.clone(), layout.owned.clone()),
-            sums: OwnedSums::new(dims, layout.owned[rank]),
+            sums: BlockSums::new(dims, &layout.owned[rank]),
             layout,
+            forced,
             dir,
             saved_step: start.saved_step,
             relaid: 0,
@@ -326,23 +364,25 @@ impl Ranks {
             self.net.barrier();
         } else {
             let e = host.engine();
-            window::write_owned(&path, e.grid(), self.layout.owned[rank])?;
-            let (sum, len) = self.sums.crc(e.grid(), e.particles(), e.catalog());
-            let mut mine = sum.to_le_bytes().to_vec();
-            mine.extend(len.to_le_bytes());
-            // Every rank's layers are in the file once this returns.
+            window::write_owned(&path, e.grid(), &self.layout.owned[rank])?;
+            let mut mine = Vec::new();
+            for (at, sum, len) in self.sums.parts(e.grid(), e.particles(), e.catalog()) {
+                mine.extend(at.to_le_bytes());
+                mine.extend(sum.to_le_bytes());
+                mine.extend(len.to_le_bytes());
+            }
+            // Every rank's block is in the file once this returns.
             let all = crate::engine::Exchange::gather_all(&mut self.net, &mine);
-            let parts: Vec<(u32, u64)> = all
+            let u64_at = |b: &[u8]| u64::from_le_bytes(b.try_into().expect("8 bytes"));
+            let parts: Vec<sums::Part> = all
                 .iter()
-                .map(|m| {
-                    let crc = u32::from_le_bytes(m[..4].try_into().expect("4 bytes"));
-                    (
-                        crc,
-                        u64::from_le_bytes(m[4..12].try_into().expect("8 bytes")),
-                    )
+                .flat_map(|m| m.chunks_exact(20))
+                .map(|b| {
+                    let crc = u32::from_le_bytes(b[8..12].try_into().expect("4 bytes"));
+                    (u64_at(&b[..8]), crc, u64_at(&b[12..20]))
                 })
                 .collect();
-            crc = Some(sums::combine(&parts));
+            crc = Some(sums::combine_parts(parts));
         }
         self.saved_step = Some(step);
         if let Host::Lead(s, _) = host {
@@ -378,7 +418,7 @@ impl Ranks {
     /// box (a checkpoint was just written).
     fn relayout(&mut self, engine: &mut Engine) -> Result<()> {
         let rank = crate::engine::Exchange::rank(&self.net);
-        let layout = layout_of(engine, self.layout.owned.len())?;
+        let layout = layout_of(engine, self.layout.owned.len(), self.forced)?;
         if layout == self.layout {
             return Ok(());
         }
@@ -386,10 +426,10 @@ impl Ranks {
         // The old window goes before the new one is read.
         engine.set_window(Grid::window(dims, 0, 0)?);
         let path = self.dir.join(BOX_FILE);
-        engine.set_window(window::read(&path, dims, layout.windows[rank])?);
+        engine.set_window(window::read(&path, dims, &layout.windows[rank])?);
         self.net
             .set_layers(layout.windows.clone(), layout.owned.clone());
-        self.sums = OwnedSums::new(dims, layout.owned[rank]);
+        self.sums = BlockSums::new(dims, &layout.owned[rank]);
         self.layout = layout;
         self.relaid += 1;
         Ok(())
@@ -402,7 +442,8 @@ impl Ranks {
             return;
         }
         let rank = crate::engine::Exchange::rank(&self.net);
-        let (lo, hi) = self.layout.windows[rank];
+        let (held, owned) = (self.layout.windows[rank], self.layout.owned[rank]);
+        let (lo, hi) = held.z;
         let Traffic {
             calls,
             sent,
@@ -421,9 +462,15 @@ impl Ranks {
         };
         let timing = engine.timing();
         let line = format!(
-            "rank {rank}: layers {lo}..{hi} held, {:?} owned (layout changed {} times); {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI; {:.3} s stepping, {:.3} s of it sweeping its runs; VmHWM {}, RssAnon {}, RssFile {}\n",
-            self.layout.owned[rank],
+            "rank {rank}: layers {lo}..{hi} held, {:?} owned (layout changed {} times); rows {}..{} held, {}..{} owned, grid {} x {} (y x z); {calls} MPI calls, {sent} bytes sent, {received} received, {seconds:.3} s in MPI; {:.3} s stepping, {:.3} s of it sweeping its runs; VmHWM {}, RssAnon {}, RssFile {}\n",
+            owned.z,
             self.relaid,
+            held.y.0,
+            held.y.1,
+            owned.y.0,
+            owned.y.1,
+            self.layout.grid.0,
+            self.layout.grid.1,
             timing.total,
             timing.jobs,
             field("VmHWM:"),

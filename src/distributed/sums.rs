@@ -1,12 +1,17 @@
-//! The box's CRC-32 at a checkpoint from the ranks' owned layers: each
+//! The box's CRC-32 at a checkpoint from the ranks' owned blocks: each
 //! rank checksums the layers it owns, in memory, per chunk of layers
 //! ([`LayerSums`]), again only where particles moved since its last sum,
-//! as one process does for the whole box (`engine/box_sums.rs`); rank 0
-//! combines the ranks' sums in rank order, which is the order of their
-//! layers in `box.bits`, into the checksum of the whole file, the value a
-//! one-process run writes. No rank reads `box.bits` for it.
+//! as one process does for the whole box (`engine/box_sums.rs`); a rank
+//! that owns some rows of its layers sums them layer by layer
+//! ([`RowSums`]), again only the layers where particles moved. The ranks'
+//! sums, each with its offset in `box.bits`, are combined in file order
+//! into the checksum of the whole file, the value a one-process run
+//! writes. No rank reads `box.bits` for it.
 
+use super::window::pieces;
 use crate::catalog::Catalog;
+use crate::engine::Block;
+use crate::fsio::checksum::crc32_words;
 use crate::fsio::layer_sums::LayerSums;
 use crate::grid::{Dims, Grid};
 use crate::particle::Particle;
@@ -63,6 +68,110 @@ impl OwnedSums {
     }
 }
 
+/// A checksummed piece of `box.bits`: its first byte, CRC-32 and length.
+pub type Part = (u64, u32, u64);
+
+/// A rank's sums of the block it owns: whole layers, or some rows of each.
+pub enum BlockSums {
+    Layers(OwnedSums),
+    Rows(RowSums),
+}
+
+impl BlockSums {
+    /// Sums of the block `owned` of a box of `dims`, none known yet.
+    pub fn new(dims: Dims, owned: &Block) -> BlockSums {
+        if owned.y == (0, dims.ny as i64) {
+            BlockSums::Layers(OwnedSums::new(dims, owned.z))
+        } else {
+            BlockSums::Rows(RowSums::new(dims, owned))
+        }
+    }
+
+    /// The pieces of the owned block of `grid` (a window holding it) with
+    /// their sums, in file order, the particles having moved to
+    /// `particles` since the last call.
+    pub fn parts(&mut self, grid: &Grid, particles: &[Particle], catalog: &Catalog) -> Vec<Part> {
+        match self {
+            BlockSums::Layers(s) => {
+                let (crc, len) = s.crc(grid, particles, catalog);
+                vec![(s.lo as u64 * s.layer_words as u64 * 8, crc, len)]
+            }
+            BlockSums::Rows(s) => s.parts(grid, particles, catalog),
+        }
+    }
+}
+
+/// A rank's sums of some rows of the layers `[lo, hi)`, one per layer,
+/// and where each particle was at the last sum (by id).
+pub struct RowSums {
+    lo: u32,
+    /// Per owned layer: its first word in the box, its length in words.
+    pieces: Vec<(usize, usize)>,
+    sums: Vec<Option<u32>>,
+    places: Vec<Option<(u32, [i32; 3])>>,
+}
+
+impl RowSums {
+    /// Sums of the block `owned` (rows inside `0..ny`, not every row).
+    pub fn new(dims: Dims, owned: &Block) -> RowSums {
+        let pieces = pieces(dims, owned);
+        debug_assert_eq!(pieces.len(), (owned.z.1 - owned.z.0) as usize);
+        RowSums {
+            lo: owned.z.0,
+            sums: vec![None; pieces.len()],
+            pieces,
+            places: Vec::new(),
+        }
+    }
+
+    fn forget(&mut self, z0: i64, z1: i64) {
+        let n = self.sums.len() as i64;
+        let (a, b) = (z0.clamp(0, n) as usize, z1.clamp(0, n) as usize);
+        self.sums[a..b].fill(None);
+    }
+
+    fn parts(&mut self, grid: &Grid, particles: &[Particle], catalog: &Catalog) -> Vec<Part> {
+        for p in particles {
+            let id = p.id as usize;
+            if id >= self.places.len() {
+                self.places.resize(id + 1, None);
+            }
+            let now = (p.orient, p.pos);
+            let (lo, hi) = catalog.reach(p.species);
+            let base = self.lo as i64;
+            match self.places[id] {
+                Some(was) if was == now => continue,
+                Some((_, pos)) => {
+                    let z = pos[2] as i64 - base;
+                    self.forget(z + lo, z + hi);
+                }
+                None => {}
+            }
+            let z = p.pos[2] as i64 - base;
+            self.forget(z + lo, z + hi);
+            self.places[id] = Some(now);
+        }
+        let first = grid.z0() as usize * grid.dims().layer_words();
+        let words = grid.words();
+        self.pieces
+            .iter()
+            .zip(&mut self.sums)
+            .map(|(&(at, len), sum)| {
+                let crc = *sum.get_or_insert_with(|| crc32_words(&words[at - first..at - first + len]));
+                (at as u64 * 8, crc, len as u64 * 8)
+            })
+            .collect()
+    }
+}
+
+/// The CRC-32 of the ranks' `parts`, in any order, that tile a file.
+pub fn combine_parts(mut parts: Vec<Part>) -> u32 {
+    parts.sort_unstable_by_key(|p| p.0);
+    debug_assert!(parts.windows(2).all(|w| w[0].0 + w[0].2 == w[1].0));
+    let crcs: Vec<(u32, u64)> = parts.iter().map(|&(_, crc, len)| (crc, len)).collect();
+    combine(&crcs)
+}
+
 /// The CRC-32 of consecutive byte ranges whose CRC-32s and lengths are
 /// `parts`, in order.
 pub fn combine(parts: &[(u32, u64)]) -> u32 {
@@ -77,7 +186,6 @@ pub fn combine(parts: &[(u32, u64)]) -> u32 {
 mod tests {
     use super::*;
     use crate::engine::Engine;
-    use crate::fsio::checksum::crc32_words;
     use crate::scene::Setup;
 
     /// Three ranks' sums of their layers, kept across steps while particles
@@ -105,5 +213,38 @@ mod tests {
             }
         }
         assert_eq!(combine(&[]), crate::fsio::checksum::crc32(&[]));
+    }
+
+    /// A grid of 2 x 2 ranks' sums of their rows of their layers, kept
+    /// across steps, combine to the checksum of the whole box.
+    #[test]
+    fn row_sums_of_a_grid_combine_to_the_whole_box_checksum() {
+        let setup = Setup::parse(
+            "seed = 4\n[box]\nnx = 70\nny = 30\nnz = 60\n[insertion]\nper_event = 3\nevery = 2\n\
+             [[species]]\nshape = \"sphere\"\ndiameter = 7\ncount = 40\n",
+        )
+        .unwrap();
+        let mut engine = Engine::in_memory(setup).unwrap();
+        let dims = engine.grid().dims();
+        let owned = [
+            Block { z: (0, 25), y: (0, 13) },
+            Block { z: (0, 25), y: (13, 30) },
+            Block { z: (25, 60), y: (0, 13) },
+            Block { z: (25, 60), y: (13, 30) },
+        ];
+        let mut sums: Vec<BlockSums> = owned.iter().map(|o| BlockSums::new(dims, o)).collect();
+        assert!(sums.iter().all(|s| matches!(s, BlockSums::Rows(_))));
+        for step in 0..120 {
+            engine.step_once();
+            if step % 10 == 0 || step == 119 {
+                let parts: Vec<Part> = sums
+                    .iter_mut()
+                    .flat_map(|s| s.parts(engine.grid(), engine.particles(), engine.catalog()))
+                    .collect();
+                assert_eq!(parts.len(), 2 * 60);
+                let whole = crc32_words(engine.grid().words());
+                assert_eq!(combine_parts(parts), whole, "step {step}");
+            }
+        }
     }
 }

@@ -2,7 +2,7 @@
 //! and ending it, the panic hook that ends the whole job, and
 //! [`Net`], the engine's [`Exchange`] over it with a count of its traffic.
 
-use crate::engine::Exchange;
+use crate::engine::{Block, Exchange};
 use mpi::collective::SystemOperation;
 use mpi::datatype::PartitionMut;
 use mpi::topology::SimpleCommunicator;
@@ -84,15 +84,15 @@ pub struct Traffic {
 pub struct Net {
     world: SimpleCommunicator,
     rank: usize,
-    windows: Vec<(u32, u32)>,
-    owned: Vec<(u32, u32)>,
+    windows: Vec<Block>,
+    owned: Vec<Block>,
     pub traffic: Traffic,
 }
 
 impl Net {
-    /// The world, each rank holding the layers `windows[rank]` and owning
+    /// The world, each rank holding the block `windows[rank]` and owning
     /// `owned[rank]`.
-    pub fn new(windows: Vec<(u32, u32)>, owned: Vec<(u32, u32)>) -> Net {
+    pub fn new(windows: Vec<Block>, owned: Vec<Block>) -> Net {
         let world = SimpleCommunicator::world();
         let rank = world.rank() as usize;
         Net {
@@ -104,8 +104,8 @@ impl Net {
         }
     }
 
-    /// Takes a new layout of the ranks' layers.
-    pub fn set_layers(&mut self, windows: Vec<(u32, u32)>, owned: Vec<(u32, u32)>) {
+    /// Takes a new layout of the ranks' blocks.
+    pub fn set_layers(&mut self, windows: Vec<Block>, owned: Vec<Block>) {
         (self.windows, self.owned) = (windows, owned);
     }
 
@@ -140,11 +140,11 @@ impl Exchange for Net {
         self.rank
     }
 
-    fn windows(&self) -> &[(u32, u32)] {
+    fn windows(&self) -> &[Block] {
         &self.windows
     }
 
-    fn owned(&self) -> &[(u32, u32)] {
+    fn owned(&self) -> &[Block] {
         &self.owned
     }
 

@@ -44,6 +44,8 @@ mod visit;
 pub use cells::Room;
 use kernel::Effects;
 #[cfg(feature = "mpi")]
+pub use ranks::Block;
+#[cfg(feature = "mpi")]
 pub(crate) use ranks::Exchange;
 pub use saved::EngineState;
 pub use sleep::Stamps;
@@ -404,10 +406,34 @@ impl Engine {
         self.update_stop();
     }
 
+    /// Where the insertion draws the anchors of `sprite`: the first x and
+    /// how many, the first y and how many, and the z that puts its top at
+    /// the top of the box. The anchors keep the sprite inside on a wall
+    /// axis, or inside the container's bounding square.
+    pub(crate) fn entry_spans(&self, sprite: &Sprite) -> ((i64, u64), (i64, u64), i64) {
+        let dims = self.grid.dims();
+        let (lo, hi) = (sprite.full.lo, sprite.full.hi);
+        let window = self.setup.fixed().and_then(Fixed::entry_window);
+        let span = |a: usize, n: u32, periodic: bool| {
+            if let Some(w) = window {
+                let room = (w[a][1] - w[a][0]) as i64 - (hi[a] - lo[a]) + 1;
+                (w[a][0] as i64 - lo[a], room.max(1) as u64)
+            } else if periodic {
+                (0, n as u64)
+            } else {
+                (-lo[a], (n as i64 - (hi[a] - lo[a]) + 1) as u64)
+            }
+        };
+        (
+            span(0, dims.nx, dims.periodic_x),
+            span(1, dims.ny, dims.periodic_y),
+            dims.nz as i64 - hi[2],
+        )
+    }
+
     /// Places up to `per_event` waiting particles at random (x, y) at the
     /// top; a particle that finds no free spot in `attempts` tries waits.
     fn insert(&mut self) {
-        let dims = self.grid.dims();
         let mut rng = stream(self.rule.seed, INSERTION_STREAM, self.step);
         let mut placed = 0;
         for _ in 0..self.setup.scene().insertion.per_event {
@@ -419,25 +445,7 @@ impl Engine {
                 r.initial_orientation(&mut entry_stream(self.rule.seed, id))
             });
             let sprite = self.catalog.get(species, orient);
-            let (lo, hi) = (sprite.full.lo, sprite.full.hi);
-            // Anchors that keep the sprite inside on a wall axis, or inside
-            // the container's bounding square.
-            let window = self.setup.fixed().and_then(Fixed::entry_window);
-            let span = |a: usize, n: u32, periodic: bool| {
-                if let Some(w) = window {
-                    let room = (w[a][1] - w[a][0]) as i64 - (hi[a] - lo[a]) + 1;
-                    (w[a][0] as i64 - lo[a], room.max(1) as u64)
-                } else if periodic {
-                    (0, n as u64)
-                } else {
-                    (-lo[a], (n as i64 - (hi[a] - lo[a]) + 1) as u64)
-                }
-            };
-            let (sx, sy) = (
-                span(0, dims.nx, dims.periodic_x),
-                span(1, dims.ny, dims.periodic_y),
-            );
-            let z = dims.nz as i64 - hi[2];
+            let (sx, sy, z) = self.entry_spans(sprite);
             // The whole box, or a rank's window holding the top layers.
             let mut view: GridView = self.grid.view();
             let mut spot = None;

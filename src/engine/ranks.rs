@@ -3,13 +3,15 @@
 //! process.
 //!
 //! Every rank keeps the whole particle table, sorted alike, but holds only
-//! a window of the box's layers ([`Grid::window`]). A step is the engine's
+//! a window of the box: some layers ([`Grid::window`]), and of them all
+//! rows or some ([`Block`]; the words of the other rows are never read
+//! and stay untouched, so they take no memory). A step is the engine's
 //! step: insertion, the sort, the step's decomposition into phases of jobs
 //! (slabs, or slabs x strips: [`super::cells::decompose`], the same on every rank
 //! since the table is, gathered as [`Engine::decompose_step`] gathers it
 //! for one process), then the serial remainder as one job of the whole box.
 //! A job's movers (its particles, in the kernel's visiting order) are cut
-//! into runs that each fit one rank's window in z; a run is swept by
+//! into runs that each fit one rank's window in z and y; a run is swept by
 //! [`sweep_slab`] on a view of only the layers its movers reach and the
 //! job's rows, the job's other particles marked done for the call, which
 //! gives the moves of the whole job's sweep in the same order (a particle
@@ -20,7 +22,9 @@
 //! round every rank's changed records go to all ([`Exchange::gather_all`])
 //! and each rank erases and redraws them clipped to its window, so windows
 //! stay exact without shipping layers. The top rank inserts and broadcasts
-//! what it placed; the stop rule reads the replicated table.
+//! what it placed, or, when the ranks are cut in y, each insertion attempt
+//! is tested by the rank that holds it and the first free one is agreed by
+//! all; the stop rule reads the replicated table.
 
 use super::cells::Job;
 use super::kernel::{SweepContext, sweep_slab};
@@ -31,18 +35,75 @@ use super::{Engine, MoveCounts};
 use crate::error::Result;
 use crate::grid::{Grid, GridView, Seg, SegList};
 use crate::particle::Particle;
+use crate::rng::{INSERTION_STREAM, below, entry_stream, stream};
 use std::borrow::Cow;
+
+/// A block of the box: layers `z.0..z.1` and rows `y.0..y.1`. The rows of
+/// a window may pass 0 or ny on a periodic y (they wrap there); `(0, ny)`
+/// is every row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Block {
+    pub z: (u32, u32),
+    pub y: (i64, i64),
+}
+
+/// Rows `[lo, hi)` of a box of `ny` rows, on a periodic y or not
+/// (`periodic`).
+#[derive(Debug, Clone, Copy)]
+struct Rows {
+    ny: i64,
+    periodic: bool,
+}
+
+impl Rows {
+    /// Whether rows `[lo, hi)` lie inside `w` (a block's rows).
+    fn inside(self, (lo, hi): (i64, i64), w: (i64, i64)) -> bool {
+        w.1 - w.0 >= self.ny || self.shifts().iter().any(|k| w.0 <= lo + k && hi + k <= w.1)
+    }
+
+    /// Whether rows `[lo, hi)` share a row with `w`.
+    fn meet(self, (lo, hi): (i64, i64), w: (i64, i64)) -> bool {
+        w.1 - w.0 >= self.ny || self.shifts().iter().any(|k| lo + k < w.1 && w.0 < hi + k)
+    }
+
+    /// Whether row `y` lies in `w`.
+    fn holds(self, y: i64, w: (i64, i64)) -> bool {
+        self.inside((y, y + 1), w)
+    }
+
+    /// `[lo, hi)` moved by whole boxes on a periodic y to lie nearest to
+    /// `[at_lo, at_hi)`.
+    fn near(self, (lo, hi): (i64, i64), (at_lo, at_hi): (i64, i64)) -> (i64, i64) {
+        let gap = |k: i64| (lo + hi + 2 * k - at_lo - at_hi).abs();
+        let k = *self.shifts().iter().min_by_key(|&&k| gap(k)).expect("a shift");
+        (lo + k, hi + k)
+    }
+
+    /// The shifts of a row that name the same row.
+    fn shifts(self) -> Vec<i64> {
+        if self.periodic {
+            vec![0, -self.ny, self.ny]
+        } else {
+            vec![0]
+        }
+    }
+
+    /// Row `y` in `0..ny`.
+    fn wrap(self, y: i64) -> i64 {
+        y.rem_euclid(self.ny)
+    }
+}
 
 /// What a rank's step needs of the others: collective calls, made by every
 /// rank in the same order.
 pub trait Exchange {
     /// This rank's number, from 0.
     fn rank(&self) -> usize;
-    /// The layers `[lo, hi)` each rank holds, by rank.
-    fn windows(&self) -> &[(u32, u32)];
-    /// The layers `[lo, hi)` each rank owns, by rank: they tile the box in
-    /// rank order, each inside its window.
-    fn owned(&self) -> &[(u32, u32)];
+    /// The block each rank holds, by rank.
+    fn windows(&self) -> &[Block];
+    /// The block each rank owns, by rank: they tile the box, each inside
+    /// its window.
+    fn owned(&self) -> &[Block];
     /// Every rank's `mine`, by rank.
     fn gather_all(&mut self, mine: &[u8]) -> Vec<Vec<u8>>;
     /// Rank `root`'s `bytes`, on every rank.
@@ -57,13 +118,14 @@ pub const RECORD_BYTES: usize = 4 + 4 + 2 + 4 + 12;
 const COUNTS_BYTES: usize = 16;
 
 /// One rank's share of a job: the table positions of its movers in
-/// visiting order, the layers `[lo, hi)` they reach, the rank that sweeps
-/// it.
+/// visiting order, the layers `[lo, hi)` they reach and their rows
+/// `rows` (unwrapped), the rank that sweeps it.
 struct Run {
     rank: usize,
     movers: Vec<usize>,
     lo: u32,
     hi: u32,
+    rows: (i64, i64),
 }
 
 /// A run this rank sweeps in a round: a view of its layers and its job's
@@ -77,9 +139,9 @@ struct RunWork<'a> {
     run: &'a Run,
 }
 
-/// The layers each rank holds and owns, by rank ([`Exchange::windows`],
+/// The blocks each rank holds and owns, by rank ([`Exchange::windows`],
 /// [`Exchange::owned`]).
-type RankLayers<'a> = (&'a [(u32, u32)], &'a [(u32, u32)]);
+type RankLayers<'a> = (&'a [Block], &'a [Block]);
 
 /// What a run did: its counts and its changed records (table position,
 /// new record).
@@ -99,17 +161,41 @@ impl Engine {
         self.known_box_crc = Some(crc);
     }
 
-    /// The middle layer of each particle's reach, in table order: where
-    /// the work of the rank layout lies (`distributed/layout.rs`).
-    pub(crate) fn reach_centres(&self) -> Vec<u32> {
-        let nz = self.grid.dims().nz;
+    /// Rows of halo a window cut in y needs on each side of the rows it
+    /// owns: the largest reach in y of any species.
+    pub(crate) fn halo_rows(&self) -> u32 {
+        super::cells::min_width(&self.catalog) / 2
+    }
+
+    /// The middle row and layer of each particle's reach, in table order:
+    /// where the work of the rank layout lies (`distributed/layout.rs`).
+    pub(crate) fn reach_centres(&self) -> Vec<(u32, u32)> {
+        let dims = self.grid.dims();
+        let rows = Rows {
+            ny: dims.ny as i64,
+            periodic: dims.periodic_y,
+        };
         self.particles
             .iter()
             .map(|p| {
-                let (lo, hi) = reach(p, &self.catalog, nz);
-                (lo + hi) / 2
+                let (lo, hi) = reach(p, &self.catalog, dims.nz);
+                let (yl, yh) = reach_rows(p, &self.catalog, rows);
+                (rows.wrap((yl + yh) / 2) as u32, (lo + hi) / 2)
             })
             .collect()
+    }
+
+    /// The slabs and strips the decomposition of this table allows
+    /// (`engine/cells.rs`), from the highest reach of its particles.
+    pub(crate) fn room_now(&self) -> super::Room {
+        let dims = self.grid.dims();
+        let top = self
+            .particles
+            .iter()
+            .map(|p| reach(p, &self.catalog, dims.nz).1)
+            .max()
+            .unwrap_or(0);
+        super::cells::room(&self.catalog, dims, top, self.particles.len(), self.slab_limit)
     }
 
     /// The cap on slabs per phase (`None`: chosen from the state).
@@ -174,10 +260,18 @@ impl Engine {
         self.timing.total += start.elapsed().as_secs_f64();
     }
 
-    /// The top rank inserts (its window holds the top layers); the others
-    /// take its new particles and draw them clipped to their windows.
+    /// The top rank inserts (its window holds the top layers) and the
+    /// others take its new particles and draw them clipped to their
+    /// windows; when no rank holds every row of the top layers, the ranks
+    /// insert together ([`Engine::insert_together`]).
     fn insert_on_ranks(&mut self, net: &mut dyn Exchange) {
         let top = net.windows().len() - 1;
+        let ny = self.grid.dims().ny as i64;
+        let w = net.windows()[top].y;
+        if w.1 - w.0 < ny {
+            self.insert_together(net);
+            return;
+        }
         let first = self.particles.len();
         let mut bytes = Vec::new();
         if net.rank() == top {
@@ -192,12 +286,88 @@ impl Engine {
             return;
         }
         self.failed_events = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes"));
+        let rows = net.windows()[net.rank()].y;
         let mut view = self.grid.view();
         for rec in bytes[8..].chunks_exact(RECORD_BYTES) {
             let (_, p) = get_record(rec);
-            draw_clipped(&mut view, &self.catalog.get(p.species, p.orient).full, &p);
+            draw_clipped(&mut view, rows, &self.catalog.get(p.species, p.orient).full, &p);
             self.particles.push(p);
         }
+    }
+
+    /// [`Engine::insert`] by ranks that each hold some rows of the top
+    /// layers: every rank draws the same attempts, tests those whose
+    /// voxels it is the one to sweep ([`holder`]) up to its first free
+    /// one, and the first free attempt of all (a gather of every rank's
+    /// first) is where the particle goes, as in one process.
+    fn insert_together(&mut self, net: &mut dyn Exchange) {
+        let (windows, owned) = (net.windows().to_vec(), net.owned().to_vec());
+        let me = net.rank();
+        let dims = self.grid.dims();
+        let rows = Rows {
+            ny: dims.ny as i64,
+            periodic: dims.periodic_y,
+        };
+        let attempts = self.setup.scene().insertion.attempts;
+        let mut rng = stream(self.rule.seed, INSERTION_STREAM, self.step);
+        let mut placed = 0;
+        for _ in 0..self.setup.scene().insertion.per_event {
+            let Some(&species) = self.schedule.get(self.particles.len()) else {
+                break;
+            };
+            let id = self.particles.len() as u32;
+            let orient = self.catalog.rule(species).map_or(0, |r| {
+                r.initial_orientation(&mut entry_stream(self.rule.seed, id))
+            });
+            let sprite = self.catalog.get(species, orient);
+            let (sx, sy, z) = self.entry_spans(sprite);
+            let (lo, hi) = (sprite.full.lo, sprite.full.hi);
+            let layers = ((z + lo[2]).max(0) as u32, (z + hi[2]).min(dims.nz as i64) as u32);
+            let before = rng.clone();
+            let mut view = self.grid.view();
+            let mut mine = u32::MAX;
+            for k in 0..attempts {
+                let x = sx.0 + below(&mut rng, sx.1) as i64;
+                let y = sy.0 + below(&mut rng, sy.1) as i64;
+                let judge = holder(&windows, &owned, layers, (y + lo[1], y + hi[1]), rows);
+                if judge == me && !view.hits(&sprite.full, [x, y, z]) {
+                    mine = k;
+                    break;
+                }
+            }
+            let all = net.gather_all(&mine.to_le_bytes());
+            let first = all
+                .iter()
+                .map(|m| u32::from_le_bytes(m[..4].try_into().expect("4 bytes")))
+                .min()
+                .unwrap_or(u32::MAX);
+            if first == u32::MAX {
+                break;
+            }
+            // The attempts again, to the agreed one.
+            rng = before;
+            let mut origin = [0; 3];
+            for _ in 0..=first {
+                let x = sx.0 + below(&mut rng, sx.1) as i64;
+                let y = sy.0 + below(&mut rng, sy.1) as i64;
+                origin = [x, y, z];
+            }
+            let p = Particle {
+                id,
+                species,
+                orient,
+                pos: origin.map(|v| v as i32),
+            };
+            let mut view = self.grid.view();
+            draw_clipped(&mut view, windows[me].y, &sprite.full, &p);
+            self.particles.push(p);
+            placed += 1;
+        }
+        self.failed_events = if placed == 0 {
+            self.failed_events + 1
+        } else {
+            0
+        };
     }
 
     /// [`Engine::sweep`] across the ranks: the same decomposition, its
@@ -246,7 +416,11 @@ impl Engine {
         (windows, owned): RankLayers,
         table: &mut [Particle],
     ) -> MoveCounts {
-        let nz = self.grid.dims().nz;
+        let dims = self.grid.dims();
+        let rows = Rows {
+            ny: dims.ny as i64,
+            periodic: dims.periodic_y,
+        };
         let runs: Vec<Vec<Run>> = jobs
             .iter()
             .map(|job| {
@@ -254,10 +428,11 @@ impl Engine {
                 let order = visit_order(ps, &vec![false; ps.len()]);
                 let movers = order.iter().map(|&i| {
                     let at = job.particles.start + i as usize;
-                    let (lo, hi) = reach(&table[at], &self.catalog, nz);
-                    (at, lo, hi)
+                    let p = &table[at];
+                    let layers = reach(p, &self.catalog, dims.nz);
+                    (at, layers, reach_rows(p, &self.catalog, rows))
                 });
-                cut_runs(movers, windows, owned)
+                cut_runs(movers, (windows, owned), rows)
             })
             .collect();
         let rounds = runs.iter().map(Vec::len).max().unwrap_or(0);
@@ -363,48 +538,58 @@ impl Engine {
                 );
             }
         }
-        self.apply_changes(&changes, table);
+        self.apply_changes(&changes, table, net.windows()[me].y);
         total
     }
 
-    /// Other ranks' moves of a round, clipped to this window: every old
-    /// place erased first, then every new one drawn (a particle may have
-    /// moved into another's old place).
-    fn apply_changes(&mut self, changes: &[(usize, Particle)], table: &mut [Particle]) {
+    /// Other ranks' moves of a round, clipped to this window (its layers
+    /// and its `rows`): every old place erased first, then every new one
+    /// drawn (a particle may have moved into another's old place).
+    fn apply_changes(
+        &mut self,
+        changes: &[(usize, Particle)],
+        table: &mut [Particle],
+        rows: (i64, i64),
+    ) {
         let mut view = self.grid.view();
         for (i, _) in changes {
             let old = table[*i];
-            erase_clipped(
-                &mut view,
-                &self.catalog.get(old.species, old.orient).full,
-                &old,
-            );
+            let segs = &self.catalog.get(old.species, old.orient).full;
+            if let Some(s) = clipped(&view, rows, segs, &old) {
+                view.erase(&s, old.origin());
+            }
         }
         for (i, p) in changes {
-            draw_clipped(&mut view, &self.catalog.get(p.species, p.orient).full, p);
+            draw_clipped(&mut view, rows, &self.catalog.get(p.species, p.orient).full, p);
             table[*i] = *p;
         }
     }
 }
 
-/// Cuts a job's movers (table position and reach, in visiting order) into
-/// runs that each fit one rank's window: a run grows while some window
-/// holds all its reaches, and goes to the rank that owns the middle of its
-/// layers if that rank's window holds it, else to the holder whose window
-/// is most centred on it (`owned`: each rank's owned layers).
+/// Cuts a job's movers (table position, layers and rows of their reach,
+/// in visiting order) into runs that each fit one rank's window: a run
+/// grows while some window holds all its reaches, and goes to the rank
+/// that owns the middle of its block if that rank's window holds it, else
+/// to the holder whose window is most centred on it ([`holder`]).
 fn cut_runs(
-    movers: impl Iterator<Item = (usize, u32, u32)>,
-    windows: &[(u32, u32)],
-    owned: &[(u32, u32)],
+    movers: impl Iterator<Item = (usize, (u32, u32), (i64, i64))>,
+    (windows, owned): RankLayers,
+    rows: Rows,
 ) -> Vec<Run> {
-    let holds = |lo: u32, hi: u32| windows.iter().any(|w| w.0 <= lo && hi <= w.1);
+    let holds = |lo: u32, hi: u32, ys: (i64, i64)| {
+        windows
+            .iter()
+            .any(|w| w.z.0 <= lo && hi <= w.z.1 && rows.inside(ys, w.y))
+    };
     let mut runs: Vec<Run> = Vec::new();
     let mut cur: Option<Run> = None;
-    for (i, lo, hi) in movers {
+    for (i, (lo, hi), ys) in movers {
         if let Some(run) = &mut cur {
+            let ys = rows.near(ys, run.rows);
             let (l, h) = (run.lo.min(lo), run.hi.max(hi));
-            if holds(l, h) {
-                (run.lo, run.hi) = (l, h);
+            let span = (run.rows.0.min(ys.0), run.rows.1.max(ys.1));
+            if span.1 - span.0 <= rows.ny && holds(l, h, span) {
+                (run.lo, run.hi, run.rows) = (l, h, span);
                 run.movers.push(i);
                 continue;
             }
@@ -415,29 +600,66 @@ fn cut_runs(
             movers: vec![i],
             lo,
             hi,
+            rows: ys,
         });
     }
     runs.extend(cur);
     for run in &mut runs {
-        run.rank = holder(windows, owned, run.lo, run.hi);
+        run.rank = holder(windows, owned, (run.lo, run.hi), run.rows, rows);
     }
     runs
 }
 
-/// The rank to sweep layers `[lo, hi)`: the owner of their middle layer
-/// if its window holds them, else, of the ranks whose window holds them,
-/// the one whose window is most centred on them, the lowest on a tie.
-fn holder(windows: &[(u32, u32)], owned: &[(u32, u32)], lo: u32, hi: u32) -> usize {
+/// The rank to sweep layers `[lo, hi)` of rows `ys`: the owner of their
+/// middle if its window holds them, else, of the ranks whose window holds
+/// them, the one whose window is most centred on them (in z, then in y),
+/// the lowest on a tie.
+fn holder(
+    windows: &[Block],
+    owned: &[Block],
+    (lo, hi): (u32, u32),
+    ys: (i64, i64),
+    rows: Rows,
+) -> usize {
     let middle = (lo + hi.max(lo + 1) - 1) / 2;
-    let owner = owned.partition_point(|o| o.1 <= middle);
-    if owner < windows.len() && windows[owner].0 <= lo && hi <= windows[owner].1 {
-        return owner;
+    let row = rows.wrap((ys.0 + ys.1.max(ys.0 + 1) - 1).div_euclid(2));
+    let holds = |w: &Block| w.z.0 <= lo && hi <= w.z.1 && rows.inside(ys, w.y);
+    let owner = owned
+        .iter()
+        .position(|o| o.z.0 <= middle && middle < o.z.1 && rows.holds(row, o.y));
+    if let Some(r) = owner
+        && holds(&windows[r])
+    {
+        return r;
     }
     let mid = lo as i64 + hi as i64;
+    let off_y = |w: &Block| {
+        if w.y.1 - w.y.0 >= rows.ny {
+            return 0;
+        }
+        let near = rows.near(ys, w.y);
+        (w.y.0 + w.y.1 - (near.0 + near.1)).abs()
+    };
     (0..windows.len())
-        .filter(|&r| windows[r].0 <= lo && hi <= windows[r].1)
-        .min_by_key(|&r| (windows[r].0 as i64 + windows[r].1 as i64 - mid).abs())
+        .filter(|&r| holds(&windows[r]))
+        .min_by_key(|&r| {
+            let w = &windows[r];
+            ((w.z.0 as i64 + w.z.1 as i64 - mid).abs(), off_y(w))
+        })
         .expect("every reach lies in some rank's window")
+}
+
+/// The rows `[lo, hi)` a particle can touch this step, as
+/// `engine/cells.rs` counts them: clipped to the box at walls; on a
+/// periodic y they may pass 0 or ny.
+fn reach_rows(p: &Particle, catalog: &crate::catalog::Catalog, rows: Rows) -> (i64, i64) {
+    let (lo, hi) = catalog.reach_y(p.species);
+    let y = p.pos[1] as i64;
+    if rows.periodic {
+        (y + lo, y + hi)
+    } else {
+        ((y + lo).max(0), (y + hi).min(rows.ny))
+    }
 }
 
 fn put_record(out: &mut Vec<u8>, at: usize, p: &Particle) {
@@ -462,33 +684,47 @@ fn get_record(b: &[u8]) -> (usize, Particle) {
     (u32_at(0) as usize, p)
 }
 
-/// The segments of `segs` at `p` that lie in the view's layers, if any.
-fn clipped<'s>(view: &GridView, segs: &'s SegList, p: &Particle) -> Option<Cow<'s, SegList>> {
+/// The segments of `segs` at `p` that lie in the view's layers and in
+/// the rows `rows` of this rank's window, if any.
+fn clipped<'s>(
+    view: &GridView,
+    rows: (i64, i64),
+    segs: &'s SegList,
+    p: &Particle,
+) -> Option<Cow<'s, SegList>> {
+    let d = view.dims();
+    let r = Rows {
+        ny: d.ny as i64,
+        periodic: d.periodic_y,
+    };
     let (z0, z1, oz) = (view.z0() as i64, view.z1() as i64, p.pos[2] as i64);
     let (lo, hi) = (oz + segs.lo[2], oz + segs.hi[2]);
-    if hi <= z0 || lo >= z1 {
+    let oy = p.pos[1] as i64;
+    let ys = (oy + segs.lo[1], oy + segs.hi[1]);
+    if hi <= z0 || lo >= z1 || !r.meet(ys, rows) {
         return None;
     }
-    if lo >= z0 && hi <= z1 {
+    let all_rows = r.inside(ys, rows);
+    if lo >= z0 && hi <= z1 && all_rows {
         return Some(Cow::Borrowed(segs));
     }
-    let inside = |s: &&Seg| (z0..z1).contains(&(oz + s.dz as i64));
+    let inside = |s: &&Seg| {
+        (z0..z1).contains(&(oz + s.dz as i64)) && (all_rows || r.holds(oy + s.dy as i64, rows))
+    };
+    let kept: Vec<Seg> = segs.segs.iter().filter(inside).copied().collect();
+    if kept.is_empty() {
+        return None;
+    }
     Some(Cow::Owned(SegList {
-        segs: segs.segs.iter().filter(inside).copied().collect(),
+        segs: kept,
         lo: [segs.lo[0], segs.lo[1], segs.lo[2].max(z0 - oz)],
         hi: [segs.hi[0], segs.hi[1], segs.hi[2].min(z1 - oz)],
     }))
 }
 
-fn draw_clipped(view: &mut GridView, segs: &SegList, p: &Particle) {
-    if let Some(s) = clipped(view, segs, p) {
+fn draw_clipped(view: &mut GridView, rows: (i64, i64), segs: &SegList, p: &Particle) {
+    if let Some(s) = clipped(view, rows, segs, p) {
         view.draw(&s, p.origin());
-    }
-}
-
-fn erase_clipped(view: &mut GridView, segs: &SegList, p: &Particle) {
-    if let Some(s) = clipped(view, segs, p) {
-        view.erase(&s, p.origin());
     }
 }
 
@@ -510,26 +746,76 @@ mod tests {
         assert_eq!(get_record(&b), (4242, p));
     }
 
+    fn z_blocks(ranges: &[(u32, u32)]) -> Vec<Block> {
+        ranges.iter().map(|&z| Block { z, y: (0, 100) }).collect()
+    }
+
+    const ROWS: Rows = Rows {
+        ny: 100,
+        periodic: true,
+    };
+
     #[test]
     fn runs_fit_a_window_and_keep_the_order() {
-        let windows = [(0, 30), (10, 50), (30, 60)];
-        let owned = [(0, 20), (20, 40), (40, 60)];
-        let movers = [(0, 2, 8), (1, 5, 25), (2, 20, 40), (3, 35, 45), (4, 44, 58)];
-        let runs = cut_runs(movers.into_iter(), &windows, &owned);
+        let windows = z_blocks(&[(0, 30), (10, 50), (30, 60)]);
+        let owned = z_blocks(&[(0, 20), (20, 40), (40, 60)]);
+        let all = (0, 100);
+        let movers = [
+            (0, (2, 8), all),
+            (1, (5, 25), all),
+            (2, (20, 40), all),
+            (3, (35, 45), all),
+            (4, (44, 58), all),
+        ];
+        let runs = cut_runs(movers.into_iter(), (&windows, &owned), ROWS);
         let order: Vec<usize> = runs.iter().flat_map(|r| r.movers.clone()).collect();
         assert_eq!(order, vec![0, 1, 2, 3, 4]);
         for r in &runs {
-            let w = windows[r.rank];
+            let w = windows[r.rank].z;
             assert!(w.0 <= r.lo && r.hi <= w.1, "{:?}", (r.lo, r.hi, w));
         }
         assert_eq!(runs.len(), 3);
-        assert_eq!(holder(&windows, &owned, 0, 8), 0);
+        let h = |w: &[Block], o: &[Block], lo, hi| holder(w, o, (lo, hi), all, ROWS);
+        assert_eq!(h(&windows, &owned, 0, 8), 0);
         // The owner of the middle sweeps what its window holds, however
         // off-centre its window is.
-        assert_eq!(holder(&windows, &owned, 22, 28), 1);
-        assert_eq!(holder(&[(0, 10), (0, 100)], &[(0, 5), (5, 100)], 4, 9), 1);
+        assert_eq!(h(&windows, &owned, 22, 28), 1);
+        let (w2, o2) = (z_blocks(&[(0, 10), (0, 100)]), z_blocks(&[(0, 5), (5, 100)]));
+        assert_eq!(h(&w2, &o2, 4, 9), 1);
         // Else the most centred holder.
-        assert_eq!(holder(&windows, &owned, 12, 30), 1);
-        assert_eq!(holder(&windows, &owned, 35, 58), 2);
+        assert_eq!(h(&windows, &owned, 12, 30), 1);
+        assert_eq!(h(&windows, &owned, 35, 58), 2);
+    }
+
+    #[test]
+    fn runs_cut_in_y_wrap_a_periodic_seam() {
+        // Two ranks of rows 0..50 and 50..100 with 10 rows of halo.
+        let z = (0, 40);
+        let owned = [Block { z, y: (0, 50) }, Block { z, y: (50, 100) }];
+        let windows = [Block { z, y: (-10, 60) }, Block { z, y: (40, 110) }];
+        // A particle across the seam (rows -4..6, or 96..106) lies in both
+        // windows; the owner of its middle row (1, in rank 0) sweeps it.
+        assert_eq!(holder(&windows, &owned, (0, 10), (-4, 6), ROWS), 0);
+        assert_eq!(holder(&windows, &owned, (0, 10), (96, 106), ROWS), 0);
+        assert_eq!(holder(&windows, &owned, (0, 10), (92, 102), ROWS), 1);
+        let movers = [
+            (0, (0, 10), (96, 106)),
+            (1, (0, 10), (2, 12)),
+            (2, (0, 10), (30, 40)),
+            (3, (0, 10), (52, 62)),
+            (4, (0, 10), (70, 80)),
+            (5, (0, 10), (5, 15)),
+        ];
+        let runs = cut_runs(movers.into_iter(), (&windows, &owned), ROWS);
+        let cut: Vec<(usize, Vec<usize>)> = runs.iter().map(|r| (r.rank, r.movers.clone())).collect();
+        assert_eq!(cut, vec![(0, vec![0, 1, 2]), (1, vec![3, 4]), (0, vec![5])]);
+        // On walls rows never wrap.
+        let walls = Rows {
+            ny: 100,
+            periodic: false,
+        };
+        assert!(!walls.inside((95, 100), (-10, 60)));
+        assert!(walls.inside((45, 55), (40, 110)));
+        assert!(ROWS.meet((95, 105), (0, 10)) && !walls.meet((95, 100), (0, 10)));
     }
 }

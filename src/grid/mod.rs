@@ -182,15 +182,16 @@ impl Grid {
 
     /// An empty in-memory window of the box's layers `[z0, z1)`: its words
     /// are those layers only, and its views address them by absolute z.
+    /// The words are the allocator's zeroed memory, not written: a page no
+    /// one writes (the rows of a window that a rank does not hold) takes no
+    /// memory.
     pub fn window(dims: Dims, z0: u32, z1: u32) -> Result<Grid> {
         debug_assert!(z0 <= z1 && z1 <= dims.nz);
         let words = (z1 - z0) as usize * dims.layer_words();
-        let mut v = Vec::new();
-        v.try_reserve_exact(words).map_err(|_| Error::TooLarge {
+        let v = crate::raw::zeroed_words(words).ok_or_else(|| Error::TooLarge {
             bytes: words as u64 * 8,
             message: "memory allocation failed for this rank's layers".into(),
         })?;
-        v.resize(words, 0);
         Ok(Grid {
             dims,
             store: Store::Memory(v),

@@ -4,14 +4,18 @@
 //! - [`relay`]: handing one borrowed closure to waiting threads for the
 //!   length of a call;
 //! - [`atomic`]: lending a run of box words to several threads at once as
-//!   atomic words.
+//!   atomic words;
+//! - [`zeroed`]: a vector of zero words the allocator hands out zeroed,
+//!   not written.
 //!
 //! Everything it exports is safe to call.
 
 mod atomic;
 mod mapped;
 mod relay;
+mod zeroed;
 
 pub use atomic::atomic_words;
 pub use mapped::{MappedWords, join_adjacent};
 pub use relay::Relay;
+pub use zeroed::zeroed_words;
