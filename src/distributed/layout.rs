@@ -149,10 +149,13 @@ pub fn shape_for(dims: Dims, ranks: usize, room: Room) -> (usize, usize) {
         .filter(|ry| ranks.is_multiple_of(*ry))
         .map(|ry| (ry, ranks / ry))
         .filter(|&(ry, rz)| {
-            rz as u64 <= dims.nz as u64 && ry as u64 <= dims.ny as u64 && (ry == 1 || room.strips > 1)
+            rz as u64 <= dims.nz as u64
+                && ry as u64 <= dims.ny as u64
+                && (ry == 1 || room.strips > 1)
         })
         .min_by(|a, b| {
-            let idle = |&(ry, rz): &(usize, usize)| beyond(rz, room.slabs) * beyond(ry, room.strips);
+            let idle =
+                |&(ry, rz): &(usize, usize)| beyond(rz, room.slabs) * beyond(ry, room.strips);
             idle(a).total_cmp(&idle(b)).then(a.0.cmp(&b.0))
         })
         .unwrap_or((1, ranks))
@@ -220,7 +223,10 @@ mod tests {
         let l = Layout::new(100, 3, 8).unwrap();
         assert_eq!(layers(&l.owned), vec![(0, 33), (33, 66), (66, 100)]);
         assert_eq!(layers(&l.windows), vec![(0, 41), (25, 74), (58, 100)]);
-        assert_eq!(layers(&Layout::new(7, 1, 50).unwrap().windows), vec![(0, 7)]);
+        assert_eq!(
+            layers(&Layout::new(7, 1, 50).unwrap().windows),
+            vec![(0, 7)]
+        );
         assert_eq!(Layout::new(4, 4, 1).unwrap().owned.len(), 4);
         let e = Layout::new(2, 3, 1).unwrap_err().to_string();
         assert!(e.contains("3 MPI ranks"), "{e}");
@@ -250,7 +256,10 @@ mod tests {
     fn every_rank_owns_a_layer_however_the_particles_lie() {
         // All particles in the top layer, as many ranks as layers.
         let l = z_only(5, 5, 2, &[4; 50]);
-        assert_eq!(layers(&l.owned), vec![(0, 1), (1, 2), (2, 3), (3, 4), (4, 5)]);
+        assert_eq!(
+            layers(&l.owned),
+            vec![(0, 1), (1, 2), (2, 3), (3, 4), (4, 5)]
+        );
         // All in the bottom layer: each rank above still has one.
         let l = z_only(6, 3, 2, &[0; 50]);
         assert!(l.owned.iter().all(|b| b.z.1 > b.z.0), "{:?}", l.owned);
@@ -265,16 +274,40 @@ mod tests {
         let l = Layout::of_grid(dims, (3, 2), (5, 4), &[]).unwrap();
         assert_eq!(l.owned.len(), 6);
         // Rank iz·ry + iy: y fastest.
-        assert_eq!(l.owned[1], Block { z: (0, 20), y: (20, 40) });
-        assert_eq!(l.owned[5], Block { z: (20, 40), y: (40, 60) });
+        assert_eq!(
+            l.owned[1],
+            Block {
+                z: (0, 20),
+                y: (20, 40)
+            }
+        );
+        assert_eq!(
+            l.owned[5],
+            Block {
+                z: (20, 40),
+                y: (40, 60)
+            }
+        );
         let mut voxels = 0u64;
         for b in &l.owned {
             voxels += (b.z.1 - b.z.0) as u64 * (b.y.1 - b.y.0) as u64;
         }
         assert_eq!(voxels, 60 * 40);
         // The halo wraps past row 0 and row 60.
-        assert_eq!(l.windows[0], Block { z: (0, 24), y: (-5, 25) });
-        assert_eq!(l.windows[5], Block { z: (16, 40), y: (35, 65) });
+        assert_eq!(
+            l.windows[0],
+            Block {
+                z: (0, 24),
+                y: (-5, 25)
+            }
+        );
+        assert_eq!(
+            l.windows[5],
+            Block {
+                z: (16, 40),
+                y: (35, 65)
+            }
+        );
         // Walls clip it; a halo that would hold every row holds them all.
         let walled = Dims::new(100, 60, 40, true, false);
         let l = Layout::of_grid(walled, (3, 1), (5, 4), &[]).unwrap();

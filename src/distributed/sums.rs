@@ -157,7 +157,8 @@ impl RowSums {
             .iter()
             .zip(&mut self.sums)
             .map(|(&(at, len), sum)| {
-                let crc = *sum.get_or_insert_with(|| crc32_words(&words[at - first..at - first + len]));
+                let crc =
+                    *sum.get_or_insert_with(|| crc32_words(&words[at - first..at - first + len]));
                 (at as u64 * 8, crc, len as u64 * 8)
             })
             .collect()
@@ -227,10 +228,22 @@ mod tests {
         let mut engine = Engine::in_memory(setup).unwrap();
         let dims = engine.grid().dims();
         let owned = [
-            Block { z: (0, 25), y: (0, 13) },
-            Block { z: (0, 25), y: (13, 30) },
-            Block { z: (25, 60), y: (0, 13) },
-            Block { z: (25, 60), y: (13, 30) },
+            Block {
+                z: (0, 25),
+                y: (0, 13),
+            },
+            Block {
+                z: (0, 25),
+                y: (13, 30),
+            },
+            Block {
+                z: (25, 60),
+                y: (0, 13),
+            },
+            Block {
+                z: (25, 60),
+                y: (13, 30),
+            },
         ];
         let mut sums: Vec<BlockSums> = owned.iter().map(|o| BlockSums::new(dims, o)).collect();
         assert!(sums.iter().all(|s| matches!(s, BlockSums::Rows(_))));

@@ -45,7 +45,10 @@ pub fn pieces(dims: Dims, block: &Block) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
     for z in z0..z1 {
         for &(a, b) in &ranges {
-            out.push((z as usize * layer + a as usize * wpr, (b - a) as usize * wpr));
+            out.push((
+                z as usize * layer + a as usize * wpr,
+                (b - a) as usize * wpr,
+            ));
         }
     }
     out
@@ -91,15 +94,27 @@ mod tests {
     fn pieces_of_a_block_are_its_rows_layer_by_layer_in_file_order() {
         let dims = Dims::new(130, 10, 4, true, true);
         // 3 words per row, 30 per layer.
-        let whole = Block { z: (1, 3), y: (0, 10) };
+        let whole = Block {
+            z: (1, 3),
+            y: (0, 10),
+        };
         assert_eq!(pieces(dims, &whole), vec![(30, 60)]);
-        let rows = Block { z: (1, 3), y: (2, 5) };
+        let rows = Block {
+            z: (1, 3),
+            y: (2, 5),
+        };
         assert_eq!(pieces(dims, &rows), vec![(36, 9), (66, 9)]);
         // Rows -2..3 wrap: 0..3 then 8..10 of each layer.
-        let wrapped = Block { z: (0, 1), y: (-2, 3) };
+        let wrapped = Block {
+            z: (0, 1),
+            y: (-2, 3),
+        };
         assert_eq!(row_ranges(dims, &wrapped), vec![(0, 3), (8, 10)]);
         assert_eq!(pieces(dims, &wrapped), vec![(0, 9), (24, 6)]);
-        let past = Block { z: (0, 1), y: (8, 12) };
+        let past = Block {
+            z: (0, 1),
+            y: (8, 12),
+        };
         assert_eq!(row_ranges(dims, &past), vec![(0, 2), (8, 10)]);
     }
 
@@ -110,7 +125,10 @@ mod tests {
         let path = dir.path().join("box.bits");
         let all: Vec<u64> = (0..dims.total_words() as u64).map(|i| i * 7 + 1).collect();
         std::fs::write(&path, bytemuck::cast_slice::<u64, u8>(&all)).unwrap();
-        let block = Block { z: (1, 4), y: (7, 11) };
+        let block = Block {
+            z: (1, 4),
+            y: (7, 11),
+        };
         let mut grid = read(&path, dims, &block).unwrap();
         for z in 1..4 {
             for y in 0..9 {
@@ -126,7 +144,15 @@ mod tests {
                 *w = !*w;
             }
         }
-        write_owned(&path, &grid, &Block { z: (2, 3), y: (7, 9) }).unwrap();
+        write_owned(
+            &path,
+            &grid,
+            &Block {
+                z: (2, 3),
+                y: (7, 9),
+            },
+        )
+        .unwrap();
         let back: Vec<u64> = bytemuck::cast_slice(&std::fs::read(&path).unwrap()).to_vec();
         for (i, (&a, &b)) in all.iter().zip(&back).enumerate() {
             let (z, y) = (i / dims.layer_words(), i % dims.layer_words() / dims.wpr);

@@ -75,7 +75,11 @@ impl Rows {
     /// `[at_lo, at_hi)`.
     fn near(self, (lo, hi): (i64, i64), (at_lo, at_hi): (i64, i64)) -> (i64, i64) {
         let gap = |k: i64| (lo + hi + 2 * k - at_lo - at_hi).abs();
-        let k = *self.shifts().iter().min_by_key(|&&k| gap(k)).expect("a shift");
+        let k = *self
+            .shifts()
+            .iter()
+            .min_by_key(|&&k| gap(k))
+            .expect("a shift");
         (lo + k, hi + k)
     }
 
@@ -195,7 +199,13 @@ impl Engine {
             .map(|p| reach(p, &self.catalog, dims.nz).1)
             .max()
             .unwrap_or(0);
-        super::cells::room(&self.catalog, dims, top, self.particles.len(), self.slab_limit)
+        super::cells::room(
+            &self.catalog,
+            dims,
+            top,
+            self.particles.len(),
+            self.slab_limit,
+        )
     }
 
     /// The cap on slabs per phase (`None`: chosen from the state).
@@ -290,7 +300,12 @@ impl Engine {
         let mut view = self.grid.view();
         for rec in bytes[8..].chunks_exact(RECORD_BYTES) {
             let (_, p) = get_record(rec);
-            draw_clipped(&mut view, rows, &self.catalog.get(p.species, p.orient).full, &p);
+            draw_clipped(
+                &mut view,
+                rows,
+                &self.catalog.get(p.species, p.orient).full,
+                &p,
+            );
             self.particles.push(p);
         }
     }
@@ -322,7 +337,10 @@ impl Engine {
             let sprite = self.catalog.get(species, orient);
             let (sx, sy, z) = self.entry_spans(sprite);
             let (lo, hi) = (sprite.full.lo, sprite.full.hi);
-            let layers = ((z + lo[2]).max(0) as u32, (z + hi[2]).min(dims.nz as i64) as u32);
+            let layers = (
+                (z + lo[2]).max(0) as u32,
+                (z + hi[2]).min(dims.nz as i64) as u32,
+            );
             let before = rng.clone();
             let mut view = self.grid.view();
             let mut mine = u32::MAX;
@@ -560,7 +578,12 @@ impl Engine {
             }
         }
         for (i, p) in changes {
-            draw_clipped(&mut view, rows, &self.catalog.get(p.species, p.orient).full, p);
+            draw_clipped(
+                &mut view,
+                rows,
+                &self.catalog.get(p.species, p.orient).full,
+                p,
+            );
             table[*i] = *p;
         }
     }
@@ -780,7 +803,10 @@ mod tests {
         // The owner of the middle sweeps what its window holds, however
         // off-centre its window is.
         assert_eq!(h(&windows, &owned, 22, 28), 1);
-        let (w2, o2) = (z_blocks(&[(0, 10), (0, 100)]), z_blocks(&[(0, 5), (5, 100)]));
+        let (w2, o2) = (
+            z_blocks(&[(0, 10), (0, 100)]),
+            z_blocks(&[(0, 5), (5, 100)]),
+        );
         assert_eq!(h(&w2, &o2, 4, 9), 1);
         // Else the most centred holder.
         assert_eq!(h(&windows, &owned, 12, 30), 1);
@@ -807,7 +833,8 @@ mod tests {
             (5, (0, 10), (5, 15)),
         ];
         let runs = cut_runs(movers.into_iter(), (&windows, &owned), ROWS);
-        let cut: Vec<(usize, Vec<usize>)> = runs.iter().map(|r| (r.rank, r.movers.clone())).collect();
+        let cut: Vec<(usize, Vec<usize>)> =
+            runs.iter().map(|r| (r.rank, r.movers.clone())).collect();
         assert_eq!(cut, vec![(0, vec![0, 1, 2]), (1, vec![3, 4]), (0, vec![5])]);
         // On walls rows never wrap.
         let walls = Rows {

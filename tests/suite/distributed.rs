@@ -4,7 +4,8 @@
 //! job within seconds, naming the rank; a killed job resumes on another
 //! rank count, or in one process, to the same bits, and verifies. A wide
 //! shallow bed, whose steps are cut into slabs x strips, gives the same
-//! bits on ranks too.
+//! bits on ranks too, on ranks cut in y and on grids of y x z ranks
+//! (periodic and walled y), and resumes on another grid to the same bits.
 //!
 //! The one-process runs are the same binary started without `mpirun`,
 //! which takes the plain build's path. Skipped, saying so, without the
@@ -114,6 +115,187 @@ fn a_wide_shallow_bed_in_strips_gives_the_one_process_bits_on_ranks() {
             &out,
             &format!("wide bed, {ranks} rank(s) x {threads} thread(s)"),
         );
+    }
+}
+
+/// The wide shallow bed with walls on y instead of periodic.
+fn wide_shallow_walled() -> String {
+    wide_shallow().replace("nz = 30\n", "nz = 30\ny = \"wall\"\n")
+}
+
+/// What a rank reports of its rows: held, owned, and the grid (ry, rz).
+#[derive(Debug)]
+struct ReportedRows {
+    held: (i64, i64),
+    owned: (i64, i64),
+    grid: (usize, usize),
+}
+
+/// The rows parts of the `VOXPACK_MPI_REPORT` lines of `err`, by rank.
+fn reported_rows(err: &str) -> Vec<ReportedRows> {
+    let pair = |t: &str, sep: &str| -> Option<(i64, i64)> {
+        let (a, b) = t.split_once(sep)?;
+        Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+    };
+    let mut out: Vec<(usize, ReportedRows)> = err
+        .lines()
+        .filter_map(|l| {
+            let (rank, rest) = l.strip_prefix("rank ")?.split_once(':')?;
+            let (_, rest) = rest.split_once("; rows ")?;
+            let (held, rest) = rest.split_once(" held, ")?;
+            let (owned, rest) = rest.split_once(" owned, grid ")?;
+            let (grid, _) = rest.split_once(" (y x z)")?;
+            let (ry, rz) = pair(grid, " x ")?;
+            let r = ReportedRows {
+                held: pair(held, "..")?,
+                owned: pair(owned, "..")?,
+                grid: (ry as usize, rz as usize),
+            };
+            Some((rank.parse().ok()?, r))
+        })
+        .collect();
+    out.sort_by_key(|r| r.0);
+    out.into_iter().map(|r| r.1).collect()
+}
+
+#[test]
+fn ranks_cut_in_y_and_grids_of_y_x_z_ranks_give_the_one_process_bits() {
+    let Some(mpirun) = mpi::mpirun("ranks_cut_in_y_and_grids_of_y_x_z_ranks") else {
+        return;
+    };
+    let dir = tempdir();
+    for (name, body, periodic) in [
+        ("periodic", wide_shallow(), true),
+        ("walled", wide_shallow_walled(), false),
+    ] {
+        let scene = write_file(dir.path(), &format!("{name}.toml"), body);
+        let plain = dir.path().join(format!("{name}-plain"));
+        run_quiet(&scene, &plain, &["--threads", "1"]);
+        // None: the shape the layout chooses (this bed: cut in y).
+        for (grid, threads) in [(None, 1), (Some((3, 1)), 2), (Some((2, 2)), 1)] {
+            let ranks = grid.map_or(2, |(y, z)| y * z);
+            let out = dir.path().join(format!("{name}-{ranks}"));
+            let t = threads.to_string();
+            let args = [
+                "run",
+                s(&scene),
+                "--out",
+                s(&out),
+                "-q",
+                "--threads",
+                &t,
+                "--checkpoint-steps",
+                "40",
+            ];
+            let shape = grid.map(|(y, z)| format!("{y}x{z}"));
+            let mut env = vec![("VOXPACK_MPI_REPORT", "1")];
+            if let Some(shape) = &shape {
+                env.push(("VOXPACK_MPI_GRID", shape));
+            }
+            let o = ok(mpi::run(command(&mpirun, ranks, &args, &env), LIMIT));
+            let rows = reported_rows(&crate::common::stderr(&o));
+            assert_eq!(
+                rows.len(),
+                ranks,
+                "one line per rank:
+{}",
+                text(&o)
+            );
+            let (ry, rz) = grid.unwrap_or((2, 1));
+            assert!(rows.iter().all(|r| r.grid == (ry, rz)), "{rows:?}");
+            // The rows owned tile 0..160 within each z range; a window
+            // holds its owned rows and a halo on each side, past 0 and
+            // 160 on a periodic y, clipped there at walls.
+            for iz in 0..rz {
+                let line = &rows[iz * ry..(iz + 1) * ry];
+                assert_eq!((line[0].owned.0, line[ry - 1].owned.1), (0, 160));
+                for w in line.windows(2) {
+                    assert_eq!(w[0].owned.1, w[1].owned.0, "{rows:?}");
+                }
+            }
+            let halo = rows[0].held.1 - rows[0].owned.1;
+            assert!(halo > 0 && halo < 40, "{rows:?}");
+            for r in &rows {
+                let (lo, hi) = (r.owned.0 - halo, r.owned.1 + halo);
+                let want = if periodic {
+                    (lo, hi)
+                } else {
+                    (lo.max(0), hi.min(160))
+                };
+                assert_eq!(r.held, want, "{name}: {rows:?}");
+            }
+            assert_same_results(
+                &plain,
+                &out,
+                &format!("{name} y, {ry} x {rz} ranks x {threads} thread(s)"),
+            );
+        }
+    }
+}
+
+#[test]
+fn a_run_cut_in_y_resumes_on_another_grid_and_in_one_process_to_the_same_bits() {
+    let Some(mpirun) = mpi::mpirun("a_run_cut_in_y_resumes_on_another_grid") else {
+        return;
+    };
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "wide.toml", wide_shallow());
+    let plain = dir.path().join("plain");
+    run_quiet(&scene, &plain, &["--threads", "1"]);
+    // 80 steps on 4 ranks cut in y, then to the end on a 2 x 2 grid, on 3
+    // ranks as chosen, and in one process: the one run's bits each time.
+    let half = dir.path().join("half");
+    let first = ["run", s(&scene), "--out", s(&half), "-q", "--threads", "1"];
+    let mut args = first.to_vec();
+    args.extend(["--max-steps", "80"]);
+    ok(mpi::run(
+        command(&mpirun, 4, &args, &[("VOXPACK_MPI_GRID", "4x1")]),
+        LIMIT,
+    ));
+    assert_eq!(checkpoint_step(&half), Some(80));
+    let copies: Vec<_> = ["grid", "three", "one"]
+        .iter()
+        .map(|n| {
+            let d = dir.path().join(n);
+            ok(Command::new("cp")
+                .args(["-r", s(&half), s(&d)])
+                .output()
+                .unwrap());
+            d
+        })
+        .collect();
+    let until = |d: &Path| -> Vec<String> {
+        ["resume", s(d), "-q", "--until", "160", "--threads", "1"]
+            .map(String::from)
+            .to_vec()
+    };
+    let a = until(&copies[0]);
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    ok(mpi::run(
+        command(&mpirun, 4, &a, &[("VOXPACK_MPI_GRID", "2x2")]),
+        LIMIT,
+    ));
+    let b = until(&copies[1]);
+    let b: Vec<&str> = b.iter().map(String::as_str).collect();
+    ok(mpi::run(command(&mpirun, 3, &b, &[]), LIMIT));
+    let c = until(&copies[2]);
+    let c: Vec<&str> = c.iter().map(String::as_str).collect();
+    ok(voxpack(&c));
+    // The one-process run to 80 and on to 160, as --until leaves the
+    // settled rule off.
+    let check = dir.path().join("check");
+    run_quiet(&scene, &check, &["--threads", "1", "--max-steps", "80"]);
+    ok(voxpack(&["resume", s(&check), "-q", "--until", "160"]));
+    for (d, what) in copies
+        .iter()
+        .zip(["a 2 x 2 grid", "3 ranks", "one process"])
+    {
+        assert_same_results(
+            &check,
+            d,
+            &format!("80 steps on 4 x 1, on to 160 on {what}"),
+        );
+        ok(voxpack(&["verify", s(d)]));
     }
 }
 
