@@ -210,7 +210,7 @@ const NO_BLOCK: Block = Block {
 /// room of the table's decomposition (of an empty table, that of the bed
 /// the scene expects: `plan.rs`), or `forced`, each axis balanced between
 /// its particles and its length; the same on every rank.
-fn layout_of(engine: &Engine, ranks: usize, forced: Option<(usize, usize)>) -> Result<Layout> {
+pub fn layout_of(engine: &Engine, ranks: usize, forced: Option<(usize, usize)>) -> Result<Layout> {
     let dims = engine.grid().dims();
     let room = if engine.particles().is_empty() {
         let plan = crate::plan::Plan::new(engine.setup());

@@ -23,6 +23,6 @@ mod sums;
 mod window;
 mod world;
 
-pub use driver::{check, drive, failed, follow};
+pub use driver::{check, drive, failed, follow, layout_of};
 pub use layout::Layout;
 pub use world::{abort, finish, gather_varcount, launched, rank_and_size, running, start};

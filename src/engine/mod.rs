@@ -44,7 +44,7 @@ mod visit;
 pub use cells::Room;
 use kernel::Effects;
 #[cfg(feature = "mpi")]
-pub use ranks::Block;
+pub use ranks::{Block, PhaseCensus};
 #[cfg(feature = "mpi")]
 pub(crate) use ranks::Exchange;
 pub use saved::EngineState;

@@ -114,6 +114,19 @@ pub trait Exchange {
     fn broadcast(&mut self, root: usize, bytes: &mut Vec<u8>);
 }
 
+/// How one phase's jobs fall to the ranks ([`Engine::rank_census`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PhaseCensus {
+    /// Jobs of the phase (1 for the serial remainder).
+    pub jobs: usize,
+    /// Rounds of runs: the most runs any one job is cut into.
+    pub rounds: usize,
+    /// Runs (shares of a job) each rank sweeps, by rank.
+    pub runs: Vec<usize>,
+    /// Trial moves each rank sweeps, by rank.
+    pub moves: Vec<usize>,
+}
+
 /// Bytes of one changed record: its position in the gathered table and
 /// the particle.
 pub const RECORD_BYTES: usize = 4 + 4 + 2 + 4 + 12;
@@ -434,13 +447,23 @@ impl Engine {
         (windows, owned): RankLayers,
         table: &mut [Particle],
     ) -> MoveCounts {
+        let runs = self.runs_of(jobs, (windows, owned), table);
+        let rounds = runs.iter().map(Vec::len).max().unwrap_or(0);
+        let mut total = MoveCounts::default();
+        for t in 0..rounds {
+            total += self.round_on_ranks(team, net, jobs, &runs, t, table);
+        }
+        total
+    }
+
+    /// Each of `jobs`' movers (over `table`) cut into runs, job by job.
+    fn runs_of(&self, jobs: &[Job], layers: RankLayers, table: &[Particle]) -> Vec<Vec<Run>> {
         let dims = self.grid.dims();
         let rows = Rows {
             ny: dims.ny as i64,
             periodic: dims.periodic_y,
         };
-        let runs: Vec<Vec<Run>> = jobs
-            .iter()
+        jobs.iter()
             .map(|job| {
                 let ps = &table[job.particles.clone()];
                 let order = visit_order(ps, &vec![false; ps.len()]);
@@ -450,15 +473,56 @@ impl Engine {
                     let layers = reach(p, &self.catalog, dims.nz);
                     (at, layers, reach_rows(p, &self.catalog, rows))
                 });
-                cut_runs(movers, (windows, owned), rows)
+                cut_runs(movers, layers, rows)
             })
-            .collect();
-        let rounds = runs.iter().map(Vec::len).max().unwrap_or(0);
-        let mut total = MoveCounts::default();
-        for t in 0..rounds {
-            total += self.round_on_ranks(team, net, jobs, &runs, t, table);
-        }
-        total
+            .collect()
+    }
+
+    /// How the next step's jobs would fall to ranks holding `windows` and
+    /// owning `owned` (a layout of `distributed/layout.rs`): per phase of
+    /// its decomposition, then the serial remainder, the runs and trial
+    /// moves each rank would sweep and the rounds. A count for reports
+    /// (`benches/mpi_layout.rs`), on a sorted copy of the table: the
+    /// engine is not changed.
+    pub fn rank_census(&self, windows: &[Block], owned: &[Block]) -> Vec<PhaseCensus> {
+        let mut sorted = self.particles.clone();
+        sorted.sort_by(Particle::sweep_order);
+        let skip = vec![false; sorted.len()];
+        let d = super::cells::decompose(
+            &sorted,
+            &skip,
+            &self.catalog,
+            self.grid.dims(),
+            self.slab_limit,
+            &mut Default::default(),
+        );
+        let table: Vec<Particle> = d.order.iter().map(|&i| sorted[i as usize]).collect();
+        let dims = self.grid.dims();
+        let remainder = [Job {
+            z: 0..dims.nz,
+            y: 0..dims.ny,
+            particles: d.remainder.clone(),
+            halves: (0..0, 0..0),
+        }];
+        let phases = d.phases.iter().map(|p| &p.jobs[..]);
+        phases
+            .chain([&remainder[..]])
+            .filter(|jobs| jobs.iter().any(|j| !j.particles.is_empty()))
+            .map(|jobs| {
+                let runs = self.runs_of(jobs, (windows, owned), &table);
+                let mut c = PhaseCensus {
+                    jobs: jobs.len(),
+                    rounds: runs.iter().map(Vec::len).max().unwrap_or(0),
+                    runs: vec![0; windows.len()],
+                    moves: vec![0; windows.len()],
+                };
+                for run in runs.iter().flatten() {
+                    c.runs[run.rank] += 1;
+                    c.moves[run.rank] += run.movers.len();
+                }
+                c
+            })
+            .collect()
     }
 
     /// Round `t` of a phase: this rank sweeps its runs (on its team when it

@@ -1,0 +1,91 @@
+//! How a step's jobs fall to the ranks of the distributed mode's layout
+//! (`distributed/layout.rs`): a count, no timing, and no MPI run (the
+//! layout and the cut of each job into runs are functions of the table,
+//! `Engine::rank_census`, so any rank count can be counted in one
+//! process). The scene is packed in one process (`Engine::step_once`, on
+//! the threads `VOXPACK_THREADS` asks for, default 2); at each step of
+//! `STEPS` the layout that a checkpoint there would choose is taken for
+//! each rank count, and for comparison the layout in z only (the ranks'
+//! layout before they could be cut in y), and the next step's phases are
+//! counted: per phase, the jobs each rank sweeps a share of (its runs),
+//! the ranks with none, the rounds, and the largest rank's share of the
+//! phase's trial moves.
+//!
+//! Run: `cargo bench --features mpi --bench mpi_layout -- SCENE STEPS RANKS`
+//! e.g. `-- runs/large/wide/wide.toml 200,400,800 2,16,64`.
+
+use voxpack::distributed::{Layout, layout_of};
+use voxpack::engine::PhaseCensus;
+use voxpack::{Engine, Setup};
+
+fn list(arg: Option<String>, default: &str) -> Vec<usize> {
+    arg.unwrap_or_else(|| default.to_string())
+        .split(',')
+        .map(|v| v.trim().parse().expect("a list of numbers"))
+        .collect()
+}
+
+/// One row of the table: the census of `phases` on `layout`.
+fn row(step: u64, ranks: usize, what: &str, layout: &Layout, phases: &[PhaseCensus]) {
+    let n = phases.len().max(1) as f64;
+    let (mut jobs, mut shares, mut idle, mut rounds, mut largest) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut least, mut most) = (usize::MAX, 0);
+    for p in phases {
+        jobs += p.jobs as f64;
+        rounds += p.rounds as f64;
+        idle += p.runs.iter().filter(|&&r| r == 0).count() as f64;
+        shares += p.runs.iter().sum::<usize>() as f64 / ranks as f64;
+        least = least.min(*p.runs.iter().min().unwrap_or(&0));
+        most = most.max(*p.runs.iter().max().unwrap_or(&0));
+        let all: usize = p.moves.iter().sum();
+        largest += *p.moves.iter().max().unwrap_or(&0) as f64 / all.max(1) as f64;
+    }
+    println!(
+        "| {step} | {ranks} | {what} {} x {} | {} | {:.1} | {:.1} | {least}..{most} | {:.1} | {:.1} | {:.0} % |",
+        layout.grid.0,
+        layout.grid.1,
+        phases.len(),
+        jobs / n,
+        shares / n,
+        idle / n,
+        rounds / n,
+        100.0 * largest / n,
+    );
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1).filter(|a| a != "--bench");
+    let scene = args
+        .next()
+        .unwrap_or_else(|| "runs/scaling/shallow.toml".into());
+    let steps = list(args.next(), "500,1000");
+    let ranks = list(args.next(), "2,16,64");
+    let text = std::fs::read_to_string(&scene).expect("the scene");
+    let setup = Setup::parse(&text).expect("a valid scene");
+    let mut engine = Engine::in_memory(setup).expect("the box in memory");
+    let threads = std::env::var("VOXPACK_THREADS").map_or(2, |v| v.parse().expect("threads"));
+    engine.set_threads(threads).expect("threads");
+    println!("scene {scene}, {} particles in all", engine.setup().total_particles());
+    println!();
+    println!(
+        "| step | ranks | layout (y x z) | phases | jobs per phase | jobs a rank shares per phase (mean) | least..most (any phase) | ranks with no job per phase | rounds per phase | largest rank's share of a phase's moves |"
+    );
+    println!("|---:|---:|---|---:|---:|---:|---|---:|---:|---:|");
+    for &at in &steps {
+        while engine.step() < at as u64 && engine.stop_reason().is_none() {
+            engine.step_once();
+        }
+        for &r in &ranks {
+            let chosen = layout_of(&engine, r, None).expect("a layout");
+            let z_only = layout_of(&engine, r, Some((1, r)));
+            row(engine.step(), r, "chosen", &chosen, &engine.rank_census(&chosen.windows, &chosen.owned));
+            match z_only {
+                Ok(z) if z != chosen => {
+                    row(engine.step(), r, "z only", &z, &engine.rank_census(&z.windows, &z.owned))
+                }
+                Ok(_) => {}
+                Err(e) => println!("| {} | {r} | z only: {e} | | | | | | | |", engine.step()),
+            }
+        }
+    }
+}
