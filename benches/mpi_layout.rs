@@ -7,9 +7,12 @@
 //! `STEPS` the layout that a checkpoint there would choose is taken for
 //! each rank count, and for comparison the layout in z only (the ranks'
 //! layout before they could be cut in y), and the next step's phases are
-//! counted: per phase, the jobs each rank sweeps a share of (its runs),
-//! the ranks with none, the rounds, and the largest rank's share of the
-//! phase's trial moves.
+//! counted: the phases and their rounds of runs (each a collective call),
+//! in the phase of the most trial moves the jobs each rank sweeps a share
+//! of (its runs) and the ranks with none, and the speedup the layout
+//! allows: the step's trial moves over the sum of each phase's largest
+//! rank's moves (the ranks sweep a phase at once; waits, the exchange and
+//! the work every rank repeats not counted).
 //!
 //! Run: `cargo bench --features mpi --bench mpi_layout -- SCENE STEPS RANKS`
 //! e.g. `-- runs/large/wide/wide.toml 200,400,800 2,16,64`.
@@ -27,29 +30,31 @@ fn list(arg: Option<String>, default: &str) -> Vec<usize> {
 
 /// One row of the table: the census of `phases` on `layout`.
 fn row(step: u64, ranks: usize, what: &str, layout: &Layout, phases: &[PhaseCensus]) {
-    let n = phases.len().max(1) as f64;
-    let (mut jobs, mut shares, mut idle, mut rounds, mut largest) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    let (mut least, mut most) = (usize::MAX, 0);
-    for p in phases {
-        jobs += p.jobs as f64;
-        rounds += p.rounds as f64;
-        idle += p.runs.iter().filter(|&&r| r == 0).count() as f64;
-        shares += p.runs.iter().sum::<usize>() as f64 / ranks as f64;
-        least = least.min(*p.runs.iter().min().unwrap_or(&0));
-        most = most.max(*p.runs.iter().max().unwrap_or(&0));
-        let all: usize = p.moves.iter().sum();
-        largest += *p.moves.iter().max().unwrap_or(&0) as f64 / all.max(1) as f64;
-    }
+    let moves = |p: &PhaseCensus| p.moves.iter().sum::<usize>();
+    let all: usize = phases.iter().map(moves).sum();
+    // The ranks sweep a phase's shares at once: its time is its largest
+    // rank's moves.
+    let path: usize = phases
+        .iter()
+        .map(|p| *p.moves.iter().max().unwrap_or(&0))
+        .sum();
+    let rounds: usize = phases.iter().map(|p| p.rounds).sum();
+    let Some(big) = phases.iter().max_by_key(|p| moves(p)) else {
+        return;
+    };
+    let (least, most) = (
+        big.runs.iter().min().unwrap_or(&0),
+        big.runs.iter().max().unwrap_or(&0),
+    );
+    let idle = big.runs.iter().filter(|&&r| r == 0).count();
     println!(
-        "| {step} | {ranks} | {what} {} x {} | {} | {:.1} | {:.1} | {least}..{most} | {:.1} | {:.1} | {:.0} % |",
+        "| {step} | {ranks} | {what} {} x {} | {} | {rounds} | {} | {least}..{most} | {idle} | {:.0} % | {:.1} |",
         layout.grid.0,
         layout.grid.1,
         phases.len(),
-        jobs / n,
-        shares / n,
-        idle / n,
-        rounds / n,
-        100.0 * largest / n,
+        big.jobs,
+        100.0 * moves(big) as f64 / all.max(1) as f64,
+        all as f64 / path.max(1) as f64,
     );
 }
 
@@ -65,10 +70,13 @@ fn main() {
     let mut engine = Engine::in_memory(setup).expect("the box in memory");
     let threads = std::env::var("VOXPACK_THREADS").map_or(2, |v| v.parse().expect("threads"));
     engine.set_threads(threads).expect("threads");
-    println!("scene {scene}, {} particles in all", engine.setup().total_particles());
+    println!(
+        "scene {scene}, {} particles in all",
+        engine.setup().total_particles()
+    );
     println!();
     println!(
-        "| step | ranks | layout (y x z) | phases | jobs per phase | jobs a rank shares per phase (mean) | least..most (any phase) | ranks with no job per phase | rounds per phase | largest rank's share of a phase's moves |"
+        "| step | ranks | layout (y x z) | phases | rounds (collective calls) | jobs of the largest phase | jobs a rank sweeps of it, least..most | ranks with none of it | its share of the step's moves | speedup the layout allows |"
     );
     println!("|---:|---:|---|---:|---:|---:|---|---:|---:|---:|");
     for &at in &steps {
@@ -78,13 +86,26 @@ fn main() {
         for &r in &ranks {
             let chosen = layout_of(&engine, r, None).expect("a layout");
             let z_only = layout_of(&engine, r, Some((1, r)));
-            row(engine.step(), r, "chosen", &chosen, &engine.rank_census(&chosen.windows, &chosen.owned));
+            row(
+                engine.step(),
+                r,
+                "chosen",
+                &chosen,
+                &engine.rank_census(&chosen.windows, &chosen.owned),
+            );
             match z_only {
-                Ok(z) if z != chosen => {
-                    row(engine.step(), r, "z only", &z, &engine.rank_census(&z.windows, &z.owned))
-                }
+                Ok(z) if z != chosen => row(
+                    engine.step(),
+                    r,
+                    "z only",
+                    &z,
+                    &engine.rank_census(&z.windows, &z.owned),
+                ),
                 Ok(_) => {}
-                Err(e) => println!("| {} | {r} | z only: {e} | | | | | | | |", engine.step()),
+                Err(e) => println!(
+                    "| {} | {r} | z only: refused ({e}) | | | | | | | |",
+                    engine.step()
+                ),
             }
         }
     }

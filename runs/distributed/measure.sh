@@ -4,6 +4,7 @@
 #   runs/distributed/measure.sh speed   BEFORE PLAIN MPI [ROUNDS] [STEPS]
 #   runs/distributed/measure.sh memory  MPI
 #   runs/distributed/measure.sh shallow MPI [ROUNDS] [STEPS]
+#   runs/distributed/measure.sh cuts    MPI SCENE [ROUNDS] [STEPS]
 #
 # speed: rounds of the scaling scene (runs/scaling/scene.toml, STEPS steps)
 # alternating the plain build before the change (BEFORE), the plain build
@@ -20,6 +21,10 @@
 # shallow: the wide shallow bed runs/scaling/shallow.toml (STEPS steps,
 # default 1500), the MPI build at 1 x 2 and at 2 ranks x 1, alternately,
 # with each rank's traffic and sweeping time.
+# cuts: SCENE (STEPS steps, default 1000) on the MPI build at 1 process x
+# 2 threads, at 2 ranks x 1 cut in y (VOXPACK_MPI_GRID=2x1) and at 2 ranks
+# x 1 cut in z (1x2), alternately, with each rank's traffic, sweeping time
+# and rows and layers, and the bits compared with the first run's.
 set -euo pipefail
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 # Waiting ranks yield the core: on a machine shared with other work a rank
@@ -84,6 +89,29 @@ shallow)
         rss=$(grep rank-rss "$OUT/err" | awk '{print $2}' | paste -sd/)
         traffic=$(grep '^rank ' "$OUT/err" | sed 's/; VmHWM.*//' | sort | paste -sd' ')
         echo "$round | 2 x 1 | $(wall "$OUT/json") | $rss | $(same "$d") | $traffic"
+    done
+    ;;
+cuts)
+    MPI=$2 SCENE=$3 ROUNDS=${4:-3} STEPS=${5:-1000}
+    rm -rf "$OUT/first"
+    "$MPI" run "$SCENE" --out "$OUT/first" --max-steps "$STEPS" --threads 2 --quiet "${CK[@]}"
+    echo "round | ranks x threads | grid (y x z) | wall s (session) | peak RSS per process (KiB) | bits | per rank: rows, layers, traffic, time"
+    for round in $(seq "$ROUNDS"); do
+        d=$OUT/cuts1
+        rm -rf "$d"
+        /usr/bin/time -f "%M" -o "$OUT/time" "$MPI" run "$SCENE" --out "$d" \
+            --max-steps "$STEPS" --threads 2 --json "${CK[@]}" >"$OUT/json"
+        echo "$round | 1 x 2 | - | $(wall "$OUT/json") | $(cat "$OUT/time") | $(same "$d") |"
+        for grid in 2x1 1x2; do
+            d=$OUT/cuts$grid
+            rm -rf "$d"
+            VOXPACK_MPI_GRID=$grid VOXPACK_MPI_REPORT=1 mpirun --bind-to none -np 2 \
+                /usr/bin/time -f "rank-rss %M" "$MPI" run "$SCENE" --out "$d" \
+                --max-steps "$STEPS" --threads 1 --json "${CK[@]}" >"$OUT/json" 2>"$OUT/err"
+            rss=$(grep rank-rss "$OUT/err" | awk '{print $2}' | paste -sd/)
+            traffic=$(grep '^rank ' "$OUT/err" | sed 's/; VmHWM.*//' | sort | paste -sd' ')
+            echo "$round | 2 x 1 | $grid | $(wall "$OUT/json") | $rss | $(same "$d") | $traffic"
+        done
     done
     ;;
 memory)

@@ -44,9 +44,9 @@ mod visit;
 pub use cells::Room;
 use kernel::Effects;
 #[cfg(feature = "mpi")]
-pub use ranks::{Block, PhaseCensus};
-#[cfg(feature = "mpi")]
 pub(crate) use ranks::Exchange;
+#[cfg(feature = "mpi")]
+pub use ranks::{Block, PhaseCensus};
 pub use saved::EngineState;
 pub use sleep::Stamps;
 use team::Team;
