@@ -5,14 +5,15 @@
 //! process). The scene is packed in one process (`Engine::step_once`, on
 //! the threads `VOXPACK_THREADS` asks for, default 2); at each step of
 //! `STEPS` the layout that a checkpoint there would choose is taken for
-//! each rank count, and for comparison the layout in z only (the ranks'
-//! layout before they could be cut in y), and the next step's phases are
+//! each rank count, and for comparison the layouts in z only (the ranks'
+//! layout before they could be cut in y) and in y only, and the next
+//! step's phases are
 //! counted: the phases and their rounds of runs (each a collective call),
 //! in the phase of the most trial moves the jobs each rank sweeps a share
 //! of (its runs) and the ranks with none, and the speedup the layout
-//! allows: the step's trial moves over the sum of each phase's largest
-//! rank's moves (the ranks sweep a phase at once; waits, the exchange and
-//! the work every rank repeats not counted).
+//! allows: the step's trial moves over those on the critical path (for
+//! each round of each phase, those of the rank that sweeps the most in
+//! it; waits, the exchange and the work every rank repeats not counted).
 //!
 //! Run: `cargo bench --features mpi --bench mpi_layout -- SCENE STEPS RANKS`
 //! e.g. `-- runs/large/wide/wide.toml 200,400,800 2,16,64`.
@@ -32,12 +33,8 @@ fn list(arg: Option<String>, default: &str) -> Vec<usize> {
 fn row(step: u64, ranks: usize, what: &str, layout: &Layout, phases: &[PhaseCensus]) {
     let moves = |p: &PhaseCensus| p.moves.iter().sum::<usize>();
     let all: usize = phases.iter().map(moves).sum();
-    // The ranks sweep a phase's shares at once: its time is its largest
-    // rank's moves.
-    let path: usize = phases
-        .iter()
-        .map(|p| *p.moves.iter().max().unwrap_or(&0))
-        .sum();
+    // The ranks sweep a round at once, the rounds one after the other.
+    let path: usize = phases.iter().map(|p| p.path).sum();
     let rounds: usize = phases.iter().map(|p| p.rounds).sum();
     let Some(big) = phases.iter().max_by_key(|p| moves(p)) else {
         return;
@@ -85,27 +82,20 @@ fn main() {
         }
         for &r in &ranks {
             let chosen = layout_of(&engine, r, None).expect("a layout");
-            let z_only = layout_of(&engine, r, Some((1, r)));
-            row(
-                engine.step(),
-                r,
-                "chosen",
-                &chosen,
-                &engine.rank_census(&chosen.windows, &chosen.owned),
-            );
-            match z_only {
-                Ok(z) if z != chosen => row(
-                    engine.step(),
-                    r,
-                    "z only",
-                    &z,
-                    &engine.rank_census(&z.windows, &z.owned),
-                ),
-                Ok(_) => {}
-                Err(e) => println!(
-                    "| {} | {r} | z only: refused ({e}) | | | | | | | |",
-                    engine.step()
-                ),
+            let census = engine.rank_census(&[(&chosen.windows, &chosen.owned)]);
+            row(engine.step(), r, "chosen", &chosen, &census[0]);
+            for (what, shape) in [("z only", (1, r)), ("y only", (r, 1))] {
+                match layout_of(&engine, r, Some(shape)) {
+                    Ok(l) if l != chosen => {
+                        let census = engine.rank_census(&[(&l.windows, &l.owned)]);
+                        row(engine.step(), r, what, &l, &census[0]);
+                    }
+                    Ok(_) => {}
+                    Err(e) => println!(
+                        "| {} | {r} | {what}: refused ({e}) | | | | | | | |",
+                        engine.step()
+                    ),
+                }
             }
         }
     }

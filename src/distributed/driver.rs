@@ -9,7 +9,7 @@
 //! memory-mapped, after every rank has written its owned layers into the
 //! file, and the ordinary checkpoint and results code runs on it.
 
-use super::layout::Layout;
+use super::layout::{self, Layout};
 use super::sums::{self, BlockSums};
 use super::window;
 use super::world::{Net, Traffic};
@@ -206,22 +206,52 @@ const NO_BLOCK: Block = Block {
     y: (0, 0),
 };
 
-/// The layout of `engine`'s table on `ranks` ranks: its grid shape from the
-/// room of the table's decomposition (of an empty table, that of the bed
-/// the scene expects: `plan.rs`), or `forced`, each axis balanced between
-/// its particles and its length; the same on every rank.
+/// The layout of `engine`'s table on `ranks` ranks, each axis balanced
+/// between its particles and its length: of the grid shapes
+/// ([`layout::shapes`]), the one whose ranks would sweep the next step's
+/// decomposition fastest ([`Engine::rank_census`]: the fewest trial moves
+/// on the critical path, a shape with more cuts in y taken only when 5 %
+/// faster, since it costs a collective call per inserted particle); for
+/// an empty table the shape the bed the scene expects allows
+/// ([`layout::shape_for`], `plan.rs`); or `forced`. The same on every
+/// rank.
 pub fn layout_of(engine: &Engine, ranks: usize, forced: Option<(usize, usize)>) -> Result<Layout> {
     let dims = engine.grid().dims();
-    let room = if engine.particles().is_empty() {
+    let halos = (engine.halo_rows(), engine.halo_layers());
+    let centres = engine.reach_centres();
+    if forced.is_some() || engine.particles().is_empty() {
         let plan = crate::plan::Plan::new(engine.setup());
         let depth = plan.bed_depth(engine.setup()).min(dims.nz as f64) as u32;
         let n = plan.particles as usize;
-        crate::engine::cells::room(engine.catalog(), dims, depth, n, engine.slab_limit())
-    } else {
-        engine.room_now()
-    };
-    let halos = (engine.halo_rows(), engine.halo_layers());
-    Layout::chosen(dims, ranks, halos, &engine.reach_centres(), room, forced)
+        let room =
+            crate::engine::cells::room(engine.catalog(), dims, depth, n, engine.slab_limit());
+        return Layout::chosen(dims, ranks, halos, &centres, room, forced);
+    }
+    let strips = engine.room_now().strips > 1;
+    let layouts = layout::shapes(dims, ranks, strips)
+        .into_iter()
+        .map(|shape| Layout::of_grid(dims, shape, halos, &centres))
+        .collect::<Result<Vec<Layout>>>()?;
+    let blocks: Vec<(&[Block], &[Block])> = layouts
+        .iter()
+        .map(|l| (&l.windows[..], &l.owned[..]))
+        .collect();
+    let paths: Vec<usize> = engine
+        .rank_census(&blocks)
+        .iter()
+        .map(|phases| phases.iter().map(|p| p.path).sum())
+        .collect();
+    // `shapes` lists the fewest cuts in y first.
+    let mut best = 0;
+    for (k, &path) in paths.iter().enumerate().skip(1) {
+        if path * 20 < paths[best] * 19 {
+            best = k;
+        }
+    }
+    match layouts.into_iter().nth(best) {
+        Some(l) => Ok(l),
+        None => Layout::of_grid(dims, (1, ranks), halos, &centres),
+    }
 }
 
 /// The grid shape `VOXPACK_MPI_GRID=RYxRZ` asks for (ranks along y and z),
@@ -260,6 +290,8 @@ impl Ranks {
         let dims = setup.dims();
         // The engine first over no layers: its reach sets the halo.
         let mut engine = Engine::resume(setup, Grid::window(dims, 0, 0)?, particles, start.state)?;
+        // The slab cap shapes the decomposition the layout follows.
+        engine.set_slab_limit(start.slab_limit);
         let forced = forced_grid()?;
         let layout = layout_of(&engine, size, forced)?;
         engine.set_window(window::read(
@@ -268,7 +300,6 @@ impl Ranks {
             &layout.windows[rank],
         )?);
         engine.set_limits(start.max_steps, start.ignore_settled);
-        engine.set_slab_limit(start.slab_limit);
         engine.set_threads(start.threads)?;
         let fault = std::env::var("VOXPACK_TEST_FAULT").ok().and_then(|v| {
             // `panic:RANK:STEP` or `error:RANK:STEP`.

@@ -7,12 +7,12 @@
 //! that every move and every attempt of the insertion at the top lies
 //! inside some rank's window.
 //!
-//! The grid's shape follows the step decomposition's room
-//! (`engine/cells.rs`): ranks along z are useful up to the slabs the bed
-//! allows, ranks along y up to its strips; of the shapes that leave the
-//! fewest ranks without a job, the one with the fewest cuts in y (so a
-//! tall bed keeps whole layers, as before, and a wide shallow one is cut
-//! in y).
+//! The grid's shape follows the step decomposition (`engine/cells.rs`):
+//! the driver counts how the next step's jobs would fall to the ranks of
+//! each shape ([`shapes`]) and takes the fastest (`distributed/driver.rs`);
+//! before any particle is in, the rule [`shape_for`] guesses from the bed
+//! the scene expects: ranks along z are useful up to its slabs, ranks
+//! along y up to its strips.
 //!
 //! The layout is a function of collective inputs only (the box, the rank
 //! count, the halos and the replicated particle table), so every rank
@@ -136,6 +136,25 @@ impl Layout {
     pub fn cut_in_y(&self) -> bool {
         self.grid.0 > 1
     }
+}
+
+/// The grid shapes (ry, rz) of `ranks` ranks with at least one row and
+/// one layer per rank, fewest cuts in y first; cut in y only with `strips`
+/// (the decomposition has strips: a job of whole rows cut in y would be
+/// swept a rank after the other). Never empty: (1, ranks) at least, which
+/// [`Layout::of_grid`] refuses in a box of fewer layers than ranks.
+pub fn shapes(dims: Dims, ranks: usize, strips: bool) -> Vec<(usize, usize)> {
+    let mut out: Vec<(usize, usize)> = (1..=ranks)
+        .filter(|ry| ranks.is_multiple_of(*ry))
+        .map(|ry| (ry, ranks / ry))
+        .filter(|&(ry, rz)| {
+            rz as u64 <= dims.nz as u64 && ry as u64 <= dims.ny as u64 && (ry == 1 || strips)
+        })
+        .collect();
+    if out.is_empty() {
+        out.push((1, ranks));
+    }
+    out
 }
 
 /// The grid shape (ry, rz) for `ranks` ranks in a box of `dims` whose bed
@@ -338,6 +357,12 @@ mod tests {
         assert_eq!(shape_for(dims, 16, room(6, 21)), (4, 4));
         // No strips (a narrow box): z only, even beyond the slabs.
         assert_eq!(shape_for(dims, 4, room(1, 1)), (1, 4));
+        assert_eq!(shapes(dims, 4, false), vec![(1, 4)]);
+        assert_eq!(shapes(dims, 4, true), vec![(1, 4), (2, 2), (4, 1)]);
+        assert_eq!(
+            shapes(Dims::new(64, 3, 2, true, true), 7, true),
+            vec![(1, 7)]
+        );
         // At least a layer and a row per rank.
         let thin = Dims::new(64, 3, 2, true, true);
         assert_eq!(shape_for(thin, 6, room(1, 3)), (3, 2));

@@ -125,6 +125,35 @@ pub struct PhaseCensus {
     pub runs: Vec<usize>,
     /// Trial moves each rank sweeps, by rank.
     pub moves: Vec<usize>,
+    /// Trial moves on the critical path: for each round, those of the
+    /// rank that sweeps the most in it (the ranks sweep a round at once,
+    /// the rounds one after the other).
+    pub path: usize,
+}
+
+/// The census of one phase's `runs` (job by job) over `ranks` ranks.
+fn census_of(runs: &[Vec<Run>], ranks: usize) -> PhaseCensus {
+    let rounds = runs.iter().map(Vec::len).max().unwrap_or(0);
+    let mut c = PhaseCensus {
+        jobs: runs.len(),
+        rounds,
+        runs: vec![0; ranks],
+        moves: vec![0; ranks],
+        path: 0,
+    };
+    for run in runs.iter().flatten() {
+        c.runs[run.rank] += 1;
+        c.moves[run.rank] += run.movers.len();
+    }
+    let mut round = vec![0; ranks];
+    for t in 0..rounds {
+        round.fill(0);
+        for run in runs.iter().filter_map(|rs| rs.get(t)) {
+            round[run.rank] += run.movers.len();
+        }
+        c.path += round.iter().max().unwrap_or(&0);
+    }
+    c
 }
 
 /// Bytes of one changed record: its position in the gathered table and
@@ -202,23 +231,35 @@ impl Engine {
             .collect()
     }
 
-    /// The slabs and strips the decomposition of this table allows
-    /// (`engine/cells.rs`), from the highest reach of its particles.
+    /// The slabs and strips of grid A of the decomposition of this table
+    /// as it is (`engine/cells.rs`), with their least thickness and width.
     pub(crate) fn room_now(&self) -> super::Room {
-        let dims = self.grid.dims();
-        let top = self
-            .particles
-            .iter()
-            .map(|p| reach(p, &self.catalog, dims.nz).1)
-            .max()
-            .unwrap_or(0);
-        super::cells::room(
+        let (d, _) = self.decomposition_now();
+        super::Room {
+            slabs: d.slabs,
+            strips: d.strips,
+            thickness: slabs::min_thickness(&self.catalog),
+            width: super::cells::min_width(&self.catalog),
+        }
+    }
+
+    /// The decomposition the next step would take ([`Engine::decompose_step`])
+    /// and the table in its order, from a sorted copy of the table: the
+    /// engine is not changed.
+    fn decomposition_now(&self) -> (super::cells::Decomposition, Vec<Particle>) {
+        let mut sorted = self.particles.clone();
+        sorted.sort_by(Particle::sweep_order);
+        let skip = vec![false; sorted.len()];
+        let d = super::cells::decompose(
+            &sorted,
+            &skip,
             &self.catalog,
-            dims,
-            top,
-            self.particles.len(),
+            self.grid.dims(),
             self.slab_limit,
-        )
+            &mut Default::default(),
+        );
+        let table = d.order.iter().map(|&i| sorted[i as usize]).collect();
+        (d, table)
     }
 
     /// The cap on slabs per phase (`None`: chosen from the state).
@@ -478,25 +519,15 @@ impl Engine {
             .collect()
     }
 
-    /// How the next step's jobs would fall to ranks holding `windows` and
-    /// owning `owned` (a layout of `distributed/layout.rs`): per phase of
-    /// its decomposition, then the serial remainder, the runs and trial
-    /// moves each rank would sweep and the rounds. A count for reports
-    /// (`benches/mpi_layout.rs`), on a sorted copy of the table: the
-    /// engine is not changed.
-    pub fn rank_census(&self, windows: &[Block], owned: &[Block]) -> Vec<PhaseCensus> {
-        let mut sorted = self.particles.clone();
-        sorted.sort_by(Particle::sweep_order);
-        let skip = vec![false; sorted.len()];
-        let d = super::cells::decompose(
-            &sorted,
-            &skip,
-            &self.catalog,
-            self.grid.dims(),
-            self.slab_limit,
-            &mut Default::default(),
-        );
-        let table: Vec<Particle> = d.order.iter().map(|&i| sorted[i as usize]).collect();
+    /// How the next step's jobs would fall to the ranks of each of
+    /// `layouts` (the blocks the ranks hold and own, as a layout of
+    /// `distributed/layout.rs` gives them): per phase of its decomposition,
+    /// then the serial remainder, the runs and trial moves each rank would
+    /// sweep, the rounds and the moves on the critical path. A count, for
+    /// choosing a layout and for reports (`benches/mpi_layout.rs`), on a
+    /// sorted copy of the table: the engine is not changed.
+    pub fn rank_census(&self, layouts: &[(&[Block], &[Block])]) -> Vec<Vec<PhaseCensus>> {
+        let (d, table) = self.decomposition_now();
         let dims = self.grid.dims();
         let remainder = [Job {
             z: 0..dims.nz,
@@ -504,23 +535,22 @@ impl Engine {
             particles: d.remainder.clone(),
             halves: (0..0, 0..0),
         }];
-        let phases = d.phases.iter().map(|p| &p.jobs[..]);
-        phases
+        let phases: Vec<&[Job]> = d
+            .phases
+            .iter()
+            .map(|p| &p.jobs[..])
             .chain([&remainder[..]])
             .filter(|jobs| jobs.iter().any(|j| !j.particles.is_empty()))
-            .map(|jobs| {
-                let runs = self.runs_of(jobs, (windows, owned), &table);
-                let mut c = PhaseCensus {
-                    jobs: jobs.len(),
-                    rounds: runs.iter().map(Vec::len).max().unwrap_or(0),
-                    runs: vec![0; windows.len()],
-                    moves: vec![0; windows.len()],
-                };
-                for run in runs.iter().flatten() {
-                    c.runs[run.rank] += 1;
-                    c.moves[run.rank] += run.movers.len();
-                }
-                c
+            .collect();
+        layouts
+            .iter()
+            .map(|&(windows, owned)| {
+                phases
+                    .iter()
+                    .map(|jobs| {
+                        census_of(&self.runs_of(jobs, (windows, owned), &table), windows.len())
+                    })
+                    .collect()
             })
             .collect()
     }
