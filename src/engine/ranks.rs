@@ -58,12 +58,12 @@ struct Rows {
 impl Rows {
     /// Whether rows `[lo, hi)` lie inside `w` (a block's rows).
     fn inside(self, (lo, hi): (i64, i64), w: (i64, i64)) -> bool {
-        w.1 - w.0 >= self.ny || self.shifts().iter().any(|k| w.0 <= lo + k && hi + k <= w.1)
+        w.1 - w.0 >= self.ny || self.shifts().any(|k| w.0 <= lo + k && hi + k <= w.1)
     }
 
     /// Whether rows `[lo, hi)` share a row with `w`.
     fn meet(self, (lo, hi): (i64, i64), w: (i64, i64)) -> bool {
-        w.1 - w.0 >= self.ny || self.shifts().iter().any(|k| lo + k < w.1 && w.0 < hi + k)
+        w.1 - w.0 >= self.ny || self.shifts().any(|k| lo + k < w.1 && w.0 < hi + k)
     }
 
     /// Whether row `y` lies in `w`.
@@ -75,21 +75,15 @@ impl Rows {
     /// `[at_lo, at_hi)`.
     fn near(self, (lo, hi): (i64, i64), (at_lo, at_hi): (i64, i64)) -> (i64, i64) {
         let gap = |k: i64| (lo + hi + 2 * k - at_lo - at_hi).abs();
-        let k = *self
-            .shifts()
-            .iter()
-            .min_by_key(|&&k| gap(k))
-            .expect("a shift");
+        let k = self.shifts().min_by_key(|&k| gap(k)).expect("a shift");
         (lo + k, hi + k)
     }
 
-    /// The shifts of a row that name the same row.
-    fn shifts(self) -> Vec<i64> {
-        if self.periodic {
-            vec![0, -self.ny, self.ny]
-        } else {
-            vec![0]
-        }
+    /// The shifts of a row that name the same row (no allocation: this is
+    /// asked for every mover of every step).
+    fn shifts(self) -> impl Iterator<Item = i64> {
+        let n = if self.periodic { 3 } else { 1 };
+        [0, -self.ny, self.ny].into_iter().take(n)
     }
 
     /// Row `y` in `0..ny`.
