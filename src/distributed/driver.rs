@@ -210,8 +210,9 @@ const NO_BLOCK: Block = Block {
 /// between its particles and its length: of the grid shapes
 /// ([`layout::shapes`]), the one whose ranks would sweep the next step's
 /// decomposition fastest ([`Engine::rank_census`]: the fewest trial moves
-/// on the critical path, a shape with more cuts in y taken only when 5 %
-/// faster, since it costs a collective call per inserted particle); for
+/// on the critical path, each collective call counted as [`ROUND_MOVES`]
+/// moves, one per round and, cut in y, one per particle inserted; a shape
+/// with more cuts in y taken only when 5 % faster); for
 /// an empty table the shape the bed the scene expects allows
 /// ([`layout::shape_for`], `plan.rs`); or `forced`. The same on every
 /// rank.
@@ -236,10 +237,27 @@ pub fn layout_of(engine: &Engine, ranks: usize, forced: Option<(usize, usize)>) 
         .iter()
         .map(|l| (&l.windows[..], &l.owned[..]))
         .collect();
+    // A collective call costs about ROUND_MOVES trial moves (20 to 50 µs
+    // between nodes against 0.4 µs a move: runs/distributed/README.md); a
+    // grid cut in y makes one per inserted particle.
+    let scene = engine.setup().scene();
+    let inserts = if engine.waiting() > 0 {
+        (scene.insertion.per_event as u64 / scene.insertion.every.max(1)) as usize
+    } else {
+        0
+    };
     let paths: Vec<usize> = engine
         .rank_census(&blocks)
         .iter()
-        .map(|phases| phases.iter().map(|p| p.path).sum())
+        .zip(&layouts)
+        .map(|(phases, l)| {
+            let path: usize = phases.iter().map(|p| p.path + p.rounds * ROUND_MOVES).sum();
+            path + if l.cut_in_y() {
+                inserts * ROUND_MOVES
+            } else {
+                0
+            }
+        })
         .collect();
     // `shapes` lists the fewest cuts in y first.
     let mut best = 0;
@@ -253,6 +271,9 @@ pub fn layout_of(engine: &Engine, ranks: usize, forced: Option<(usize, usize)>) 
         None => Layout::of_grid(dims, (1, ranks), halos, &centres),
     }
 }
+
+/// What a collective call costs in trial moves, for choosing a layout.
+const ROUND_MOVES: usize = 100;
 
 /// The grid shape `VOXPACK_MPI_GRID=RYxRZ` asks for (ranks along y and z),
 /// for measuring one shape against another.
