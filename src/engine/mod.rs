@@ -31,6 +31,8 @@ pub(crate) mod kernel;
 pub(crate) mod motion;
 mod pipeline;
 #[cfg(feature = "mpi")]
+mod rank_runs;
+#[cfg(feature = "mpi")]
 mod ranks;
 pub mod saved;
 mod slabs;
