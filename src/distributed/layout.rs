@@ -36,13 +36,6 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// `ranks` ranks over `nz` layers of whole rows with `halo` layers of
-    /// halo, owning equal ranges of layers.
-    pub fn new(nz: u32, ranks: usize, halo: u32) -> Result<Layout> {
-        let dims = Dims::new(64, 1, nz, true, true);
-        Layout::of_grid(dims, (1, ranks), (0, halo), &[])
-    }
-
     /// The grid of `ry` x `rz` ranks over the box `dims`, `halo` rows and
     /// layers of halo, each axis's ranges balanced over `centres` (the
     /// middle row and layer of each particle's reach; none: even ranges).
@@ -227,6 +220,11 @@ fn borders(n: u32, parts: usize, centres: impl Iterator<Item = u32>) -> Vec<u32>
 mod tests {
     use super::*;
 
+    /// `ranks` ranks in z only over `nz` layers, even ranges.
+    fn even(nz: u32, ranks: usize, halo: u32) -> Result<Layout> {
+        Layout::of_grid(Dims::new(64, 1, nz, true, true), (1, ranks), (0, halo), &[])
+    }
+
     fn z_only(nz: u32, ranks: usize, halo: u32, centres: &[u32]) -> Layout {
         let dims = Dims::new(64, 8, nz, true, true);
         let c: Vec<(u32, u32)> = centres.iter().map(|&z| (0, z)).collect();
@@ -239,15 +237,12 @@ mod tests {
 
     #[test]
     fn owned_ranges_tile_the_box_and_windows_add_the_halo() {
-        let l = Layout::new(100, 3, 8).unwrap();
+        let l = even(100, 3, 8).unwrap();
         assert_eq!(layers(&l.owned), vec![(0, 33), (33, 66), (66, 100)]);
         assert_eq!(layers(&l.windows), vec![(0, 41), (25, 74), (58, 100)]);
-        assert_eq!(
-            layers(&Layout::new(7, 1, 50).unwrap().windows),
-            vec![(0, 7)]
-        );
-        assert_eq!(Layout::new(4, 4, 1).unwrap().owned.len(), 4);
-        let e = Layout::new(2, 3, 1).unwrap_err().to_string();
+        assert_eq!(layers(&even(7, 1, 50).unwrap().windows), vec![(0, 7)]);
+        assert_eq!(even(4, 4, 1).unwrap().owned.len(), 4);
+        let e = even(2, 3, 1).unwrap_err().to_string();
         assert!(e.contains("3 MPI ranks"), "{e}");
     }
 
