@@ -10,9 +10,9 @@
 //! renames is renamed into place.
 
 use super::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
-use crate::engine::Engine;
+use crate::engine::{Engine, Overlap};
 use crate::error::{Error, Result};
-use crate::fsio::atomic::{rename, sync_dir, tmp_path, write_synced};
+use crate::fsio::atomic::{rename, sync_dir};
 use crate::fsio::checksum::{crc32, crc32_words};
 use crate::fsio::lock::DirLock;
 use crate::grid::{Backing, Dims, Grid};
@@ -191,10 +191,13 @@ pub struct Resumed {
 
 /// Opens the run folder `dir` at its last complete checkpoint; the caller
 /// holds its exclusive `lock`, which a memory-mapped box needs. With
-/// `repair`, the files are made the checkpoint's again: a box that does
-/// not match it is re-drawn into `box.bits` (mapped or not) and a pending
-/// table renamed into place; without, nothing in the folder is changed and
-/// the engine holds the re-drawn box in memory.
+/// `repair` (a command that may change the folder), the box is drawn from
+/// the checked table, never read: into `box.bits` for a mapped box, in
+/// memory else; and a pending table is renamed into place. Without,
+/// nothing in the folder is changed: the box of a checkpoint that wrote it
+/// is read (and re-drawn in memory if it ran ahead of the checkpoint), that
+/// of a table-only checkpoint drawn in memory. Either way a table whose
+/// particles overlap is an error naming them.
 pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
     let state = read_state(dir)?;
     let (text, scene_sum) = read_scene_text(dir)?;
@@ -222,26 +225,6 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
             ),
         ));
     }
-    let open_box = || -> Result<Grid> {
-        // A command that changes nothing and holds the folder alone maps
-        // the box privately, whatever the run's backing: it is neither
-        // copied into memory nor writable through to the file. Readers
-        // that share the lock (Python's `load` of a box kept in memory)
-        // read it whole instead, so that the packing they keep holds no
-        // lock on the folder.
-        if !repair && lock.is_exclusive() {
-            return Grid::open_private(dims, &box_path, lock);
-        }
-        match state.backing {
-            BackingKind::Mmap => Grid::open_mapped(dims, &box_path, lock),
-            BackingKind::Memory => {
-                let mut grid = Grid::new(dims, &Backing::Memory, None)?;
-                read_box_into(&box_path, &mut grid)?;
-                Ok(grid)
-            }
-        }
-    };
-    let grid = open_box()?;
     // The stamps of a run with sleeping go back with the table they came in.
     let resume = |grid: Grid, particles: Vec<Particle>| {
         let mut engine = Engine::resume(setup.clone(), grid, particles, state.engine.clone())?;
@@ -262,57 +245,53 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
     let resume = |grid: Grid, particles: Vec<Particle>| {
         resume(grid, particles).map_err(|e| name_the_file(dir, e))
     };
-    let mut engine = resume(grid, particles)?;
-    // Checked here, the sums of the box's layers are kept for the next
-    // checkpoint, which then reads only the layers that change.
-    let box_crc = engine.box_crc();
     let mut notes = Vec::new();
-    if box_crc != state.box_file.crc32 {
-        let particles = engine.particles().to_vec();
-        let redrawn = engine.redrawn();
-        let redrawn_crc = crc32_words(redrawn.words());
-        if redrawn_crc != state.box_file.crc32 {
-            return Err(Error::corrupt(
-                &box_path,
-                format!(
-                    "its CRC-32 ({box_crc}) is not the last checkpoint's ({}), and neither is that of the box \
-                     re-drawn from {TABLE_FILE} ({redrawn_crc}): the checkpoint is inconsistent; nothing was changed",
-                    state.box_file.crc32
-                ),
+    let engine = if repair || state.box_step.is_some() {
+        // The box is derived data: drawn from the checked table into an
+        // empty box, O(particle voxels), box.bits not read. A mapped box's
+        // file is made zero without being read (truncated, its blocks
+        // reserved again); a box in memory is written whole by the next
+        // checkpoint that writes the box.
+        let mapped = repair && state.backing == BackingKind::Mmap;
+        let grid = if mapped {
+            Grid::new(dims, &Backing::Mapped(box_path.clone()), Some(lock))?
+        } else {
+            Grid::new(dims, &Backing::Memory, None).map_err(|e| match (&e, state.box_step) {
+                (Error::TooLarge { bytes, .. }, Some(m)) => Error::TooLarge {
+                    bytes: *bytes,
+                    message: format!(
+                        "{}: the checkpoint of step {} holds the table only ({BOX_FILE} is from step {m}), and \
+                         its box does not fit in memory to be re-drawn for a command that changes nothing; \
+                         run `voxpack resume {}`, which re-draws a mapped box into {BOX_FILE}",
+                        dir.display(),
+                        state.engine.step,
+                        dir.display()
+                    ),
+                },
+                _ => e,
+            })?
+        };
+        let mut engine = resume(grid, particles)?;
+        engine
+            .draw_table()
+            .map_err(|o| overlap_error(dir, &o, mapped))?;
+        if let Some(m) = state.box_step {
+            notes.push(format!(
+                "{}: the checkpoint of step {} holds the table only ({BOX_FILE} is from step {m}); the box was \
+                 re-drawn from {TABLE_FILE} {}",
+                dir.display(),
+                state.engine.step,
+                if mapped {
+                    format!("into {BOX_FILE}")
+                } else {
+                    "in memory for this command".to_string()
+                }
             ));
         }
-        notes.push(format!(
-            "{}: its CRC-32 ({box_crc}) is not the last checkpoint's ({}, step {}): the box ran ahead of the \
-             checkpoint (the run was stopped without one, e.g. killed) or was damaged; {}",
-            box_path.display(),
-            state.box_file.crc32,
-            state.engine.step,
-            if repair {
-                format!("re-drawn from {TABLE_FILE}, it matches the checkpoint again")
-            } else {
-                format!("re-drawn from {TABLE_FILE} in memory for this command; the file is left as it is")
-            }
-        ));
-        drop(engine);
-        let grid = match (state.backing, repair) {
-            (BackingKind::Mmap, true) => {
-                let mut grid = Grid::open_mapped(dims, &box_path, lock)?;
-                grid.words_mut().copy_from_slice(redrawn.words());
-                grid
-            }
-            (BackingKind::Memory, true) => {
-                // The file itself is repaired, as a checkpoint writes it:
-                // whole beside it, synced, renamed into place.
-                let tmp = tmp_path(&box_path);
-                write_synced(&tmp, bytemuck::cast_slice(redrawn.words()))?;
-                rename(&tmp, &box_path)?;
-                sync_dir(dir)?;
-                redrawn
-            }
-            (_, false) => redrawn,
-        };
-        engine = resume(grid, particles)?;
-    }
+        engine
+    } else {
+        read_box(dir, lock, &state, &setup, &mut notes, &resume, particles)?
+    };
     if source == TableSource::Pending && !repair {
         notes.push(format!(
             "{}: the checkpoint of step {} was interrupted between its last two renames; read from {TABLE_NEXT}, \
@@ -329,6 +308,7 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
             state.engine.step
         ));
     }
+    let mut engine = engine;
     if !state.settle_rule && engine.stop_reason().is_none() {
         engine.extend_to(state.max_steps, true);
     }
@@ -337,4 +317,97 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
         state,
         notes,
     })
+}
+
+/// The engine of a checkpoint that wrote its box, with that box read from
+/// `box.bits` for a command that changes nothing: mapped privately where
+/// the lock is exclusive, else read whole; a box that does not match the
+/// checkpoint's CRC-32 (it ran ahead) is re-drawn in memory, the file left
+/// as it is.
+fn read_box(
+    dir: &Path,
+    lock: &DirLock,
+    state: &RunState,
+    setup: &Setup,
+    notes: &mut Vec<String>,
+    resume: &dyn Fn(Grid, Vec<Particle>) -> Result<Engine>,
+    particles: Vec<Particle>,
+) -> Result<Engine> {
+    let dims = setup.dims();
+    let box_path = dir.join(BOX_FILE);
+    // A command that holds the folder alone maps the box privately,
+    // whatever the run's backing: it is neither copied into memory nor
+    // writable through to the file. Readers that share the lock (Python's
+    // `load` of a box kept in memory) read it whole instead, so that the
+    // packing they keep holds no lock on the folder.
+    let grid = if lock.is_exclusive() {
+        Grid::open_private(dims, &box_path, lock)?
+    } else {
+        match state.backing {
+            BackingKind::Mmap => Grid::open_mapped(dims, &box_path, lock)?,
+            BackingKind::Memory => {
+                let mut grid = Grid::new(dims, &Backing::Memory, None)?;
+                read_box_into(&box_path, &mut grid)?;
+                grid
+            }
+        }
+    };
+    let mut engine = resume(grid, particles)?;
+    let box_crc = engine.box_crc();
+    if box_crc == state.box_file.crc32 {
+        return Ok(engine);
+    }
+    let particles = engine.particles().to_vec();
+    drop(engine);
+    let mut engine = resume(Grid::new(dims, &Backing::Memory, None)?, particles)?;
+    engine
+        .draw_table()
+        .map_err(|o| overlap_error(dir, &o, false))?;
+    let redrawn_crc = crc32_words(engine.grid().words());
+    if redrawn_crc != state.box_file.crc32 {
+        return Err(Error::corrupt(
+            &box_path,
+            format!(
+                "its CRC-32 ({box_crc}) is not the last checkpoint's ({}), and neither is that of the box \
+                 re-drawn from {TABLE_FILE} ({redrawn_crc}): the checkpoint is inconsistent; nothing was changed",
+                state.box_file.crc32
+            ),
+        ));
+    }
+    notes.push(format!(
+        "{}: its CRC-32 ({box_crc}) is not the last checkpoint's ({}, step {}): the box ran ahead of the \
+         checkpoint (the run was stopped without one, e.g. killed) or was damaged; re-drawn from {TABLE_FILE} \
+         in memory for this command; the file is left as it is",
+        box_path.display(),
+        state.box_file.crc32,
+        state.engine.step,
+    ));
+    Ok(engine)
+}
+
+/// The error of a table whose particle `o.particle` overlaps what was
+/// drawn before it; `into_file`: the box was being drawn into `box.bits`.
+fn overlap_error(dir: &Path, o: &Overlap, into_file: bool) -> Error {
+    let what = if o.fixed {
+        "the fixed voxels of the container or base".to_string()
+    } else if o.with.is_empty() {
+        "particles drawn before it".to_string()
+    } else {
+        let ids: Vec<String> = o.with.iter().map(|id| id.to_string()).collect();
+        format!("particle(s) {}", ids.join(", "))
+    };
+    Error::corrupt(
+        dir.join(TABLE_FILE),
+        format!(
+            "the table does not draw a packing: particle {} overlaps {what} (the table was damaged or \
+             edited; `voxpack verify {}` says more){}",
+            o.particle,
+            dir.display(),
+            if into_file {
+                format!("; {BOX_FILE} was being re-drawn from it and is left partly drawn")
+            } else {
+                "; nothing was changed".to_string()
+            }
+        ),
+    )
 }

@@ -28,7 +28,7 @@ mod verify;
 pub use crate::fsio::checksum::{crc32, crc32_file, crc32_words};
 pub use crate::run::state::{self, BackingKind, FileSum, RunState};
 pub use load::{Resumed, open_run};
-pub use save::{RunMeta, Saved, save};
+pub use save::{BoxWrite, RunMeta, Saved, save};
 pub use schedule::Schedule;
 pub use shapes::shape_sums;
 pub use verify::{Check, DEFAULT_BUDGET, Report, verify, verify_within};

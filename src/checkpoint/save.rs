@@ -17,6 +17,13 @@
 //! 4. `particles.bin.next` is renamed over `particles.bin`; the folder is
 //!    synced.
 //!
+//! A table-only checkpoint ([`BoxWrite::TableOnly`]) leaves out step 1:
+//! the box is derived data (the fixed voxels and the table's particles),
+//! so the state names the box file of the last checkpoint that wrote it,
+//! with that step as `box_step`, and opening the folder re-draws the box
+//! from the table (`load.rs`). The first checkpoint of a folder always
+//! writes the box.
+//!
 //! A crash before the rename of step 3 leaves the previous checkpoint in
 //! force: its table is untouched, and a box that ran ahead of it (mapped,
 //! or patched in place) no longer matches its checksum, so resume re-draws
@@ -53,6 +60,25 @@ pub struct RunMeta {
     /// The builds that wrote the run's earlier checkpoints (this one is
     /// added when it differs from the last).
     pub builds: Vec<crate::provenance::Build>,
+    /// The box file as the last checkpoint that wrote it left it, and that
+    /// checkpoint's step; `None` before the folder's first box (the next
+    /// checkpoint then writes it, whatever it is asked).
+    pub last_box: Option<(FileSum, u64)>,
+    /// Whether a box in memory may be patched into `box.bits`: the file
+    /// holds the box as the engine's last box sum saw it (false after the
+    /// box was re-drawn on opening, or a checkpoint failed: the next one
+    /// writes it whole).
+    pub box_patchable: bool,
+}
+
+/// What a checkpoint writes besides the table and the state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BoxWrite {
+    /// The box too, with its CRC-32: the folder is complete as it is.
+    Full,
+    /// Not the box: it is re-drawn from the table when the folder is
+    /// opened (see the module documentation).
+    TableOnly,
 }
 
 /// A checkpoint just written.
@@ -63,26 +89,50 @@ pub struct Saved {
     pub seconds: f64,
 }
 
-/// Writes a checkpoint of `engine` into its run folder `dir`.
-pub fn save(dir: &Path, engine: &mut Engine, meta: &RunMeta) -> Result<Saved> {
+/// Writes a checkpoint of `engine` into its run folder `dir`, with the box
+/// or without it (`what`; see [`BoxWrite`]).
+pub fn save(dir: &Path, engine: &mut Engine, meta: &RunMeta, what: BoxWrite) -> Result<Saved> {
     let start = Instant::now();
-    // Only the layers changed since the last checkpoint are read.
-    let box_crc = engine.box_crc();
-    let grid = engine.grid();
-    let box_path = dir.join(BOX_FILE);
-    let changed = engine.box_crc_ranges();
-    // The box is written and synced on its own thread while the table is
-    // encoded, written and synced on this one: both are done before the
-    // state names them.
-    let (backing, table) = std::thread::scope(|scope| {
-        let boxed = scope.spawn(|| write_box(grid, &box_path, changed));
-        let table = write_table(dir, engine);
-        let backing = boxed
-            .join()
-            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        (backing, table)
-    });
-    let (backing, table) = (backing?, table?);
+    let (backing, table, box_file, box_step) = match (what, &meta.last_box) {
+        (BoxWrite::TableOnly, Some((file, step))) => {
+            let backing = if engine.grid().is_mapped() {
+                BackingKind::Mmap
+            } else {
+                BackingKind::Memory
+            };
+            (
+                backing,
+                write_table(dir, engine)?,
+                file.clone(),
+                Some(*step),
+            )
+        }
+        _ => {
+            // Only the layers changed since the last box sum are read.
+            let box_crc = engine.box_crc();
+            let grid = engine.grid();
+            let box_path = dir.join(BOX_FILE);
+            let changed = engine.box_crc_ranges();
+            let patch = meta.box_patchable;
+            // The box is written and synced on its own thread while the
+            // table is encoded, written and synced on this one: both are
+            // done before the state names them.
+            let (backing, table) = std::thread::scope(|scope| {
+                let boxed = scope.spawn(|| write_box(grid, &box_path, changed, patch));
+                let table = write_table(dir, engine);
+                let backing = boxed
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                (backing, table)
+            });
+            let box_file = FileSum {
+                file: BOX_FILE.into(),
+                bytes: grid.dims().bytes(),
+                crc32: box_crc,
+            };
+            (backing?, table?, box_file, None)
+        }
+    };
 
     let state = RunState {
         seed: engine.scene().seed,
@@ -94,11 +144,8 @@ pub fn save(dir: &Path, engine: &mut Engine, meta: &RunMeta) -> Result<Saved> {
         wall_seconds: meta.wall_seconds,
         checkpoints: meta.checkpoints + 1,
         particles: engine.particles().len() as u64,
-        box_file: FileSum {
-            file: BOX_FILE.into(),
-            bytes: grid.dims().bytes(),
-            crc32: box_crc,
-        },
+        box_file,
+        box_step,
         table_file: FileSum {
             file: TABLE_FILE.into(),
             bytes: table.len() as u64,
@@ -125,11 +172,13 @@ pub fn save(dir: &Path, engine: &mut Engine, meta: &RunMeta) -> Result<Saved> {
 
 /// Writes the box into `box.bits` (see the module documentation): a mapped
 /// box flushed, a box in memory patched in place at the byte ranges
-/// `changed` since the last checkpoint, or written whole.
+/// `changed` since the last box sum (where `patch` says the file holds
+/// that sum's box), or written whole.
 fn write_box(
     grid: &crate::grid::Grid,
     box_path: &Path,
     changed: &[std::ops::Range<usize>],
+    patch: bool,
 ) -> Result<BackingKind> {
     if grid.is_mapped() {
         grid.save(box_path)?;
@@ -137,7 +186,7 @@ fn write_box(
     }
     let bytes: &[u8] = bytemuck::cast_slice(grid.words());
     let read: usize = changed.iter().map(|r| r.len()).sum();
-    if read < bytes.len() && patchable(box_path, bytes.len() as u64) {
+    if patch && read < bytes.len() && patchable(box_path, bytes.len() as u64) {
         // The file holds the box of the last checkpoint (or the one
         // resumed from) but for the layers read again: those are written
         // in place. A crash during it leaves a box that matches no

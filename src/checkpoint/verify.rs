@@ -6,7 +6,10 @@
 //! bit; checks that no two particles overlap, nor a particle a fixed voxel
 //! (the re-drawn box holds as many solid voxels as they together); and
 //! checks every file against the checksums of the state. It never holds a
-//! whole box in memory: the budget, the table and its block index.
+//! whole box in memory: the budget, the table and its block index. The box
+//! file of a table-only checkpoint is that of an earlier step: it is said
+//! so and not compared, and the table's re-drawn box is checked for
+//! overlaps.
 
 use super::blocks::{self, Blocks, Difference, Redraw};
 use super::load::{self, TableSource};
@@ -137,6 +140,23 @@ pub fn verify_within(dir: &Path, budget: u64) -> Result<Report> {
     };
     let dims = setup.dims();
     let file = open_box(dir, dims, &mut report);
+    // A table-only checkpoint's box file is not its box: it is not
+    // compared, and the re-drawn box is checked for overlaps alone.
+    let table_only = state
+        .as_ref()
+        .and_then(|s| s.box_step.map(|m| (s.engine.step, m)));
+    let file = match (file, table_only) {
+        (Some(_), Some((step, m))) => {
+            report.ok(format!(
+                "{BOX_FILE}: {} bytes, from the checkpoint of step {m}, not this one: the checkpoint of step {step} \
+                 holds the table only, and `voxpack resume` re-draws the box from {TABLE_FILE} (not compared; \
+                 not a failure)",
+                dims.bytes()
+            ));
+            None
+        }
+        (file, _) => file,
+    };
     let blocks = Blocks::plan(dims, budget, rayon::current_num_threads());
     let box_path = dir.join(BOX_FILE);
     let stream = |redraw: Option<&Redraw>| {

@@ -214,6 +214,13 @@ pub struct CheckpointArgs {
     /// Overrides checkpoint.every_seconds.
     #[arg(long, value_name = "S")]
     pub checkpoint_seconds: Option<f64>,
+    /// Write the box (box.bits with its CRC-32) at every K-th checkpoint
+    /// of those intervals too (0: at none). The box is always written at
+    /// the run's first and last checkpoints and at an interrupt; the
+    /// others hold the particle table and the state, and opening the
+    /// folder re-draws the box from the table. No scene key.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub box_every: u64,
 }
 
 #[derive(clap::Args)]

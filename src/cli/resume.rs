@@ -84,6 +84,7 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
     // write them (no step is done).
     let mut session = Session::resume(folder, engine, &state, threads, &spec, target);
     session.set_figures(args.report.figures.into());
+    session.set_box_every(args.checkpoints.box_every);
     let talk = how.talks() && session.engine().stop_reason().is_none();
     let reason = pick_threads(&mut session, given, talk)?;
     let threads = session.threads();
@@ -103,8 +104,9 @@ fn resume_run(args: ResumeArgs) -> anyhow::Result<()> {
         );
     }
     if target.is_some() {
-        // Record the new limit at once, so that a later resume goes on to it.
-        session.checkpoint()?;
+        // Record the new limit at once, so that a later resume goes on to
+        // it (the table and state: the box is the checkpoint's).
+        session.checkpoint_with(voxpack::checkpoint::BoxWrite::TableOnly)?;
     }
     drive_and_report(session, &interrupt, how, "resume", reason)
 }

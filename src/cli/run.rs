@@ -60,6 +60,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<()> {
         eprintln!("warning: {w}");
     }
     session.set_figures(args.report.figures.into());
+    session.set_box_every(args.checkpoints.box_every);
     let reason = pick_threads(&mut session, threads, how.talks())?;
     drive_and_report(session, &interrupt, how, "run", reason)
 }

@@ -26,6 +26,7 @@ pub mod available;
 mod box_sums;
 pub(crate) mod cells;
 mod costs;
+mod draw_table;
 pub(crate) mod hints;
 pub(crate) mod kernel;
 pub(crate) mod motion;
@@ -42,6 +43,7 @@ mod team;
 mod visit;
 
 pub use cells::Room;
+pub use draw_table::Overlap;
 use kernel::Effects;
 #[cfg(feature = "mpi")]
 pub(crate) use ranks::Exchange;

@@ -6,7 +6,7 @@
 //! the [`Outcome`] it returns.
 
 use super::folder::RunFolder;
-use crate::checkpoint::{self, RunMeta, RunState, Schedule};
+use crate::checkpoint::{self, BoxWrite, RunMeta, RunState, Schedule};
 use crate::engine::{Engine, StopReason};
 use crate::error::{Error, Result};
 use crate::output::chart::Formats;
@@ -88,7 +88,20 @@ pub struct Session {
     wall_before: f64,
     /// The formats of the results' pictures.
     figures: Formats,
+    /// Every how many-th checkpoint due by the schedule writes the box
+    /// (0: none; the box is written at the end, at an interrupt, and at
+    /// the folder's first checkpoint whatever this says).
+    box_every: u64,
+    /// Checkpoints due by the schedule in this session so far.
+    scheduled: u64,
 }
+
+/// The default of [`Session::set_box_every`]: checkpoints due by the
+/// schedule hold the table and state only. Opening the folder re-draws the
+/// box from the table in O(particle voxels), so a periodic box buys no
+/// safety, and writing it costs what changed in it: half the box of a
+/// settled bed that rattles (docs/design.md §5).
+pub const DEFAULT_BOX_EVERY: u64 = 0;
 
 impl Session {
     /// A session of `engine` in `folder` on `threads` threads;
@@ -113,6 +126,8 @@ impl Session {
             start: Instant::now(),
             wall_before,
             figures: Formats::default(),
+            box_every: DEFAULT_BOX_EVERY,
+            scheduled: 0,
         }
     }
 
@@ -144,6 +159,13 @@ impl Session {
             wall_seconds: state.wall_seconds,
             checkpoints: state.checkpoints,
             builds: state.builds.clone(),
+            last_box: Some((
+                state.box_file.clone(),
+                state.box_step.unwrap_or(state.engine.step),
+            )),
+            // Opening the folder re-drew the box (`checkpoint/load.rs`):
+            // box.bits is not known to hold what the engine's sums saw.
+            box_patchable: false,
         };
         let schedule = Schedule::new(spec.every_steps, spec.every_seconds);
         Session::new(folder, engine, meta, schedule, threads, Some(step))
@@ -198,6 +220,12 @@ impl Session {
         Ok(())
     }
 
+    /// Makes every `k`-th checkpoint due by the schedule write the box too
+    /// (0: none of them); see [`DEFAULT_BOX_EVERY`].
+    pub fn set_box_every(&mut self, k: u64) {
+        self.box_every = k;
+    }
+
     /// Writes the results' pictures in `figures`.
     pub fn set_figures(&mut self, figures: Formats) {
         self.figures = figures;
@@ -250,13 +278,35 @@ impl Session {
         (self.folder, self.engine)
     }
 
-    /// Writes a checkpoint now. On failure ([`Error::Checkpoint`]) the
-    /// last complete checkpoint is intact.
+    /// Writes a checkpoint now, the box included. On failure
+    /// ([`Error::Checkpoint`]) the last complete checkpoint is intact.
     pub fn checkpoint(&mut self) -> Result<()> {
+        self.checkpoint_with(BoxWrite::Full)
+    }
+
+    /// Writes the checkpoint due by the schedule: the table and the state,
+    /// and the box at every `box_every`-th ([`Session::set_box_every`]).
+    pub fn scheduled_checkpoint(&mut self) -> Result<()> {
+        self.scheduled += 1;
+        let with_box = self.box_every > 0 && self.scheduled.is_multiple_of(self.box_every);
+        self.checkpoint_with(if with_box {
+            BoxWrite::Full
+        } else {
+            BoxWrite::TableOnly
+        })
+    }
+
+    /// Writes a checkpoint now, with the box or without it (`what`); the
+    /// folder's first checkpoint always writes it.
+    pub fn checkpoint_with(&mut self, what: BoxWrite) -> Result<()> {
         self.meta.wall_seconds = self.wall();
         let step = self.engine.step();
-        match checkpoint::save(self.folder.path(), &mut self.engine, &self.meta) {
+        match checkpoint::save(self.folder.path(), &mut self.engine, &self.meta, what) {
             Ok(saved) => {
+                if saved.state.box_step.is_none() {
+                    self.meta.last_box = Some((saved.state.box_file.clone(), step));
+                    self.meta.box_patchable = true;
+                }
                 self.meta.checkpoints = saved.state.checkpoints;
                 self.meta.builds = saved.state.builds;
                 self.costs.push(saved.seconds);
@@ -268,6 +318,7 @@ impl Session {
                 // box.bits may not hold what the sums say: the next
                 // checkpoint reads and writes the whole box.
                 self.engine.forget_box_crc();
+                self.meta.box_patchable = false;
                 Err(Error::Checkpoint {
                     step,
                     last: self.saved_step,
@@ -297,7 +348,7 @@ pub fn drive(
             return Ok(Outcome::Interrupted { step });
         }
         if s.schedule.due(step) {
-            s.checkpoint()?;
+            s.scheduled_checkpoint()?;
         }
         progress.stepped(s);
     }

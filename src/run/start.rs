@@ -118,6 +118,8 @@ pub fn begin(mut setup: Setup, opts: &RunOptions, warn: &mut dyn FnMut(&str)) ->
         wall_seconds: 0.0,
         checkpoints: 0,
         builds: Vec::new(),
+        last_box: None,
+        box_patchable: true,
     };
     let mut session = Session::new(folder, engine, meta, schedule, opts.threads, None);
     // The folder is a checkpoint from the start.

@@ -11,7 +11,11 @@
 //!
 //! Versions: 2 added `builds` (which voxpack wrote the checkpoints, see
 //! [`crate::provenance`]); a version 1 file is read as one without it, and
-//! its CRC is unchanged since an empty list is not written.
+//! its CRC is unchanged since an empty list is not written. 3 added
+//! `box_step`, written only by a table-only checkpoint (the box file is
+//! then not this step's, docs/design.md §5): a state without it is written
+//! as version 2, so that earlier builds still read every folder whose box
+//! is current, and versions 1 and 2 read as states whose box is.
 
 use crate::engine::saved::EngineState;
 use crate::error::{Error, Result};
@@ -24,7 +28,7 @@ use std::path::Path;
 pub const FORMAT: &str = "voxpack run state";
 /// The state format this build writes; it reads this one and every
 /// earlier one back to [`OLDEST_VERSION`].
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 /// The oldest state format this build reads.
 pub const OLDEST_VERSION: u32 = 1;
 
@@ -79,7 +83,16 @@ pub struct RunState {
     pub checkpoints: u64,
     /// Particles in the table.
     pub particles: u64,
+    /// The box file: with `box_step` absent, this checkpoint's box; with
+    /// it, the box of the checkpoint of step `box_step`, the last that
+    /// wrote one (a memory-backed box.bits still holds it; a mapped one has
+    /// run ahead of it).
     pub box_file: FileSum,
+    /// Set by a table-only checkpoint: `box.bits` is not this step's box but
+    /// (at most) that of this earlier step, and is re-drawn from the table
+    /// when the folder is opened. Absent: `box.bits` is this step's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub box_step: Option<u64>,
     pub table_file: FileSum,
     pub scene_file: FileSum,
     /// The shape files the scene names, as the run first read them (see
@@ -109,9 +122,11 @@ fn state_crc(state: &RunState) -> u32 {
 
 /// The text of the state file for `state`.
 pub fn encode(state: &RunState) -> Vec<u8> {
+    // A state whose box is current is a version 2 file, byte for byte.
+    let version = if state.box_step.is_some() { VERSION } else { 2 };
     let envelope = Envelope {
         format: FORMAT.into(),
-        version: VERSION,
+        version,
         crc32: state_crc(state),
         state: state.clone(),
     };
@@ -202,6 +217,7 @@ mod tests {
             checkpoints: 4,
             particles: 20_000,
             box_file: sum("box.bits"),
+            box_step: None,
             table_file: sum("particles.bin"),
             scene_file: sum("scene.toml"),
             shape_files: vec![sum("/shapes/grain.stl")],
@@ -246,14 +262,31 @@ mod tests {
     }
 
     #[test]
+    fn a_table_only_state_is_version_3_and_a_current_one_version_2() {
+        let mut s = sample(Some(1.0));
+        let text = String::from_utf8(encode(&s)).unwrap();
+        assert!(
+            text.contains("\"version\": 2") && !text.contains("box_step"),
+            "{text}"
+        );
+        s.box_step = Some(12_000);
+        let text = String::from_utf8(encode(&s)).unwrap();
+        assert!(
+            text.contains("\"version\": 3") && text.contains("\"box_step\": 12000"),
+            "{text}"
+        );
+        assert_eq!(decode(Path::new("s"), text.as_bytes()).unwrap(), s);
+    }
+
+    #[test]
     fn bad_state_files_say_what_is_wrong() {
         let good = String::from_utf8(encode(&sample(Some(1.5)))).unwrap();
         let m = message(&good.as_bytes()[..good.len() / 2]);
         assert!(m.starts_with("run/state.json: not valid JSON"), "{m}");
         assert!(message(b"{\"hello\": 1}").contains("not a voxpack run state"));
-        let m = message(good.replace("\"version\": 2", "\"version\": 3").as_bytes());
+        let m = message(good.replace("\"version\": 2", "\"version\": 4").as_bytes());
         assert!(
-            m.contains("format version 3; this voxpack reads versions 1 to 2"),
+            m.contains("format version 4; this voxpack reads versions 1 to 3"),
             "{m}"
         );
         let m = message(

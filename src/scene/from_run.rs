@@ -21,6 +21,19 @@ pub fn read_run_surface(dir: &Path) -> Result<RawMap> {
     let b = &scene.box_;
     let dims = Dims::new(b.nx, b.ny, b.nz, false, false);
     let path: PathBuf = dir.join(BOX_FILE);
+    if let Some(m) = state.box_step {
+        // A table-only checkpoint: the file is an earlier step's box.
+        return Err(Error::corrupt(
+            &path,
+            format!(
+                "from step {m}, but the run's last checkpoint (step {}) holds the table only: its box is not in \
+                 the folder; run `voxpack resume {}` to go on to the end of the run (its last checkpoint \
+                 writes the box), then use the folder",
+                state.engine.step,
+                dir.display()
+            ),
+        ));
+    }
     let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
     if bytes.len() as u64 != dims.bytes() || crc32(&bytes) != state.box_file.crc32 {
         return Err(Error::corrupt(

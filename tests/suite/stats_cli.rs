@@ -180,8 +180,10 @@ fn stats_of_a_run_stopped_at_a_checkpoint() {
         wall_seconds: 0.25,
         checkpoints: 0,
         builds: Vec::new(),
+        last_box: None,
+        box_patchable: true,
     };
-    checkpoint::save(&out, &mut engine, &meta).unwrap();
+    checkpoint::save(&out, &mut engine, &meta, checkpoint::BoxWrite::Full).unwrap();
     let o = voxpack(&["stats", s(&out)]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("step 30 (not finished"), "{}", text(&o));
