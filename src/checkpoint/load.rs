@@ -245,6 +245,12 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
     let resume = |grid: Grid, particles: Vec<Particle>| {
         resume(grid, particles).map_err(|e| name_the_file(dir, e))
     };
+    // The box file is not read here, but one of another size is not this
+    // run's: refused, as it always was.
+    let len = std::fs::metadata(&box_path)
+        .map_err(|e| Error::io(&box_path, e))?
+        .len();
+    check_box_len(&box_path, len, dims)?;
     let mut notes = Vec::new();
     let engine = if repair || state.box_step.is_some() {
         // The box is derived data: drawn from the checked table into an

@@ -96,6 +96,8 @@ struct RunReport<'a> {
     checkpoints_this_session: usize,
     checkpoint_mean_seconds: Option<f64>,
     checkpoint_max_seconds: Option<f64>,
+    /// Seconds of each checkpoint of this session, in order.
+    checkpoint_seconds: Vec<f64>,
     exit_code: i32,
 }
 
@@ -166,6 +168,7 @@ pub fn drive_and_report(
             checkpoint_mean_seconds: (!costs.is_empty())
                 .then(|| costs.iter().sum::<f64>() / costs.len() as f64),
             checkpoint_max_seconds: costs.iter().cloned().reduce(f64::max),
+            checkpoint_seconds: costs.to_vec(),
             exit_code: code,
         };
         super::json::print(&report)?;

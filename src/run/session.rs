@@ -347,7 +347,9 @@ pub fn drive(
             s.checkpoint()?;
             return Ok(Outcome::Interrupted { step });
         }
-        if s.schedule.due(step) {
+        // The checkpoint of the step the run stops at is its last, below,
+        // which writes the box.
+        if s.schedule.due(step) && s.engine.stop_reason().is_none() {
             s.scheduled_checkpoint()?;
         }
         progress.stepped(s);

@@ -151,8 +151,8 @@ fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
     assert!(summary.contains("\"backing\": \"mmap\""), "{summary}");
 
     // A mapped box that ran ahead of its checkpoint (as after a kill): the
-    // resume re-draws it from the table, says so, and goes on to the same
-    // result.
+    // resume draws the box from the table, as always, without reading the
+    // file, and goes on to the same result.
     let ahead = dir.path().join("ahead");
     ok(voxpack(&[
         "run",
@@ -172,18 +172,17 @@ fn stopped_and_resumed_on_other_thread_counts_equals_the_straight_run() {
     std::fs::write(ahead.join("box.bits"), &bits).unwrap();
     let o = voxpack(&["verify", s(&ahead)]);
     assert_eq!(o.status.code(), Some(1));
-    let o = ok(voxpack(&["resume", s(&ahead), "--until", "360", "-q"]));
+    // A command that changes nothing reads the file, sees that it ran
+    // ahead and re-draws the box in memory.
+    let o = ok(voxpack(&["stats", s(&ahead), "--no-write"]));
     assert!(
         text(&o).contains("the box ran ahead of the checkpoint"),
         "{}",
         text(&o)
     );
-    assert!(
-        text(&o).contains("re-drawn from particles.bin, it matches the checkpoint again"),
-        "{}",
-        text(&o)
-    );
+    ok(voxpack(&["resume", s(&ahead), "--until", "360", "-q"]));
     assert_same_results(&straight, &ahead);
+    ok(voxpack(&["verify", s(&ahead)]));
 }
 
 #[test]
@@ -828,8 +827,10 @@ fn a_box_in_memory_is_patched_in_place_and_resumes_to_the_straight_run() {
     let straight = dir.path().join("straight");
     ok(voxpack(&["run", s(&scene), "--out", s(&straight), "-q"]));
     let out = dir.path().join("patched");
-    let every = ["--checkpoint-steps", "10", "-q"];
-    ok(voxpack(
+    // Every checkpoint writes the box: the session's first whole, the
+    // others in place.
+    let every = ["--checkpoint-steps", "10", "--box-every", "1", "-q"];
+    let child = spawn(
         &[
             &[
                 "run",
@@ -844,8 +845,16 @@ fn a_box_in_memory_is_patched_in_place_and_resumes_to_the_straight_run() {
             &every,
         ]
         .concat(),
-    ));
+    );
+    wait_for(&out.join("state.json"));
     let inode = std::fs::metadata(out.join("box.bits")).unwrap().ino();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Written in place (a whole write renames a new file over it).
+    assert_eq!(
+        std::fs::metadata(out.join("box.bits")).unwrap().ino(),
+        inode
+    );
     ok(voxpack(
         &[
             &["resume", s(&out), "--until", "240", "-j", "2"][..],
@@ -853,12 +862,190 @@ fn a_box_in_memory_is_patched_in_place_and_resumes_to_the_straight_run() {
         ]
         .concat(),
     ));
-    // Written in place (a whole write renames a new file over it).
-    assert_eq!(
-        std::fs::metadata(out.join("box.bits")).unwrap().ino(),
-        inode
-    );
     assert_same_results(&straight, &out);
     let o = ok(voxpack(&["verify", s(&out)]));
     assert!(text(&o).contains("all 6 checks passed"), "{}", text(&o));
+}
+
+/// Runs `scene` into `out` with a checkpoint every 20 steps and kills it
+/// (SIGKILL) once its state is of a table-only checkpoint; returns the
+/// step of that checkpoint and the step whose box box.bits holds.
+fn killed_after_a_table_only_checkpoint(scene: &Path, out: &Path, backing: &str) -> (u64, u64) {
+    let mut child = spawn(&[
+        "run",
+        s(scene),
+        "--out",
+        s(out),
+        "-q",
+        "--backing",
+        backing,
+        "--checkpoint-steps",
+        "20",
+    ]);
+    let start = Instant::now();
+    loop {
+        let text = std::fs::read_to_string(out.join("state.json")).unwrap_or_default();
+        if text.contains("\"box_step\"") {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no table-only checkpoint"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    assert!(!child.wait().unwrap().success(), "the run finished first");
+    let state = voxpack::checkpoint::state::read(&out.join("state.json")).unwrap();
+    let m = state.box_step.expect("a table-only checkpoint");
+    assert!(m < state.engine.step, "{m} {}", state.engine.step);
+    (state.engine.step, m)
+}
+
+#[test]
+fn a_table_only_checkpoint_is_verified_measured_and_resumed_to_the_straight_run() {
+    let dir = tempdir();
+    let scene = write_file(dir.path(), "long.toml", long_scene());
+    let straight = dir.path().join("straight");
+    ok(voxpack(&["run", s(&scene), "--out", s(&straight), "-q"]));
+    for backing in ["memory", "mmap"] {
+        let out = dir.path().join(backing);
+        let (n, m) = killed_after_a_table_only_checkpoint(&scene, &out, backing);
+
+        // verify checks the table's packing and says what box.bits is.
+        let o = ok(voxpack(&["verify", s(&out)]));
+        let msg = text(&o);
+        for part in [
+            format!("box.bits: 20160 bytes, from the checkpoint of step {m}, not this one"),
+            format!(
+                "the checkpoint of step {n} holds the table only, and `voxpack resume` re-draws the box"
+            ),
+            "not a failure".to_string(),
+            "no two particles overlap".to_string(),
+        ] {
+            assert!(msg.contains(&part), "{backing}: {part:?} not in\n{msg}");
+        }
+        assert!(!msg.contains("bit for bit"), "{msg}");
+
+        // stats and export re-draw the box of step n, and say so: the
+        // same bytes as the run stopped there by its step limit.
+        let at_n = dir.path().join(format!("{backing}-at-{n}"));
+        ok(voxpack(&[
+            "run",
+            s(&scene),
+            "--out",
+            s(&at_n),
+            "-q",
+            "--max-steps",
+            &n.to_string(),
+        ]));
+        let o = ok(voxpack(&["stats", s(&out), "--no-write"]));
+        assert!(
+            text(&o).contains(&format!(
+                "the checkpoint of step {n} holds the table only (box.bits is from step {m}); the box was \
+                 re-drawn from particles.bin in memory for this command"
+            )),
+            "{}",
+            text(&o)
+        );
+        for folder in [&out, &at_n] {
+            let o = ok(voxpack(&[
+                "export",
+                s(folder),
+                "--format",
+                "raw",
+                "--out",
+                s(&folder.join("occ")),
+            ]));
+            assert!(
+                folder != &out || text(&o).contains("holds the table only"),
+                "{}",
+                text(&o)
+            );
+        }
+        assert!(
+            std::fs::read(out.join("occ.raw")).unwrap()
+                == std::fs::read(at_n.join("occ.raw")).unwrap(),
+            "{backing}: the export of the table-only folder is not that of step {n}"
+        );
+
+        // A flipped bit of the table is caught by verify and by resume.
+        let flipped = dir.path().join(format!("{backing}-flipped"));
+        std::fs::create_dir(&flipped).unwrap();
+        for (f, bytes) in snapshot(&out) {
+            std::fs::write(flipped.join(f), bytes).unwrap();
+        }
+        let mut table = std::fs::read(flipped.join("particles.bin")).unwrap();
+        let at = table.len() - 7;
+        table[at] ^= 0x10;
+        std::fs::write(flipped.join("particles.bin"), &table).unwrap();
+        let o = voxpack(&["verify", s(&flipped)]);
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+        let caught = "particles.bin: corrupt: the records' CRC-32";
+        assert!(text(&o).contains(caught), "{}", text(&o));
+        let o = voxpack(&["resume", s(&flipped), "-q"]);
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+        assert!(text(&o).contains(caught), "{}", text(&o));
+
+        // A folder whose box is not current is no base for another run.
+        let base = write_file(
+            dir.path(),
+            &format!("{backing}-on.toml"),
+            base_scene()
+                .base("from_run", out.display().to_string())
+                .toml(),
+        );
+        let o = voxpack(&["run", s(&base), "--out", s(&dir.path().join("on")), "-q"]);
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+        assert!(
+            text(&o).contains(&format!(
+                "from step {m}, but the run's last checkpoint (step {n}) holds the table only"
+            )),
+            "{}",
+            text(&o)
+        );
+
+        // The kill lost nothing: resumed, the run ends as the straight one,
+        // its last checkpoint with the box.
+        let o = ok(voxpack(&["resume", s(&out), "-q"]));
+        assert!(text(&o).contains("holds the table only"), "{}", text(&o));
+        assert_same_results(&straight, &out);
+        let o = ok(voxpack(&["verify", s(&out)]));
+        assert!(text(&o).contains("bit for bit"), "{}", text(&o));
+    }
+}
+
+#[test]
+fn resume_names_the_particles_of_a_table_that_overlaps() {
+    use voxpack::checkpoint::{crc32, state, table};
+    let dir = tempdir();
+    let good = finished_run(dir.path(), "good", "memory");
+    let path = good.join("particles.bin");
+    let mut particles = table::decode(&path, &std::fs::read(&path).unwrap()).unwrap();
+    particles.sort_by_key(|p| p.id);
+    // Two balls (species 0) at one place.
+    let balls: Vec<usize> = (0..particles.len())
+        .filter(|&i| particles[i].species == 0)
+        .take(2)
+        .collect();
+    particles[balls[1]].pos = particles[balls[0]].pos;
+    let bytes = table::encode(&particles);
+    std::fs::write(&path, &bytes).unwrap();
+    let mut st = state::read(&good.join("state.json")).unwrap();
+    st.table_file.bytes = bytes.len() as u64;
+    st.table_file.crc32 = crc32(&bytes);
+    std::fs::write(good.join("state.json"), state::encode(&st)).unwrap();
+    let (a, b) = (particles[balls[0]].id, particles[balls[1]].id);
+    let o = voxpack(&["resume", s(&good), "--steps", "5"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        text(&o).contains(&format!(
+            "the table does not draw a packing: particle {b} overlaps particle(s) {a}"
+        )),
+        "{}",
+        text(&o)
+    );
+    let o = voxpack(&["verify", s(&good)]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("particles overlap"), "{}", text(&o));
 }
