@@ -8,8 +8,8 @@
 use super::Engine;
 use crate::grid::SegList;
 
-/// The first particle of a table (in id order) that overlaps what was
-/// drawn before it.
+/// The first particle of a table (in drawing order: bottom to top) that
+/// overlaps what was drawn before it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Overlap {
     /// Its id.
@@ -33,14 +33,21 @@ impl Engine {
             fixed.draw(&mut self.grid);
             top = fixed.tops().iter().copied().max().unwrap_or(0) as i64;
         }
+        // Bottom to top, row by row: consecutive particles touch nearby
+        // words of the box (the table is by id, scattered over it).
+        let mut order: Vec<u32> = (0..self.particles.len() as u32).collect();
+        order.sort_unstable_by_key(|&i| {
+            let p = &self.particles[i as usize];
+            (p.pos[2], p.pos[1], p.pos[0], p.id)
+        });
         let mut view = self.grid.view();
-        for (j, p) in self.particles.iter().enumerate() {
+        for (k, &j) in order.iter().enumerate() {
+            let p = &self.particles[j as usize];
             let segs = &self.catalog.get(p.species, p.orient).full;
-            if view.hits(segs, p.origin()) {
+            if view.draw_hits(segs, p.origin()) {
                 drop(view);
-                return Err(self.overlap_of(j));
+                return Err(self.overlap_of(&order[..=k]));
             }
-            view.draw(segs, p.origin());
             top = top.max(p.pos[2] as i64 + self.catalog.reach(p.species).1);
         }
         let nz = self.grid.dims().nz as i64;
@@ -48,27 +55,38 @@ impl Engine {
         Ok(())
     }
 
-    /// What particle `j` overlaps, in a box holding the fixed voxels and
-    /// the particles before it (each exclusively its own voxels): the
-    /// particles whose layers meet its own are erased, `j` tested against
-    /// what is left (the fixed voxels), then against each of them alone;
-    /// they are drawn again after.
-    fn overlap_of(&mut self, j: usize) -> Overlap {
-        let p = self.particles[j];
+    /// What the last particle of `drawn` overlaps, in a box holding the
+    /// fixed voxels and the particles of `drawn` (those before it each
+    /// exclusively its own voxels; it was drawn over them): it is erased,
+    /// the fixed voxels and the particles before it whose layers meet its
+    /// own drawn again, then those erased, it is tested against what is
+    /// left (the fixed voxels), then against each of them alone.
+    fn overlap_of(&mut self, drawn: &[u32]) -> Overlap {
+        let (&j, before) = drawn.split_last().expect("the particle that overlaps");
+        let p = self.particles[j as usize];
         let layers = |q: &crate::particle::Particle| {
             let (lo, hi) = self.catalog.reach(q.species);
             (q.pos[2] as i64 + lo, q.pos[2] as i64 + hi)
         };
         let (lo, hi) = layers(&p);
-        let near: Vec<usize> = (0..j)
+        let mut near: Vec<usize> = before
+            .iter()
+            .map(|&i| i as usize)
             .filter(|&i| {
                 let (a, b) = layers(&self.particles[i]);
                 a < hi && lo < b
             })
             .collect();
+        near.sort_unstable_by_key(|&i| self.particles[i].id);
         let sprite = |q: &crate::particle::Particle| -> &SegList {
             &self.catalog.get(q.species, q.orient).full
         };
+        let mut view = self.grid.view();
+        view.erase(sprite(&p), p.origin());
+        drop(view);
+        if let Some(f) = self.setup.fixed() {
+            f.draw(&mut self.grid);
+        }
         let mut view = self.grid.view();
         for &i in &near {
             let q = &self.particles[i];

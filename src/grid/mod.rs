@@ -453,6 +453,20 @@ impl<'a> GridView<'a> {
         });
     }
 
+    /// Makes every voxel of `segs` at `origin` solid; returns whether any
+    /// was already (one pass for [`GridView::hits`] then
+    /// [`GridView::draw`]).
+    #[inline]
+    pub fn draw_hits(&mut self, segs: &SegList, origin: [i64; 3]) -> bool {
+        let mut hit = false;
+        self.visit::<true>(segs, origin, |w, m| {
+            hit |= *w & m != 0;
+            *w |= m;
+            false
+        });
+        hit
+    }
+
     /// Makes every voxel of `segs` at `origin` void.
     #[inline]
     pub fn erase(&mut self, segs: &SegList, origin: [i64; 3]) {

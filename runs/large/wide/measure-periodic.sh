@@ -19,7 +19,9 @@ for round in 1 2; do
   "$BEFORE" resume ck-BEFORE --steps 50 -j2 --log-every 1 2>ck-BEFORE.err &
   pid=$!
   first=$(python3 -c "import json;print(json.load(open('ck-BEFORE/state.json'))['state']['engine']['step'])")
-  until grep -q "step $((first + 1))/" ck-BEFORE.err 2>/dev/null || ! kill -0 $pid 2>/dev/null; do sleep 0.2; done
+  # The progress line of any step past the first (--log-every is in
+  # seconds: a line per step is not promised).
+  until [ "$(grep -oE 'step [0-9]+/' ck-BEFORE.err 2>/dev/null | tail -1 | tr -dc 0-9)" -gt "$first" ] 2>/dev/null || ! kill -0 $pid 2>/dev/null; do sleep 0.1; done
   kill -INT $pid
   wait $pid
   echo "round $round BEFORE (load $(cut -d' ' -f1 /proc/loadavg)): $(grep -o 'checkpoint written in [0-9.]* s' ck-BEFORE.err)"
