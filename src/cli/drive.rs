@@ -173,6 +173,10 @@ pub fn drive_and_report(
         };
         super::json::print(&report)?;
     } else if let (Some(stop), Some(f)) = (stop, fractions) {
+        let d = e.grid().dims();
+        if let Some(note) = voxpack::output::heightmap::skipped_note(d.nx, d.ny) {
+            eprintln!("note: {note}");
+        }
         if how.talks() {
             say!("{}", cost_line(s));
             for line in voxpack::output::sizes::report_lines(e) {

@@ -8,6 +8,7 @@ use super::common::{FiguresArg, one_line};
 use anyhow::Context;
 use std::path::PathBuf;
 use voxpack::output;
+use voxpack::output::heightmap::{self, HeightMapFile};
 use voxpack::run::RunFolder;
 use voxpack::stats::{self, BulkChoice, Options, Packing, RegionSpec};
 
@@ -32,6 +33,12 @@ pub struct StatsArgs {
     /// or those three rows when they need more (as `voxpack run` does).
     #[arg(long, value_name = "MIB")]
     pub memory_mib: Option<u64>,
+    /// The height map's data file: `auto` writes heightmap.csv up to 2^24
+    /// columns (nx x ny) and none above (heightmap.png is always drawn);
+    /// `csv` or `npy` (heightmap.npy, 2 bytes per column) whatever the
+    /// area; `none` none.
+    #[arg(long, value_enum, value_name = "FILE", default_value_t = HeightMapArg::Auto)]
+    pub heightmap: HeightMapArg,
     /// Measure and print the report, but write no file.
     #[arg(long)]
     pub no_write: bool,
@@ -47,6 +54,26 @@ pub struct StatsArgs {
     /// they stay small beside the run's other files.
     #[arg(long, value_enum, value_name = "FORMAT", default_value_t = FiguresArg::Both)]
     pub figures: FiguresArg,
+}
+
+/// `stats --heightmap`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum HeightMapArg {
+    Auto,
+    Csv,
+    Npy,
+    None,
+}
+
+impl From<HeightMapArg> for HeightMapFile {
+    fn from(a: HeightMapArg) -> HeightMapFile {
+        match a {
+            HeightMapArg::Auto => HeightMapFile::Auto,
+            HeightMapArg::Csv => HeightMapFile::Csv,
+            HeightMapArg::Npy => HeightMapFile::Npy,
+            HeightMapArg::None => HeightMapFile::Off,
+        }
+    }
 }
 
 /// What `stats --json` prints.
@@ -109,8 +136,15 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         let written = if args.no_write {
             None
         } else {
-            let w = output::write_measured(dir, &engine, &facts, &m, args.figures.into())
-                .with_context(|| format!("writing the results into {}", dir.display()))?;
+            let w = output::write_measured_with(
+                dir,
+                &engine,
+                &facts,
+                &m,
+                args.figures.into(),
+                args.heightmap.into(),
+            )
+            .with_context(|| format!("writing the results into {}", dir.display()))?;
             Some(w.files.iter().map(|f| f.display().to_string()).collect())
         };
         return super::json::print(&StatsReport {
@@ -170,8 +204,20 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let facts = folder.facts(&engine, &state);
-    let written = output::write_measured(dir, &engine, &facts, &m, args.figures.into())
-        .with_context(|| format!("writing the results into {}", dir.display()))?;
+    let written = output::write_measured_with(
+        dir,
+        &engine,
+        &facts,
+        &m,
+        args.figures.into(),
+        args.heightmap.into(),
+    )
+    .with_context(|| format!("writing the results into {}", dir.display()))?;
+    if matches!(args.heightmap, HeightMapArg::Auto)
+        && let Some(note) = heightmap::skipped_note(dims.nx, dims.ny)
+    {
+        eprintln!("note: {note}");
+    }
     say!(
         "wrote {} files into {} (summary.json, CSV tables, pictures)",
         written.files.len(),

@@ -14,6 +14,7 @@
 
 pub mod chart;
 mod csv;
+pub mod heightmap;
 pub mod orientation;
 pub mod picture;
 pub mod projection;
@@ -109,8 +110,8 @@ impl Fractions {
 
 /// File names of the results.
 pub use crate::run::layout::{
-    COORDINATION_CSV, COORDINATION_PNG, HEIGHTMAP_CSV, HEIGHTMAP_PNG, ORIENTATION_CSV,
-    ORIENTATION_PNG, PARTICLE_STATS_CSV, PARTICLES_CSV, PROFILE_CSV, PROFILE_PNG,
+    COORDINATION_CSV, COORDINATION_PNG, HEIGHTMAP_CSV, HEIGHTMAP_NPY, HEIGHTMAP_PNG,
+    ORIENTATION_CSV, ORIENTATION_PNG, PARTICLE_STATS_CSV, PARTICLES_CSV, PROFILE_CSV, PROFILE_PNG,
     PROFILE_SPECIES_CSV, SLICE_PNG, SLICE_SPECIES_PNG, SLICE_XY_PNG, SLICE_XY_SPECIES_PNG,
     SUMMARY_JSON,
 };
@@ -210,6 +211,26 @@ pub fn write_measured(
     m: &Measures,
     formats: Formats,
 ) -> Result<Written> {
+    write_measured_with(
+        dir,
+        engine,
+        info,
+        m,
+        formats,
+        heightmap::HeightMapFile::Auto,
+    )
+}
+
+/// [`write_measured`] with the height map's data file chosen by
+/// `heightmap` (see [`heightmap`]).
+pub fn write_measured_with(
+    dir: &Path,
+    engine: &Engine,
+    info: &RunFacts,
+    m: &Measures,
+    formats: Formats,
+    heightmap: heightmap::HeightMapFile,
+) -> Result<Written> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let packing = Packing::of_engine(engine);
     let d = packing.dims();
@@ -308,9 +329,15 @@ pub fn write_measured(
         put(COORDINATION_CSV, &mut |w| {
             csv::write_coordination(w, &packing, m, &names)
         })?;
-        put(HEIGHTMAP_CSV, &mut |w| {
-            csv::write_height_map(w, &m.heights, d.nx)
-        })
+        match heightmap::choose(heightmap, d.nx, d.ny) {
+            heightmap::Chosen::Csv => put(HEIGHTMAP_CSV, &mut |w| {
+                csv::write_height_map(w, &m.heights, d.nx)
+            }),
+            heightmap::Chosen::Npy => put(HEIGHTMAP_NPY, &mut |w| {
+                heightmap::write_npy(w, &m.heights, d.nx, d.ny, d.nz)
+            }),
+            heightmap::Chosen::Nothing { .. } => Ok(()),
+        }
     };
     let (written_tables, drawn) = std::thread::scope(|scope| {
         let drawing = scope.spawn(|| draw_all(&pictures, formats));

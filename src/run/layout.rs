@@ -29,6 +29,7 @@ pub const PROFILE_SPECIES_CSV: &str = "profile_species.csv";
 pub const PARTICLE_STATS_CSV: &str = "particle_stats.csv";
 pub const COORDINATION_CSV: &str = "coordination.csv";
 pub const HEIGHTMAP_CSV: &str = "heightmap.csv";
+pub const HEIGHTMAP_NPY: &str = "heightmap.npy";
 pub const SUMMARY_JSON: &str = "summary.json";
 pub const SLICE_PNG: &str = "slice_xz.png";
 pub const SLICE_SPECIES_PNG: &str = "slice_xz_species.png";

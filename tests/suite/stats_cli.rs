@@ -208,3 +208,47 @@ fn stats_of_a_run_stopped_at_a_checkpoint() {
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert_ne!(v["stop"]["kind"], "running");
 }
+
+#[test]
+fn stats_writes_the_height_map_as_asked() {
+    let dir = tempdir();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = dir.path().join("out");
+    let o = voxpack(&["run", s(&scene), "--out", s(&out), "--quiet", "-j", "1"]);
+    assert!(o.status.success(), "{}", text(&o));
+    // A small box: the CSV, as always.
+    let csv = std::fs::read_to_string(out.join("heightmap.csv")).unwrap();
+    let rows: Vec<Vec<u32>> = csv
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let (ny, nx) = (rows.len(), rows[0].len());
+    assert!(!out.join("heightmap.npy").exists());
+
+    // npy: the same heights, row y = 0 first, as 2-byte words.
+    std::fs::remove_file(out.join("heightmap.csv")).unwrap();
+    let o = voxpack(&["stats", s(&out), "--heightmap", "npy"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!out.join("heightmap.csv").exists());
+    let b = std::fs::read(out.join("heightmap.npy")).unwrap();
+    let len = u16::from_le_bytes([b[8], b[9]]) as usize;
+    let head = std::str::from_utf8(&b[10..10 + len]).unwrap();
+    assert!(head.contains("'descr': '<u2'"), "{head}");
+    assert!(head.contains(&format!("'shape': ({ny}, {nx})")), "{head}");
+    let values: Vec<u32> = b[10 + len..]
+        .chunks_exact(2)
+        .map(|c| u16::from_le_bytes([c[0], c[1]]) as u32)
+        .collect();
+    assert_eq!(values, rows.concat());
+
+    // none: no data file; the picture still.
+    std::fs::remove_file(out.join("heightmap.npy")).unwrap();
+    let o = voxpack(&["stats", s(&out), "--heightmap", "none"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!out.join("heightmap.csv").exists() && !out.join("heightmap.npy").exists());
+    assert!(out.join("heightmap.png").exists());
+    let o = voxpack(&["stats", s(&out), "--heightmap", "tsv"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
