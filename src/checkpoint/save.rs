@@ -36,7 +36,7 @@ use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::fsio::atomic::{rename, sync_dir, tmp_path, write_synced};
-use crate::fsio::patch::{patch_synced, patchable, write_sparse_synced};
+use crate::fsio::patch::{patch_synced, patchable, rewrite_prefix_synced, write_sparse_synced};
 use crate::run::layout::BOX_FILE;
 use crate::run::state::{self, BackingKind, FileSum, RunState};
 use std::path::Path;
@@ -173,7 +173,8 @@ pub fn save(dir: &Path, engine: &mut Engine, meta: &RunMeta, what: BoxWrite) -> 
 /// Writes the box into `box.bits` (see the module documentation): a mapped
 /// box flushed, a box in memory patched in place at the byte ranges
 /// `changed` since the last box sum (where `patch` says the file holds
-/// that sum's box), or written whole.
+/// that sum's box), or rewritten in place up to its last solid layer, or
+/// written whole.
 fn write_box(
     grid: &crate::grid::Grid,
     box_path: &Path,
@@ -192,6 +193,14 @@ fn write_box(
         // in place. A crash during it leaves a box that matches no
         // checksum, which resume re-draws, as for a mapped box.
         patch_synced(box_path, bytes, changed)?;
+    } else if let Some(end) = solid_below(changed, grid.words())
+        && patchable(box_path, bytes.len() as u64)
+    {
+        // The file's contents are not known (the box was re-drawn on
+        // opening), but every solid word lies below `end`: those bytes are
+        // written in place and the rest of the file made a hole. A crash
+        // during it leaves a box that matches no checksum, as a patch does.
+        rewrite_prefix_synced(box_path, bytes, end)?;
     } else {
         // Whole, but for its runs of zero words (a new box is nearly all
         // of them): holes of the file, which read as zeros.
@@ -200,6 +209,21 @@ fn write_box(
         rename(&tmp, box_path)?;
     }
     Ok(BackingKind::Memory)
+}
+
+/// The end of the ranges the box sum read, when they are one run from the
+/// box's start, short of its end, and every word past it is zero (after a
+/// box drawn on opening, the layers above everything drawn); `None` else.
+fn solid_below(read: &[std::ops::Range<usize>], words: &[u64]) -> Option<usize> {
+    let mut end = 0;
+    for r in read {
+        if r.start != end {
+            return None;
+        }
+        end = r.end;
+    }
+    let tail = words.get(end / 8..)?;
+    (end % 8 == 0 && !tail.is_empty() && tail.iter().all(|&w| w == 0)).then_some(end)
 }
 
 /// Encodes the engine's table and writes it to `particles.bin.next`,

@@ -45,7 +45,6 @@ impl Engine {
             let p = &self.particles[j as usize];
             let segs = &self.catalog.get(p.species, p.orient).full;
             if view.draw_hits(segs, p.origin()) {
-                drop(view);
                 return Err(self.overlap_of(&order[..=k]));
             }
             top = top.max(p.pos[2] as i64 + self.catalog.reach(p.species).1);
@@ -83,7 +82,6 @@ impl Engine {
         };
         let mut view = self.grid.view();
         view.erase(sprite(&p), p.origin());
-        drop(view);
         if let Some(f) = self.setup.fixed() {
             f.draw(&mut self.grid);
         }

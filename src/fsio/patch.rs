@@ -32,6 +32,23 @@ pub fn patch_synced(path: &Path, bytes: &[u8], ranges: &[Range<usize>]) -> Resul
     result.map_err(|e| Error::io(path, e))
 }
 
+/// Writes `bytes[..end]` at the start of the file `path`, which holds
+/// `bytes.len()` bytes of unknown contents, and makes the rest of it zero
+/// without writing it (the file cut to `end` bytes and extended again: a
+/// hole), then syncs it: `bytes`, all but its first `end` zero, in place
+/// (no second file beside it, no rename).
+pub fn rewrite_prefix_synced(path: &Path, bytes: &[u8], end: usize) -> Result<()> {
+    debug_assert!(bytes[end..].iter().all(|&b| b == 0));
+    let result = (|| {
+        let mut file = OpenOptions::new().write(true).open(path)?;
+        file.write_all(&bytes[..end])?;
+        file.set_len(end as u64)?;
+        file.set_len(bytes.len() as u64)?;
+        file.sync_all()
+    })();
+    result.map_err(|e| Error::io(path, e))
+}
+
 /// Bytes of zero words left unwritten at a time (a hole of the file).
 const HOLE_BYTES: usize = 1 << 20;
 
@@ -91,6 +108,20 @@ mod tests {
         std::fs::write(&path, vec![9u8; 100]).unwrap();
         write_sparse_synced(&path, &words[..10]).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), vec![0u8; 80]);
+    }
+
+    #[test]
+    fn a_prefix_is_written_in_place_and_the_rest_made_zero() {
+        use std::os::unix::fs::MetadataExt;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f");
+        std::fs::write(&path, vec![7u8; 3 << 20]).unwrap();
+        let inode = std::fs::metadata(&path).unwrap().ino();
+        let mut new = vec![0u8; 3 << 20];
+        new[..5].copy_from_slice(&[1, 0, 2, 0, 3]);
+        rewrite_prefix_synced(&path, &new, 5).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), new);
+        assert_eq!(std::fs::metadata(&path).unwrap().ino(), inode);
     }
 
     #[test]
