@@ -174,7 +174,7 @@ pub fn drive_and_report(
         super::json::print(&report)?;
     } else if let (Some(stop), Some(f)) = (stop, fractions) {
         let d = e.grid().dims();
-        if let Some(note) = voxpack::output::heightmap::skipped_note(d.nx, d.ny) {
+        if let Some(note) = voxpack::output::heightmap::skipped_note(d.nx, d.ny, d.nz) {
             eprintln!("note: {note}");
         }
         if how.talks() {

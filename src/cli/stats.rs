@@ -35,7 +35,7 @@ pub struct StatsArgs {
     pub memory_mib: Option<u64>,
     /// The height map's data file: `auto` writes heightmap.csv up to 2^24
     /// columns (nx x ny) and none above (heightmap.png is always drawn);
-    /// `csv` or `npy` (heightmap.npy, 2 bytes per column) whatever the
+    /// `csv` or `npy` (heightmap.npy, 1 to 4 bytes per column) whatever the
     /// area; `none` none.
     #[arg(long, value_enum, value_name = "FILE", default_value_t = HeightMapArg::Auto)]
     pub heightmap: HeightMapArg,
@@ -214,7 +214,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
     )
     .with_context(|| format!("writing the results into {}", dir.display()))?;
     if matches!(args.heightmap, HeightMapArg::Auto)
-        && let Some(note) = heightmap::skipped_note(dims.nx, dims.ny)
+        && let Some(note) = heightmap::skipped_note(dims.nx, dims.ny, dims.nz)
     {
         eprintln!("note: {note}");
     }

@@ -2,8 +2,9 @@
 //! each) while the box has at most [`CSV_COLUMNS`] columns; above that no
 //! data file unless asked for ([`HeightMapFile`]), since text of every
 //! column grows with the box's area (12.5 GB for 6.3 × 10^9 columns):
-//! `heightmap.npy` (2 bytes per column, or 4 where nz > 65535; numpy maps
-//! it without reading it whole) or the CSV. `heightmap.png` is always drawn.
+//! `heightmap.npy` (1 byte per column where nz < 256, 2 where nz < 65536,
+//! else 4; numpy maps it without reading it whole) or the CSV.
+//! `heightmap.png` is always drawn.
 
 use std::io::{self, Write};
 
@@ -48,29 +49,46 @@ pub fn choose(file: HeightMapFile, nx: u32, ny: u32) -> Chosen {
     }
 }
 
-/// The note for a box of `nx × ny` columns whose `heightmap.csv` the
-/// column limit left out (`None` when it is written).
-pub fn skipped_note(nx: u32, ny: u32) -> Option<String> {
+/// Bytes of one height in `heightmap.npy` for a box `nz` layers high (a
+/// height is 0..=nz).
+pub fn npy_width(nz: u32) -> usize {
+    if nz <= u8::MAX as u32 {
+        1
+    } else if nz <= u16::MAX as u32 {
+        2
+    } else {
+        4
+    }
+}
+
+/// The note for a box of `nx × ny × nz` whose `heightmap.csv` the column
+/// limit left out (`None` when it is written).
+pub fn skipped_note(nx: u32, ny: u32, nz: u32) -> Option<String> {
     let columns = nx as u64 * ny as u64;
+    // A height's digits and its comma, at most.
+    let text = columns * (nz.to_string().len() as u64 + 1);
     (choose(HeightMapFile::Auto, nx, ny) == (Chosen::Nothing { skipped: true })).then(|| {
         format!(
             "heightmap.csv not written: the box has {columns} columns ({nx} x {ny}), more than {CSV_COLUMNS} \
-             (about {} MB of text); heightmap.png shows it, and `voxpack stats DIR --heightmap npy` writes \
+             (up to {} MB of text); heightmap.png shows it, and `voxpack stats DIR --heightmap npy` writes \
              heightmap.npy ({} MB) or `--heightmap csv` the CSV",
-            columns * 4 / 1_000_000,
-            columns * 2 / 1_000_000
+            text / 1_000_000,
+            columns * npy_width(nz) as u64 / 1_000_000
         )
     })
 }
 
-/// Writes the `ny × nx` heights (row y = 0 first) as a `.npy` file:
-/// little-endian `u16` when every height fits (nz ≤ 65535), else `u32`.
+/// Writes the `ny × nx` heights (row y = 0 first) as a `.npy` file of the
+/// narrowest unsigned integers that hold 0..=nz ([`npy_width`]),
+/// little-endian.
 pub fn write_npy(w: &mut impl Write, heights: &[u32], nx: u32, ny: u32, nz: u32) -> io::Result<()> {
-    let narrow = nz <= u16::MAX as u32;
-    let dict = format!(
-        "{{'descr': '{}', 'fortran_order': False, 'shape': ({ny}, {nx}), }}",
-        if narrow { "<u2" } else { "<u4" }
-    );
+    let width = npy_width(nz);
+    let descr = match width {
+        1 => "|u1",
+        2 => "<u2",
+        _ => "<u4",
+    };
+    let dict = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': ({ny}, {nx}), }}");
     // Magic, version 1.0, the header's length, the header padded with
     // spaces to a multiple of 64 bytes and ended by a newline.
     let unpadded = 10 + dict.len() + 1;
@@ -85,11 +103,7 @@ pub fn write_npy(w: &mut impl Write, heights: &[u32], nx: u32, ny: u32, nz: u32)
     for chunk in heights.chunks(1 << 18) {
         buf.clear();
         for &h in chunk {
-            if narrow {
-                buf.extend_from_slice(&(h as u16).to_le_bytes());
-            } else {
-                buf.extend_from_slice(&h.to_le_bytes());
-            }
+            buf.extend_from_slice(&h.to_le_bytes()[..width]);
         }
         w.write_all(&buf)?;
     }
@@ -113,18 +127,21 @@ mod tests {
             choose(HeightMapFile::Off, 3, 2),
             Chosen::Nothing { skipped: false }
         );
-        assert!(skipped_note(4096, 4096).is_none());
-        let note = skipped_note(8192, 8192).unwrap();
+        assert!(skipped_note(4096, 4096, 160).is_none());
+        let note = skipped_note(8192, 8192, 160).unwrap();
         assert!(
-            note.contains("67108864 columns (8192 x 8192), more than 16777216"),
+            note.contains(
+                "67108864 columns (8192 x 8192), more than 16777216 (up to 268 MB of text)"
+            ),
             "{note}"
         );
+        assert!(note.contains("heightmap.npy (67 MB)"), "{note}");
         assert!(note.contains("--heightmap npy"), "{note}");
     }
 
     #[test]
     fn the_npy_header_is_aligned_and_the_values_follow_by_rows() {
-        for (nz, width) in [(300u32, 2usize), (70_000, 4)] {
+        for (nz, width) in [(200u32, 1usize), (300, 2), (70_000, 4)] {
             let heights = [1u32, 2, 3, 4, 5, nz];
             let mut out = Vec::new();
             write_npy(&mut out, &heights, 3, 2, nz).unwrap();

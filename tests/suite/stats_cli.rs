@@ -227,7 +227,7 @@ fn stats_writes_the_height_map_as_asked() {
     let (ny, nx) = (rows.len(), rows[0].len());
     assert!(!out.join("heightmap.npy").exists());
 
-    // npy: the same heights, row y = 0 first, as 2-byte words.
+    // npy: the same heights, row y = 0 first, as bytes (nz = 40).
     std::fs::remove_file(out.join("heightmap.csv")).unwrap();
     let o = voxpack(&["stats", s(&out), "--heightmap", "npy"]);
     assert!(o.status.success(), "{}", text(&o));
@@ -235,12 +235,9 @@ fn stats_writes_the_height_map_as_asked() {
     let b = std::fs::read(out.join("heightmap.npy")).unwrap();
     let len = u16::from_le_bytes([b[8], b[9]]) as usize;
     let head = std::str::from_utf8(&b[10..10 + len]).unwrap();
-    assert!(head.contains("'descr': '<u2'"), "{head}");
+    assert!(head.contains("'descr': '|u1'"), "{head}");
     assert!(head.contains(&format!("'shape': ({ny}, {nx})")), "{head}");
-    let values: Vec<u32> = b[10 + len..]
-        .chunks_exact(2)
-        .map(|c| u16::from_le_bytes([c[0], c[1]]) as u32)
-        .collect();
+    let values: Vec<u32> = b[10 + len..].iter().map(|&v| v as u32).collect();
     assert_eq!(values, rows.concat());
 
     // none: no data file; the picture still.
