@@ -1,18 +1,19 @@
-//! Reading a run folder back: its state, scene copy, particle table and
-//! box, each checked against the checksums of the state, and the engine
-//! rebuilt from them so that the run goes on exactly where its last
-//! complete checkpoint left it.
+//! Reading a run folder back: its state, scene copy and particle table,
+//! each checked against the checksums of the state, the box drawn from the
+//! table (or, for a command that changes nothing, read and checked), and
+//! the engine rebuilt from them so that the run goes on exactly where its
+//! last complete checkpoint left it (docs/design.md §5).
 //!
 //! Nothing here overwrites a file, with two exceptions that only finish the
-//! checkpoint the state names: a box that does not match the state's
-//! checksum is re-drawn from the table, and a table left as
-//! `particles.bin.next` by a checkpoint interrupted between its last two
-//! renames is renamed into place.
+//! checkpoint the state names: a mapped box is drawn into `box.bits` (the
+//! box is derived data: the fixed voxels and the table's particles), and a
+//! table left as `particles.bin.next` by a checkpoint interrupted between
+//! its last two renames is renamed into place.
 
 use super::{SCENE_FILE, STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::{Engine, Overlap};
 use crate::error::{Error, Result};
-use crate::fsio::atomic::{rename, sync_dir};
+use crate::fsio::atomic::{rename, sync_dir, tmp_path, write_synced};
 use crate::fsio::checksum::{crc32, crc32_words};
 use crate::fsio::lock::DirLock;
 use crate::grid::{Backing, Dims, Grid};
@@ -252,7 +253,12 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
         .len();
     check_box_len(&box_path, len, dims)?;
     let mut notes = Vec::new();
-    let engine = if repair || state.box_step.is_some() {
+    // A finished run's box in memory is read and checked, and repaired
+    // where it does not match: no later checkpoint would rewrite it.
+    let finished_in_memory = state.box_step.is_none()
+        && state.engine.stop.is_some()
+        && state.backing == BackingKind::Memory;
+    let engine = if (repair && !finished_in_memory) || state.box_step.is_some() {
         // The box is derived data: drawn from the checked table into an
         // empty box, O(particle voxels), box.bits not read. A mapped box's
         // file is made zero without being read (truncated, its blocks
@@ -296,7 +302,9 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
         }
         engine
     } else {
-        read_box(dir, lock, &state, &setup, &mut notes, &resume, particles)?
+        read_box(
+            dir, lock, &state, &setup, repair, &mut notes, &resume, particles,
+        )?
     };
     if source == TableSource::Pending && !repair {
         notes.push(format!(
@@ -326,27 +334,29 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
 }
 
 /// The engine of a checkpoint that wrote its box, with that box read from
-/// `box.bits` for a command that changes nothing: mapped privately where
-/// the lock is exclusive, else read whole; a box that does not match the
-/// checkpoint's CRC-32 (it ran ahead) is re-drawn in memory, the file left
-/// as it is.
+/// `box.bits`: mapped privately where the lock is exclusive, else read
+/// whole; a box that does not match the checkpoint's CRC-32 (it ran ahead,
+/// or was damaged) is re-drawn in memory, and with `repair` written into
+/// the file (whole beside it, synced, renamed into place).
+#[allow(clippy::too_many_arguments)]
 fn read_box(
     dir: &Path,
     lock: &DirLock,
     state: &RunState,
     setup: &Setup,
+    repair: bool,
     notes: &mut Vec<String>,
     resume: &dyn Fn(Grid, Vec<Particle>) -> Result<Engine>,
     particles: Vec<Particle>,
 ) -> Result<Engine> {
     let dims = setup.dims();
     let box_path = dir.join(BOX_FILE);
-    // A command that holds the folder alone maps the box privately,
-    // whatever the run's backing: it is neither copied into memory nor
-    // writable through to the file. Readers that share the lock (Python's
+    // A command that changes nothing and holds the folder alone maps the
+    // box privately, whatever the run's backing: it is neither copied into
+    // memory nor writable through to the file. Readers that share the lock (Python's
     // `load` of a box kept in memory) read it whole instead, so that the
     // packing they keep holds no lock on the folder.
-    let grid = if lock.is_exclusive() {
+    let grid = if !repair && lock.is_exclusive() {
         Grid::open_private(dims, &box_path, lock)?
     } else {
         match state.backing {
@@ -380,13 +390,23 @@ fn read_box(
             ),
         ));
     }
+    if repair {
+        let tmp = tmp_path(&box_path);
+        write_synced(&tmp, bytemuck::cast_slice(engine.grid().words()))?;
+        rename(&tmp, &box_path)?;
+        sync_dir(dir)?;
+    }
     notes.push(format!(
         "{}: its CRC-32 ({box_crc}) is not the last checkpoint's ({}, step {}): the box ran ahead of the \
-         checkpoint (the run was stopped without one, e.g. killed) or was damaged; re-drawn from {TABLE_FILE} \
-         in memory for this command; the file is left as it is",
+         checkpoint (the run was stopped without one, e.g. killed) or was damaged; {}",
         box_path.display(),
         state.box_file.crc32,
         state.engine.step,
+        if repair {
+            format!("re-drawn from {TABLE_FILE}, it matches the checkpoint again")
+        } else {
+            format!("re-drawn from {TABLE_FILE} in memory for this command; the file is left as it is")
+        }
     ));
     Ok(engine)
 }

@@ -4,14 +4,14 @@
 //!
 //! | file | what |
 //! |---|---|
-//! | `box.bits` | the box words (memory-mapped; or, for a box in memory, written whole at the first checkpoint and then in place, the layers that changed) |
+//! | `box.bits` | the box words (memory-mapped; or, for a box in memory, written whole at the first checkpoint and then in place, the layers that changed); not written by a table-only checkpoint, whose state names the step it is from |
 //! | `particles.bin` | the particle table ([`table`]) |
 //! | `scene.toml` | the scene as run (its shape files stay where they are; their checksums are in the state, [`shapes`]) |
 //! | `state.json` | step, counters, settings and checksums of the others ([`state`]) |
 //!
-//! [`save`] writes a checkpoint that is complete or absent, [`open_run`]
-//! reads the last complete one back (re-drawing a box that ran ahead of
-//! it), [`verify`] checks a folder without changing it, and the folder's
+//! [`save`] writes a checkpoint that is complete or absent, with the box
+//! or table-only ([`BoxWrite`]), [`open_run`] reads the last complete one
+//! back (drawing the box from the table), [`verify`] checks a folder without changing it, and the folder's
 //! lock ([`crate::fsio::lock::DirLock`]) keeps two processes from writing
 //! one folder.
 //!

@@ -29,6 +29,9 @@ pub const FORMAT: &str = "voxpack run state";
 /// The state format this build writes; it reads this one and every
 /// earlier one back to [`OLDEST_VERSION`].
 pub const VERSION: u32 = 3;
+/// The version a state whose box is current (no `box_step`) is written
+/// as: such a file is a version 2 file byte for byte.
+pub const VERSION_WITH_BOX: u32 = 2;
 /// The oldest state format this build reads.
 pub const OLDEST_VERSION: u32 = 1;
 
@@ -123,7 +126,11 @@ fn state_crc(state: &RunState) -> u32 {
 /// The text of the state file for `state`.
 pub fn encode(state: &RunState) -> Vec<u8> {
     // A state whose box is current is a version 2 file, byte for byte.
-    let version = if state.box_step.is_some() { VERSION } else { 2 };
+    let version = if state.box_step.is_some() {
+        VERSION
+    } else {
+        VERSION_WITH_BOX
+    };
     let envelope = Envelope {
         format: FORMAT.into(),
         version,

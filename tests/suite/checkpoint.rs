@@ -1019,7 +1019,8 @@ fn a_table_only_checkpoint_is_verified_measured_and_resumed_to_the_straight_run(
 fn resume_names_the_particles_of_a_table_that_overlaps() {
     use voxpack::checkpoint::{crc32, state, table};
     let dir = tempdir();
-    let good = finished_run(dir.path(), "good", "memory");
+    // Mapped: the box is drawn from the table when the folder is opened.
+    let good = finished_run(dir.path(), "good", "mmap");
     let path = good.join("particles.bin");
     let mut particles = table::decode(&path, &std::fs::read(&path).unwrap()).unwrap();
     particles.sort_by_key(|p| p.id);

@@ -23,7 +23,7 @@ fn rewrite_state(dir: &Path, version: u32, edit: impl FnOnce(&mut state::RunStat
     let mut st = state::read(&path).unwrap();
     edit(&mut st);
     let text = String::from_utf8(state::encode(&st)).unwrap().replace(
-        &format!("\"version\": {}", state::VERSION),
+        &format!("\"version\": {}", state::VERSION_WITH_BOX),
         &format!("\"version\": {version}"),
     );
     std::fs::write(&path, text).unwrap();
@@ -77,7 +77,7 @@ fn an_old_folder_resumes_to_the_same_bits_with_a_warning() {
         "the new checkpoint says who"
     );
     let text = std::fs::read_to_string(old.join("state.json")).unwrap();
-    assert!(text.contains(&format!("\"version\": {}", state::VERSION)));
+    assert!(text.contains(&format!("\"version\": {}", state::VERSION_WITH_BOX)));
 }
 
 #[test]
@@ -85,7 +85,7 @@ fn another_version_is_named_on_resume_and_kept_in_the_list() {
     let dir = tempdir();
     let out = dir.path().join("run");
     run_quiet(&scene(dir.path()), &out, &["--max-steps", "30"]);
-    rewrite_state(&out, state::VERSION, |st| {
+    rewrite_state(&out, state::VERSION_WITH_BOX, |st| {
         st.builds[0].version = "0.0.1".into()
     });
     let o = ok(voxpack(&["resume", s(&out), "--steps", "5"]));
