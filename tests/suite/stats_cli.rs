@@ -180,8 +180,10 @@ fn stats_of_a_run_stopped_at_a_checkpoint() {
         wall_seconds: 0.25,
         checkpoints: 0,
         builds: Vec::new(),
+        last_box: None,
+        box_patchable: true,
     };
-    checkpoint::save(&out, &mut engine, &meta).unwrap();
+    checkpoint::save(&out, &mut engine, &meta, checkpoint::BoxWrite::Full).unwrap();
     let o = voxpack(&["stats", s(&out)]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("step 30 (not finished"), "{}", text(&o));
@@ -205,4 +207,45 @@ fn stats_of_a_run_stopped_at_a_checkpoint() {
     let v: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert_ne!(v["stop"]["kind"], "running");
+}
+
+#[test]
+fn stats_writes_the_height_map_as_asked() {
+    let dir = tempdir();
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = dir.path().join("out");
+    let o = voxpack(&["run", s(&scene), "--out", s(&out), "--quiet", "-j", "1"]);
+    assert!(o.status.success(), "{}", text(&o));
+    // A small box: the CSV, as always.
+    let csv = std::fs::read_to_string(out.join("heightmap.csv")).unwrap();
+    let rows: Vec<Vec<u32>> = csv
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let (ny, nx) = (rows.len(), rows[0].len());
+    assert!(!out.join("heightmap.npy").exists());
+
+    // npy: the same heights, row y = 0 first, as bytes (nz = 40).
+    std::fs::remove_file(out.join("heightmap.csv")).unwrap();
+    let o = voxpack(&["stats", s(&out), "--heightmap", "npy"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!out.join("heightmap.csv").exists());
+    let b = std::fs::read(out.join("heightmap.npy")).unwrap();
+    let len = u16::from_le_bytes([b[8], b[9]]) as usize;
+    let head = std::str::from_utf8(&b[10..10 + len]).unwrap();
+    assert!(head.contains("'descr': '|u1'"), "{head}");
+    assert!(head.contains(&format!("'shape': ({ny}, {nx})")), "{head}");
+    let values: Vec<u32> = b[10 + len..].iter().map(|&v| v as u32).collect();
+    assert_eq!(values, rows.concat());
+
+    // none: no data file; the picture still.
+    std::fs::remove_file(out.join("heightmap.npy")).unwrap();
+    let o = voxpack(&["stats", s(&out), "--heightmap", "none"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!out.join("heightmap.csv").exists() && !out.join("heightmap.npy").exists());
+    assert!(out.join("heightmap.png").exists());
+    let o = voxpack(&["stats", s(&out), "--heightmap", "tsv"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
