@@ -97,6 +97,25 @@ impl Hints {
         }
     }
 
+    /// Asks the cache for the hints of `id` (both lines its three words
+    /// may straddle, and its falling bit), which a trial a few particles
+    /// later reads: kept by id, they lie scattered against the visiting
+    /// order, and in a bed larger than the cache each read is a miss.
+    #[inline]
+    pub fn prefetch(&self, id: u32) {
+        let at = id as usize * WORDS_PER_PARTICLE;
+        if let (Some(first), Some(last)) = (
+            self.blockers.get(at),
+            self.blockers.get(at + WORDS_PER_PARTICLE - 1),
+        ) {
+            crate::raw::prefetch(first);
+            crate::raw::prefetch(last);
+        }
+        if let Some(w) = self.falling.get(id as usize / 64) {
+            crate::raw::prefetch(w);
+        }
+    }
+
     /// The word and bit offset of the slot of move `d` of `id`.
     #[inline]
     fn place(&self, id: u32, d: [i64; 3]) -> Option<(&AtomicU64, u32)> {

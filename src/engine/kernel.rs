@@ -107,6 +107,11 @@ pub fn sweep_slab(
     }
 }
 
+/// How many particles ahead in the visiting order the sweep asks the
+/// cache for a particle's hints ([`Hints::prefetch`]): far enough for the
+/// lines to arrive from memory, near enough to be still there when read.
+const HINTS_AHEAD: usize = 8;
+
 /// [`sweep_slab`] compiled for one set of effects.
 #[inline(never)]
 fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
@@ -125,7 +130,10 @@ fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
     } = cx;
     let (z0, z1, nz) = (view.z0(), view.z1(), view.dims().nz);
     let mut counts = MoveCounts::default();
-    for &i in order {
+    for (k, &i) in order.iter().enumerate() {
+        if let Some(&ahead) = order.get(k + HINTS_AHEAD) {
+            hints.prefetch(particles[ahead as usize].id);
+        }
         let (p, done) = (&mut particles[i as usize], &mut moved[i as usize]);
         let (lo, hi) = slabs::reach(p, catalog, nz);
         if lo < z0 || hi > z1 {

@@ -163,6 +163,14 @@ pub struct Timing {
     /// (on two or more threads): `jobs / (threads × parallel)` is how well
     /// the phases kept the threads busy.
     pub jobs: f64,
+    /// Seconds of the serial parts of the steps: insertion, the sort into
+    /// sweep order, the decomposition (sleepers, cells, the gather), and
+    /// the rest after the phases (the remainder's sweep, the scatter back,
+    /// the stop rule).
+    pub insert: f64,
+    pub sort: f64,
+    pub decompose: f64,
+    pub after: f64,
 }
 
 impl Engine {
@@ -394,14 +402,20 @@ impl Engine {
 
     /// The step itself, on `team`'s threads or on this one.
     fn step_inner(&mut self, team: Option<&Team>) {
+        let t0 = std::time::Instant::now();
         if self.step.is_multiple_of(self.setup.scene().insertion.every) && self.waiting() > 0 {
             self.insert();
         }
+        let t1 = std::time::Instant::now();
         self.sorter.sort(&mut self.particles, team);
+        self.timing.insert += (t1 - t0).as_secs_f64();
+        self.timing.sort += t1.elapsed().as_secs_f64();
         self.sweep(team);
+        let t2 = std::time::Instant::now();
         self.step += 1;
         self.catalog.enforce_budget();
         self.update_stop();
+        self.timing.after += t2.elapsed().as_secs_f64();
     }
 
     /// Places up to `per_event` waiting particles at random (x, y) at the

@@ -34,10 +34,13 @@ impl Engine {
     pub(super) fn sweep(&mut self, team: Option<&Team>) {
         let dims = self.grid.dims();
         let mut b = std::mem::take(&mut self.step_buffers);
+        let t0 = std::time::Instant::now();
         let d = self.decompose_step(team, &mut b);
+        self.timing.decompose += t0.elapsed().as_secs_f64();
         let jobs = d.remainder.start;
         let counts = self.phases(team, &d, &mut b.gathered[..jobs], &mut b.moved[..jobs]);
         self.moves += counts;
+        let t1 = std::time::Instant::now();
         let (effects, rule) = (self.effects(), self.rule_at(self.step));
         let cx = SweepContext::of(&self.catalog, &self.stamps, &self.hints, rule, self.step);
         let mut view = GridView::new(dims, 0, self.grid.words_mut());
@@ -53,6 +56,7 @@ impl Engine {
         self.moves += counts;
         self.scatter(&d, &b);
         self.step_buffers = b;
+        self.timing.after += t1.elapsed().as_secs_f64();
     }
 
     /// The step's decomposition, with the table gathered in its order into

@@ -4,14 +4,17 @@
 //! - [`relay`]: handing one borrowed closure to waiting threads for the
 //!   length of a call;
 //! - [`atomic`]: lending a run of box words to several threads at once as
-//!   atomic words.
+//!   atomic words;
+//! - [`prefetch`]: a cache hint for a line read soon.
 //!
 //! Everything it exports is safe to call.
 
 mod atomic;
 mod mapped;
+mod prefetch;
 mod relay;
 
 pub use atomic::atomic_words;
 pub use mapped::{MappedWords, join_adjacent};
+pub use prefetch::prefetch;
 pub use relay::Relay;
