@@ -5,6 +5,10 @@
 //! The serial parts run on the calling thread while the team waits, so at
 //! two threads each second of them costs a second of the step.
 //!
+//! Besides, the CPU seconds of the steps (all threads; the team's
+//! spinning counts) and the seconds they waited for a core (a loaded
+//! machine's share), from the kernel's scheduler statistics.
+//!
 //! Run: `cargo bench --bench step_parts -- SCENE_OR_RUN_DIR THREADS STEPS`.
 //! A scene is packed from its first step, in memory; a run folder is
 //! opened at its last checkpoint (nothing in it is changed: the engine
@@ -30,6 +34,23 @@ fn open(path: &Path, steps: u64) -> Engine {
     }
 }
 
+/// The CPU seconds this process's threads ran and waited to run (runnable,
+/// but the cores busy with others), summed, from `/proc/self/task/*/schedstat`
+/// (zero where it cannot be read).
+fn cpu_and_wait() -> (f64, f64) {
+    let mut sum = (0.0, 0.0);
+    for task in std::fs::read_dir("/proc/self/task").into_iter().flatten() {
+        let Ok(task) = task else { continue };
+        let Ok(text) = std::fs::read_to_string(task.path().join("schedstat")) else {
+            continue;
+        };
+        let mut v = text.split_whitespace().map(|f| f.parse::<f64>().unwrap_or(0.0));
+        sum.0 += v.next().unwrap_or(0.0) * 1e-9;
+        sum.1 += v.next().unwrap_or(0.0) * 1e-9;
+    }
+    sum
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -42,11 +63,11 @@ fn main() {
     let mut engine = open(Path::new(path), steps);
     engine.set_threads(threads).unwrap();
     let (start, moves0) = (engine.step(), engine.moves());
-    let wall = Instant::now();
+    let (wall, cpu0) = (Instant::now(), cpu_and_wait());
     while engine.stop_reason().is_none() {
         engine.step_once();
     }
-    let wall = wall.elapsed().as_secs_f64();
+    let (wall, cpu1) = (wall.elapsed().as_secs_f64(), cpu_and_wait());
     let (t, moves) = (engine.timing(), engine.moves());
     let trials = moves.trials - moves0.trials;
     let phases = t.parallel;
@@ -56,6 +77,11 @@ fn main() {
         engine.step(),
         engine.particles().len(),
         wall
+    );
+    println!(
+        "cpu {:.3} s of the threads, {:.3} s waiting for a core",
+        cpu1.0 - cpu0.0,
+        cpu1.1 - cpu0.1
     );
     let c = engine.catalog().stats();
     println!(

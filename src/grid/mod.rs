@@ -438,6 +438,33 @@ impl<'a> GridView<'a> {
         Some((words, base))
     }
 
+    /// Asks the cache for the words that the segments of `segs` placed at
+    /// `origin` start in (unwrapped placement), for a pass over them a few
+    /// trials later; words outside the view's are left alone. It changes
+    /// nothing.
+    pub fn prefetch(&self, segs: &SegList, origin: [i64; 3]) {
+        let d = self.dims;
+        let [ox, oy, oz] = origin;
+        let first = match &self.words {
+            Window::Layers(_) => self.z0,
+            Window::Shared { base, .. } => *base,
+        };
+        let base = ((oz - first as i64) * d.ny as i64 + oy) * d.wpr as i64;
+        let at = |s: &Seg| usize::try_from(base + s.row_off + ((ox + s.x as i64) >> 6)).ok();
+        match &self.words {
+            Window::Layers(words) => {
+                for w in segs.segs.iter().filter_map(|s| words.get(at(s)?)) {
+                    crate::raw::prefetch(w);
+                }
+            }
+            Window::Shared { words, .. } => {
+                for w in segs.segs.iter().filter_map(|s| words.get(at(s)?)) {
+                    crate::raw::prefetch(w);
+                }
+            }
+        }
+    }
+
     /// Whether any voxel of `segs` placed at `origin` is solid.
     #[inline]
     pub fn hits(&mut self, segs: &SegList, origin: [i64; 3]) -> bool {
