@@ -44,7 +44,9 @@ fn cpu_and_wait() -> (f64, f64) {
         let Ok(text) = std::fs::read_to_string(task.path().join("schedstat")) else {
             continue;
         };
-        let mut v = text.split_whitespace().map(|f| f.parse::<f64>().unwrap_or(0.0));
+        let mut v = text
+            .split_whitespace()
+            .map(|f| f.parse::<f64>().unwrap_or(0.0));
         sum.0 += v.next().unwrap_or(0.0) * 1e-9;
         sum.1 += v.next().unwrap_or(0.0) * 1e-9;
     }

@@ -177,6 +177,11 @@ mod tests {
         h.set_blocker(3, [1, 1, 1], 70_000);
         assert_eq!(h.blocker(3, [1, 1, 1]), None);
         assert_eq!(h.blocker(500, [1, 1, 1]), None);
+        // A prefetch of any id, known or not, changes nothing.
+        for id in [0, 129, 130, 500, u32::MAX] {
+            h.prefetch(id);
+        }
+        assert_eq!(h.blocker(129, [1, 1, 1]), Some(500 * 129 + 11));
         // Falling bits: new ids fall; a change is recorded, in its word only.
         assert!(h.was_falling(64) && !h.was_falling(10_000));
         h.set_falling(64, true, false);

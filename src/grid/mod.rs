@@ -760,6 +760,37 @@ mod tests {
     }
 
     #[test]
+    fn a_prefetch_anywhere_changes_nothing_and_never_panics() {
+        let dims = Dims::new(70, 20, 12, false, false);
+        let sprite = Sprite::new(&ShapeSpec::Sphere { diameter: 8.0 }.voxelise(), &dims);
+        let mut grid = Grid::in_memory(dims);
+        grid.view().draw(&sprite.full, [30, 5, 3]);
+        let before = grid.words().to_vec();
+        // Inside, across the x seam, below and above the box and the view.
+        let origins = [
+            [30, 5, 3],
+            [66, 5, 3],
+            [-9, -9, -9],
+            [60, 19, 11],
+            [0, 0, 400],
+        ];
+        {
+            let words = grid.words_mut();
+            let layer = dims.layer_words();
+            let view = GridView::new(dims, 2, &mut words[2 * layer..6 * layer]);
+            for o in origins {
+                view.prefetch(&sprite.full, o);
+            }
+            let shared = crate::raw::atomic_words(words);
+            let view = GridView::shared(dims, (2, 6), (4, 12), shared);
+            for o in origins {
+                view.prefetch(&sprite.full, o);
+            }
+        }
+        assert_eq!(grid.words(), &before[..]);
+    }
+
+    #[test]
     fn draw_hits_flip_and_erase_match_voxel_by_voxel_with_wrapping() {
         let mut rng = stream(11, 0, 0);
         // Boxes narrower and wider than a word, and one just one voxel
