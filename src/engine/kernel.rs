@@ -111,7 +111,6 @@ pub fn sweep_slab(
 /// cache for a particle's hints ([`Hints::prefetch`]): far enough for the
 /// lines to arrive from memory, near enough to be still there when read.
 const HINTS_AHEAD: usize = 8;
-const ROWS_AHEAD: usize = 8;
 
 /// [`sweep_slab`] compiled for one set of effects.
 #[inline(never)]
@@ -134,12 +133,6 @@ fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
     for (k, &i) in order.iter().enumerate() {
         if let Some(&ahead) = order.get(k + HINTS_AHEAD) {
             hints.prefetch(particles[ahead as usize].id);
-        }
-        if let Some(&ahead) = order.get(k + ROWS_AHEAD) {
-            let q = &particles[ahead as usize];
-            if hints.was_falling(q.id) {
-                view.prefetch(&catalog.get(q.species, q.orient).full, q.origin());
-            }
         }
         let (p, done) = (&mut particles[i as usize], &mut moved[i as usize]);
         let (lo, hi) = slabs::reach(p, catalog, nz);

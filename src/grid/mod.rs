@@ -438,33 +438,6 @@ impl<'a> GridView<'a> {
         Some((words, base))
     }
 
-    /// Asks the cache for the words that the segments of `segs` placed at
-    /// `origin` start in (unwrapped placement), for a pass over them a few
-    /// trials later; words outside the view's are left alone. It changes
-    /// nothing.
-    pub fn prefetch(&self, segs: &SegList, origin: [i64; 3]) {
-        let d = self.dims;
-        let [ox, oy, oz] = origin;
-        let first = match &self.words {
-            Window::Layers(_) => self.z0,
-            Window::Shared { base, .. } => *base,
-        };
-        let base = ((oz - first as i64) * d.ny as i64 + oy) * d.wpr as i64;
-        let at = |s: &Seg| usize::try_from(base + s.row_off + ((ox + s.x as i64) >> 6)).ok();
-        match &self.words {
-            Window::Layers(words) => {
-                for w in segs.segs.iter().filter_map(|s| words.get(at(s)?)) {
-                    crate::raw::prefetch(w);
-                }
-            }
-            Window::Shared { words, .. } => {
-                for w in segs.segs.iter().filter_map(|s| words.get(at(s)?)) {
-                    crate::raw::prefetch(w);
-                }
-            }
-        }
-    }
-
     /// Whether any voxel of `segs` placed at `origin` is solid.
     #[inline]
     pub fn hits(&mut self, segs: &SegList, origin: [i64; 3]) -> bool {
@@ -757,37 +730,6 @@ mod tests {
         }
         out.sort_unstable();
         out
-    }
-
-    #[test]
-    fn a_prefetch_anywhere_changes_nothing_and_never_panics() {
-        let dims = Dims::new(70, 20, 12, false, false);
-        let sprite = Sprite::new(&ShapeSpec::Sphere { diameter: 8.0 }.voxelise(), &dims);
-        let mut grid = Grid::in_memory(dims);
-        grid.view().draw(&sprite.full, [30, 5, 3]);
-        let before = grid.words().to_vec();
-        // Inside, across the x seam, below and above the box and the view.
-        let origins = [
-            [30, 5, 3],
-            [66, 5, 3],
-            [-9, -9, -9],
-            [60, 19, 11],
-            [0, 0, 400],
-        ];
-        {
-            let words = grid.words_mut();
-            let layer = dims.layer_words();
-            let view = GridView::new(dims, 2, &mut words[2 * layer..6 * layer]);
-            for o in origins {
-                view.prefetch(&sprite.full, o);
-            }
-            let shared = crate::raw::atomic_words(words);
-            let view = GridView::shared(dims, (2, 6), (4, 12), shared);
-            for o in origins {
-                view.prefetch(&sprite.full, o);
-            }
-        }
-        assert_eq!(grid.words(), &before[..]);
     }
 
     #[test]
