@@ -302,9 +302,11 @@ pub fn try_turn_move(
 
 /// [`try_turn_move`] by another way, with the same outcome and the same box
 /// after it: remove the particle, test its whole new footprint, draw it
-/// back where it ends up. It writes the old footprint even when the trial
-/// is rejected, but tests each new voxel with one word operation instead of
-/// a merge against the old footprint, so it is the cheaper of the two when
+/// back where it ends up (testing and drawing the new footprint in one pass,
+/// [`GridView::draw_if_clear`]). It writes the old footprint even when the
+/// trial is rejected, but tests each new voxel with one word operation
+/// instead of a merge against the old footprint, so it is the cheaper of
+/// the two when
 /// the trial is likely to be accepted (a falling particle) and the dearer
 /// when it is likely to collide early (a settled one).
 pub fn try_turn_move_redrawing(
@@ -320,11 +322,10 @@ pub fn try_turn_move_redrawing(
         return false;
     };
     view.erase(&old.full, origin);
-    if view.hits(&new.full, to) {
+    if !view.draw_if_clear(&new.full, to) {
         view.draw(&old.full, origin);
         return false;
     }
-    view.draw(&new.full, to);
     p.pos = to.map(|v| v as i32);
     p.orient = orient;
     true

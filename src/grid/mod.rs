@@ -453,6 +453,36 @@ impl<'a> GridView<'a> {
         });
     }
 
+    /// Makes every voxel of `segs` at `origin` solid if none of them is,
+    /// in one pass that tests and sets each word in turn; on a collision
+    /// the words set so far are cleared again (their voxels were void), so
+    /// the box is as before. Whether it drew: the outcome and the box of
+    /// [`GridView::hits`] then [`GridView::draw`].
+    #[inline]
+    pub fn draw_if_clear(&mut self, segs: &SegList, origin: [i64; 3]) -> bool {
+        let mut drawn = 0usize;
+        let hit = self.visit::<true>(segs, origin, |w, m| {
+            if *w & m != 0 {
+                return true;
+            }
+            *w |= m;
+            drawn += 1;
+            false
+        });
+        if hit {
+            // The same words in the same order: the first `drawn` of them.
+            self.visit::<true>(segs, origin, |w, m| {
+                if drawn == 0 {
+                    return true;
+                }
+                *w &= !m;
+                drawn -= 1;
+                false
+            });
+        }
+        !hit
+    }
+
     /// Makes every voxel of `segs` at `origin` void.
     #[inline]
     pub fn erase(&mut self, segs: &SegList, origin: [i64; 3]) {
@@ -730,6 +760,49 @@ mod tests {
         }
         out.sort_unstable();
         out
+    }
+
+    #[test]
+    fn draw_if_clear_equals_hits_then_draw_with_wrapping() {
+        let mut rng = stream(12, 0, 0);
+        let (mut drew, mut refused) = (0, 0);
+        for (nx, ny, periodic) in [(100, 37, true), (70, 40, false)] {
+            let dims = Dims::new(nx, ny, 30, periodic, periodic);
+            let sprite = Sprite::new(&ShapeSpec::Sphere { diameter: 9.0 }.voxelise(), &dims);
+            for trial in 0..200 {
+                let mut grid = Grid::in_memory(dims);
+                // Clutter of single voxels, denser trial by trial.
+                for _ in 0..trial * 3 {
+                    let (x, y, z) = (
+                        below(&mut rng, nx as u64),
+                        below(&mut rng, ny as u64),
+                        below(&mut rng, 30),
+                    );
+                    grid.put(x as u32, y as u32, z as u32, true);
+                }
+                let mut span = |n: u32| {
+                    if periodic {
+                        below(&mut rng, 3 * n as u64) as i64 - n as i64
+                    } else {
+                        below(&mut rng, (n - 9) as u64) as i64
+                    }
+                };
+                let (ox, oy) = (span(nx), span(ny));
+                let origin = [ox, oy, below(&mut rng, 20) as i64];
+                let mut reference = Grid::in_memory(dims);
+                reference.words_mut().copy_from_slice(grid.words());
+                let clear = !reference.view().hits(&sprite.full, origin);
+                if clear {
+                    reference.view().draw(&sprite.full, origin);
+                    drew += 1;
+                } else {
+                    refused += 1;
+                }
+                assert_eq!(grid.view().draw_if_clear(&sprite.full, origin), clear);
+                assert_eq!(grid.words(), reference.words(), "{origin:?}");
+            }
+        }
+        assert!(drew > 50 && refused > 50, "{drew} {refused}");
     }
 
     #[test]
