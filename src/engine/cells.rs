@@ -21,6 +21,7 @@
 //! same order within a job, on any number of threads or ranks.
 
 use super::slabs::{self, SlabPlan};
+use super::team::{Team, fill_split};
 use crate::catalog::Catalog;
 use crate::grid::Dims;
 use crate::particle::Particle;
@@ -308,6 +309,8 @@ pub struct Scratch {
 /// The decomposition of a step for `particles` sorted by
 /// [`Particle::sweep_order`]; `skip[i]` marks those that make no trial
 /// (asleep). `limit` caps the slabs per phase (1: the serial reference).
+/// The particles' cells are found on the threads of `team` when given
+/// (the same decomposition on any).
 pub fn decompose(
     particles: &[Particle],
     skip: &[bool],
@@ -315,6 +318,7 @@ pub fn decompose(
     dims: Dims,
     limit: Option<usize>,
     scratch: &mut Scratch,
+    team: Option<&Team>,
 ) -> Decomposition {
     let SlabPlan { a, top, .. } = slabs::plan(particles, catalog, dims.nz, limit);
     let slabs = a.len() - 1;
@@ -360,7 +364,6 @@ pub fn decompose(
         remainder_id += z.cells(cz) * y.cells(cy);
     }
     let Scratch { cell_of, starts } = scratch;
-    cell_of.clear();
     let none = u32::MAX;
     // Per phase: its cuts, its first cell id and its cells along y.
     let kinds: Vec<(Cut, Cut, usize, usize)> = kinds
@@ -368,11 +371,13 @@ pub fn decompose(
         .zip(&first)
         .map(|(&(cz, cy), &f)| (cz, cy, f, y.cells(cy)))
         .collect();
-    for (p, &skipped) in particles.iter().zip(skip) {
-        if skipped {
-            cell_of.push(none);
-            continue;
+    // Each particle's cell: the first phase one of whose cells holds its
+    // reach. Independent per particle, so split between the threads.
+    let cell = |i: usize| -> u32 {
+        if skip[i] {
+            return none;
         }
+        let p = &particles[i];
         let (zl, zh) = slabs::reach(p, catalog, dims.nz);
         let (yl, yh) = reach_y(p, catalog, &dims);
         let y_inside = yl >= 0 && yh <= dims.ny as i64;
@@ -383,7 +388,6 @@ pub fn decompose(
         } else {
             (0, 0)
         };
-        let mut id = remainder_id;
         for &(cz, cy, first, y_cells) in &kinds {
             if cy != Cut::Whole && !y_inside {
                 continue;
@@ -394,11 +398,14 @@ pub fn decompose(
             let Some(iy) = Axis::cell(cy, hy) else {
                 continue;
             };
-            id = first + iz * y_cells + iy;
-            break;
+            return (first + iz * y_cells + iy) as u32;
         }
-        cell_of.push(id as u32);
-    }
+        remainder_id as u32
+    };
+    // Every slot is written: sized, not cleared.
+    cell_of.resize(particles.len(), none);
+    cell_of.truncate(particles.len());
+    fill_split(team, cell_of, cell);
     // A stable counting sort of the positions by cell.
     starts.clear();
     starts.resize(remainder_id + 2, 0);
@@ -502,6 +509,7 @@ mod tests {
             dims,
             slab_limit,
             &mut Scratch::default(),
+            None,
         )
     }
 
@@ -575,12 +583,44 @@ mod tests {
     }
 
     #[test]
+    fn the_decomposition_is_the_same_on_any_team() {
+        let (catalog, dims) = spheres(512, 512, 200, true);
+        let ps = scattered(20_000, 512, 512, 150);
+        let skip: Vec<bool> = (0..ps.len()).map(|i| i % 11 == 4).collect();
+        let alone = decompose(
+            &ps,
+            &skip,
+            &catalog,
+            dims,
+            None,
+            &mut Scratch::default(),
+            None,
+        );
+        for threads in [2, 3] {
+            let team = Team::new(threads).unwrap();
+            let mut scratch = Scratch::default();
+            for _ in 0..2 {
+                let d = decompose(&ps, &skip, &catalog, dims, None, &mut scratch, Some(&team));
+                assert_eq!(d, alone, "{threads} threads");
+            }
+        }
+    }
+
+    #[test]
     fn slabs_and_strips_hold_every_particle_and_periodic_seams_go_to_whole_rows() {
         let (catalog, dims) = spheres(512, 512, 200, true);
         let ps = scattered(6000, 512, 512, 100);
         let mut skip = vec![false; ps.len()];
         skip[17] = true;
-        let d = decompose(&ps, &skip, &catalog, dims, None, &mut Scratch::default());
+        let d = decompose(
+            &ps,
+            &skip,
+            &catalog,
+            dims,
+            None,
+            &mut Scratch::default(),
+            None,
+        );
         assert!(d.has_strips() && d.slabs > 1, "{} x {}", d.slabs, d.strips);
         assert_eq!(d.order.len(), ps.len() - 1, "the sleeper makes no trial");
         assert!(!d.order.contains(&17));

@@ -11,7 +11,7 @@
 use super::available::Available;
 use super::cells::{self, Cut, Decomposition};
 use super::kernel::{SweepContext, sweep_slab};
-use super::team::Team;
+use super::team::{Team, fill_split};
 use super::{Engine, MoveCounts};
 use crate::grid::GridView;
 use crate::particle::Particle;
@@ -85,10 +85,15 @@ impl Engine {
             self.grid.dims(),
             self.slab_limit,
             &mut b.scratch,
+            team,
         );
-        b.gathered.clear();
-        b.gathered
-            .extend(d.order.iter().map(|&i| self.particles[i as usize]));
+        // Every slot is written by the gather: sized, not cleared.
+        if let Some(&p) = self.particles.first() {
+            b.gathered.resize(d.order.len(), p);
+        }
+        b.gathered.truncate(d.order.len());
+        let (order, table) = (&d.order, &self.particles);
+        fill_split(team, &mut b.gathered, |k| table[order[k] as usize]);
         b.moved.clear();
         b.moved.resize(d.order.len(), false);
         d

@@ -90,6 +90,33 @@ impl Team {
     }
 }
 
+/// Fewest items a pass over the table is worth splitting between the
+/// threads: below, the hand-over costs more than it shares.
+pub const SPLIT_FROM: usize = 8192;
+
+/// Fills `out[i]` with `fill(i)` for every `i`, on the threads of `team`
+/// in contiguous shares when given and `out` is long enough, else on this
+/// thread. The same values either way.
+pub fn fill_split<T: Send>(team: Option<&Team>, out: &mut [T], fill: impl Fn(usize) -> T + Sync) {
+    let n = out.len();
+    let Some(team) = team.filter(|_| n >= SPLIT_FROM) else {
+        for (i, v) in out.iter_mut().enumerate() {
+            *v = fill(i);
+        }
+        return;
+    };
+    let share = n.div_ceil(team.threads());
+    let parts: Vec<Mutex<&mut [T]>> = out.chunks_mut(share).map(Mutex::new).collect();
+    team.run(&|t| {
+        if let Some(part) = parts.get(t) {
+            let mut part = part.lock().expect("no share panicked");
+            for (k, v) in part.iter_mut().enumerate() {
+                *v = fill(t * share + k);
+            }
+        }
+    });
+}
+
 impl Drop for Team {
     fn drop(&mut self) {
         self.shared.stop.store(true, Ordering::Release);
@@ -134,6 +161,21 @@ fn help(shared: &Shared, index: usize) {
 mod tests {
     use super::*;
     use std::sync::atomic::AtomicUsize;
+
+    #[test]
+    fn a_split_fill_equals_the_serial_one() {
+        for threads in [1, 2, 3] {
+            let team = Team::new(threads).unwrap();
+            for n in [0, 5, SPLIT_FROM, SPLIT_FROM * 3 + 7] {
+                let mut got = vec![0u64; n];
+                fill_split(Some(&team), &mut got, |i| {
+                    (i as u64).wrapping_mul(0x9e37_79b9)
+                });
+                let want: Vec<u64> = (0..n as u64).map(|i| i.wrapping_mul(0x9e37_79b9)).collect();
+                assert_eq!(got, want, "{threads} threads, n = {n}");
+            }
+        }
+    }
 
     #[test]
     fn each_item_is_worked_once() {
