@@ -142,6 +142,7 @@ impl Engine {
             self.grid.dims(),
             self.slab_limit,
             &mut Default::default(),
+            None,
         );
         let table = d.order.iter().map(|&i| sorted[i as usize]).collect();
         (d, table)
