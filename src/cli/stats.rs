@@ -131,20 +131,24 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         .iter()
         .map(|c| c.name.clone())
         .collect();
+    // The results written, with or without `--json`.
+    let write = |facts: &_| {
+        output::write_measured_with(
+            dir,
+            &engine,
+            facts,
+            &m,
+            args.figures.into(),
+            args.heightmap.into(),
+        )
+        .with_context(|| format!("writing the results into {}", dir.display()))
+    };
     if args.json {
         let facts = folder.facts(&engine, &state);
         let written = if args.no_write {
             None
         } else {
-            let w = output::write_measured_with(
-                dir,
-                &engine,
-                &facts,
-                &m,
-                args.figures.into(),
-                args.heightmap.into(),
-            )
-            .with_context(|| format!("writing the results into {}", dir.display()))?;
+            let w = write(&facts)?;
             Some(w.files.iter().map(|f| f.display().to_string()).collect())
         };
         return super::json::print(&StatsReport {
@@ -204,15 +208,7 @@ fn measure_folder(args: StatsArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let facts = folder.facts(&engine, &state);
-    let written = output::write_measured_with(
-        dir,
-        &engine,
-        &facts,
-        &m,
-        args.figures.into(),
-        args.heightmap.into(),
-    )
-    .with_context(|| format!("writing the results into {}", dir.display()))?;
+    let written = write(&facts)?;
     if matches!(args.heightmap, HeightMapArg::Auto)
         && let Some(note) = heightmap::skipped_note(dims.nx, dims.ny, dims.nz)
     {

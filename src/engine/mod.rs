@@ -449,27 +449,34 @@ impl Engine {
         )
     }
 
+    /// The next particle waiting to enter: its species, id and orientation
+    /// (drawn from its own entry stream), or `None` when all are in. The one
+    /// place both insertions (one process, ranks) take it from.
+    pub(crate) fn next_entrant(&self) -> Option<(u16, u32, u32)> {
+        let &species = self.schedule.get(self.particles.len())?;
+        let id = self.particles.len() as u32;
+        let orient = self.catalog.rule(species).map_or(0, |r| {
+            r.initial_orientation(&mut entry_stream(self.rule.seed, id))
+        });
+        Some((species, id, orient))
+    }
+
     /// Places up to `per_event` waiting particles at random (x, y) at the
     /// top; a particle that finds no free spot in `attempts` tries waits.
     fn insert(&mut self) {
         let mut rng = stream(self.rule.seed, INSERTION_STREAM, self.step);
         let mut placed = 0;
         for _ in 0..self.setup.scene().insertion.per_event {
-            let Some(&species) = self.schedule.get(self.particles.len()) else {
+            let Some((species, id, orient)) = self.next_entrant() else {
                 break;
             };
-            let id = self.particles.len() as u32;
-            let orient = self.catalog.rule(species).map_or(0, |r| {
-                r.initial_orientation(&mut entry_stream(self.rule.seed, id))
-            });
             let sprite = self.catalog.get(species, orient);
             let (sx, sy, z) = self.entry_spans(sprite);
             // The whole box, or a rank's window holding the top layers.
             let mut view: GridView = self.grid.view();
             let mut spot = None;
             for _ in 0..self.setup.scene().insertion.attempts {
-                let x = sx.0 + below(&mut rng, sx.1) as i64;
-                let y = sy.0 + below(&mut rng, sy.1) as i64;
+                let (x, y) = entry_xy(&mut rng, sx, sy);
                 if !view.hits(&sprite.full, [x, y, z]) {
                     spot = Some([x, y, z]);
                     break;
@@ -612,6 +619,18 @@ impl Engine {
             self.stop = Some(StopReason::MaxSteps);
         }
     }
+}
+
+/// One insertion attempt's (x, y): the two draws from `rng` within the
+/// spans [`Engine::entry_spans`] gives (first, count).
+pub(crate) fn entry_xy(
+    rng: &mut impl rand_xoshiro::rand_core::Rng,
+    sx: (i64, u64),
+    sy: (i64, u64),
+) -> (i64, i64) {
+    let x = sx.0 + below(rng, sx.1) as i64;
+    let y = sy.0 + below(rng, sy.1) as i64;
+    (x, y)
 }
 
 /// A box holding only `particles`, each drawn from its metadata (species,

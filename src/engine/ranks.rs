@@ -33,11 +33,11 @@ use super::rank_runs::{RankLayers, Rows, Run, census_of, cut_runs, holder, reach
 use super::slabs::{self, reach};
 use super::team::Team;
 use super::visit::visit_order;
-use super::{Engine, MoveCounts};
+use super::{Engine, MoveCounts, entry_xy};
 use crate::error::Result;
 use crate::grid::{Grid, GridView, Seg, SegList};
 use crate::particle::Particle;
-use crate::rng::{INSERTION_STREAM, below, entry_stream, stream};
+use crate::rng::{INSERTION_STREAM, stream};
 use std::borrow::Cow;
 
 /// What a rank's step needs of the others: collective calls, made by every
@@ -267,13 +267,9 @@ impl Engine {
         let mut rng = stream(self.rule.seed, INSERTION_STREAM, self.step);
         let mut placed = 0;
         for _ in 0..self.setup.scene().insertion.per_event {
-            let Some(&species) = self.schedule.get(self.particles.len()) else {
+            let Some((species, id, orient)) = self.next_entrant() else {
                 break;
             };
-            let id = self.particles.len() as u32;
-            let orient = self.catalog.rule(species).map_or(0, |r| {
-                r.initial_orientation(&mut entry_stream(self.rule.seed, id))
-            });
             let sprite = self.catalog.get(species, orient);
             let (sx, sy, z) = self.entry_spans(sprite);
             let (lo, hi) = (sprite.full.lo, sprite.full.hi);
@@ -285,8 +281,7 @@ impl Engine {
             let mut view = self.grid.view();
             let mut mine = u32::MAX;
             for k in 0..attempts {
-                let x = sx.0 + below(&mut rng, sx.1) as i64;
-                let y = sy.0 + below(&mut rng, sy.1) as i64;
+                let (x, y) = entry_xy(&mut rng, sx, sy);
                 let judge = holder(&windows, &owned, layers, (y + lo[1], y + hi[1]), rows);
                 if judge == me && !view.hits(&sprite.full, [x, y, z]) {
                     mine = k;
@@ -306,8 +301,7 @@ impl Engine {
             rng = before;
             let mut origin = [0; 3];
             for _ in 0..=first {
-                let x = sx.0 + below(&mut rng, sx.1) as i64;
-                let y = sy.0 + below(&mut rng, sy.1) as i64;
+                let (x, y) = entry_xy(&mut rng, sx, sy);
                 origin = [x, y, z];
             }
             let p = Particle {
