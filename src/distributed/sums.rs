@@ -16,6 +16,46 @@ use crate::fsio::layer_sums::LayerSums;
 use crate::grid::{Dims, Grid};
 use crate::particle::Particle;
 
+/// Where each particle was at the last sum, by id (orientation and
+/// anchor): what tells the layers a move since then changed.
+#[derive(Default)]
+struct Places(Vec<Option<(u32, [i32; 3])>>);
+
+impl Places {
+    /// For each particle of `particles` that moved or turned since the
+    /// last call (or is new), `forget(z0, z1)` of the layers within its
+    /// reach at its last and at its present place, counted from layer
+    /// `base`; then its present place is kept.
+    fn moved(
+        &mut self,
+        particles: &[Particle],
+        catalog: &Catalog,
+        base: u32,
+        mut forget: impl FnMut(i64, i64),
+    ) {
+        let base = base as i64;
+        for p in particles {
+            let id = p.id as usize;
+            if id >= self.0.len() {
+                self.0.resize(id + 1, None);
+            }
+            let now = (p.orient, p.pos);
+            let (lo, hi) = catalog.reach(p.species);
+            match self.0[id] {
+                Some(was) if was == now => continue,
+                Some((_, pos)) => {
+                    let z = pos[2] as i64 - base;
+                    forget(z + lo, z + hi);
+                }
+                None => {}
+            }
+            let z = p.pos[2] as i64 - base;
+            forget(z + lo, z + hi);
+            self.0[id] = Some(now);
+        }
+    }
+}
+
 /// A rank's sums of the layers `[lo, hi)` it owns, and where each particle
 /// was at the last sum (by id: orientation and anchor).
 pub struct OwnedSums {
@@ -23,7 +63,7 @@ pub struct OwnedSums {
     hi: u32,
     layer_words: usize,
     sums: LayerSums,
-    places: Vec<Option<(u32, [i32; 3])>>,
+    places: Places,
 }
 
 impl OwnedSums {
@@ -34,7 +74,7 @@ impl OwnedSums {
             hi,
             layer_words: dims.layer_words(),
             sums: LayerSums::new(dims.layer_words(), hi - lo),
-            places: Vec::new(),
+            places: Places::default(),
         }
     }
 
@@ -42,26 +82,10 @@ impl OwnedSums {
     /// window holding them), the particles having moved to `particles`
     /// since the last call.
     pub fn crc(&mut self, grid: &Grid, particles: &[Particle], catalog: &Catalog) -> (u32, u64) {
-        for p in particles {
-            let id = p.id as usize;
-            if id >= self.places.len() {
-                self.places.resize(id + 1, None);
-            }
-            let now = (p.orient, p.pos);
-            let (lo, hi) = catalog.reach(p.species);
-            let base = self.lo as i64;
-            match self.places[id] {
-                Some(was) if was == now => continue,
-                Some((_, pos)) => {
-                    let z = pos[2] as i64 - base;
-                    self.sums.forget_layers(z + lo, z + hi);
-                }
-                None => {}
-            }
-            let z = p.pos[2] as i64 - base;
-            self.sums.forget_layers(z + lo, z + hi);
-            self.places[id] = Some(now);
-        }
+        let sums = &mut self.sums;
+        self.places.moved(particles, catalog, self.lo, |z0, z1| {
+            sums.forget_layers(z0, z1)
+        });
         let from = (self.lo - grid.z0()) as usize * self.layer_words;
         let words = &grid.words()[from..from + (self.hi - self.lo) as usize * self.layer_words];
         (self.sums.crc(words), words.len() as u64 * 8)
@@ -108,7 +132,7 @@ pub struct RowSums {
     /// Per owned layer: its first word in the box, its length in words.
     pieces: Vec<(usize, usize)>,
     sums: Vec<Option<u32>>,
-    places: Vec<Option<(u32, [i32; 3])>>,
+    places: Places,
 }
 
 impl RowSums {
@@ -120,37 +144,17 @@ impl RowSums {
             lo: owned.z.0,
             sums: vec![None; pieces.len()],
             pieces,
-            places: Vec::new(),
+            places: Places::default(),
         }
-    }
-
-    fn forget(&mut self, z0: i64, z1: i64) {
-        let n = self.sums.len() as i64;
-        let (a, b) = (z0.clamp(0, n) as usize, z1.clamp(0, n) as usize);
-        self.sums[a..b].fill(None);
     }
 
     fn parts(&mut self, grid: &Grid, particles: &[Particle], catalog: &Catalog) -> Vec<Part> {
-        for p in particles {
-            let id = p.id as usize;
-            if id >= self.places.len() {
-                self.places.resize(id + 1, None);
-            }
-            let now = (p.orient, p.pos);
-            let (lo, hi) = catalog.reach(p.species);
-            let base = self.lo as i64;
-            match self.places[id] {
-                Some(was) if was == now => continue,
-                Some((_, pos)) => {
-                    let z = pos[2] as i64 - base;
-                    self.forget(z + lo, z + hi);
-                }
-                None => {}
-            }
-            let z = p.pos[2] as i64 - base;
-            self.forget(z + lo, z + hi);
-            self.places[id] = Some(now);
-        }
+        let sums = &mut self.sums;
+        self.places.moved(particles, catalog, self.lo, |z0, z1| {
+            let n = sums.len() as i64;
+            let (a, b) = (z0.clamp(0, n) as usize, z1.clamp(0, n) as usize);
+            sums[a..b].fill(None);
+        });
         let first = grid.z0() as usize * grid.dims().layer_words();
         let words = grid.words();
         self.pieces
