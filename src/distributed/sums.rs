@@ -10,51 +10,11 @@
 
 use super::window::pieces;
 use crate::catalog::Catalog;
-use crate::engine::Block;
+use crate::engine::{Block, Places};
 use crate::fsio::checksum::crc32_words;
 use crate::fsio::layer_sums::LayerSums;
 use crate::grid::{Dims, Grid};
 use crate::particle::Particle;
-
-/// Where each particle was at the last sum, by id (orientation and
-/// anchor): what tells the layers a move since then changed.
-#[derive(Default)]
-struct Places(Vec<Option<(u32, [i32; 3])>>);
-
-impl Places {
-    /// For each particle of `particles` that moved or turned since the
-    /// last call (or is new), `forget(z0, z1)` of the layers within its
-    /// reach at its last and at its present place, counted from layer
-    /// `base`; then its present place is kept.
-    fn moved(
-        &mut self,
-        particles: &[Particle],
-        catalog: &Catalog,
-        base: u32,
-        mut forget: impl FnMut(i64, i64),
-    ) {
-        let base = base as i64;
-        for p in particles {
-            let id = p.id as usize;
-            if id >= self.0.len() {
-                self.0.resize(id + 1, None);
-            }
-            let now = (p.orient, p.pos);
-            let (lo, hi) = catalog.reach(p.species);
-            match self.0[id] {
-                Some(was) if was == now => continue,
-                Some((_, pos)) => {
-                    let z = pos[2] as i64 - base;
-                    forget(z + lo, z + hi);
-                }
-                None => {}
-            }
-            let z = p.pos[2] as i64 - base;
-            forget(z + lo, z + hi);
-            self.0[id] = Some(now);
-        }
-    }
-}
 
 /// A rank's sums of the layers `[lo, hi)` it owns, and where each particle
 /// was at the last sum (by id: orientation and anchor).

@@ -18,18 +18,43 @@ use crate::grid::{Dims, Grid};
 use crate::particle::Particle;
 use std::ops::Range;
 
-/// Where a particle's voxels were at the last sum.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Place {
-    orient: u32,
-    pos: [i32; 3],
-}
+/// Where each particle was at the last sum, by id (orientation and
+/// anchor): what tells the layers a move since then changed (the box's
+/// sums here, a rank's of its block in `distributed/sums.rs`).
+#[derive(Debug, Clone, Default)]
+pub struct Places(Vec<Option<(u32, [i32; 3])>>);
 
-impl Place {
-    fn of(p: &Particle) -> Place {
-        Place {
-            orient: p.orient,
-            pos: p.pos,
+impl Places {
+    /// For each particle of `particles` that moved or turned since the
+    /// last call (or is new), `forget(z0, z1)` of the layers within its
+    /// reach at its last and at its present place, counted from layer
+    /// `base`; then its present place is kept.
+    pub fn moved(
+        &mut self,
+        particles: &[Particle],
+        catalog: &Catalog,
+        base: u32,
+        mut forget: impl FnMut(i64, i64),
+    ) {
+        let base = base as i64;
+        for p in particles {
+            let id = p.id as usize;
+            if id >= self.0.len() {
+                self.0.resize(id + 1, None);
+            }
+            let now = (p.orient, p.pos);
+            let (lo, hi) = catalog.reach(p.species);
+            match self.0[id] {
+                Some(was) if was == now => continue,
+                Some((_, pos)) => {
+                    let z = pos[2] as i64 - base;
+                    forget(z + lo, z + hi);
+                }
+                None => {}
+            }
+            let z = p.pos[2] as i64 - base;
+            forget(z + lo, z + hi);
+            self.0[id] = Some(now);
         }
     }
 }
@@ -38,8 +63,7 @@ impl Place {
 #[derive(Debug, Clone)]
 pub struct BoxSums {
     layers: LayerSums,
-    /// By particle id; `None` for one not in the box at the last sum.
-    places: Vec<Option<Place>>,
+    places: Places,
     /// Byte ranges of the box the last sum read.
     last_read: Vec<Range<usize>>,
 }
@@ -59,7 +83,7 @@ impl BoxSums {
     fn of_layers(layers: LayerSums) -> BoxSums {
         BoxSums {
             layers,
-            places: Vec::new(),
+            places: Places::default(),
             last_read: Vec::new(),
         }
     }
@@ -67,25 +91,9 @@ impl BoxSums {
     /// The CRC-32 of `grid` as `box.bits` holds it, after the particles
     /// moved to `particles` since the last call.
     pub fn crc(&mut self, grid: &Grid, particles: &[Particle], catalog: &Catalog) -> u32 {
-        for p in particles {
-            let id = p.id as usize;
-            if id >= self.places.len() {
-                self.places.resize(id + 1, None);
-            }
-            let now = Place::of(p);
-            let (lo, hi) = catalog.reach(p.species);
-            match self.places[id] {
-                Some(was) if was == now => continue,
-                Some(was) => {
-                    let z = was.pos[2] as i64;
-                    self.layers.forget_layers(z + lo, z + hi);
-                }
-                None => {}
-            }
-            let z = now.pos[2] as i64;
-            self.layers.forget_layers(z + lo, z + hi);
-            self.places[id] = Some(now);
-        }
+        let layers = &mut self.layers;
+        self.places
+            .moved(particles, catalog, 0, |z0, z1| layers.forget_layers(z0, z1));
         self.last_read = self.layers.stale_ranges();
         self.layers.crc(grid.words())
     }

@@ -44,6 +44,8 @@ mod sweep;
 mod team;
 mod visit;
 
+#[cfg(feature = "mpi")]
+pub(crate) use box_sums::Places;
 pub use cells::Room;
 pub use draw_table::Overlap;
 use kernel::Effects;
