@@ -7,7 +7,7 @@
 //! it did not cover before (the only ones that can collide), the trailing
 //! shell the voxels it leaves; both are given relative to the *old* origin.
 
-use crate::grid::{Dims, Seg, SegList};
+use crate::grid::{Dims, RowIndex, Seg, SegList};
 use crate::shape::{PlacedMap, Run, VoxelMap};
 
 /// Index of a one-voxel move `(dx, dy, dz)`, each in -1..=1.
@@ -26,6 +26,9 @@ pub struct Sprite {
     pub centroid: [f64; 3],
     /// All voxels.
     pub full: SegList,
+    /// Where each row of `full` starts: whether a voxel is the sprite's in
+    /// two lookups ([`Sprite::covers`]).
+    pub rows: RowIndex,
     /// Leading shell per direction index (empty for the null move).
     pub lead: Vec<SegList>,
     /// Trailing shell per direction index.
@@ -159,6 +162,7 @@ impl Sprite {
             extent: map.extent(),
             voxels: map.count(),
             centroid: map.centroid(),
+            rows: RowIndex::of(&full),
             full,
             lead,
             trail,
@@ -180,6 +184,7 @@ impl Sprite {
             extent: map.extent(),
             voxels: map.count(),
             centroid: std::array::from_fn(|a| c[a] + o[a] as f64),
+            rows: RowIndex::of(&full),
             full,
             lead: Vec::new(),
             trail: Vec::new(),
@@ -232,12 +237,19 @@ impl Sprite {
             extent: std::array::from_fn(|a| (full.hi[a] - full.lo[a]) as u32),
             voxels,
             centroid: sum.map(|s| if voxels == 0 { 0.0 } else { s / voxels as f64 }),
+            rows: RowIndex::of(&full),
             full,
             lead: Vec::new(),
             trail: Vec::new(),
             change: Vec::new(),
             step: Vec::new(),
         }
+    }
+
+    /// Whether voxel `v` (from the anchor) is one of the sprite's.
+    #[inline]
+    pub fn covers(&self, v: [i64; 3]) -> bool {
+        self.rows.covers(&self.full, v)
     }
 
     /// Whether the sprite carries translation shells.
@@ -255,7 +267,9 @@ impl Sprite {
             .chain(&self.change)
             .chain(std::iter::once(&self.full));
         let steps: usize = self.step.iter().map(|l| l.segs.len()).sum();
-        lists.map(|l| l.segs.len() * seg).sum::<usize>() + steps * std::mem::size_of::<StepSeg>()
+        lists.map(|l| l.segs.len() * seg).sum::<usize>()
+            + steps * std::mem::size_of::<StepSeg>()
+            + self.rows.bytes()
     }
 }
 

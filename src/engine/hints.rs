@@ -2,7 +2,9 @@
 //! next one faster: whether its last trial was accepted (it is falling:
 //! the one-pass move suits it), and for each of the twelve moves of the
 //! rule (±1 on x and y, −1, 0 or +1 on z) which segment of its leading
-//! shell blocked the last trial that way.
+//! shell blocked the last trial that way (for a turning particle, whose
+//! trials test a turned footprint each time, which voxel did:
+//! [`Hints::turn_blocker`]).
 //!
 //! A hint never changes an outcome, only which equivalent test runs first:
 //! a blocking segment is tested again before the whole shell (in a settled
@@ -97,6 +99,28 @@ impl Hints {
         }
     }
 
+    /// The voxel (from the anchor) that blocked the last turning trial of
+    /// `id` by move `d`, if one is remembered, for a particle whose sprite
+    /// starts at `lo` (a turning particle's slots hold voxels, not segment
+    /// indices: its trials test a different sprite each time).
+    #[inline]
+    pub fn turn_blocker(&self, id: u32, d: [i64; 3], lo: [i64; 3]) -> Option<[i64; 3]> {
+        let (word, shift) = self.place(id, d)?;
+        let code = (word.load(Ordering::Relaxed) >> shift) as u16;
+        (code != NONE).then(|| std::array::from_fn(|a| (code >> (5 * a) & 31) as i64 + lo[a] - 1))
+    }
+
+    /// Remembers voxel `v` (from the anchor) as blocking move `d` of the
+    /// turning particle `id`, whose sprite starts at `lo`; a voxel more
+    /// than 30 voxels past `lo` on any axis is not remembered.
+    #[inline]
+    pub fn set_turn_blocker(&self, id: u32, d: [i64; 3], v: [i64; 3], lo: [i64; 3]) {
+        let e: [i64; 3] = std::array::from_fn(|a| v[a] - lo[a] + 1);
+        if e.iter().all(|&e| (0..32).contains(&e)) {
+            self.set_blocker(id, d, (e[0] | e[1] << 5 | e[2] << 10) as usize);
+        }
+    }
+
     /// Asks the cache for the hints of `id` (both lines its three words
     /// may straddle, and its falling bit), which a trial a few particles
     /// later reads: kept by id, they lie scattered against the visiting
@@ -182,6 +206,14 @@ mod tests {
             h.prefetch(id);
         }
         assert_eq!(h.blocker(129, [1, 1, 1]), Some(500 * 129 + 11));
+        // A turning particle's slots hold voxels near its sprite.
+        let lo = [-12, -3, 0];
+        assert_eq!(h.turn_blocker(120, [1, -1, 0], lo), None);
+        h.set_turn_blocker(120, [1, -1, 0], [-13, 27, 5], lo);
+        assert_eq!(h.turn_blocker(120, [1, -1, 0], lo), Some([-13, 27, 5]));
+        h.set_turn_blocker(120, [1, -1, 1], [-14, 0, 0], lo);
+        h.set_turn_blocker(120, [1, -1, 1], [0, 29, 0], lo);
+        assert_eq!(h.turn_blocker(120, [1, -1, 1], lo), None);
         // Falling bits: new ids fall; a change is recorded, in its word only.
         assert!(h.was_falling(64) && !h.was_falling(10_000));
         h.set_falling(64, true, false);

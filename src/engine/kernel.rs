@@ -14,7 +14,7 @@
 use super::MoveCounts;
 use super::hints::Hints;
 use super::motion::{
-    MoveRule, try_naive_move, try_shell_move_eager, try_shell_move_hinted, try_turn_move,
+    MoveRule, try_naive_move, try_shell_move_eager, try_shell_move_hinted, try_turn_move_hinted,
     try_turn_move_redrawing,
 };
 use super::slabs;
@@ -169,11 +169,11 @@ fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
                             && if was_falling {
                                 try_turn_move_redrawing(view, sprite, turned, p, d, o)
                             } else {
-                                try_turn_move(view, sprite, turned, p, d, o)
+                                try_turn_move_hinted(view, (sprite, turned), p, d, o, hints)
                             }
                     }
                     None if was_falling => try_naive_move(view, sprite, p, d),
-                    None => try_turn_move(view, sprite, sprite, p, d, p.orient),
+                    None => try_turn_move_hinted(view, (sprite, sprite), p, d, p.orient, hints),
                 }
             }
         };

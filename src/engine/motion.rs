@@ -300,6 +300,46 @@ pub fn try_turn_move(
     true
 }
 
+/// [`try_turn_move`] with the voxel that blocked the last trial of this
+/// move tested first ([`Hints::turn_blocker`]), and the voxel that blocks
+/// this one remembered: the same outcome and the same box after it. The
+/// remembered voxel decides only when the turned footprint covers it, the
+/// old one does not, and it is solid: then it is another particle's, and
+/// the trial collides. In a settled bed that one word replaces a merge
+/// that reads about 16 rows of the box before it finds the collision.
+pub fn try_turn_move_hinted(
+    view: &mut GridView,
+    (old, new): (&Sprite, &Sprite),
+    p: &mut Particle,
+    d: [i64; 3],
+    orient: u32,
+    hints: &Hints,
+) -> bool {
+    let origin = p.origin();
+    let Some(to) = moved_origin(&view.dims(), &new.full, origin, d) else {
+        return false;
+    };
+    let at = |v: [i64; 3]| std::array::from_fn(|a| origin[a] + v[a]);
+    if let Some(v) = hints.turn_blocker(p.id, d, old.full.lo)
+        && new.covers(std::array::from_fn(|a| v[a] - d[a]))
+        && !old.covers(v)
+        && view.solid_at(at(v)) == Some(true)
+    {
+        return false;
+    }
+    let mut uncovered = new.full.uncovered(&old.full, d);
+    if let Some(u) = view.first_hit_mapped(&new.full, to, |s| uncovered.bits(s)) {
+        let v = std::array::from_fn(|a| u[a] + d[a]);
+        hints.set_turn_blocker(p.id, d, v, old.full.lo);
+        return false;
+    }
+    view.erase(&old.full, origin);
+    view.draw(&new.full, to);
+    p.pos = to.map(|v| v as i32);
+    p.orient = orient;
+    true
+}
+
 /// [`try_turn_move`] by another way, with the same outcome and the same box
 /// after it: remove the particle, test its whole new footprint, draw it
 /// back where it ends up (testing and drawing the new footprint in one pass,
@@ -525,5 +565,94 @@ mod tests {
             }
         }
         assert!(accepted > 100 && rejected > 100, "{accepted} {rejected}");
+    }
+
+    #[test]
+    fn hinted_turn_equals_the_turn_move() {
+        use crate::shape::ShapeSpec;
+        let mut hints = Hints::default();
+        hints.grow(4);
+        let (mut accepted, mut rejected, mut decided) = (0, 0, 0);
+        for (k, periodic) in [false, true].into_iter().enumerate() {
+            let dims = Dims::new(70, 18, 20, periodic, periodic);
+            // Two footprints of one particle: its sprite now, and turned.
+            let old = Sprite::new(
+                &ShapeSpec::Ellipsoid {
+                    size: [9.0, 7.0, 5.0],
+                }
+                .voxelise(),
+                &dims,
+            );
+            let new = Sprite::new(
+                &ShapeSpec::Ellipsoid {
+                    size: [7.0, 9.0, 6.0],
+                }
+                .voxelise(),
+                &dims,
+            );
+            for trial in 0..600u64 {
+                let fill = [0.0, 0.01, 0.05, 0.2][trial as usize % 4];
+                // A few boxes, each tried many times: the hints of one
+                // box's trials meet the next trials there.
+                let (words, p) = cluttered(dims, &old, fill, 100 * k as u64 + trial / 8);
+                let rule = MoveRule {
+                    seed: trial,
+                    rebound: 0.5,
+                    kick: 0.0,
+                };
+                let d = rule.draw(3, trial);
+                let turned = if trial % 5 == 0 { &old } else { &new };
+                let mut reference = (words.clone(), p);
+                let ok = try_turn_move(
+                    &mut GridView::new(dims, 0, &mut reference.0),
+                    &old,
+                    turned,
+                    &mut reference.1,
+                    d,
+                    9,
+                );
+                let remembered = hints.turn_blocker(3, d, old.full.lo);
+                let mut hinted = (words.clone(), p);
+                let ok_hinted = try_turn_move_hinted(
+                    &mut GridView::new(dims, 0, &mut hinted.0),
+                    (&old, turned),
+                    &mut hinted.1,
+                    d,
+                    9,
+                    &hints,
+                );
+                assert_eq!((ok_hinted, &hinted), (ok, &reference), "{trial} {d:?}");
+                // The same on shared words, with what that trial left.
+                let mut shared = (words.clone(), p);
+                let w = crate::raw::atomic_words(&mut shared.0);
+                let ok_shared = try_turn_move_hinted(
+                    &mut GridView::shared(dims, (0, dims.nz), (0, dims.ny), w),
+                    (&old, turned),
+                    &mut shared.1,
+                    d,
+                    9,
+                    &hints,
+                );
+                assert_eq!(
+                    (ok_shared, &shared),
+                    (ok, &reference),
+                    "shared {trial} {d:?}"
+                );
+                if ok {
+                    accepted += 1;
+                } else if moved_origin(&dims, &turned.full, p.origin(), d).is_some() {
+                    rejected += 1;
+                    // A collision leaves a voxel that blocks this move.
+                    let v = hints.turn_blocker(3, d, old.full.lo).expect("remembered");
+                    let o = p.origin();
+                    let at: [i64; 3] = std::array::from_fn(|a| o[a] + v[a]);
+                    let view = GridView::new(dims, 0, &mut shared.0);
+                    assert_eq!(view.solid_at(at), Some(true), "{trial} {v:?}");
+                    decided += (remembered == Some(v)) as u32;
+                }
+            }
+        }
+        assert!(accepted > 100 && rejected > 100, "{accepted} {rejected}");
+        assert!(decided > 50, "{decided}");
     }
 }

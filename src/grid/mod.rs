@@ -25,7 +25,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 mod segments;
 mod surface;
 
-pub use segments::{Seg, SegList, Uncovered};
+pub use segments::{RowIndex, Seg, SegList, Uncovered};
 pub use surface::{height_map, height_map_over};
 
 /// Box size, row padding and boundaries: everything needed to address a
@@ -437,6 +437,78 @@ impl<'a> GridView<'a> {
             Window::Shared { words, .. } => RawWords::Shared(words),
         };
         Some((words, base))
+    }
+
+    /// The index of the word holding voxel `v` and its bit, wrapped on
+    /// periodic axes, when `v` lies inside the view's rows and layers;
+    /// `None` otherwise.
+    #[inline]
+    fn word_of(&self, v: [i64; 3]) -> Option<(usize, u32)> {
+        let d = self.dims;
+        let wrap = |v: i64, n: u32, periodic: bool| {
+            if periodic { v.rem_euclid(n as i64) } else { v }
+        };
+        let (x, y, z) = (
+            wrap(v[0], d.nx, d.periodic_x),
+            wrap(v[1], d.ny, d.periodic_y),
+            v[2],
+        );
+        let (y0, y1, first) = match &self.words {
+            Window::Layers(_) => (0, d.ny, self.z0),
+            Window::Shared { base, y0, y1, .. } => (*y0, *y1, *base),
+        };
+        let inside = (0..d.nx as i64).contains(&x)
+            && (y0 as i64..y1 as i64).contains(&y)
+            && (self.z0 as i64..self.z1 as i64).contains(&z);
+        inside.then(|| {
+            let idx = ((z - first as i64) * d.ny as i64 + y) * d.wpr as i64 + (x >> 6);
+            (idx as usize, (x & 63) as u32)
+        })
+    }
+
+    /// Whether voxel `v` is solid, wrapped on periodic axes; `None` when it
+    /// lies outside the view's rows and layers.
+    #[inline]
+    pub fn solid_at(&self, v: [i64; 3]) -> Option<bool> {
+        let (idx, bit) = self.word_of(v)?;
+        let word = match &self.words {
+            Window::Layers(words) => *words.get(idx)?,
+            Window::Shared { words, .. } => words.get(idx)?.load(Ordering::Relaxed),
+        };
+        Some(word >> bit & 1 == 1)
+    }
+
+    /// [`GridView::hits_mapped`], and where: a solid voxel among the tested
+    /// ones of the first segment found solid, from `origin` (lowest x
+    /// first), if the test hit.
+    #[inline]
+    pub fn first_hit_mapped(
+        &mut self,
+        segs: &SegList,
+        origin: [i64; 3],
+        mut bits_of: impl FnMut(&Seg) -> u64,
+    ) -> Option<[i64; 3]> {
+        // The segment being tested, with its tested bits: the last one
+        // asked for is the one that hit.
+        let last = std::cell::Cell::new((0u64, [0i64; 3]));
+        let hit = self.hits_mapped(segs, origin, |s| {
+            let bits = bits_of(s);
+            last.set((bits, [s.x as i64, s.dy as i64, s.dz as i64]));
+            bits
+        });
+        if !hit {
+            return None;
+        }
+        let (mut bits, at) = last.get();
+        while bits != 0 {
+            let v = [at[0] + bits.trailing_zeros() as i64, at[1], at[2]];
+            if self.solid_at([origin[0] + v[0], origin[1] + v[1], origin[2] + v[2]]) == Some(true) {
+                return Some(v);
+            }
+            bits &= bits - 1;
+        }
+        // Not reached: the segment hit, so one of its tested voxels is solid.
+        Some(at)
     }
 
     /// Whether any voxel of `segs` placed at `origin` is solid.

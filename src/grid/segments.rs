@@ -143,6 +143,64 @@ impl SegList {
     }
 }
 
+/// Where each row of a [`SegList`] starts in its list, so that whether a
+/// voxel is in the list is two lookups, not a search: the rows `(dy, dz)`
+/// of the list's bounds, y fastest.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RowIndex {
+    lo: [i64; 2],
+    rows_y: i64,
+    rows_z: i64,
+    /// For row r, its segments are `starts[r]..starts[r + 1]` of the list.
+    starts: Vec<u32>,
+}
+
+impl RowIndex {
+    /// The index of `list`, whose segments are in (z, y) row order (as
+    /// every list built here is).
+    pub fn of(list: &SegList) -> RowIndex {
+        let (lo, hi) = ([list.lo[1], list.lo[2]], [list.hi[1], list.hi[2]]);
+        let (rows_y, rows_z) = ((hi[0] - lo[0]).max(0), (hi[1] - lo[1]).max(0));
+        let rows = (rows_y * rows_z) as usize;
+        let mut starts = vec![0u32; rows + 1];
+        // Count each row's segments, then sum the counts into starts.
+        for s in &list.segs {
+            let r = (s.dz as i64 - lo[1]) * rows_y + (s.dy as i64 - lo[0]);
+            starts[r as usize + 1] += 1;
+        }
+        for r in 0..rows {
+            starts[r + 1] += starts[r];
+        }
+        RowIndex {
+            lo,
+            rows_y,
+            rows_z,
+            starts,
+        }
+    }
+
+    /// Bytes the index holds.
+    pub fn bytes(&self) -> usize {
+        self.starts.len() * std::mem::size_of::<u32>()
+    }
+
+    /// Whether voxel `v` (from the anchor) is one of `list`'s, the list
+    /// this index was made of.
+    #[inline]
+    pub fn covers(&self, list: &SegList, v: [i64; 3]) -> bool {
+        let (y, z) = (v[1] - self.lo[0], v[2] - self.lo[1]);
+        if !(0..self.rows_y).contains(&y) || !(0..self.rows_z).contains(&z) {
+            return false;
+        }
+        let r = (z * self.rows_y + y) as usize;
+        let (a, b) = (self.starts[r] as usize, self.starts[r + 1] as usize);
+        list.segs[a..b].iter().any(|s| {
+            let b = v[0] - s.x as i64;
+            (0..64).contains(&b) && s.bits >> b & 1 == 1
+        })
+    }
+}
+
 /// The state of a merge-walk of [`SegList::uncovered`].
 pub struct Uncovered<'a> {
     other: &'a SegList,
