@@ -9,15 +9,21 @@
 //! spinning counts) and the seconds they waited for a core (a loaded
 //! machine's share), from the kernel's scheduler statistics.
 //!
-//! Run: `cargo bench --bench step_parts -- SCENE_OR_RUN_DIR THREADS STEPS`.
-//! A scene is packed from its first step, in memory; a run folder is
-//! opened at its last checkpoint (nothing in it is changed: the engine
-//! works on a copy in memory) and extended by STEPS steps.
+//! Run: `cargo bench --bench step_parts -- SCENE_OR_RUN_DIR THREADS STEPS
+//! [WARMUP]`. A scene is packed from its first step, in memory; a run
+//! folder is opened at its last checkpoint (nothing in it is changed: the
+//! engine works on a copy in memory) and extended by WARMUP + STEPS steps,
+//! of which the first WARMUP (default 0) are not measured. An opened
+//! folder's first steps are not its run's: the sweep's hints start empty
+//! (every particle counts as falling, so the first step moves each one the
+//! way a falling one is moved, and the settled trials then scan for their
+//! blockers until they are remembered), so a settled bed wants a warm-up
+//! of 20 steps or so.
 
 use std::path::Path;
 use std::time::Instant;
 use voxpack::run::folder::RunFolder;
-use voxpack::{Engine, Setup};
+use voxpack::{Engine, Setup, Timing};
 
 fn open(path: &Path, steps: u64) -> Engine {
     if path.is_dir() {
@@ -53,24 +59,47 @@ fn cpu_and_wait() -> (f64, f64) {
     sum
 }
 
+/// The seconds of `now` less those of `before`, part by part.
+fn since(now: Timing, before: Timing) -> Timing {
+    Timing {
+        total: now.total - before.total,
+        parallel: now.parallel - before.parallel,
+        jobs: now.jobs - before.jobs,
+        insert: now.insert - before.insert,
+        sort: now.sort - before.sort,
+        decompose: now.decompose - before.decompose,
+        after: now.after - before.after,
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| !a.starts_with("--"))
         .collect();
-    let [path, threads, steps] = &args[..] else {
-        panic!("usage: step_parts SCENE_OR_RUN_DIR THREADS STEPS");
+    let (path, threads, steps, warmup) = match &args[..] {
+        [p, t, s] => (p, t, s, "0"),
+        [p, t, s, w] => (p, t, s, w.as_str()),
+        _ => panic!("usage: step_parts SCENE_OR_RUN_DIR THREADS STEPS [WARMUP]"),
     };
-    let (threads, steps): (usize, u64) = (threads.parse().unwrap(), steps.parse().unwrap());
-    let mut engine = open(Path::new(path), steps);
+    let (threads, steps, warmup): (usize, u64, u64) = (
+        threads.parse().unwrap(),
+        steps.parse().unwrap(),
+        warmup.parse().unwrap(),
+    );
+    let mut engine = open(Path::new(path), warmup + steps);
     engine.set_threads(threads).unwrap();
-    let (start, moves0) = (engine.step(), engine.moves());
+    let first = engine.step();
+    while engine.stop_reason().is_none() && engine.step() < first + warmup {
+        engine.step_once();
+    }
+    let (start, moves0, t0) = (engine.step(), engine.moves(), engine.timing());
     let (wall, cpu0) = (Instant::now(), cpu_and_wait());
     while engine.stop_reason().is_none() {
         engine.step_once();
     }
     let (wall, cpu1) = (wall.elapsed().as_secs_f64(), cpu_and_wait());
-    let (t, moves) = (engine.timing(), engine.moves());
+    let (t, moves) = (since(engine.timing(), t0), engine.moves());
     let trials = moves.trials - moves0.trials;
     let phases = t.parallel;
     println!(

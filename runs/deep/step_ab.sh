@@ -5,18 +5,20 @@
 #
 #   runs/deep/step_ab.sh ROUNDS STEPS THREADS SCENE_OR_RUN_DIR NAME=BINARY...
 #
+# WARMUP=N in the environment steps N times before measuring (a run
+# folder's first steps after opening are not its run's: see the bench).
 # Each BINARY is a copy of target/release/deps/step_parts-* of one tree
 # (`cargo bench --bench step_parts --no-run` prints its path). A run folder
 # is opened unchanged and stepped in memory; a scene is packed from step 0.
 set -euo pipefail
-[ $# -ge 5 ] || { sed -n 2,11p "$0"; exit 2; }
+[ $# -ge 5 ] || { sed -n 2,12p "$0"; exit 2; }
 rounds=$1 steps=$2 threads=$3 target=$4
 shift 4
 out=$(mktemp)
 for _ in $(seq "$rounds"); do
     for pair in "$@"; do
         name=${pair%%=*} bin=${pair#*=}
-        o=$("$bin" "$target" "$threads" "$steps" 2>&1)
+        o=$("$bin" "$target" "$threads" "$steps" "${WARMUP:-0}" 2>&1)
         ns=$(echo "$o" | awk '$1 == "phases" {print $6}')
         cpu=$(echo "$o" | awk '$1 == "cpu" {print $2}')
         echo "$name $ns $cpu" | tee -a "$out"
