@@ -145,7 +145,11 @@ fn main() {
     let live = spheres.engine.stamps().expect("the scene sleeps");
     let mut stamps = Stamps::new(
         spheres.engine.grid().dims(),
-        &Sleeping { after: 30, cell: 8 },
+        &Sleeping {
+            after: 30,
+            cell: 8,
+            rattle: 0,
+        },
     );
     assert!(stamps.restore(&live.values()));
 

@@ -98,12 +98,8 @@ pub enum TableSource {
 }
 
 /// The particle table the state names, from `particles.bin` or else from a
-/// pending `particles.bin.next`.
-pub fn read_table(dir: &Path, state: &RunState) -> Result<(Vec<Particle>, TableSource)> {
-    read_full_table(dir, state).map(|(t, source)| (t.particles, source))
-}
-
-/// [`read_table`] with the change stamps of a run with sleeping.
+/// pending `particles.bin.next`, with the sleeping state of a run with
+/// sleeping.
 pub fn read_full_table(dir: &Path, state: &RunState) -> Result<(table::Table, TableSource)> {
     let path = dir.join(TABLE_FILE);
     let matches = |bytes: &[u8]| {
@@ -182,6 +178,37 @@ pub fn name_the_file(dir: &Path, e: Error) -> Error {
     }
 }
 
+/// Puts the sleeping state a table carries (change stamps, and homes of
+/// rattlers) back into `engine`: an error unless it is exactly what the
+/// scene's `[sleeping]` section keeps.
+pub fn restore_sleep(engine: &mut Engine, stamps: Option<&table::StampSection>) -> Result<()> {
+    match (stamps, engine.stamps()) {
+        (Some(st), Some(live)) if st.cell == live.cell() && st.cells == live.cells() => {
+            let rattle = live.rattle();
+            engine.restore_stamps(&st.values)?;
+            // The homes of rattlers go back with them; a table without
+            // them is not of this scene's rule.
+            if st.homes.is_empty() && rattle > 0 {
+                return Err(Error::corrupt(
+                    TABLE_FILE,
+                    format!(
+                        "no homes of rattlers, but the scene's [sleeping] has rattle = {rattle}"
+                    ),
+                ));
+            }
+            if !st.homes.is_empty() {
+                engine.restore_homes(&st.homes)?;
+            }
+            Ok(())
+        }
+        (None, None) => Ok(()),
+        (Some(_), _) | (None, Some(_)) => Err(Error::corrupt(
+            TABLE_FILE,
+            "the table's change stamps do not match the scene's [sleeping] section",
+        )),
+    }
+}
+
 /// A run folder opened to go on.
 pub struct Resumed {
     pub engine: Engine,
@@ -229,18 +256,7 @@ pub fn open_run(dir: &Path, lock: &DirLock, repair: bool) -> Result<Resumed> {
     // The stamps of a run with sleeping go back with the table they came in.
     let resume = |grid: Grid, particles: Vec<Particle>| {
         let mut engine = Engine::resume(setup.clone(), grid, particles, state.engine.clone())?;
-        match (&stamps, engine.stamps()) {
-            (Some(st), Some(live)) if st.cell == live.cell() && st.cells == live.cells() => {
-                engine.restore_stamps(&st.values)?
-            }
-            (None, None) => {}
-            (Some(_), _) | (None, Some(_)) => {
-                return Err(Error::corrupt(
-                    TABLE_FILE,
-                    "the table's change stamps do not match the scene's [sleeping] section",
-                ));
-            }
-        }
+        restore_sleep(&mut engine, stamps.as_ref())?;
         Ok(engine)
     };
     let resume = |grid: Grid, particles: Vec<Particle>| {

@@ -233,6 +233,7 @@ fn write_table(dir: &Path, engine: &Engine) -> Result<Vec<u8>> {
         cell: s.cell(),
         cells: s.cells(),
         values: s.values(),
+        homes: s.homes(),
     });
     let table = table::encode_with(engine.particles(), stamps.as_ref());
     write_synced(&dir.join(TABLE_NEXT), &table)?;

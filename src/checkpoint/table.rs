@@ -2,16 +2,17 @@
 //! re-draw the box (identities live outside the bit box: docs/design.md, §1).
 //!
 //! Little-endian throughout. A 32-byte header, then one 24-byte record per
-//! particle, by id, then (version 2, runs with sleeping) the change stamps:
+//! particle, by id, then (version 2, runs with sleeping) the change stamps,
+//! and (version 3, runs with sleeping rattlers) the homes after them:
 //!
 //! | offset | bytes | field |
 //! |---|---|---|
 //! | 0 | 8 | magic `VOXPTBL\0` |
-//! | 8 | 4 | format version, `u32` (2; version 1 files are read too) |
+//! | 8 | 4 | format version, `u32` (3 with homes, else 2; version 1 files are read too) |
 //! | 12 | 4 | record size in bytes, `u32` (24) |
 //! | 16 | 8 | particle count, `u64` |
 //! | 24 | 4 | CRC-32 of everything after the header, `u32` |
-//! | 28 | 4 | bytes of the stamp section after the records, `u32` (0: none; always 0 in version 1) |
+//! | 28 | 4 | bytes of the stamp section (homes included) after the records, `u32` (0: none; always 0 in version 1) |
 //!
 //! A record: `id: u32`, `species: u16`, 2 reserved bytes (0), `orient: u32`,
 //! `x, y, z: i32` (the anchor, see [`Particle`]; negative where a turned
@@ -20,8 +21,13 @@
 //! The stamp section: `cell: u32` (side in voxels), `cells: u32 × 3` (per
 //! axis), then one `u32` per cell, x fastest: the sleeping grid of the
 //! engine (see `engine::Stamps`), which a resumed run needs to sleep and
-//! wake exactly as the uninterrupted one.
+//! wake exactly as the uninterrupted one. In version 3 the homes follow:
+//! `count: u64` (one per particle), then per id `x, y, z: i32` and
+//! `orient: u32`, the anchor and orientation where its last real move
+//! ended (see `engine::Home`). A table without homes is written as version
+//! 2, byte for byte what a build without rattlers writes.
 
+use crate::engine::Home;
 use crate::error::{Error, Result};
 use crate::fsio::checksum::crc32;
 use crate::particle::Particle;
@@ -29,8 +35,11 @@ use std::path::Path;
 
 /// First bytes of every particle table.
 pub const MAGIC: [u8; 8] = *b"VOXPTBL\0";
-/// The table format this build writes (it reads 1 too).
-pub const VERSION: u32 = 2;
+/// The table format this build writes with homes (it reads 1 and 2 too,
+/// and writes 2 without homes).
+pub const VERSION: u32 = 3;
+/// The version of a table without homes.
+pub const VERSION_NO_HOMES: u32 = 2;
 /// Bytes before the first record.
 pub const HEADER_BYTES: usize = 32;
 /// Bytes of one record.
@@ -42,6 +51,8 @@ pub struct StampSection {
     pub cell: u32,
     pub cells: [u32; 3],
     pub values: Vec<u32>,
+    /// The homes by id, with sleeping rattlers; empty without.
+    pub homes: Vec<Home>,
 }
 
 /// A decoded table.
@@ -95,11 +106,24 @@ pub fn encode_with(particles: &[Particle], stamps: Option<&StampSection>) -> Vec
             records.extend_from_slice(&v.to_le_bytes());
         }
         records.extend_from_slice(bytemuck::cast_slice(&to_le(&st.values)));
+        if !st.homes.is_empty() {
+            records.extend_from_slice(&(st.homes.len() as u64).to_le_bytes());
+            for h in &st.homes {
+                for v in h.pos {
+                    records.extend_from_slice(&v.to_le_bytes());
+                }
+                records.extend_from_slice(&h.orient.to_le_bytes());
+            }
+        }
     }
     let section = (records.len() - section_start) as u32;
+    let version = match stamps {
+        Some(st) if !st.homes.is_empty() => VERSION,
+        _ => VERSION_NO_HOMES,
+    };
     let mut out = Vec::with_capacity(HEADER_BYTES + records.len());
     out.extend_from_slice(&MAGIC);
-    out.extend_from_slice(&VERSION.to_le_bytes());
+    out.extend_from_slice(&version.to_le_bytes());
     out.extend_from_slice(&(RECORD_BYTES as u32).to_le_bytes());
     out.extend_from_slice(&(n as u64).to_le_bytes());
     out.extend_from_slice(&crc32(&records).to_le_bytes());
@@ -144,11 +168,11 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
     }
     let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().expect("4 bytes"));
     let version = u32_at(8);
-    if version != VERSION && version != 1 {
+    if !(1..=VERSION).contains(&version) {
         return Err(Error::corrupt(
             path,
             format!(
-                "particle table format version {version}; this voxpack reads versions 1 and {VERSION}"
+                "particle table format version {version}; this voxpack reads versions 1 to {VERSION}"
             ),
         ));
     }
@@ -226,30 +250,75 @@ pub fn decode_table(path: &Path, bytes: &[u8]) -> Result<Table> {
                 ),
             ));
         }
-        _ => {
-            let words: Vec<u32> = section
-                .chunks_exact(4)
-                .map(|w| u32::from_le_bytes(w.try_into().expect("4 bytes")))
-                .collect();
-            let (cell, cells) = (words[0], [words[1], words[2], words[3]]);
-            let values = words[4..].to_vec();
-            if cells.iter().map(|&c| c as u64).product::<u64>() != values.len() as u64 {
+        _ => Some(decode_stamps(path, section, version)?),
+    };
+    Ok(Table { particles, stamps })
+}
+
+/// The stamp section `section` of a table of `version` (3: homes follow
+/// the stamps).
+fn decode_stamps(path: &Path, section: &[u8], version: u32) -> Result<StampSection> {
+    let words: Vec<u32> = section
+        .chunks_exact(4)
+        .map(|w| u32::from_le_bytes(w.try_into().expect("4 bytes")))
+        .collect();
+    let (cell, cells) = (words[0], [words[1], words[2], words[3]]);
+    let count = cells.iter().map(|&c| c as u64).product::<u64>();
+    let rest = words.len() as u64 - 4;
+    let fits = if version < VERSION {
+        count == rest
+    } else {
+        count < rest
+    };
+    if !fits {
+        return Err(Error::corrupt(
+            path,
+            format!("a stamp grid of {cells:?} cells holding {rest} values"),
+        ));
+    }
+    let values = words[4..4 + count as usize].to_vec();
+    let mut homes = Vec::new();
+    if version >= VERSION {
+        let tail = &section[16 + 4 * count as usize..];
+        let n = match tail.get(..8) {
+            Some(b) => u64::from_le_bytes(b.try_into().expect("8 bytes")),
+            None => {
                 return Err(Error::corrupt(
                     path,
                     format!(
-                        "a stamp grid of {cells:?} cells holding {} values",
-                        values.len()
+                        "a home section of {} bytes, shorter than its 8-byte count",
+                        tail.len()
                     ),
                 ));
             }
-            Some(StampSection {
-                cell,
-                cells,
-                values,
-            })
+        };
+        let body = &tail[8..];
+        if n == 0 || n.checked_mul(16) != Some(body.len() as u64) {
+            return Err(Error::corrupt(
+                path,
+                format!(
+                    "a home section of {} bytes for a count of {n} homes (16 bytes each, at least one)",
+                    body.len()
+                ),
+            ));
         }
-    };
-    Ok(Table { particles, stamps })
+        homes = body
+            .chunks_exact(16)
+            .map(|r| {
+                let at = |o: usize| r[o..o + 4].try_into().expect("4 bytes");
+                Home {
+                    pos: [0, 4, 8].map(|o| i32::from_le_bytes(at(o))),
+                    orient: u32::from_le_bytes(at(12)),
+                }
+            })
+            .collect();
+    }
+    Ok(StampSection {
+        cell,
+        cells,
+        values,
+        homes,
+    })
 }
 
 #[cfg(test)]
@@ -308,6 +377,7 @@ mod tests {
             cell: 16,
             cells: [2, 3, 1],
             values: vec![0, 1, 2, 3, 4, u32::MAX],
+            homes: Vec::new(),
         };
         let bytes = encode_with(&sample(), Some(&st));
         let back = decode_table(Path::new("t"), &bytes).unwrap();
@@ -327,6 +397,48 @@ mod tests {
     }
 
     #[test]
+    fn homes_round_trip_as_version_3_and_a_table_without_is_version_2() {
+        let homes: Vec<Home> = (0..5)
+            .map(|i| Home {
+                pos: [i, -3 - i, 1000 + i],
+                orient: 70_000 + i as u32,
+            })
+            .collect();
+        let st = StampSection {
+            cell: 8,
+            cells: [1, 2, 3],
+            values: vec![7; 6],
+            homes: homes.clone(),
+        };
+        let bytes = encode_with(&sample(), Some(&st));
+        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 3);
+        let back = decode_table(Path::new("t"), &bytes).unwrap();
+        assert_eq!(back.stamps.as_ref(), Some(&st));
+        let plain = StampSection {
+            homes: Vec::new(),
+            ..st.clone()
+        };
+        let v2 = encode_with(&sample(), Some(&plain));
+        assert_eq!(u32::from_le_bytes(v2[8..12].try_into().unwrap()), 2);
+        assert_eq!(v2.len() + 8 + 5 * 16, bytes.len());
+        // A home section cut short, with its CRC and length fixed up.
+        let mut cut = bytes[..bytes.len() - 16].to_vec();
+        let section = u32::from_le_bytes(cut[28..32].try_into().unwrap()) - 16;
+        cut[28..32].copy_from_slice(&section.to_le_bytes());
+        let crc = crc32(&cut[HEADER_BYTES..]);
+        cut[24..28].copy_from_slice(&crc.to_le_bytes());
+        assert!(
+            message(&cut).contains("a home section of 64 bytes for a count of 5 homes"),
+            "{}",
+            message(&cut)
+        );
+        // Version 2 with homes appended is not read as stamps.
+        let mut mislabeled = bytes.clone();
+        mislabeled[8..12].copy_from_slice(&2u32.to_le_bytes());
+        assert!(message(&mislabeled).contains("a stamp grid of [1, 2, 3] cells holding 28 values"));
+    }
+
+    #[test]
     fn bad_tables_say_what_is_wrong() {
         let good = encode(&sample());
         let m = message(&good[..good.len() - 7]);
@@ -341,7 +453,7 @@ mod tests {
         );
         let mut v = good.clone();
         v[8] = 9;
-        assert!(message(&v).contains("format version 9; this voxpack reads versions 1 and 2"));
+        assert!(message(&v).contains("format version 9; this voxpack reads versions 1 to 3"));
         let mut v = good.clone();
         v[HEADER_BYTES + 3] ^= 0x10;
         assert!(message(&v).contains("corrupt: the records' CRC-32"));

@@ -17,7 +17,6 @@ use super::{STATE_FILE, TABLE_FILE, TABLE_NEXT, table};
 use crate::engine::{Engine, EngineState};
 use crate::error::{Error, Result};
 use crate::grid::{Dims, Grid};
-use crate::particle::Particle;
 use crate::run::layout::BOX_FILE;
 use crate::run::state::{BackingKind, RunState};
 use std::path::Path;
@@ -132,7 +131,10 @@ pub fn verify_within(dir: &Path, budget: u64) -> Result<Report> {
         }
     };
 
-    let particles = check_table(dir, state.as_ref(), &mut report);
+    let (particles, sleep_state) = match check_table(dir, state.as_ref(), &mut report) {
+        Some(t) => (Some(t.particles), t.stamps),
+        None => (None, None),
+    };
 
     let Some(setup) = scene else {
         report.fail("no re-draw: the scene copy is unusable".to_string());
@@ -179,7 +181,10 @@ pub fn verify_within(dir: &Path, budget: u64) -> Result<Report> {
     let engine = Grid::window(dims, 0, 0)
         .and_then(|none| Engine::resume(setup, none, particles, engine_state));
     let engine = match engine {
-        Ok(e) => e,
+        Ok(mut e) => {
+            report_sleep(dir, &mut e, sleep_state.as_ref(), &mut report);
+            e
+        }
         Err(e) => {
             let pass = stream(None)?;
             report_box_sum(dir, dims, state.as_ref(), pass.file_crc, &mut report);
@@ -227,6 +232,35 @@ pub fn verify_within(dir: &Path, budget: u64) -> Result<Report> {
     Ok(report)
 }
 
+/// Reports whether the sleeping state of the table (change stamps, homes of
+/// rattlers) is what the scene's `[sleeping]` keeps, as a resume checks it.
+fn report_sleep(
+    dir: &Path,
+    engine: &mut Engine,
+    st: Option<&table::StampSection>,
+    report: &mut Report,
+) {
+    if st.is_none() && engine.stamps().is_none() {
+        return;
+    }
+    match load::restore_sleep(engine, st) {
+        Ok(()) => {
+            let st = st.expect("restored stamps");
+            let [x, y, z] = st.cells;
+            let homes = if st.homes.is_empty() {
+                String::new()
+            } else {
+                format!(" and {} homes of rattlers", st.homes.len())
+            };
+            report.ok(format!(
+                "{TABLE_FILE}: change stamps of {x} x {y} x {z} cells of {} voxels{homes}, as the scene's [sleeping] keeps",
+                st.cell
+            ));
+        }
+        Err(e) => report.fail(load::name_the_file(dir, e).to_string()),
+    }
+}
+
 /// A state for checking a table when the state file is unusable.
 fn blank_state() -> EngineState {
     EngineState {
@@ -243,11 +277,12 @@ fn blank_state() -> EngineState {
 
 /// Reads the table (the one the state names, if it can be told) and
 /// reports on it.
-fn check_table(dir: &Path, state: Option<&RunState>, report: &mut Report) -> Option<Vec<Particle>> {
+fn check_table(dir: &Path, state: Option<&RunState>, report: &mut Report) -> Option<table::Table> {
     let path = dir.join(TABLE_FILE);
     if let Some(s) = state {
-        return match load::read_table(dir, s) {
-            Ok((particles, source)) => {
+        return match load::read_full_table(dir, s) {
+            Ok((table, source)) => {
+                let particles = &table.particles;
                 if particles.len() as u64 != s.particles {
                     report.fail(format!(
                         "{}: {} particles, but {STATE_FILE} says {}",
@@ -267,7 +302,7 @@ fn check_table(dir: &Path, state: Option<&RunState>, report: &mut Report) -> Opt
                         particles.len()
                     ));
                 }
-                Some(particles)
+                Some(table)
             }
             Err(e) => {
                 report.fail(e.to_string());
@@ -276,13 +311,13 @@ fn check_table(dir: &Path, state: Option<&RunState>, report: &mut Report) -> Opt
         };
     }
     let read = std::fs::read(&path).map_err(|e| crate::error::Error::io(&path, e));
-    match read.and_then(|bytes| table::decode(&path, &bytes)) {
-        Ok(particles) => {
+    match read.and_then(|bytes| table::decode_table(&path, &bytes)) {
+        Ok(table) => {
             report.ok(format!(
                 "{TABLE_FILE}: {} particles (no state to check it against)",
-                particles.len()
+                table.particles.len()
             ));
-            Some(particles)
+            Some(table)
         }
         Err(e) => {
             report.fail(e.to_string());

@@ -183,8 +183,7 @@ fn sweep_with<const TURN: bool, const KICK: bool, const SLEEP: bool>(
             && accepted
             && let Some(stamps) = stamps
         {
-            stamps.mark_particle(&before, catalog, step);
-            stamps.mark_particle(p, catalog, step);
+            stamps.moved(&before, p, catalog, step);
         }
     }
     counts

@@ -54,7 +54,7 @@ pub(crate) use ranks::Exchange;
 #[cfg(feature = "mpi")]
 pub use ranks::{Block, PhaseCensus};
 pub use saved::EngineState;
-pub use sleep::Stamps;
+pub use sleep::{Home, Stamps};
 use team::Team;
 
 /// Why a run ended.
@@ -492,8 +492,8 @@ impl Engine {
                 orient,
                 pos: origin.map(|v| v as i32),
             };
-            if let Some(stamps) = &self.stamps {
-                stamps.mark_particle(&p, &self.catalog, self.step);
+            if let Some(stamps) = &mut self.stamps {
+                stamps.enter(&p, &self.catalog, self.step);
             }
             self.particles.push(p);
             placed += 1;
@@ -556,6 +556,28 @@ impl Engine {
             None => Err(Error::corrupt(
                 TABLE_FILE,
                 "change stamps saved, but the scene has no [sleeping]",
+            )),
+        }
+    }
+
+    /// Restores the homes saved with a checkpoint (by id, one per particle);
+    /// an error unless the scene's sleeping keeps homes (`rattle > 0`) and
+    /// there is one for each particle.
+    pub fn restore_homes(&mut self, homes: &[Home]) -> Result<()> {
+        let n = self.particles.len();
+        match &mut self.stamps {
+            Some(s) if s.rattle() > 0 => {
+                if s.restore_homes(homes, n) {
+                    return Ok(());
+                }
+                Err(Error::corrupt(
+                    TABLE_FILE,
+                    format!("{} homes of rattlers for {n} particles", homes.len()),
+                ))
+            }
+            _ => Err(Error::corrupt(
+                TABLE_FILE,
+                "homes of rattlers saved, but the scene's [sleeping] has no rattle",
             )),
         }
     }

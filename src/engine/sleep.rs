@@ -36,6 +36,51 @@ pub struct Stamps {
     len: [i64; 2],
     periodic: [bool; 2],
     stamps: Vec<AtomicU32>,
+    /// The rattle reach in voxels (0: no rattlers, no homes).
+    rattle: i64,
+    /// Per particle id, two words: its home's x and y, then z and
+    /// orientation ([`pack`]); empty without rattlers.
+    homes: Vec<AtomicU64>,
+}
+
+/// A particle's home: anchor and orientation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Home {
+    pub pos: [i32; 3],
+    pub orient: u32,
+}
+
+impl Home {
+    /// Where `p` is now.
+    #[inline]
+    pub fn of(p: &Particle) -> Home {
+        Home {
+            pos: p.pos,
+            orient: p.orient,
+        }
+    }
+}
+
+/// The two words of a home.
+#[inline]
+fn pack(h: Home) -> [u64; 2] {
+    [
+        h.pos[0] as u32 as u64 | (h.pos[1] as u32 as u64) << 32,
+        h.pos[2] as u32 as u64 | (h.orient as u64) << 32,
+    ]
+}
+
+/// The home of two words.
+#[inline]
+fn unpack(w: [u64; 2]) -> Home {
+    Home {
+        pos: [
+            w[0] as u32 as i32,
+            (w[0] >> 32) as u32 as i32,
+            w[1] as u32 as i32,
+        ],
+        orient: (w[1] >> 32) as u32,
+    }
 }
 
 impl Stamps {
@@ -54,7 +99,110 @@ impl Stamps {
             len: [dims.nx as i64, dims.ny as i64],
             periodic: [dims.periodic_x, dims.periodic_y],
             stamps: (0..count).map(|_| AtomicU32::new(0)).collect(),
+            rattle: rule.rattle as i64,
+            homes: Vec::new(),
         }
+    }
+
+    /// The rattle reach in voxels (0: no rattlers).
+    pub fn rattle(&self) -> u32 {
+        self.rattle as u32
+    }
+
+    /// Records the entry of `p` at `step`: its voxels changed, and (with
+    /// rattlers) its entry place is its home. Ids enter in order.
+    pub fn enter(&mut self, p: &Particle, catalog: &Catalog, step: u64) {
+        self.mark_particle(p, catalog, step);
+        if self.rattle > 0 {
+            let at = p.id as usize * 2;
+            if self.homes.len() < at + 2 {
+                self.homes.resize_with(at + 2, || AtomicU64::new(0));
+            }
+            self.set_home(p.id, Home::of(p));
+        }
+    }
+
+    /// The home of particle `id` (`None` without rattlers, or for an id
+    /// that never entered).
+    #[inline]
+    pub fn home(&self, id: u32) -> Option<Home> {
+        let at = id as usize * 2;
+        let w = self.homes.get(at..at + 2)?;
+        Some(unpack([
+            w[0].load(Ordering::Relaxed),
+            w[1].load(Ordering::Relaxed),
+        ]))
+    }
+
+    /// Makes `h` the home of `id` (only its own trial calls this).
+    #[inline]
+    fn set_home(&self, id: u32, h: Home) {
+        let at = id as usize * 2;
+        if let Some(w) = self.homes.get(at..at + 2) {
+            let [a, b] = pack(h);
+            w[0].store(a, Ordering::Relaxed);
+            w[1].store(b, Ordering::Relaxed);
+        }
+    }
+
+    /// The homes of ids `0..n`, for a checkpoint; empty without rattlers.
+    pub fn homes(&self) -> Vec<Home> {
+        (0..self.homes.len() as u32 / 2)
+            .filter_map(|id| self.home(id))
+            .collect()
+    }
+
+    /// Replaces the homes with `homes` (from a checkpoint, by id); false
+    /// unless this grid keeps homes and there is one for each of the
+    /// `particles` ids.
+    pub fn restore_homes(&mut self, homes: &[Home], particles: usize) -> bool {
+        if self.rattle == 0 || homes.len() != particles {
+            return false;
+        }
+        self.homes = homes
+            .iter()
+            .flat_map(|&h| pack(h).map(AtomicU64::new))
+            .collect();
+        true
+    }
+
+    /// Whether the move of a particle from home `h` to `p` is a rattle:
+    /// within the rattle reach of home on every axis (the shorter way round
+    /// a periodic axis), not below it, in home's orientation.
+    #[inline]
+    fn is_rattle(&self, h: Home, p: &Particle) -> bool {
+        let r = self.rattle;
+        let near = |a: usize| {
+            let d = (p.pos[a] as i64 - h.pos[a] as i64).abs();
+            d <= r || (self.periodic[a] && self.len[a] - d <= r)
+        };
+        let up = p.pos[2] as i64 - h.pos[2] as i64;
+        p.orient == h.orient && (0..=r).contains(&up) && near(0) && near(1)
+    }
+
+    /// Records the accepted move of a particle from `before` to `after` at
+    /// `step`: both places stamped; with rattlers, nothing for a rattle,
+    /// and for a real move home's cells too and the new place made home.
+    #[inline]
+    pub fn moved(&self, before: &Particle, after: &Particle, catalog: &Catalog, step: u64) {
+        if self.rattle > 0
+            && let Some(h) = self.home(after.id)
+        {
+            if self.is_rattle(h, after) {
+                return;
+            }
+            self.set_home(after.id, Home::of(after));
+            if h != Home::of(before) {
+                let home = Particle {
+                    pos: h.pos,
+                    orient: h.orient,
+                    ..*after
+                };
+                self.mark_particle(&home, catalog, step);
+            }
+        }
+        self.mark_particle(before, catalog, step);
+        self.mark_particle(after, catalog, step);
     }
 
     /// The cell side in voxels.
@@ -173,11 +321,17 @@ impl Stamps {
         self.mark(lo, hi, step);
     }
 
-    /// Whether `p` sleeps at `step`: no cell its reach overlaps changed in
-    /// the last `after` steps.
+    /// Whether `p` sleeps at `step`: it is at home (always, without
+    /// rattlers) and no cell its reach overlaps changed in the last `after`
+    /// steps.
     #[inline]
     pub fn asleep(&self, p: &Particle, catalog: &Catalog, step: u64) -> bool {
         if step < self.after || step >= u32::MAX as u64 {
+            return false;
+        }
+        // Two words by id before the scan of 8 to 27 cells: a rattler away
+        // from home is awake.
+        if self.rattle > 0 && self.home(p.id) != Some(Home::of(p)) {
             return false;
         }
         let (lo, hi) = bounds(p, catalog);
@@ -251,6 +405,7 @@ mod tests {
             &Sleeping {
                 after: 10,
                 cell: 16,
+                rattle: 0,
             },
         )
     }
@@ -273,7 +428,14 @@ mod tests {
         // A power of two takes a shift, any other side a division.
         for (cell, periodic) in [(16, true), (12, true), (16, false), (12, false)] {
             let dims = Dims::new(64, 48, 40, periodic, periodic);
-            let s = Stamps::new(dims, &Sleeping { after: 1, cell });
+            let s = Stamps::new(
+                dims,
+                &Sleeping {
+                    after: 1,
+                    cell,
+                    rattle: 0,
+                },
+            );
             let (lo, hi) = ([-2, 13, 25], [30, 14, 37]);
             s.mark(lo, hi, 0);
             let [cx, cy, cz] = s.cells().map(|c| c as i64);
@@ -314,6 +476,7 @@ mod tests {
             &Sleeping {
                 after: 10,
                 cell: 12,
+                rattle: 0,
             },
         );
         odd.mark([62, 0, 0], [67, 1, 1], 0);
@@ -329,5 +492,89 @@ mod tests {
         // Wider than the box: every cell once, no index out of range.
         s.mark([-100, -100, 0], [200, 200, 1], 3);
         assert_eq!(s.values()[..12].iter().filter(|&&x| x == 4).count(), 12);
+    }
+
+    #[test]
+    fn rattles_stamp_nothing_and_real_moves_stamp_home_and_move_it() {
+        let text = "[box]\nnx = 64\nny = 48\nnz = 40\nx = \"periodic\"\ny = \"wall\"\n\
+                    [[species]]\nshape = \"sphere\"\ndiameter = 5\ncount = 2\n";
+        let setup = crate::scene::Setup::parse(text).unwrap();
+        let catalog = Catalog::new(&setup, 1 << 20);
+        let rule = Sleeping {
+            after: 3,
+            cell: 8,
+            rattle: 1,
+        };
+        let mut s = Stamps::new(setup.dims(), &rule);
+        let at = |pos: [i32; 3]| Particle {
+            id: 1,
+            species: 0,
+            orient: 0,
+            pos,
+        };
+        let home = at([20, 20, 20]);
+        s.enter(
+            &Particle {
+                id: 0,
+                ..at([0, 0, 0])
+            },
+            &catalog,
+            0,
+        );
+        s.enter(&home, &catalog, 0);
+        assert_eq!(s.home(1), Some(Home::of(&home)));
+        let stamped = |s: &Stamps| s.values().iter().filter(|&&v| v == 5).count();
+        // Up and aside by one, and back: rattles, nothing stamped.
+        for (from, to) in [([20, 20, 20], [21, 19, 21]), ([21, 19, 21], [20, 20, 20])] {
+            s.moved(&at(from), &at(to), &catalog, 4);
+            assert_eq!(stamped(&s), 0);
+            assert_eq!(s.home(1), Some(Home::of(&home)));
+        }
+        // At home and quiet for `after` steps: asleep; away: awake.
+        assert!(s.asleep(&home, &catalog, 4));
+        assert!(!s.asleep(&at([21, 21, 21]), &catalog, 4));
+        // Below home, or beyond the reach, or turned: real.
+        assert!(!s.is_rattle(Home::of(&home), &at([21, 21, 19])));
+        assert!(!s.is_rattle(Home::of(&home), &at([22, 21, 20])));
+        let turned = Particle { orient: 7, ..home };
+        assert!(!s.is_rattle(Home::of(&home), &turned));
+        // Round the periodic x axis the shorter way: 63 is one from 0.
+        let h0 = Home::of(&at([0, 20, 20]));
+        assert!(s.is_rattle(h0, &at([63, 21, 20])));
+        assert!(!s.is_rattle(
+            Home {
+                pos: [0, 47, 20],
+                orient: 0
+            },
+            &at([0, 0, 20])
+        ));
+        // A real move from a rattle's place stamps home, where it was and
+        // where it went, and makes the new place home.
+        let expected = {
+            let t = Stamps::new(setup.dims(), &rule);
+            for p in [home, at([21, 21, 21]), at([22, 22, 20])] {
+                t.mark_particle(&p, &catalog, 4);
+            }
+            t.values()
+        };
+        s.moved(&at([21, 21, 21]), &at([22, 22, 20]), &catalog, 4);
+        assert_eq!(s.home(1), Some(Home::of(&at([22, 22, 20]))));
+        let got: Vec<bool> = s.values().iter().map(|&v| v == 5).collect();
+        assert_eq!(got, expected.iter().map(|&v| v == 5).collect::<Vec<_>>());
+        assert!(!s.asleep(&at([22, 22, 20]), &catalog, 5));
+        // The homes go to a checkpoint and back.
+        let saved = s.homes();
+        assert_eq!(saved.len(), 2);
+        let mut back = Stamps::new(setup.dims(), &rule);
+        assert!(!back.restore_homes(&saved[..1], 2));
+        assert!(back.restore_homes(&saved, 2));
+        assert_eq!(back.homes(), saved);
+        // Without rattlers no homes are kept, and every move stamps.
+        let mut plain = Stamps::new(setup.dims(), &Sleeping { rattle: 0, ..rule });
+        plain.enter(&home, &catalog, 0);
+        assert_eq!((plain.home(1), plain.homes().len()), (None, 0));
+        assert!(!plain.restore_homes(&saved, 2));
+        plain.moved(&home, &at([21, 19, 21]), &catalog, 4);
+        assert!(stamped(&plain) > 0);
     }
 }

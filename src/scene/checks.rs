@@ -14,6 +14,11 @@ pub const MAX_ATTEMPTS: u32 = 10_000;
 /// picture and report.
 pub const MAX_NAME_CHARS: usize = 200;
 
+/// Largest `[sleeping] rattle`, in voxels: a rattle is a particle's small
+/// excursion from its home, which stamps nothing; a reach of more than a
+/// cell would let particles drift through the grid unseen.
+pub const MAX_RATTLE: u32 = 16;
+
 /// An error naming the first scalar key of `scene` outside its limits.
 pub fn check_values(scene: &Scene) -> Result<()> {
     probability("rebound", scene.rebound)?;
@@ -77,6 +82,12 @@ pub fn check_values(scene: &Scene) -> Result<()> {
             return Err(Error::value(
                 "sleeping.cell",
                 format!("{}; between 4 and 1024 voxels", s.cell),
+            ));
+        }
+        if s.rattle > MAX_RATTLE {
+            return Err(Error::value(
+                "sleeping.rattle",
+                format!("{}; between 0 and {MAX_RATTLE} voxels", s.rattle),
             ));
         }
     }

@@ -78,7 +78,10 @@ pub struct Scene {
 
 /// Sleeping: a particle whose surroundings (the cells of a coarse grid that
 /// its reach overlaps) saw no accepted move, its own included, for `after`
-/// steps is skipped until a move touches one of those cells again.
+/// steps is skipped until a move touches one of those cells again. With
+/// `rattle = R > 0`, moves that stay within `R` voxels of a particle's home
+/// (the place its last other move ended), not below it, in its orientation,
+/// touch nothing, and only a particle at home sleeps (see `engine/sleep.rs`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sleeping {
@@ -88,6 +91,9 @@ pub struct Sleeping {
     /// Side of a cell of the change-stamp grid, in voxels.
     #[serde(default = "default_sleep_cell")]
     pub cell: u32,
+    /// Reach of a rattle in voxels; 0 (the default): no rattlers.
+    #[serde(default)]
+    pub rattle: u32,
 }
 
 fn default_sleep_after() -> u64 {

@@ -1,6 +1,8 @@
 //! Sleeping (issue #7): particles that nothing near has moved for a while
 //! skip their trials until a move wakes them; the run stays deterministic on
-//! any thread count, resumable bit for bit, and a valid packing.
+//! any thread count, resumable bit for bit, and a valid packing. Rattlers
+//! (issue #20, `rattle = R`): moves near a particle's home stamp nothing,
+//! and only a particle at home sleeps.
 
 use crate::common::*;
 
@@ -108,6 +110,7 @@ fn bad_sleeping_values_are_named() {
     for (block, needle) in [
         (awake().sleeping("after", 0), "sleeping.after"),
         (awake().sleeping("cell", 2), "sleeping.cell"),
+        (awake().sleeping("rattle", 17), "sleeping.rattle"),
     ] {
         let err = scene_error(&block.toml());
         assert!(
@@ -116,6 +119,10 @@ fn bad_sleeping_values_are_named() {
         );
         assert!(err.to_string().contains(needle), "{needle}: {err}");
     }
+    let err = scene_error(&awake().sleeping("rattle", 17).toml()).to_string();
+    assert!(err.contains("17; between 0 and 16 voxels"), "{err}");
+    let err = scene_error(&awake().sleeping("rattle", -1).toml());
+    assert!(matches!(err, Error::SceneSyntax { .. }), "{err:?}");
     // An unknown key: a syntax error naming it.
     let err = scene_error(&awake().sleeping("every", 3).toml());
     assert!(matches!(err, Error::SceneSyntax { .. }), "{err:?}");
@@ -163,5 +170,158 @@ fn a_sleeping_run_stopped_and_resumed_equals_the_straight_run() {
     }
     let table = std::fs::read(straight.join("particles.bin")).unwrap();
     let t = voxpack::checkpoint::table::decode_table(std::path::Path::new("t"), &table).unwrap();
-    assert!(t.stamps.is_some(), "the table carries the change stamps");
+    let st = t.stamps.expect("the table carries the change stamps");
+    assert!(st.homes.is_empty(), "no homes without rattlers");
+    assert_eq!(&table[8..12], &2u32.to_le_bytes(), "a version 2 table");
+}
+
+/// [`one_by_one`] with rattlers of reach 2.
+fn rattlers() -> SceneBuilder {
+    one_by_one().sleeping("rattle", 2)
+}
+
+#[test]
+fn rattle_0_is_the_plain_rule() {
+    let plain = run_scene(&one_by_one().toml());
+    let zero = run_scene(&one_by_one().sleeping("rattle", 0).toml());
+    assert!(zero.grid().words() == plain.grid().words());
+    assert_eq!(zero.particles(), plain.particles());
+    assert_eq!(zero.moves(), plain.moves());
+    assert!(zero.stamps().unwrap().homes().is_empty());
+}
+
+#[test]
+fn rattler_runs_are_identical_on_any_thread_count_sleep_more_and_stay_valid() {
+    let mut runs = Vec::new();
+    for threads in [1, 2, 3] {
+        let mut e = engine_on_threads(&rattlers().toml(), threads);
+        e.run(|_| {});
+        assert_redraw_invariant(&e);
+        assert_inside_walls(&e);
+        runs.push(e);
+    }
+    for e in &runs[1..] {
+        assert!(e.grid().words() == runs[0].grid().words());
+        assert_eq!(e.particles(), runs[0].particles());
+        assert_eq!(e.moves(), runs[0].moves());
+        assert_eq!(
+            e.stamps().unwrap().homes(),
+            runs[0].stamps().unwrap().homes()
+        );
+    }
+    let (m, plain) = (runs[0].moves(), run_scene(&one_by_one().toml()).moves());
+    assert!(
+        m.slept > 2 * plain.slept,
+        "rattlers sleep more: {m:?} against {plain:?}"
+    );
+    assert_eq!(runs[0].stamps().unwrap().homes().len(), 120);
+}
+
+#[test]
+fn only_rattlers_at_home_sleep_and_they_stay_put() {
+    use std::collections::HashMap;
+    let mut e = engine_on_threads(&rattlers().toml(), 1);
+    let mut sleepers: HashMap<u32, [i32; 3]> = HashMap::new();
+    let (mut slept, mut away, mut moved_asleep, mut rattling) = (0, 0, 0, 0);
+    e.run(|e| {
+        let stamps = e.stamps().unwrap();
+        let mut next = HashMap::new();
+        for p in e.particles() {
+            if let Some(pos) = sleepers.get(&p.id) {
+                moved_asleep += (*pos != p.pos) as u32;
+            }
+            let home = stamps.home(p.id).expect("every particle has a home");
+            let at_home = home.pos == p.pos && home.orient == p.orient;
+            // Away from home, within the reach (the shorter way round
+            // the periodic x and y of 48), not below: a rattle.
+            if !at_home {
+                let d: Vec<i32> = (0..3)
+                    .map(|a| match p.pos[a] - home.pos[a] {
+                        d if a < 2 && d > 24 => d - 48,
+                        d if a < 2 && d < -24 => d + 48,
+                        d => d,
+                    })
+                    .collect();
+                if d[0].abs() <= 2 && d[1].abs() <= 2 && (0..=2).contains(&d[2]) {
+                    rattling += 1;
+                } else {
+                    panic!("particle {} is {d:?} from home", p.id);
+                }
+            }
+            if e.asleep(p) {
+                away += !at_home as u32;
+                next.insert(p.id, p.pos);
+            }
+        }
+        slept += next.len();
+        sleepers = next;
+    });
+    assert_eq!(moved_asleep, 0, "a sleeper moved");
+    assert_eq!(away, 0, "a particle away from home slept");
+    assert!(slept > 1000, "hardly anyone slept: {slept} particle-steps");
+    assert!(rattling > 100, "nobody rattled: {rattling} particle-steps");
+}
+
+#[test]
+fn a_rattler_run_stopped_and_resumed_equals_the_straight_run_on_1_and_2_threads() {
+    let dir = tempdir();
+    let scene = rattlers().write(dir.path(), "s.toml");
+    let voxpack = |args: &[&str]| ok(voxpack(args));
+    let path = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let scene = path(&scene);
+    let straight = dir.path().join("straight");
+    voxpack(&["run", &scene, "--out", &path(&straight), "-q", "-j", "1"]);
+    // Stopped on one thread count, resumed on the other, both ways.
+    for (first, then) in [("1", "2"), ("2", "1")] {
+        let stopped = dir.path().join(format!("stopped-{first}"));
+        let (stopped, run) = (path(&stopped), &["run", &scene, "--out"]);
+        voxpack(
+            &[
+                run,
+                &[&stopped, "-q", "-j", first, "--max-steps", "900"][..],
+            ]
+            .concat(),
+        );
+        let table = std::fs::read(format!("{stopped}/particles.bin")).unwrap();
+        assert_eq!(&table[8..12], &3u32.to_le_bytes(), "a version 3 table");
+        let o = voxpack(&["verify", &stopped]);
+        let out = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(out.contains("and 113 homes of rattlers"), "{out}");
+        voxpack(&["resume", &stopped, "--until", "1400", "-q", "-j", then]);
+        for f in ["box.bits", "particles.bin", "particles.csv"] {
+            let (a, b) = (straight.join(f), std::path::Path::new(&stopped).join(f));
+            assert!(
+                std::fs::read(a).unwrap() == std::fs::read(b).unwrap(),
+                "{f} differs (stopped on {first}, resumed on {then} threads)"
+            );
+        }
+    }
+    let table = std::fs::read(straight.join("particles.bin")).unwrap();
+    let t = voxpack::checkpoint::table::decode_table(std::path::Path::new("t"), &table).unwrap();
+    assert_eq!(t.stamps.expect("stamps").homes.len(), 120);
+}
+
+#[test]
+fn homes_that_do_not_fit_the_scene_are_refused() {
+    let mut e = engine(&rattlers().max_steps(200).toml());
+    e.run(|_| {});
+    let homes = e.stamps().unwrap().homes();
+    assert_eq!(homes.len(), e.particles().len());
+    let err = e.restore_homes(&homes[1..]).unwrap_err().to_string();
+    assert!(
+        err.contains(&format!(
+            "{} homes of rattlers for {} particles",
+            homes.len() - 1,
+            homes.len()
+        )),
+        "{err}"
+    );
+    e.restore_homes(&homes).unwrap();
+    let mut plain = engine(&one_by_one().max_steps(200).toml());
+    plain.run(|_| {});
+    let err = plain.restore_homes(&homes).unwrap_err().to_string();
+    assert!(
+        err.contains("the scene's [sleeping] has no rattle"),
+        "{err}"
+    );
 }
