@@ -41,6 +41,12 @@ pub struct Stamps {
     /// Per particle id, two words: its home's x and y, then z and
     /// orientation ([`pack`]); empty without rattlers.
     homes: Vec<AtomicU64>,
+    /// Per particle id, the stamp its own last stamping move (or its
+    /// entry) left, 0 if unknown: a particle whose stamp is recent is awake
+    /// without the scan of its cells, since its place's cells bear that
+    /// stamp or a later one. A shortcut, never a different answer, so not
+    /// saved: after a resume the scan decides until each moves again.
+    last: Vec<AtomicU32>,
 }
 
 /// A particle's home: anchor and orientation.
@@ -101,6 +107,7 @@ impl Stamps {
             stamps: (0..count).map(|_| AtomicU32::new(0)).collect(),
             rattle: rule.rattle as i64,
             homes: Vec::new(),
+            last: Vec::new(),
         }
     }
 
@@ -113,6 +120,11 @@ impl Stamps {
     /// rattlers) its entry place is its home. Ids enter in order.
     pub fn enter(&mut self, p: &Particle, catalog: &Catalog, step: u64) {
         self.mark_particle(p, catalog, step);
+        let id = p.id as usize;
+        if self.last.len() <= id {
+            self.last.resize_with(id + 1, || AtomicU32::new(0));
+        }
+        self.set_last(p.id, step);
         if self.rattle > 0 {
             let at = p.id as usize * 2;
             if self.homes.len() < at + 2 {
@@ -132,6 +144,15 @@ impl Stamps {
             w[0].load(Ordering::Relaxed),
             w[1].load(Ordering::Relaxed),
         ]))
+    }
+
+    /// Records that `id`'s own move stamped its cells at `step` (only its
+    /// own trial calls this).
+    #[inline]
+    fn set_last(&self, id: u32, step: u64) {
+        if let Some(w) = self.last.get(id as usize) {
+            w.store(stamp_of(step), Ordering::Relaxed);
+        }
     }
 
     /// Makes `h` the home of `id` (only its own trial calls this).
@@ -203,6 +224,7 @@ impl Stamps {
         }
         self.mark_particle(before, catalog, step);
         self.mark_particle(after, catalog, step);
+        self.set_last(after.id, step);
     }
 
     /// The cell side in voxels.
@@ -334,8 +356,17 @@ impl Stamps {
         if self.rattle > 0 && self.home(p.id) != Some(Home::of(p)) {
             return false;
         }
-        let (lo, hi) = bounds(p, catalog);
         let limit = (step - self.after + 1) as u32;
+        // One word by id before the scan: a particle that moved (for real)
+        // within `after` steps stamped the cells of where it is now.
+        if self
+            .last
+            .get(p.id as usize)
+            .is_some_and(|w| w.load(Ordering::Relaxed) >= limit)
+        {
+            return false;
+        }
+        let (lo, hi) = bounds(p, catalog);
         // Most particles of a bed that is still filling are awake: the
         // first cell that changed says so.
         self.each_cell(lo.map(|v| v - 1), hi.map(|v| v + 1), |i| {
@@ -569,6 +600,20 @@ mod tests {
         assert!(!back.restore_homes(&saved[..1], 2));
         assert!(back.restore_homes(&saved, 2));
         assert_eq!(back.homes(), saved);
+        // Restored, without the last stamps of each particle's own moves
+        // (a shortcut, not saved), the same particles sleep.
+        assert!(back.restore(&s.values()));
+        for step in 3..12 {
+            for p in [at([22, 22, 20]), at([22, 22, 21]), home] {
+                let q = Particle { id: 0, ..p };
+                for p in [p, q] {
+                    assert_eq!(
+                        back.asleep(&p, &catalog, step),
+                        s.asleep(&p, &catalog, step)
+                    );
+                }
+            }
+        }
         // Without rattlers no homes are kept, and every move stamps.
         let mut plain = Stamps::new(setup.dims(), &Sleeping { rattle: 0, ..rule });
         plain.enter(&home, &catalog, 0);
