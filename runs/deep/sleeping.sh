@@ -9,7 +9,7 @@
 # Usage: [THREADS=N] [STEPS=N] [SEED=S] runs/deep/sleeping.sh VOXPACK [ROUNDS] [SCENE] [AFTER:CELL[:RATTLE]...]
 #   (from the repo root; SCENE is a name of this folder without .toml,
 #   default cube-200; default variants 100:16 (the defaults), 20:16, 20:8,
-#   5:8; RATTLE default 0; THREADS, default 1; STEPS: run exactly N steps,
+#   5:8; no RATTLE: no rattle key (0, and a build without it reads it); THREADS, default 1; STEPS: run exactly N steps,
 #   the settled rule off (a [stop] settle_window of 10^9 appended: the scene
 #   must have no [stop] section); SEED: --seed S)
 # Seeds: SEEDS="1 2 ..." runs/deep/sleeping.sh VOXPACK - [SCENE] [VARIANT...]
@@ -39,8 +39,8 @@ fi
 (cat "$here/$scene.toml"; echo "$stop") > "$work/none.toml"
 for v in "${variants[@]}"; do
   IFS=: read -r after cell rattle <<< "$v"
-  (cat "$work/none.toml"; printf '\n[sleeping]\nafter = %s\ncell = %s\nrattle = %s\n' \
-    "$after" "$cell" "${rattle:-0}") > "$work/s$v.toml"
+  (cat "$work/none.toml"; printf '\n[sleeping]\nafter = %s\ncell = %s\n' "$after" "$cell"
+    [ -z "${rattle:-}" ] || printf 'rattle = %s\n' "$rattle") > "$work/s$v.toml"
 done
 names=(none)
 for v in "${variants[@]}"; do names+=("s$v"); done
