@@ -47,7 +47,15 @@ pub struct Stamps {
     /// stamp or a later one. A shortcut, never a different answer, so not
     /// saved: after a resume the scan decides until each moves again.
     last: Vec<AtomicU32>,
+    /// Per particle id, the cell whose stamp found it awake at its last
+    /// scan ([`NO_CELL`]: none, or it moved since): still in its reach, and
+    /// in a rattling bed mostly still recent, it is tested first. Cleared
+    /// by the particle's every accepted move; a shortcut, not saved.
+    wake: Vec<AtomicU32>,
 }
+
+/// No cell remembered in [`Stamps::wake`].
+const NO_CELL: u32 = u32::MAX;
 
 /// A particle's home: anchor and orientation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -108,6 +116,7 @@ impl Stamps {
             rattle: rule.rattle as i64,
             homes: Vec::new(),
             last: Vec::new(),
+            wake: Vec::new(),
         }
     }
 
@@ -123,6 +132,7 @@ impl Stamps {
         let id = p.id as usize;
         if self.last.len() <= id {
             self.last.resize_with(id + 1, || AtomicU32::new(0));
+            self.wake.resize_with(id + 1, || AtomicU32::new(NO_CELL));
         }
         self.set_last(p.id, step);
         if self.rattle > 0 {
@@ -206,6 +216,10 @@ impl Stamps {
     /// and for a real move home's cells too and the new place made home.
     #[inline]
     pub fn moved(&self, before: &Particle, after: &Particle, catalog: &Catalog, step: u64) {
+        // Its reach changed: the remembered cell may lie outside it now.
+        if let Some(w) = self.wake.get(after.id as usize) {
+            w.store(NO_CELL, Ordering::Relaxed);
+        }
         if self.rattle > 0
             && let Some(h) = self.home(after.id)
         {
@@ -366,11 +380,31 @@ impl Stamps {
         {
             return false;
         }
+        // The cell that found it awake last time, if it has not moved.
+        let wake = self.wake.get(p.id as usize);
+        if let Some(w) = wake
+            && let Some(c) = self.stamps.get(w.load(Ordering::Relaxed) as usize)
+            && c.load(Ordering::Relaxed) >= limit
+        {
+            return false;
+        }
+        self.scan(p, catalog, limit, wake)
+    }
+
+    /// The scan of [`Stamps::asleep`]: whether every cell of `p`'s reach
+    /// has a stamp below `limit`; the first that does not is remembered in
+    /// `wake`.
+    #[inline(never)]
+    fn scan(&self, p: &Particle, catalog: &Catalog, limit: u32, wake: Option<&AtomicU32>) -> bool {
         let (lo, hi) = bounds(p, catalog);
         // Most particles of a bed that is still filling are awake: the
         // first cell that changed says so.
         self.each_cell(lo.map(|v| v - 1), hi.map(|v| v + 1), |i| {
-            self.stamps[i].load(Ordering::Relaxed) < limit
+            let quiet = self.stamps[i].load(Ordering::Relaxed) < limit;
+            if !quiet && let Some(w) = wake {
+                w.store(i as u32, Ordering::Relaxed);
+            }
+            quiet
         })
     }
 
