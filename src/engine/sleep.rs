@@ -9,10 +9,30 @@
 //! for `after` steps, so its own trials have failed all that time. The first
 //! move that touches one of those cells wakes it at the next step.
 //!
+//! Rattlers (`rattle = R > 0`): each particle has a home, the anchor and
+//! orientation where its last real move ended (where it entered, to start
+//! with). An accepted move that ends within `R` voxels of home's anchor on
+//! every axis, not below it, turned or not, is a rattle: it stamps
+//! nothing. Any other accepted move is real: it stamps the cells of home,
+//! of where it started and of where it ended, and makes the new place
+//! home. Only a particle at home's anchor (in any orientation) may sleep,
+//! so a bed whose particles move up by the rebound and fall back sleeps,
+//! each pinned where it is, until a real move near it wakes it. With
+//! `R = 0` no accepted move is a rattle (every move changes x and y),
+//! every particle is always at home, and the rule is the plain one above:
+//! no homes are kept.
+//!
+//! Before the scan of its cells, cheap tests say a particle is awake: away
+//! from home; its own last stamping move is recent (its place's cells bear
+//! that stamp); the cell that found it awake at its last scan, unless it
+//! moved since, is still recent. The last two are exact shortcuts, not
+//! saved with a checkpoint.
+//!
 //! Determinism: who sleeps is decided for all particles before the sweep,
-//! reading stamps only; the sweep then writes stamps, and every write of
-//! step `s` stores the same value, so the grid after a step is the same
-//! whichever thread wrote first. The stamps are part of a checkpoint.
+//! reading stamps and homes only; the sweep then writes stamps, and every
+//! write of step `s` stores the same value, so the grid after a step is the
+//! same whichever thread wrote first; a particle's home is written only by
+//! its own trial. The stamps and the homes are part of a checkpoint.
 
 use super::team::Team;
 use crate::catalog::Catalog;
@@ -198,8 +218,10 @@ impl Stamps {
     }
 
     /// Whether the move of a particle from home `h` to `p` is a rattle:
-    /// within the rattle reach of home on every axis (the shorter way round
-    /// a periodic axis), not below it, in home's orientation.
+    /// within the rattle reach of home's anchor on every axis (the shorter
+    /// way round a periodic axis), not below it, in any orientation (with
+    /// home's orientation alone, turning particles hardly sleep:
+    /// runs/deep/sleeping.md).
     #[inline]
     fn is_rattle(&self, h: Home, p: &Particle) -> bool {
         let r = self.rattle;
@@ -208,7 +230,7 @@ impl Stamps {
             d <= r || (self.periodic[a] && self.len[a] - d <= r)
         };
         let up = p.pos[2] as i64 - h.pos[2] as i64;
-        p.orient == h.orient && (0..=r).contains(&up) && near(0) && near(1)
+        (0..=r).contains(&up) && near(0) && near(1)
     }
 
     /// Records the accepted move of a particle from `before` to `after` at
@@ -357,8 +379,8 @@ impl Stamps {
         self.mark(lo, hi, step);
     }
 
-    /// Whether `p` sleeps at `step`: it is at home (always, without
-    /// rattlers) and no cell its reach overlaps changed in the last `after`
+    /// Whether `p` sleeps at `step`: it is at home's anchor (always,
+    /// without rattlers) and no cell its reach overlaps changed in the last `after`
     /// steps.
     #[inline]
     pub fn asleep(&self, p: &Particle, catalog: &Catalog, step: u64) -> bool {
@@ -367,7 +389,7 @@ impl Stamps {
         }
         // Two words by id before the scan of 8 to 27 cells: a rattler away
         // from home is awake.
-        if self.rattle > 0 && self.home(p.id) != Some(Home::of(p)) {
+        if self.rattle > 0 && self.home(p.id).map(|h| h.pos) != Some(p.pos) {
             return false;
         }
         let limit = (step - self.after + 1) as u32;
@@ -601,8 +623,10 @@ mod tests {
         // Below home, or beyond the reach, or turned: real.
         assert!(!s.is_rattle(Home::of(&home), &at([21, 21, 19])));
         assert!(!s.is_rattle(Home::of(&home), &at([22, 21, 20])));
+        // A turn in place is a rattle, and the turned particle is at home.
         let turned = Particle { orient: 7, ..home };
-        assert!(!s.is_rattle(Home::of(&home), &turned));
+        assert!(s.is_rattle(Home::of(&home), &turned));
+        assert!(s.asleep(&turned, &catalog, 4));
         // Round the periodic x axis the shorter way: 63 is one from 0.
         let h0 = Home::of(&at([0, 20, 20]));
         assert!(s.is_rattle(h0, &at([63, 21, 20])));

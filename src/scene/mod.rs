@@ -80,7 +80,7 @@ pub struct Scene {
 /// its reach overlaps) saw no accepted move, its own included, for `after`
 /// steps is skipped until a move touches one of those cells again. With
 /// `rattle = R > 0`, moves that stay within `R` voxels of a particle's home
-/// (the place its last other move ended), not below it, in its orientation,
+/// (the place its last other move ended), not below it, turned or not,
 /// touch nothing, and only a particle at home sleeps (see `engine/sleep.rs`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

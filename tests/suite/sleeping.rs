@@ -231,7 +231,7 @@ fn only_rattlers_at_home_sleep_and_they_stay_put() {
                 moved_asleep += (*pos != p.pos) as u32;
             }
             let home = stamps.home(p.id).expect("every particle has a home");
-            let at_home = home.pos == p.pos && home.orient == p.orient;
+            let at_home = home.pos == p.pos;
             // Away from home, within the reach (the shorter way round
             // the periodic x and y of 48), not below: a rattle.
             if !at_home {
