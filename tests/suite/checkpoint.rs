@@ -483,14 +483,14 @@ fn verify_passes_good_runs_and_names_what_is_wrong_in_bad_ones() {
 
     let new_version = |dir: &Path| {
         let mut t = std::fs::read(dir.join("particles.bin")).unwrap();
-        t[8] = 3;
+        t[8] = 4;
         std::fs::write(dir.join("particles.bin"), &t).unwrap();
     };
     assert_refused(
         &good,
         "version",
         new_version,
-        &["particles.bin: particle table format version 3; this voxpack reads versions 1 and 2"],
+        &["particles.bin: particle table format version 4; this voxpack reads versions 1 to 3"],
     );
 
     let edited_scene = |dir: &Path| {
