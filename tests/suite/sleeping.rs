@@ -325,3 +325,71 @@ fn homes_that_do_not_fit_the_scene_are_refused() {
         "{err}"
     );
 }
+
+#[test]
+fn turning_rattlers_are_identical_on_any_thread_count_and_resume_bit_for_bit() {
+    // Cuboids that turn in 15-degree steps, among spheres: a turn in place
+    // is a rattle too.
+    let scene = SceneBuilder::new(5)
+        .rebound(0.1)
+        .box_size(40, 40, 70)
+        .insertion("per_event", 2)
+        .insertion("every", 6)
+        .max_steps(900)
+        .stop("settle_window", 1_000_000)
+        .species(Species::sphere(7).count(40))
+        .species(Species::cuboid([9, 6, 4]).count(40).rotation("step", 15))
+        .sleeping("after", 10)
+        .sleeping("cell", 4)
+        .sleeping("rattle", 2);
+    let mut runs = Vec::new();
+    for threads in [1, 2] {
+        let mut e = engine_on_threads(&scene.toml(), threads);
+        e.run(|_| {});
+        assert_redraw_invariant(&e);
+        runs.push(e);
+    }
+    assert!(runs[1].grid().words() == runs[0].grid().words());
+    assert_eq!(runs[1].particles(), runs[0].particles());
+    assert_eq!(runs[1].moves(), runs[0].moves());
+    assert!(runs[0].moves().slept > 0, "{:?}", runs[0].moves());
+    let dir = tempdir();
+    let path = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let file = path(&scene.write(dir.path(), "s.toml"));
+    let (straight, stopped) = (dir.path().join("straight"), dir.path().join("stopped"));
+    ok(voxpack(&[
+        "run",
+        &file,
+        "--out",
+        &path(&straight),
+        "-q",
+        "-j",
+        "2",
+    ]));
+    ok(voxpack(&[
+        "run",
+        &file,
+        "--out",
+        &path(&stopped),
+        "-q",
+        "-j",
+        "1",
+        "--max-steps",
+        "500",
+    ]));
+    ok(voxpack(&[
+        "resume",
+        &path(&stopped),
+        "--until",
+        "900",
+        "-q",
+        "-j",
+        "2",
+    ]));
+    for f in ["box.bits", "particles.bin"] {
+        assert!(
+            std::fs::read(straight.join(f)).unwrap() == std::fs::read(stopped.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
