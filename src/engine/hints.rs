@@ -111,8 +111,8 @@ impl Hints {
     }
 
     /// Remembers voxel `v` (from the anchor) as blocking move `d` of the
-    /// turning particle `id`, whose sprite starts at `lo`; a voxel more
-    /// than 30 voxels past `lo` on any axis is not remembered.
+    /// turning particle `id`, whose sprite starts at `lo`; a voxel outside
+    /// `lo - 1 ..= lo + 30` on any axis is not remembered (5 bits an axis).
     #[inline]
     pub fn set_turn_blocker(&self, id: u32, d: [i64; 3], v: [i64; 3], lo: [i64; 3]) {
         let e: [i64; 3] = std::array::from_fn(|a| v[a] - lo[a] + 1);
