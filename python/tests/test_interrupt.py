@@ -76,17 +76,37 @@ def test_sigint_writes_a_checkpoint_and_resume_ends_as_an_unbroken_run(tmp_path)
 
 
 def test_an_interrupt_of_a_packing_in_memory_says_nothing_was_kept():
-    # A million steps: far longer than the half second before the signal on
-    # an idle machine (with LONG_SCENE's 6,000 steps the run could end first, and
-    # the signal then hit the interpreter's shutdown).
-    endless = LONG_SCENE.replace("max_steps = 6000", "max_steps = 1000000")
+    # The signal is sent 50 ms after the packing's first progress report, so
+    # that it lands while the steps run, however long the start took: a
+    # timer started before the run fired after it on a fast machine (the
+    # scene settles at step 5,400 whatever its max_steps, in under half a
+    # second) and before its steps on a loaded one, and either way Python,
+    # not voxpack, raised the KeyboardInterrupt. Twice LONG_SCENE's
+    # particles in a box twice as tall, so that the steps last well beyond.
+    endless = (
+        LONG_SCENE.replace("max_steps = 6000", "max_steps = 1000000")
+        .replace("nz = 96", "nz = 192")
+        .replace("count = 1500", "count = 3000")
+    )
     script = textwrap.dedent(
         f"""
         import os, signal, threading, voxpack
         signal.signal(signal.SIGINT, signal.default_int_handler)
-        threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+
+        class SignalOnceStarted:
+            timer = None
+
+            def update(self, step, inserted, total, max_steps):
+                if self.timer is None:
+                    kill = lambda: os.kill(os.getpid(), signal.SIGINT)
+                    self.timer = threading.Timer(0.05, kill)
+                    self.timer.start()
+
+            def close(self):
+                pass
+
         try:
-            voxpack.run({endless!r}, progress=False)
+            voxpack.run({endless!r}, progress=SignalOnceStarted())
         except KeyboardInterrupt as e:
             print("KeyboardInterrupt:", e, flush=True)
         """
