@@ -293,11 +293,24 @@ pub fn try_turn_move(
     if view.hits_mapped(&new.full, to, |s| uncovered.bits(s)) {
         return false;
     }
-    view.erase(&old.full, origin);
+    turn_to(view, (old, new), p, to, orient);
+    true
+}
+
+/// Moves `p` from its anchor and sprite `old` to anchor `to` and sprite
+/// `new` of orientation `orient`, once the trial is accepted.
+#[inline]
+fn turn_to(
+    view: &mut GridView,
+    (old, new): (&Sprite, &Sprite),
+    p: &mut Particle,
+    to: [i64; 3],
+    orient: u32,
+) {
+    view.erase(&old.full, p.origin());
     view.draw(&new.full, to);
     p.pos = to.map(|v| v as i32);
     p.orient = orient;
-    true
 }
 
 /// [`try_turn_move`] with the voxel that blocked the last trial of this
@@ -333,10 +346,7 @@ pub fn try_turn_move_hinted(
         hints.set_turn_blocker(p.id, d, v, old.full.lo);
         return false;
     }
-    view.erase(&old.full, origin);
-    view.draw(&new.full, to);
-    p.pos = to.map(|v| v as i32);
-    p.orient = orient;
+    turn_to(view, (old, new), p, to, orient);
     true
 }
 

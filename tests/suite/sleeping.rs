@@ -30,11 +30,13 @@ fn engine_on_threads(text: &str, threads: usize) -> Engine {
     e
 }
 
-#[test]
-fn sleeping_runs_are_identical_on_any_thread_count_and_valid() {
+/// `text` run whole on 1, 2 and 3 threads: each run valid (sprites
+/// redrawn equal the box, everything inside the walls), and all three with
+/// the same box, table and counts; the runs, for more checks.
+fn valid_and_alike_on_1_2_3_threads(text: &str) -> Vec<Engine> {
     let mut runs = Vec::new();
     for threads in [1, 2, 3] {
-        let mut e = engine_on_threads(&one_by_one().toml(), threads);
+        let mut e = engine_on_threads(text, threads);
         e.run(|_| {});
         assert_redraw_invariant(&e);
         assert_inside_walls(&e);
@@ -45,6 +47,12 @@ fn sleeping_runs_are_identical_on_any_thread_count_and_valid() {
         assert_eq!(e.particles(), runs[0].particles());
         assert_eq!(e.moves(), runs[0].moves());
     }
+    runs
+}
+
+#[test]
+fn sleeping_runs_are_identical_on_any_thread_count_and_valid() {
+    let runs = valid_and_alike_on_1_2_3_threads(&one_by_one().toml());
     let m = runs[0].moves();
     // Some particle-steps of a bed at rest are skipped (few: beds of this
     // rule rattle, see runs/effects).
@@ -192,18 +200,8 @@ fn rattle_0_is_the_plain_rule() {
 
 #[test]
 fn rattler_runs_are_identical_on_any_thread_count_sleep_more_and_stay_valid() {
-    let mut runs = Vec::new();
-    for threads in [1, 2, 3] {
-        let mut e = engine_on_threads(&rattlers().toml(), threads);
-        e.run(|_| {});
-        assert_redraw_invariant(&e);
-        assert_inside_walls(&e);
-        runs.push(e);
-    }
+    let runs = valid_and_alike_on_1_2_3_threads(&rattlers().toml());
     for e in &runs[1..] {
-        assert!(e.grid().words() == runs[0].grid().words());
-        assert_eq!(e.particles(), runs[0].particles());
-        assert_eq!(e.moves(), runs[0].moves());
         assert_eq!(
             e.stamps().unwrap().homes(),
             runs[0].stamps().unwrap().homes()
