@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Deep beds and tall boxes: two builds of voxpack side by side on the scenes
 # of this folder, rounds alternating between them, two threads. For each
-# scene: particles, steps, trial moves (and per particle), accepted moves,
-# the median stepping wall time of each build and their ratio, and whether
-# both builds left the same box and table (cmp), and the median CPU
-# seconds of the whole command (user + sys, /usr/bin/time: waiting threads
-# spin, so this counts waits too); then the exponents of
-# trial moves and of time fitted over the cubes' side L.
+# scene: particles, the steps and trial moves of each build (they differ
+# when the builds' packings do) and trials per particle, the median
+# stepping wall time of each build and their ratio, the median CPU seconds
+# of the whole command (user + sys, /usr/bin/time: waiting threads spin,
+# so this counts waits too) and per trial, and whether both builds left
+# the same box and table (cmp); then the exponents of trial moves and of
+# time fitted over the cubes' side L.
 # Usage: [THREADS=N] runs/deep/measure.sh BEFORE AFTER [ROUNDS] [SCENE...]
 #   (from the repo root; BEFORE and AFTER are voxpack binaries; scenes are
 #   names of this folder without .toml, by default every cube up to L = 400
@@ -53,19 +54,26 @@ def median(v):
     n = len(v)
     return v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2
 rows = {}
-print(f"--threads {threads}, {rounds} rounds alternating; wall: stepping seconds (summary.json wall_seconds), medians\n")
-print("| scene | particles | steps | trial moves | trials / particle | accepted | wall before | wall after | before / after | CPU s before | CPU s after | same bits |")
-print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+print(f"--threads {threads}, {rounds} rounds alternating; wall: stepping seconds (summary.json wall_seconds), medians;")
+print("steps and trial moves before / after (the same unless the packings differ); CPU ns per trial = median CPU / trials\n")
+print("| scene | particles | steps | trial moves | trials / particle | wall before | wall after | before / after | CPU s before | CPU s after | CPU ns / trial before | after | same bits |")
+print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+def both(f):
+    return f(runs["before"][0]), f(runs["after"][0])
 for s in scenes:
     runs = {b: [json.load(open(f"{work}/{s}-{b}-{r}.json")) for r in range(1, rounds + 1)] for b in ("before", "after")}
-    a = runs["after"][0]
-    n, trials = a["particles"]["inserted"], a["moves"]["trials"]
+    n = runs["after"][0]["particles"]["inserted"]
+    steps = both(lambda x: x["steps"])
+    trials = both(lambda x: x["moves"]["trials"])
     wb = median([x["wall_seconds"] for x in runs["before"]])
     wa = median([x["wall_seconds"] for x in runs["after"]])
     same = open(f"{work}/{s}.same").read().strip()
     cpu = {b: median([sum(map(float, open(f"{work}/{s}-{b}-{r}.cpu").read().split()[-2:])) for r in range(1, rounds + 1)]) for b in ("before", "after")}
     rows[s] = (n, trials, wb, wa)
-    print(f"| {s} | {n:,} | {a['steps']:,} | {trials:,} | {trials / n:,.0f} | {a['moves']['accepted']:,} | {wb:.2f} | {wa:.2f} | {wb / wa:.2f} | {cpu['before']:.2f} | {cpu['after']:.2f} | {same} |")
+    pair = lambda v: f"{v[0]:,}" if v[0] == v[1] else f"{v[0]:,} / {v[1]:,}"
+    per = "/".join(f"{t / n:,.0f}" for t in sorted(set(trials), key=trials.index))
+    ns = [cpu[b] / t * 1e9 for b, t in zip(("before", "after"), trials)]
+    print(f"| {s} | {n:,} | {pair(steps)} | {pair(trials)} | {per} | {wb:.2f} | {wa:.2f} | {wb / wa:.2f} | {cpu['before']:.2f} | {cpu['after']:.2f} | {ns[0]:.0f} | {ns[1]:.0f} | {same} |")
 cubes = [(int(s.split('-')[1]), rows[s]) for s in scenes if s.startswith("cube-")]
 if len(cubes) >= 2:
     def fit(pairs):
@@ -77,8 +85,8 @@ if len(cubes) >= 2:
     print(f"\nexponents fitted over L = {Ls} (a quantity growing as L^k; the volume and the particles grow as L^3):\n")
     print("| quantity | before | after |")
     print("|---|---:|---:|")
-    print(f"| trial moves | {fit([(L, r[1]) for L, r in cubes]):.2f} | {fit([(L, r[1]) for L, r in cubes]):.2f} |")
-    print(f"| trial moves per particle | {fit([(L, r[1] / r[0]) for L, r in cubes]):.2f} | {fit([(L, r[1] / r[0]) for L, r in cubes]):.2f} |")
+    print(f"| trial moves | {fit([(L, r[1][0]) for L, r in cubes]):.2f} | {fit([(L, r[1][1]) for L, r in cubes]):.2f} |")
+    print(f"| trial moves per particle | {fit([(L, r[1][0] / r[0]) for L, r in cubes]):.2f} | {fit([(L, r[1][1] / r[0]) for L, r in cubes]):.2f} |")
     print(f"| wall | {fit([(L, r[2]) for L, r in cubes]):.2f} | {fit([(L, r[3]) for L, r in cubes]):.2f} |")
     print(f"| wall per particle | {fit([(L, r[2] / r[0]) for L, r in cubes]):.2f} | {fit([(L, r[3] / r[0]) for L, r in cubes]):.2f} |")
 PY

@@ -10,15 +10,21 @@
 # Each BINARY is a copy of target/release/deps/step_parts-* of one tree
 # (`cargo bench --bench step_parts --no-run` prints its path). A run folder
 # is opened unchanged and stepped in memory; a scene is packed from step 0.
+# A build older than the warm-up argument (before 2c5ded8) needs the bench
+# file of this tree copied into its tree before it is built.
 set -euo pipefail
-[ $# -ge 5 ] || { sed -n 2,12p "$0"; exit 2; }
+[ $# -ge 5 ] || { sed -n 2,14p "$0"; exit 2; }
 rounds=$1 steps=$2 threads=$3 target=$4
 shift 4
 out=$(mktemp)
 for _ in $(seq "$rounds"); do
     for pair in "$@"; do
         name=${pair%%=*} bin=${pair#*=}
-        o=$("$bin" "$target" "$threads" "$steps" "${WARMUP:-0}" 2>&1)
+        o=$("$bin" "$target" "$threads" "$steps" "${WARMUP:-0}" 2>&1) || {
+            echo "$name ($bin) failed:" >&2
+            echo "$o" >&2
+            exit 1
+        }
         ns=$(echo "$o" | awk '$1 == "phases" {print $6}')
         cpu=$(echo "$o" | awk '$1 == "cpu" {print $2}')
         echo "$name $ns $cpu" | tee -a "$out"
